@@ -1,0 +1,227 @@
+"""Control laws: the proposed controller (Eq. 10 with the MPC of Eqs. 5-9) and the
+circular-BLF baseline of reference [11].
+
+Both share one call shape, ``controller.control(t, state) -> Control``, and the same guidance
+(Eq. 11) and speed law (Eq. 10, first line); they differ in the heading law and in the
+obstacles they are given (the baseline is handed equivalent circles by the scenario builder).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from .errors import require_choice, require_nonnegative, require_positive
+from .field import FieldParams, guidance, guidance_heading, heading_rate
+from .mpc import HeadingMPC, MPCParams
+from .obstacles import Ellipse, ObstacleSet
+
+BRANCH_TURN = 0      # |e_psiG| >= switch angle: stop-and-turn branch of Eq. (10)
+BRANCH_MPC = 1       # |e_psiG| <  switch angle: MPC branch of Eq. (10)
+BRANCH_BASELINE = 2  # baseline heading law of [11], all angles
+
+SOLVE_NONE = 0       # no MPC solve at this step (held, or not in the MPC branch)
+SOLVE_OK = 1         # an accepted MPC solve
+SOLVE_FALLBACK = 2   # the solve failed; the fallback law was used
+
+
+@dataclass(frozen=True)
+class SpeedParams:
+    """Eq. (10), first line, and Remark 4: K_u (gain on d_G, Table 1: 1), v_max (m/s, 0.5),
+    n (exponent of p_L, 2), L (rad, the angle at which p_L reaches 0; Remark 4: pi/4)."""
+
+    K_u: float = 1.0
+    v_max: float = 0.5
+    n: float = 2.0
+    L: float = math.pi / 4
+
+    def __post_init__(self) -> None:
+        for key in ("K_u", "v_max", "n", "L"):
+            object.__setattr__(self, key, require_positive(key, getattr(self, key)))
+
+
+def assistance(phi: float, n: float, L: float) -> float:
+    """Remark 4, direction-error assistance function p_L(n, phi) = (L^n - sat_L(phi^n)) / L^n
+    with sat_L(phi^n) = min(|phi|^n, L^n): 1 at phi = 0, 0 once |phi| >= L."""
+    Ln = L ** n
+    return (Ln - min(abs(phi) ** n, Ln)) / Ln
+
+
+def speed_law(e_psiG: float, d_G: float, sp: SpeedParams) -> float:
+    """Eq. (10), first line: v = v_max tanh(K_u p_L(n, e_psiG) d_G)."""
+    return sp.v_max * math.tanh(sp.K_u * assistance(e_psiG, sp.n, sp.L) * d_G)
+
+
+def turn_law(e_psiG: float, omega_G: float, K_w: float) -> float:
+    """Eq. (10), outer branch (stop-and-turn; the law of [11]): omega = omega_G - K_w tanh(e_psiG)."""
+    return omega_G - K_w * math.tanh(e_psiG)
+
+
+class Control(NamedTuple):
+    """What a controller returns at one call: v (m/s), omega (rad/s), psi_G and e_psiG (rad),
+    omega_G = psidot_G (rad/s), d_G (norm of Eq. 11's vector), branch and solve flags (module
+    constants), MPC slack kappa and the solver's status word ("" when no solve was made)."""
+
+    v: float
+    omega: float
+    psi_G: float
+    e_psiG: float
+    omega_G: float
+    d_G: float
+    branch: int
+    solve: int
+    slack: float
+    status: str
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class _GuidedController:
+    """Shared part: guidance (Eq. 11), heading rate (Eqs. 12-13) and the speed law."""
+
+    def __init__(self, target: Sequence[float], obstacles: Sequence[Ellipse], field: FieldParams,
+                 speed: SpeedParams):
+        self.target = (float(target[0]), float(target[1]))
+        self.obstacles = tuple(obstacles)
+        self.obs = ObstacleSet.of(self.obstacles)
+        self.field = field
+        self.speed = speed
+
+    def _guide(self, state: np.ndarray):
+        g, J = guidance(state[0], state[1], self.target, self.obs, self.field)
+        d_G, psi_G = guidance_heading(g)
+        e = _wrap(state[2] - psi_G)
+        v = speed_law(e, d_G, self.speed)
+        omega_G = heading_rate(g, J, v, state[2])
+        return v, psi_G, e, omega_G, d_G
+
+    def reset(self) -> None:
+        """Clear any internal state before a new run."""
+
+
+@dataclass(frozen=True)
+class ProposedParams:
+    """K_w: gain of the stop-and-turn branch (Table 1: 5); switch: |e_psiG| at which Eq. (10)
+    changes branch (rad, pi/4); sampling: ``"zoh"`` solves the MPC every T seconds and holds
+    omega = omega_G(k) + dw(k) in between (the MPC's own discretisation), ``"every_step"``
+    re-solves at every integration step."""
+
+    K_w: float = 5.0
+    switch: float = math.pi / 4
+    sampling: str = "zoh"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "K_w", require_positive("K_w", self.K_w))
+        object.__setattr__(self, "switch", require_positive("switch", self.switch))
+        require_choice("sampling", self.sampling, ("zoh", "every_step"))
+
+
+class ProposedController(_GuidedController):
+    """Eq. (10): speed law with p_L, stop-and-turn branch for |e_psiG| >= switch, else
+    omega = omega_G + dw from the heading MPC (Eq. 6).
+
+    A failed or inaccurate QP solve is replaced by the documented fallback: the outer-branch
+    law's correction -K_w tanh(e_psiG), clipped to the MPC's input bounds when they are on;
+    every such step is counted in ``fallbacks`` and marked ``SOLVE_FALLBACK``.
+    """
+
+    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams,
+                 params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None):
+        super().__init__(target, obstacles, field, speed)
+        self.params = params
+        self.mpc_params = mpc
+        self.mpc = mpc_object if mpc_object is not None else HeadingMPC(mpc)
+        self.reset()
+
+    def reset(self) -> None:
+        self._held_omega = 0.0
+        self._next_solve = -math.inf
+        self._last_branch = BRANCH_TURN
+        self.fallbacks = 0
+        self.solves = 0
+
+    def control(self, t: float, state: np.ndarray) -> Control:
+        v, psi_G, e, omega_G, d_G = self._guide(state)
+        P = self.params
+        if abs(e) >= P.switch:
+            self._last_branch = BRANCH_TURN
+            return Control(v, turn_law(e, omega_G, P.K_w), psi_G, e, omega_G, d_G, BRANCH_TURN,
+                           SOLVE_NONE, 0.0, "")
+        due = (P.sampling == "every_step" or self._last_branch != BRANCH_MPC
+               or t >= self._next_solve - 1e-9)
+        self._last_branch = BRANCH_MPC
+        if not due:
+            return Control(v, self._held_omega, psi_G, e, omega_G, d_G, BRANCH_MPC, SOLVE_NONE, 0.0, "")
+        self._next_solve = t + self.mpc_params.T
+        self.solves += 1
+        step = self.mpc.solve(e, omega_G)
+        if step.ok:
+            dw, flag, slack, status = step.dw, SOLVE_OK, step.slack, step.status
+        else:
+            self.fallbacks += 1
+            dw = -P.K_w * math.tanh(e)
+            if self.mpc_params.constrained:
+                wmax = self.mpc_params.omega_max
+                dw = min(max(dw, -wmax - omega_G), wmax - omega_G)
+            flag, slack, status = SOLVE_FALLBACK, 0.0, f"fallback:{step.status}"
+        self._held_omega = omega_G + dw
+        return Control(v, self._held_omega, psi_G, e, omega_G, d_G, BRANCH_MPC, flag, slack, status)
+
+
+@dataclass(frozen=True)
+class BaselineParams:
+    """Heading law of the baseline [11] (not reproduced in the paper; our reading):
+    ``law="tanh"``: omega = omega_G - K_w tanh(e_psiG) at every angle (the outer branch of
+    Eq. 10, which the paper says is [11]'s controller); ``law="pid"``:
+    omega = omega_G - (kp e + ki int e dt + kd de/dt). No input or state constraints."""
+
+    law: str = "tanh"
+    K_w: float = 5.0
+    kp: float = 5.0
+    ki: float = 0.0
+    kd: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_choice("law", self.law, ("tanh", "pid"))
+        object.__setattr__(self, "K_w", require_positive("K_w", self.K_w))
+        object.__setattr__(self, "kp", require_positive("kp", self.kp))
+        for key in ("ki", "kd"):
+            object.__setattr__(self, key, require_nonnegative(key, getattr(self, key)))
+
+
+class BaselineController(_GuidedController):
+    """The circular-BLF controller of [11] as the paper describes it: the same guidance and
+    speed law, equivalent circles for obstacles, heading by :class:`BaselineParams`'s law."""
+
+    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams):
+        super().__init__(target, obstacles, field, speed)
+        self.params = params
+        self.reset()
+
+    def reset(self) -> None:
+        self._integral = 0.0
+        self._prev: tuple[float, float] | None = None
+        self.fallbacks = 0
+        self.solves = 0
+
+    def control(self, t: float, state: np.ndarray) -> Control:
+        v, psi_G, e, omega_G, d_G = self._guide(state)
+        P = self.params
+        if P.law == "tanh":
+            omega = turn_law(e, omega_G, P.K_w)
+        else:
+            deriv = 0.0
+            if self._prev is not None and t > self._prev[0]:
+                h = t - self._prev[0]
+                self._integral += e * h
+                deriv = _wrap(e - self._prev[1]) / h
+            self._prev = (t, e)
+            omega = omega_G - (P.kp * e + P.ki * self._integral + P.kd * deriv)
+        return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_BASELINE, SOLVE_NONE, 0.0, "")
+
+

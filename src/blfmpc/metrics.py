@@ -1,0 +1,87 @@
+"""The potential-energy index S (Section 4.2.2) and the run metrics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .controllers import BRANCH_MPC, SOLVE_FALLBACK, SOLVE_OK
+from .obstacles import ObstacleSet, boundary_distance, rectangle_distance
+from .simulate import SimResult
+
+
+def s_index(t: np.ndarray, e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Section 4.2.2, the potential-energy index as a running value:
+
+        S(t_k) = ln( sum_{j<k} (e_psiG_j^2 / 2 + v_j^2 / 2 + omega_j^2 / 2) (t_{j+1} - t_j) ),
+
+    the left-rectangle quadrature of int_0^t (e^2/2 + v^2/2 + omega^2/2) dt that matches the
+    forward-Euler simulation (row j's inputs act over [t_j, t_{j+1})). e_psiG is wrapped to
+    [-pi, pi]. S(0) = ln 0 = -inf; the scalar S of the paper is the last value, i.e. the
+    integral over the whole run (which ends at the goal tolerance or t_max).
+    Units are mixed (rad^2 s + m^2/s + rad^2/s), as in the paper."""
+    t = np.asarray(t, dtype=float)
+    w = 0.5 * (np.asarray(e_psiG) ** 2 + np.asarray(v) ** 2 + np.asarray(omega) ** 2)
+    integral = np.concatenate([[0.0], np.cumsum(w[:-1] * np.diff(t))])
+    with np.errstate(divide="ignore"):
+        return np.log(integral)
+
+
+def _time_outside(mask: np.ndarray, dt: float) -> float:
+    return float(np.count_nonzero(mask) * dt)
+
+
+def run_metrics(res: SimResult, eps_max: float | None = None, omega_max: float | None = None) -> dict:
+    """Scalar metrics of one run, all finite floats, ints, bools or strings (JSON-ready).
+
+    clearance_de: min over time and obstacles of d_e,i - R_o,i (dimensionless, > 0 is safe);
+    clearance_m: min Euclidean distance (m) to the safety boundaries d_e = R_o (signed);
+    clearance_rect_m: min distance (m) to the physical rectangles, when the scenario has any;
+    max_dV: largest step-to-step increase of V (Theorem 1 needs <= 0 up to integration error);
+    time_outside_eps / time_outside_omega: seconds with |e_psiG| > eps_max / |omega| > omega_max
+    (any branch); *_mpc: the same restricted to rows in the MPC branch."""
+    d = res.data
+    dt = res.settings.dt
+    t = d["t"]
+    x, y = d["x"], d["y"]
+    n = len(t)
+    S = s_index(t, d["e_psiG"], d["v"], d["omega"])
+    steps = np.hypot(np.diff(x), np.diff(y))
+    obs = ObstacleSet.of(res.scenario.obstacles)
+    out: dict = {
+        "status": res.status,
+        "reached": bool(res.reached),
+        "final_distance": float(d["d"][-1]),
+        "time_to_goal": float(t[-1]) if res.reached else None,
+        "duration": float(t[-1]),
+        "path_length": float(steps.sum()),
+        "max_abs_e_psiG": float(np.nanmax(np.abs(d["e_psiG"]))),
+        "max_abs_omega": float(np.nanmax(np.abs(d["omega"]))),
+        "max_v": float(np.nanmax(d["v"])),
+        "S_final": float(S[-1]) if n > 1 else None,
+        "total_slack": float(np.nansum(d["slack"])),
+        "max_slack": float(np.nanmax(d["slack"])),
+        "mpc_solves": int(np.count_nonzero((d["solve"] == SOLVE_OK) | (d["solve"] == SOLVE_FALLBACK))),
+        "mpc_fallbacks": int(np.count_nonzero(d["solve"] == SOLVE_FALLBACK)),
+        "time_in_mpc_branch": _time_outside(d["branch"] == BRANCH_MPC, dt),
+        "max_dV": float(np.max(np.diff(d["V"]))) if n > 1 else 0.0,
+        "V0": float(d["V"][0]),
+        "steps": int(n),
+    }
+    if len(obs):
+        out["clearance_de"] = float(np.min(d["clearance"]))
+        out["clearance_m"] = float(np.min(boundary_distance(x, y, obs)))
+        out["min_K_o"] = float(np.min(obs.K))
+        out["theorem1_condition"] = bool(d["V"][0] < np.min(obs.K))
+    if res.scenario.rectangles:
+        out["clearance_rect_m"] = float(min(np.min(rectangle_distance(x, y, r)) for r in res.scenario.rectangles))
+    if eps_max is not None:
+        big = np.abs(d["e_psiG"]) > eps_max
+        out["time_outside_eps"] = _time_outside(big, dt)
+        out["time_outside_eps_mpc"] = _time_outside(big & (d["branch"] == BRANCH_MPC), dt)
+    if omega_max is not None:
+        big = np.abs(d["omega"]) > omega_max + 1e-12
+        out["time_outside_omega"] = _time_outside(big, dt)
+        out["time_outside_omega_mpc"] = _time_outside(big & (d["branch"] == BRANCH_MPC), dt)
+    return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}

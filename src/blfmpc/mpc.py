@@ -1,0 +1,288 @@
+"""Heading-error MPC, Eqs. (5)-(9).
+
+Error system (Eq. 5, 9): eps = psi - psi_G, eps_dot = omega - omega_G = dw, discretised with
+forward Euler at the control cycle T: eps(k+1) = eps(k) + T dw(k) (A~ = 1, B~ = T).
+Prediction (Eq. 8): E = Y eps(k) + Xi Omega over p steps, Omega = the c moves; when c < p the
+last move is held to the end of the horizon. Cost (Eq. 7): J = E' Q E + Omega' R Omega + beta kappa^2,
+with the heading-error bound softened by the slack kappa (eps_min - kappa <= E <= eps_max + kappa,
+0 <= kappa <= kappa_max) and hard bounds omega_min <= dw + omega_G(k) <= omega_max, omega_G
+held over the horizon. The applied move is the first one (Eq. 6).
+
+Back-ends, all solving the same condensed QP in z = (Omega, kappa):
+``cvxpy`` (readable reference: Parameters, DPP, Clarabel), ``daqp`` (direct: dual active set,
+matrices set up once, per solve only f and the bounds change), ``clarabel`` (direct: Clarabel's
+own API with in-place ``update`` of q and b). With ``constrained=False`` the problem is the
+unconstrained least-squares one and the direct back-ends use its closed-form gain.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .errors import ConfigError, require_choice, require_nonnegative, require_positive
+
+BACKENDS = ("daqp", "clarabel", "cvxpy")
+
+
+@dataclass(frozen=True)
+class MPCParams:
+    """p: prediction horizon (steps); c: control horizon (steps, c <= p); T: control cycle (s);
+    q, r: diagonal weights of Q = q I_p and R = r I_c (Section 4: 30 and 5); beta: slack weight;
+    kappa_max: upper bound of the slack (Table 1 kappa = 10; None = unbounded);
+    constrained: impose the bounds below (False gives the unconstrained MPC of Figs. 6a, 7a);
+    eps_max: |eps| bound (rad); omega_max: |omega| bound (rad/s); backend: see module docstring;
+    tol: feasibility tolerance used to accept a solve."""
+
+    p: int = 10
+    c: int = 10
+    T: float = 0.2
+    q: float = 30.0
+    r: float = 5.0
+    beta: float = 10.0
+    kappa_max: Optional[float] = 10.0
+    constrained: bool = True
+    eps_max: float = math.pi / 4
+    omega_max: float = 0.5
+    backend: str = "daqp"
+    tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        for key in ("p", "c"):
+            val = getattr(self, key)
+            if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 1:
+                raise ConfigError(key, val, "must be an integer >= 1")
+        if self.c > self.p:
+            raise ConfigError("c", self.c, f"the control horizon must be <= the prediction horizon p = {self.p}")
+        for key in ("T", "q", "r", "beta", "eps_max", "omega_max", "tol"):
+            object.__setattr__(self, key, require_positive(key, getattr(self, key)))
+        if self.kappa_max is not None:
+            object.__setattr__(self, "kappa_max", require_nonnegative("kappa_max", self.kappa_max))
+        require_choice("backend", self.backend, BACKENDS)
+
+
+@dataclass(frozen=True)
+class MPCStep:
+    """Result of one solve: dw (rad/s) the first move, moves the whole Omega, slack kappa,
+    status (``"optimal"`` or the solver's word for a failure), ok = status accepted."""
+
+    dw: float
+    moves: np.ndarray
+    slack: float
+    status: str
+    ok: bool
+
+
+def prediction_matrices(p: int, c: int, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (8): Y (p,) and Xi (p, c) with E = Y eps(k) + Xi Omega, A~ = 1, B~ = T; when c < p
+    the last move is held, so Xi's last column counts T once per held step."""
+    Y = np.ones(p)
+    i = np.arange(p)[:, None]
+    j = np.arange(c)[None, :]
+    Xi = T * (j <= i).astype(float)
+    Xi[:, c - 1] = T * np.maximum(0, np.arange(p) - (c - 1) + 1)
+    return Y, Xi
+
+
+@dataclass
+class HeadingMPC:
+    """The one stateful object: built once, then ``solve(eps0, omega_G) -> MPCStep``."""
+
+    params: MPCParams
+    Y: np.ndarray = field(init=False, repr=False)
+    Xi: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        P = self.params
+        self.Y, self.Xi = prediction_matrices(P.p, P.c, P.T)
+        Q = P.q * np.eye(P.p)
+        R = P.r * np.eye(P.c)
+        self._Hw = self.Xi.T @ Q @ self.Xi + R           # Hessian of J in Omega, / 2
+        self._fw = self.Xi.T @ Q @ self.Y                # gradient of J in Omega per unit eps0, / 2
+        self._gain = -np.linalg.solve(self._Hw, self._fw)  # unconstrained Omega = gain * eps0
+        self._nz = P.c + (1 if P.constrained else 0)
+        self._solve = {"daqp": self._setup_daqp, "clarabel": self._setup_clarabel,
+                       "cvxpy": self._setup_cvxpy}[P.backend]()
+
+    # -- shared data -----------------------------------------------------------------
+    def _dw_bounds(self, omega_G: float) -> tuple[float, float]:
+        P = self.params
+        return -P.omega_max - omega_G, P.omega_max - omega_G
+
+    def _hessian(self) -> np.ndarray:
+        """H of 0.5 z' H z + f' z, z = (Omega, kappa)."""
+        P = self.params
+        H = np.zeros((self._nz, self._nz))
+        H[:P.c, :P.c] = 2.0 * self._Hw
+        if P.constrained:
+            H[P.c, P.c] = 2.0 * P.beta
+        return H
+
+    def _linear(self, eps0: float) -> np.ndarray:
+        f = np.zeros(self._nz)
+        f[:self.params.c] = 2.0 * self._fw * eps0
+        return f
+
+    def _state_rows(self) -> np.ndarray:
+        """Rows [Xi, -1] (E - kappa <= eps_max) and [Xi, +1] (E + kappa >= -eps_max)."""
+        P = self.params
+        A = np.zeros((2 * P.p, self._nz))
+        A[:P.p, :P.c] = self.Xi
+        A[:P.p, P.c] = -1.0
+        A[P.p:, :P.c] = self.Xi
+        A[P.p:, P.c] = 1.0
+        return A
+
+    def _kappa_hi(self) -> float:
+        k = self.params.kappa_max
+        return 1e20 if k is None else k
+
+    def _accept(self, z: np.ndarray, eps0: float, omega_G: float, status: str) -> MPCStep:
+        """Check the returned point (finite, inside the bounds to tol) and wrap it."""
+        P = self.params
+        z = np.asarray(z, dtype=float).ravel()
+        ok = status == "optimal" and z.shape == (self._nz,) and bool(np.all(np.isfinite(z)))
+        if ok and P.constrained:
+            lo, hi = self._dw_bounds(omega_G)
+            tol = P.tol * (1.0 + abs(omega_G))
+            moves, kappa = z[:P.c], z[P.c]
+            E = self.Y * eps0 + self.Xi @ moves
+            ok = (moves.min() >= lo - tol and moves.max() <= hi + tol and kappa >= -tol
+                  and kappa <= self._kappa_hi() + tol
+                  and np.all(E <= P.eps_max + kappa + tol) and np.all(E >= -P.eps_max - kappa - tol))
+            if not ok:
+                status = "inaccurate"
+        if not ok:
+            return MPCStep(float("nan"), np.full(P.c, np.nan), float("nan"), status, False)
+        slack = float(z[P.c]) if P.constrained else 0.0
+        return MPCStep(float(z[0]), z[:P.c].copy(), max(slack, 0.0), status, True)
+
+    def solve(self, eps0: float, omega_G: float) -> MPCStep:
+        """Solve Eq. (7) for the heading error eps0 (rad) and desired-heading rate omega_G
+        (rad/s); never raises on a solver failure: the status says what happened."""
+        if not (math.isfinite(eps0) and math.isfinite(omega_G)):
+            return MPCStep(float("nan"), np.full(self.params.c, np.nan), float("nan"), "nonfinite_input", False)
+        if not self.params.constrained and self.params.backend != "cvxpy":
+            z = self._gain * eps0
+            return MPCStep(float(z[0]), z, 0.0, "optimal", True)
+        try:
+            return self._solve(eps0, omega_G)
+        except Exception as exc:  # a solver raising is a failed solve, reported by status
+            return MPCStep(float("nan"), np.full(self.params.c, np.nan), float("nan"),
+                           f"error:{type(exc).__name__}", False)
+
+    # -- DAQP ------------------------------------------------------------------------
+    def _setup_daqp(self):
+        import daqp
+
+        P = self.params
+        if not P.constrained:
+            return None
+        A = self._state_rows()
+        inf = 1e30
+        n = self._nz
+        bu = np.concatenate([np.full(P.c, 1.0), [self._kappa_hi()], np.full(P.p, P.eps_max), np.full(P.p, inf)])
+        bl = np.concatenate([np.full(P.c, -1.0), [0.0], np.full(P.p, -inf), np.full(P.p, -P.eps_max)])
+        model = daqp.Model()
+        model.setup(self._hessian(), np.zeros(n), A, bu, bl)
+        bu_buf, bl_buf = bu.copy(), bl.copy()
+        Y, c, p = self.Y, P.c, P.p
+        emax = P.eps_max
+
+        def solve(eps0: float, omega_G: float) -> MPCStep:
+            lo, hi = self._dw_bounds(omega_G)
+            bu_buf[:c] = hi
+            bl_buf[:c] = lo
+            bu_buf[c + 1:c + 1 + p] = emax - Y * eps0
+            bl_buf[c + 1 + p:] = -emax - Y * eps0
+            model.update(f=self._linear(eps0), bupper=bu_buf, blower=bl_buf)
+            x, _, flag, _ = model.solve()
+            return self._accept(x, eps0, omega_G, "optimal" if flag == 1 else f"daqp_exitflag_{flag}")
+
+        return solve
+
+    # -- Clarabel (direct) -------------------------------------------------------------
+    def _setup_clarabel(self):
+        import clarabel
+        from scipy import sparse
+
+        P = self.params
+        if not P.constrained:
+            return None
+        n, c, p = self._nz, P.c, P.p
+        S = self._state_rows()
+        # A z <= b as A z + s = b, s >= 0: state rows (upper, then -lower), then bounds.
+        I = np.eye(n)
+        A = np.vstack([S[:p], -S[p:], I[:c], -I[:c], I[c:c + 1], -I[c:c + 1]])
+        b = np.zeros(A.shape[0])
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.presolve_enable = False
+        settings.tol_gap_abs = settings.tol_gap_rel = 1e-10
+        settings.tol_feas = 1e-10
+        Pm = sparse.csc_matrix(np.triu(self._hessian()))
+        Am = sparse.csc_matrix(A)
+        cones = [clarabel.NonnegativeConeT(A.shape[0])]
+        state = {"solver": None}
+        Y, emax, khi = self.Y, P.eps_max, self._kappa_hi()
+
+        def rhs(eps0: float, omega_G: float) -> np.ndarray:
+            lo, hi = self._dw_bounds(omega_G)
+            b[:p] = emax - Y * eps0
+            b[p:2 * p] = emax + Y * eps0
+            b[2 * p:2 * p + c] = hi
+            b[2 * p + c:2 * p + 2 * c] = -lo
+            b[2 * p + 2 * c] = khi
+            b[2 * p + 2 * c + 1] = 0.0
+            return b
+
+        def solve(eps0: float, omega_G: float) -> MPCStep:
+            q = self._linear(eps0)
+            bb = rhs(eps0, omega_G)
+            if state["solver"] is None:
+                state["solver"] = clarabel.DefaultSolver(Pm, q, Am, bb, cones, settings)
+            else:
+                state["solver"].update(q=q, b=bb)
+            sol = state["solver"].solve()
+            st = str(sol.status)
+            status = "optimal" if st in ("Solved", "SolverStatus.Solved") else f"clarabel_{st}"
+            return self._accept(np.array(sol.x), eps0, omega_G, status)
+
+        return solve
+
+    # -- cvxpy reference ---------------------------------------------------------------
+    def _setup_cvxpy(self):
+        import cvxpy as cp
+
+        P = self.params
+        om = cp.Variable(P.c, name="Omega")
+        e0 = cp.Parameter(name="eps0")
+        E = self.Y * e0 + self.Xi @ om
+        cost = P.q * cp.sum_squares(E) + P.r * cp.sum_squares(om)
+        cons = []
+        lo = cp.Parameter(name="dw_min")
+        hi = cp.Parameter(name="dw_max")
+        if P.constrained:
+            kappa = cp.Variable(name="kappa")
+            cost = cost + P.beta * cp.square(kappa)
+            cons = [E <= P.eps_max + kappa, E >= -P.eps_max - kappa, om >= lo, om <= hi, kappa >= 0]
+            if P.kappa_max is not None:
+                cons.append(kappa <= P.kappa_max)
+        prob = cp.Problem(cp.Minimize(cost), cons)
+        if not prob.is_dpp():  # pragma: no cover - a modelling error, not a run-time state
+            raise RuntimeError("the cvxpy heading MPC is not DPP")
+
+        def solve(eps0: float, omega_G: float) -> MPCStep:
+            e0.value = float(eps0)
+            lo.value, hi.value = self._dw_bounds(omega_G)
+            prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+            status = "optimal" if prob.status == cp.OPTIMAL else f"cvxpy_{prob.status}"
+            if om.value is None:
+                return self._accept(np.full(self._nz, np.nan), eps0, omega_G, status)
+            z = np.concatenate([om.value, [kappa.value]]) if P.constrained else om.value
+            return self._accept(z, eps0, omega_G, status)
+
+        return solve
