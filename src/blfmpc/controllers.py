@@ -23,6 +23,8 @@ BRANCH_TURN = 0      # |e_psiG| >= switch angle: stop-and-turn branch of Eq. (10
 BRANCH_MPC = 1       # |e_psiG| <  switch angle: MPC branch of Eq. (10)
 BRANCH_BASELINE = 2  # baseline heading law of [11], all angles
 
+SAMPLINGS = ("every_step", "zoh_omega", "zoh_dw")
+
 SOLVE_NONE = 0       # no MPC solve at this step (held, or not in the MPC branch)
 SOLVE_OK = 1         # an accepted MPC solve
 SOLVE_FALLBACK = 2   # the solve failed; the fallback law was used
@@ -107,18 +109,26 @@ class _GuidedController:
 @dataclass(frozen=True)
 class ProposedParams:
     """K_w: gain of the stop-and-turn branch (Table 1: 5); switch: |e_psiG| at which Eq. (10)
-    changes branch (rad, pi/4); sampling: ``"zoh"`` solves the MPC every T seconds and holds
-    omega = omega_G(k) + dw(k) in between (the MPC's own discretisation), ``"every_step"``
-    re-solves at every integration step."""
+    changes branch (rad, pi/4); sampling: when the MPC is solved,
+    ``"every_step"``: at every controller call (every integration step unless sim.control_dt
+    says otherwise), T being only the step of the prediction model (Eq. 9);
+    ``"zoh_omega"``: every T seconds, omega(k) = omega_G(k) + dw(k) held until the next solve
+    (Eq. 6 read as a sampled-data law);
+    ``"zoh_dw"``: every T seconds, dw(k) held while omega_G is fed forward at every call
+    (the MPC's model eps(k+1) = eps(k) + T dw(k) is then exact);
+    clip_turn: also clip the stop-and-turn branch's omega to the MPC's |omega| bound when the
+    MPC is constrained (Eq. 10 as printed does not: False).
+    """
 
     K_w: float = 5.0
     switch: float = math.pi / 4
-    sampling: str = "zoh"
+    sampling: str = "every_step"
+    clip_turn: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "K_w", require_positive("K_w", self.K_w))
         object.__setattr__(self, "switch", require_positive("switch", self.switch))
-        require_choice("sampling", self.sampling, ("zoh", "every_step"))
+        require_choice("sampling", self.sampling, SAMPLINGS)
 
 
 class ProposedController(_GuidedController):
@@ -139,6 +149,7 @@ class ProposedController(_GuidedController):
         self.reset()
 
     def reset(self) -> None:
+        self._held_dw = 0.0
         self._held_omega = 0.0
         self._next_solve = -math.inf
         self._last_branch = BRANCH_TURN
@@ -150,13 +161,17 @@ class ProposedController(_GuidedController):
         P = self.params
         if abs(e) >= P.switch:
             self._last_branch = BRANCH_TURN
-            return Control(v, turn_law(e, omega_G, P.K_w), psi_G, e, omega_G, d_G, BRANCH_TURN,
-                           SOLVE_NONE, 0.0, "")
+            omega = turn_law(e, omega_G, P.K_w)
+            if P.clip_turn and self.mpc_params.constrained:
+                wmax = self.mpc_params.omega_max
+                omega = min(max(omega, -wmax), wmax)
+            return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_TURN, SOLVE_NONE, 0.0, "")
         due = (P.sampling == "every_step" or self._last_branch != BRANCH_MPC
                or t >= self._next_solve - 1e-9)
         self._last_branch = BRANCH_MPC
         if not due:
-            return Control(v, self._held_omega, psi_G, e, omega_G, d_G, BRANCH_MPC, SOLVE_NONE, 0.0, "")
+            omega = omega_G + self._held_dw if P.sampling == "zoh_dw" else self._held_omega
+            return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_MPC, SOLVE_NONE, 0.0, "")
         self._next_solve = t + self.mpc_params.T
         self.solves += 1
         step = self.mpc.solve(e, omega_G)
@@ -169,6 +184,7 @@ class ProposedController(_GuidedController):
                 wmax = self.mpc_params.omega_max
                 dw = min(max(dw, -wmax - omega_G), wmax - omega_G)
             flag, slack, status = SOLVE_FALLBACK, 0.0, f"fallback:{step.status}"
+        self._held_dw = dw
         self._held_omega = omega_G + dw
         return Control(v, self._held_omega, psi_G, e, omega_G, d_G, BRANCH_MPC, flag, slack, status)
 

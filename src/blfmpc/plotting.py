@@ -1,0 +1,306 @@
+"""Figures 5-14 of the paper, drawn from finished runs (this module draws, it never solves).
+
+Each figure function takes a list of :class:`Record` (one per run) and returns a matplotlib
+Figure. ``FIGURES`` maps the paper's figure names to them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Ellipse as EllipsePatch  # noqa: E402
+from matplotlib.patches import Rectangle as RectPatch  # noqa: E402
+
+from .metrics import s_index  # noqa: E402
+
+plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "legend.fontsize": 8,
+                     "figure.dpi": 100, "svg.hashsalt": "blfmpc"})
+
+METHOD_STYLE = {
+    "proposed": {"color": "tab:orange", "ls": "-"},
+    "proposed_unconstrained": {"color": "tab:purple", "ls": "-"},
+    "baseline": {"color": "tab:blue", "ls": "--"},
+}
+READING_STYLE = {"exact": "-", "printed": ":"}
+
+
+@dataclass
+class Record:
+    """One finished run as the figures see it."""
+
+    run_id: str
+    case: str
+    method: str
+    reading: str
+    label: str
+    result: object  # SimResult
+    metrics: dict
+
+
+def _pick(records: Sequence[Record], **kw) -> list[Record]:
+    return [r for r in records if all(getattr(r, k) == v for k, v in kw.items())]
+
+
+def _one(records, **kw) -> Record | None:
+    found = _pick(records, **kw)
+    return found[0] if found else None
+
+
+def _status_text(rec: Record) -> str:
+    m = rec.metrics
+    if m["status"] == "reached":
+        return f"reached at {m['time_to_goal']:.1f} s"
+    return f"{m['status'].upper()} at {m['duration']:.1f} s"
+
+
+def _legend(rec: Record, with_reading: bool = False) -> str:
+    name = {"proposed": "proposed (ellipse BLF + MPC)", "proposed_unconstrained": "proposed, MPC unconstrained",
+            "baseline": "[11] (circle BLF + tanh/PID)"}[rec.method]
+    rd = f", Eq. 11 {rec.reading}" if with_reading else ""
+    return f"{name}{rd}: {_status_text(rec)}"
+
+
+def _draw_obstacles(ax, scenario, color="tab:orange", label="equivalent ellipse (d_e = R_o)", rect=False):
+    for i, o in enumerate(scenario.obstacles):
+        A, B = o.semi_axes
+        ax.add_patch(EllipsePatch(o.center, 2 * A, 2 * B, fill=True, alpha=0.15, color=color,
+                                  label=label if i == 0 else None))
+        ax.add_patch(EllipsePatch(o.center, 2 * A, 2 * B, fill=False, color=color, lw=1.2))
+    if rect:
+        for i, r in enumerate(scenario.rectangles):
+            ax.add_patch(RectPatch((r.center[0] - r.half_width, r.center[1] - r.half_height),
+                                   2 * r.half_width, 2 * r.half_height, fill=True, color="tab:green",
+                                   alpha=0.5, label="physical rectangle" if i == 0 else None))
+
+
+def _endpoints(ax, scenario):
+    ax.plot(*scenario.start[:2], "ks", ms=6, label="start P")
+    ax.plot(*scenario.target, "o", color="gold", mec="k", ms=9, label="target P_T")
+
+
+def _trajectory_axes(ax, title):
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title)
+
+
+def _mark_end(ax, rec: Record):
+    d = rec.result.data
+    if rec.metrics["status"] != "reached":
+        ax.plot(d["x"][-1], d["y"][-1], "rx", ms=10, mew=2)
+        ax.annotate(rec.metrics["status"], (d["x"][-1], d["y"][-1]), color="r",
+                    textcoords="offset points", xytext=(5, 5))
+
+
+def _time_series(ax, rec: Record, key: str, **kw):
+    d = rec.result.data
+    ax.plot(d["t"], d[key], **kw)
+
+
+def fig05(records):
+    """Figure 5: heading psi, desired heading psi_G and their error e_psiG, Table 2 cases."""
+    cases = sorted({r.case for r in records})
+    fig, axes = plt.subplots(2, len(cases), figsize=(5.2 * len(cases), 6), squeeze=False, sharex="col")
+    for j, case in enumerate(cases):
+        rec = _one(records, case=case, method="proposed", reading="exact") or _pick(records, case=case)[0]
+        d = rec.result.data
+        ax = axes[0, j]
+        ax.plot(d["t"], d["psi"], color="tab:blue", label="heading psi")
+        ax.plot(d["t"], d["psi_G"], color="tab:orange", ls="--", label="desired heading psi_G")
+        ax.set_ylabel("angle (rad)")
+        ax.set_title(f"({'ab'[j]}) Table 2 {case}: {_status_text(rec)}")
+        ax.legend(loc="best")
+        ax = axes[1, j]
+        ax.plot(d["t"], d["e_psiG"], color="tab:red", label="error e_psiG = psi - psi_G")
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("e_psiG (rad)")
+        ax.legend(loc="best")
+    fig.suptitle("Figure 5: heading tracking under the MPC (proposed, Eq. 11 exact)")
+    return fig
+
+
+def _bands(ax, level, label):
+    ax.axhline(level, color="k", ls="--", lw=0.8, label=label)
+    ax.axhline(-level, color="k", ls="--", lw=0.8)
+
+
+def _shade_turn(ax, rec: Record):
+    """Shade the time spent in the stop-and-turn branch of Eq. (10)."""
+    d = rec.result.data
+    turn = d["branch"] == 0
+    if not turn.any():
+        return
+    t = d["t"]
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], turn.astype(int), [0]])))
+    for k, (a, b) in enumerate(zip(edges[::2], edges[1::2])):
+        ax.axvspan(t[a], t[min(b, len(t) - 1)], color="0.85", zorder=0,
+                   label="stop-and-turn branch" if k == 0 else None)
+
+
+def _constraint_pair(records, key, ylabel, level, band_label, title):
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.8), sharey=True)
+    for ax, method, tag in zip(axes, ("proposed_unconstrained", "proposed"), ("(a) without constraints",
+                                                                              "(b) with constraints")):
+        rec = _one(records, method=method, reading="exact")
+        if rec is None:
+            continue
+        _shade_turn(ax, rec)
+        _time_series(ax, rec, key, color=METHOD_STYLE[method]["color"], label=_legend(rec))
+        _bands(ax, level, band_label)
+        ax.set_xlabel("time t (s)")
+        ax.set_title(tag)
+        ax.legend(loc="best")
+    axes[0].set_ylabel(ylabel)
+    fig.suptitle(title)
+    return fig
+
+
+def fig06(records):
+    """Figure 6: heading error e_psiG with the MPC without (a) and with (b) constraints, Table 3."""
+    return _constraint_pair(records, "e_psiG", "heading error e_psiG (rad)", math.pi / 4,
+                            "bound |eps| = pi/4", "Figure 6: heading error, MPC without / with constraints (Table 3)")
+
+
+def fig07(records):
+    """Figure 7: angular velocity omega without (a) and with (b) constraints, Table 3."""
+    return _constraint_pair(records, "omega", "angular velocity omega (rad/s)", 0.5,
+                            "bound |omega| = 0.5 rad/s", "Figure 7: angular velocity, MPC without / with constraints (Table 3)")
+
+
+def _trajectory(records, title, method="proposed", readings=("exact",), rect=False, ax=None):
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 5.5))
+    first = True
+    for reading in readings:
+        rec = _one(records, method=method, reading=reading)
+        if rec is None:
+            continue
+        if first:
+            _draw_obstacles(ax, rec.result.scenario, rect=rect)
+            _endpoints(ax, rec.result.scenario)
+            first = False
+        d = rec.result.data
+        ax.plot(d["x"], d["y"], color=METHOD_STYLE[method]["color"], ls=READING_STYLE[reading],
+                lw=1.6, label=_legend(rec, with_reading=len(readings) > 1))
+        _mark_end(ax, rec)
+    _trajectory_axes(ax, title)
+    ax.legend(loc="upper left", fontsize=7)
+    return fig
+
+
+def fig08(records):
+    """Figure 8: trajectory around a single elliptical obstacle, Table 4."""
+    return _trajectory(records, "Figure 8: single obstacle (Table 4)")
+
+
+def fig09(records):
+    """Figure 9: trajectory among four obstacles, Table 5, under both readings of Eq. (11)."""
+    return _trajectory(records, "Figure 9: four obstacles (Table 5), proposed", readings=("exact", "printed"))
+
+
+def fig10(records):
+    """Figure 10: equivalent ellipse (proposed) vs equivalent circle ([11]) around a rectangle, Table 6."""
+    fig, ax = plt.subplots(figsize=(6.2, 5.8))
+    prop = _one(records, method="proposed", reading="exact")
+    base = _one(records, method="baseline", reading="exact")
+    if prop is not None:
+        _draw_obstacles(ax, prop.result.scenario, rect=True)
+    if base is not None:
+        _draw_obstacles(ax, base.result.scenario, color="tab:pink", label="equivalent circle ([11])")
+    scen = (prop or base).result.scenario
+    _endpoints(ax, scen)
+    for rec in (prop, base):
+        if rec is None:
+            continue
+        st = METHOD_STYLE[rec.method]
+        d = rec.result.data
+        ax.plot(d["x"], d["y"], color=st["color"], ls=st["ls"], lw=1.6, label=_legend(rec))
+        _mark_end(ax, rec)
+    _trajectory_axes(ax, "Figure 10: equivalent ellipse vs equivalent circle (Table 6)")
+    ax.legend(loc="upper left", fontsize=7)
+    return fig
+
+
+def _compare_series(records, key, ylabel, title):
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for method in ("proposed", "baseline"):
+        rec = _one(records, method=method, reading="exact")
+        if rec is None:
+            continue
+        st = METHOD_STYLE[method]
+        _time_series(ax, rec, key, color=st["color"], ls=st["ls"], label=_legend(rec))
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(loc="best")
+    return fig
+
+
+def fig11(records):
+    """Figure 11: heading error e_psiG, proposed vs [11], Table 6."""
+    return _compare_series(records, "e_psiG", "heading error e_psiG (rad)",
+                           "Figure 11: heading error, proposed vs [11] (Table 6)")
+
+
+def fig12(records):
+    """Figure 12: angular velocity omega, proposed vs [11], Table 6."""
+    return _compare_series(records, "omega", "angular velocity omega (rad/s)",
+                           "Figure 12: angular velocity, proposed vs [11] (Table 6)")
+
+
+def _s_axes(ax, records, case=None, reading="exact"):
+    for method in ("proposed", "baseline"):
+        kw = {"method": method, "reading": reading}
+        if case is not None:
+            kw["case"] = case
+        rec = _one(records, **kw)
+        if rec is None:
+            continue
+        d = rec.result.data
+        S = s_index(d["t"], d["e_psiG"], d["v"], d["omega"])
+        st = METHOD_STYLE[method]
+        ax.plot(d["t"][1:], S[1:], color=st["color"], ls=st["ls"],
+                label=f"{_legend(rec)}; S_final = {rec.metrics['S_final']:.2f}")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("S(t) = ln(int (e^2 + v^2 + omega^2)/2 dt)")
+    ax.legend(loc="lower right", fontsize=7)
+
+
+def fig13(records):
+    """Figure 13: potential-energy index S(t), proposed vs [11], Table 5, both Eq. (11) readings."""
+    readings = [r for r in ("exact", "printed") if _pick(records, reading=r)]
+    fig, axes = plt.subplots(1, len(readings), figsize=(6 * len(readings), 4), squeeze=False)
+    for ax, reading, tag in zip(axes[0], readings, "ab"):
+        _s_axes(ax, records, reading=reading)
+        ax.set_title(f"({tag}) Eq. (11) {reading}")
+    fig.suptitle("Figure 13: potential-energy index S, proposed vs [11] (Table 5)")
+    return fig
+
+
+def fig14(records):
+    """Figure 14: S(t) at the 1 s step of Table 7, two cases, proposed vs [11]."""
+    cases = sorted({r.case for r in records})
+    fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4), squeeze=False)
+    dt = records[0].result.settings.dt if records else float("nan")
+    for ax, case, tag in zip(axes[0], cases, "ab"):
+        _s_axes(ax, records, case=case)
+        ax.set_title(f"({tag}) Table 7 {case}")
+    fig.suptitle(f"Figure 14: potential-energy index S at a {dt:g} s step (Table 7)")
+    return fig
+
+
+FIGURES: dict[str, Callable[[Sequence[Record]], plt.Figure]] = {
+    "fig05": fig05, "fig06": fig06, "fig07": fig07, "fig08": fig08, "fig09": fig09,
+    "fig10": fig10, "fig11": fig11, "fig12": fig12, "fig13": fig13, "fig14": fig14,
+}
