@@ -51,6 +51,10 @@ sim:
   stall_speed: 0.001   # m/s
   stall_guidance: 0.01 # d_G below which, with speed below stall_speed ...
   stall_dwell: 2.0     # ... for this long (s), the run ends as "stalled"
+  stop_at_goal: true   # end the run at goal_tol (false: run on to t_max)
+
+metrics:
+  settle_tol: 0.05     # rad: |e_psiG| band for the heading-error settle time (Figs. 5, 11)
 
 baseline:              # reference [11] as the paper describes it (not reproduced there)
   law: tanh            # tanh: omega = omega_G - K_w tanh(e) at all angles (Eq. 10 outer branch) | pid

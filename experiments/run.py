@@ -63,7 +63,7 @@ def execute(cfg: dict, results_dir: Path | None = None, figures_dir: Path | None
         if res.status == "interrupted":
             return {"records": records, "metrics": metrics, "notes": notes,
                     "interrupted": f"run {i + 1}/{len(runs)} ({spec.run_id}): {res.message}"}
-        m = run_metrics(res, *spec.bounds)
+        m = run_metrics(res, **spec.metric_args)
         m.update({"case": spec.case, "method": spec.method, "reading": spec.reading, "label": spec.label,
                   "message": res.message})
         metrics[spec.run_id] = m
@@ -97,8 +97,7 @@ def _write(cfg: dict, out: dict, results_dir: Path, figures_dir: Path, log) -> l
             written += save_figure(fig, figures_dir / name)
             plt.close(fig)
             log(f"figure {figures_dir / name}.png")
-    doc = {"experiment": exp["name"], "title": exp["title"], "runs": out["metrics"],
-           "notes": out["notes"], "parameters": _params_view(cfg)}
+    doc = {"experiment": exp["name"], "title": exp["title"], "runs": out["metrics"], "notes": out["notes"]}
     atomic_write_json(results_dir / "metrics.json", doc)
     written.append(str(results_dir / "metrics.json"))
     return written

@@ -15,10 +15,10 @@ from typing import Any, Callable, List, Mapping, Optional
 
 from .controllers import (BaselineController, BaselineParams, ProposedController, ProposedParams,
                           SpeedParams)
-from .errors import ConfigError
+from .errors import ConfigError, require_point, require_positive
 from .field import READINGS, FieldParams
 from .mpc import HeadingMPC, MPCParams
-from .obstacles import Ellipse, Rectangle, circle_for, overlapping_pairs, rectangle_of
+from .obstacles import Ellipse, circle_for, overlapping_pairs, rectangle_of
 from .simulate import Scenario, SimSettings
 
 METHODS = ("proposed", "proposed_unconstrained", "baseline")
@@ -86,6 +86,12 @@ class SimConf:
     stall_speed: float = 1e-3
     stall_guidance: float = 1e-2
     stall_dwell: float = 2.0
+    stop_at_goal: bool = True
+
+
+@dataclass
+class MetricsConf:
+    settle_tol: float = 0.05
 
 
 @dataclass
@@ -146,6 +152,7 @@ class Config:
     mpc: MPCConf = dc_field(default_factory=MPCConf)
     sim: SimConf = dc_field(default_factory=SimConf)
     baseline: BaselineConf = dc_field(default_factory=BaselineConf)
+    metrics: MetricsConf = dc_field(default_factory=MetricsConf)
     experiment: ExperimentConf = dc_field(default_factory=ExperimentConf)
     output: OutputConf = dc_field(default_factory=OutputConf)
 
@@ -156,7 +163,8 @@ class Config:
 @dataclass
 class RunSpec:
     """One closed-loop run: ids, the scenario its controller sees, the controller factory and the
-    settings; ``bounds`` = (eps_max, omega_max) for the constraint metrics."""
+    settings; ``metric_args`` = keyword arguments of ``metrics.run_metrics`` (constraint bounds
+    and the settle tolerance)."""
 
     run_id: str
     case: str
@@ -165,7 +173,7 @@ class RunSpec:
     scenario: Scenario
     make_controller: Callable[[], Any]
     settings: SimSettings
-    bounds: tuple[float, float]
+    metric_args: dict
     label: str
 
 
@@ -198,7 +206,8 @@ def library_params(cfg: Mapping) -> dict:
     """The validated library parameter objects of a config (no scenario): field, speed,
     proposed, mpc, baseline, sim. Raises ConfigError naming the key."""
     sections = {"vehicle": VehicleConf, "speed": SpeedConf, "heading": HeadingConf, "field": FieldConf,
-                "obstacle": ObstacleDefaultsConf, "mpc": MPCConf, "sim": SimConf, "baseline": BaselineConf}
+                "obstacle": ObstacleDefaultsConf, "mpc": MPCConf, "sim": SimConf, "baseline": BaselineConf,
+                "metrics": MetricsConf}
     for name, schema in sections.items():
         _strict_keys(name, _section(cfg, name), schema)
     f, s, h, m, sim, bl = (_section(cfg, k) for k in ("field", "speed", "heading", "mpc", "sim", "baseline"))
@@ -220,6 +229,8 @@ def library_params(cfg: Mapping) -> dict:
     if form not in ("scaled", "classic"):
         raise ConfigError("baseline.circle_form", form, "must be one of scaled, classic")
     out["baseline"] = _scoped("baseline", BaselineParams, **bl)
+    out["settle_tol"] = _scoped("metrics", require_positive, "settle_tol",
+                                _section(cfg, "metrics").get("settle_tol", 0.05))
     out["circle_source"], out["circle_form"] = source, form
     return out
 
@@ -273,8 +284,8 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
         if pairs:
             notes["overlaps"][cname] = pairs
         rects = tuple(rectangle_of(e) for e in ellipses)
-        start = (*_scoped(f"{path}", lambda: _pair("start", case.get("start"))), psi0)
-        target = _scoped(path, lambda: _pair("target", case.get("target")))
+        start = (*_scoped(path, require_point, "start", case.get("start")), psi0)
+        target = _scoped(path, require_point, "target", case.get("target"))
         for method in methods:
             if method == "baseline":
                 obs = [_scoped("baseline", circle_for, e, lib["circle_source"], lib["circle_form"]) for e in ellipses]
@@ -285,12 +296,6 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
                 fparams = FieldParams(lib["field"].r_o, reading)
                 runs.append(_make_run(cname, method, reading, scen, fparams, lib))
     return runs, notes
-
-
-def _pair(key: str, value) -> tuple[float, float]:
-    from .errors import require_point
-
-    return require_point(key, value)
 
 
 def _make_run(case: str, method: str, reading: str, scen: Scenario, fparams: FieldParams, lib: dict) -> RunSpec:
@@ -311,5 +316,5 @@ def _make_run(case: str, method: str, reading: str, scen: Scenario, fparams: Fie
             return ProposedController(scen.target, scen.obstacles, fparams, speed, pp, mp, HeadingMPC(mp))
         label = "proposed, MPC " + ("with constraints" if mp.constrained else "without constraints")
     run_id = f"{case}__{method}__{reading}"
-    return RunSpec(run_id, case, method, reading, scen, make, sim, (mp.eps_max, mp.omega_max),
-                   f"{label} (Eq. 11 {reading})")
+    margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"]}
+    return RunSpec(run_id, case, method, reading, scen, make, sim, margs, f"{label} (Eq. 11 {reading})")

@@ -32,7 +32,23 @@ def _time_outside(mask: np.ndarray, dt: float) -> float:
     return float(np.count_nonzero(mask) * dt)
 
 
-def run_metrics(res: SimResult, eps_max: float | None = None, omega_max: float | None = None) -> dict:
+def settle_time(t: np.ndarray, x: np.ndarray, tol: float) -> float | None:
+    """First time after which |x| <= tol holds to the end of the run (None if never)."""
+    bad = np.flatnonzero(np.abs(x) > tol)
+    if bad.size == 0:
+        return float(t[0])
+    if bad[-1] == len(t) - 1:
+        return None
+    return float(t[bad[-1] + 1])
+
+
+def total_variation(x: np.ndarray) -> float:
+    """sum_k |x_{k+1} - x_k|: how much a signal moves (fluctuation measure for Figs. 11-12)."""
+    return float(np.sum(np.abs(np.diff(x)))) if len(x) > 1 else 0.0
+
+
+def run_metrics(res: SimResult, eps_max: float | None = None, omega_max: float | None = None,
+                settle_tol: float = 0.05) -> dict:
     """Scalar metrics of one run, all finite floats, ints, bools or strings (JSON-ready).
 
     clearance_de: min over time and obstacles of d_e,i - R_o,i (dimensionless, > 0 is safe);
@@ -40,7 +56,8 @@ def run_metrics(res: SimResult, eps_max: float | None = None, omega_max: float |
     clearance_rect_m: min distance (m) to the physical rectangles, when the scenario has any;
     max_dV: largest step-to-step increase of V (Theorem 1 needs <= 0 up to integration error);
     time_outside_eps / time_outside_omega: seconds with |e_psiG| > eps_max / |omega| > omega_max
-    (any branch); *_mpc: the same restricted to rows in the MPC branch."""
+    (any branch); *_mpc: the same restricted to rows in the MPC branch; settle_time_e: first
+    time after which |e_psiG| <= settle_tol (rad) to the end; tv_*: total variation."""
     d = res.data
     dt = res.settings.dt
     t = d["t"]
@@ -53,12 +70,18 @@ def run_metrics(res: SimResult, eps_max: float | None = None, omega_max: float |
         "status": res.status,
         "reached": bool(res.reached),
         "final_distance": float(d["d"][-1]),
-        "time_to_goal": float(t[-1]) if res.reached else None,
+        "final_x": float(x[-1]),
+        "final_y": float(y[-1]),
+        "time_to_goal": res.reached_at,
         "duration": float(t[-1]),
         "path_length": float(steps.sum()),
         "max_abs_e_psiG": float(np.nanmax(np.abs(d["e_psiG"]))),
         "max_abs_omega": float(np.nanmax(np.abs(d["omega"]))),
         "max_v": float(np.nanmax(d["v"])),
+        "final_abs_e_psiG": float(abs(d["e_psiG"][-1])),
+        "settle_time_e": settle_time(t, d["e_psiG"], settle_tol),
+        "tv_e_psiG": total_variation(d["e_psiG"]),
+        "tv_omega": total_variation(d["omega"]),
         "S_final": float(S[-1]) if n > 1 else None,
         "total_slack": float(np.nansum(d["slack"])),
         "max_slack": float(np.nanmax(d["slack"])),

@@ -160,7 +160,10 @@ def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e
     """Euclidean distance from points (y0, y1) >= 0 to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1.
 
     Robust bisection on the Lagrange multiplier (D. Eberly, "Distance from a point to an
-    ellipse"), vectorised; the ellipse is swapped so that e0 >= e1.
+    ellipse"), vectorised; the ellipse is swapped so that e0 >= e1. The bisection runs on
+    t = s + 1 rather than on Eberly's s: for points inside near the major axis the root is
+    s ~ -1 + y1 / x1, and x1 = y1 / (s + 1) loses all relative precision when s + 1 is formed
+    by cancellation (errors of ~1e-5 relative at the centre); t keeps it.
     """
     swap = e0 < e1
     y0, y1 = np.where(swap, y1, y0), np.where(swap, y0, y1)
@@ -172,17 +175,18 @@ def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e
     z1 = y1 / e1
     g = z0 * z0 + z1 * z1 - 1.0
     r0 = (e0 / e1) ** 2
+    rm = (e0 - e1) * (e0 + e1) / (e1 * e1)  # r0 - 1 without cancellation
     n0 = r0 * z0
-    s0 = z1 - 1.0
-    s1 = np.where(g < 0.0, 0.0, np.hypot(n0, z1) - 1.0)
+    t0 = z1                                  # t = s + 1, s in [z1 - 1, s1]
+    t1 = np.where(g < 0.0, 1.0, np.hypot(n0, z1))
     for _ in range(iterations):
-        s = 0.5 * (s0 + s1)
-        gs = (n0 / (s + r0)) ** 2 + (z1 / (s + 1.0)) ** 2 - 1.0
-        s0 = np.where(gs > 0.0, s, s0)
-        s1 = np.where(gs > 0.0, s1, s)
-    s = 0.5 * (s0 + s1)
-    x0 = r0 * y0 / (s + r0)
-    x1 = y1 / (s + 1.0)
+        t = 0.5 * (t0 + t1)
+        gs = (n0 / (t + rm)) ** 2 + (z1 / t) ** 2 - 1.0
+        t0 = np.where(gs > 0.0, t, t0)
+        t1 = np.where(gs > 0.0, t1, t)
+    t = 0.5 * (t0 + t1)
+    x0 = r0 * y0 / (t + rm)
+    x1 = y1 / t
     return np.hypot(x0 - y0, x1 - y1)
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import signal
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
@@ -56,8 +56,8 @@ class Scenario:
 class SimSettings:
     """dt: integration step (s); integrator: ``"euler"`` or ``"rk4"``; t_max (s); goal_tol (m);
     control_dt: controller sample period (s), None = every step (must be a multiple of dt);
-    stall_speed (m/s), stall_guidance, stall_dwell (s): the stall test; v0, omega0: inputs
-    before the first control (Table 1: 0, 0)."""
+    stall_speed (m/s), stall_guidance, stall_dwell (s): the stall test; stop_at_goal: end the
+    run at the goal tolerance (False: run to t_max, status still ``reached`` if it got there)."""
 
     dt: float = 0.01
     integrator: str = "euler"
@@ -67,8 +67,11 @@ class SimSettings:
     stall_speed: float = 1e-3
     stall_guidance: float = 1e-2
     stall_dwell: float = 2.0
+    stop_at_goal: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.stop_at_goal, bool):
+            raise ConfigError("stop_at_goal", self.stop_at_goal, "must be true or false")
         for key in ("dt", "t_max", "goal_tol", "stall_speed", "stall_guidance", "stall_dwell"):
             object.__setattr__(self, key, require_positive(key, getattr(self, key)))
         require_choice("integrator", self.integrator, INTEGRATORS)
@@ -103,7 +106,7 @@ class SimResult:
     settings: SimSettings
     fallbacks: int = 0
     solves: int = 0
-    meta: dict = field(default_factory=dict)
+    reached_at: Optional[float] = None
 
     @property
     def reached(self) -> bool:
@@ -162,6 +165,7 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
     state = np.array(scenario.start, dtype=float)
     controller.reset()
     stalled_for = 0
+    reached_at = None
     status, message = "timeout", f"t_max = {S.t_max:g} s reached"
     ctl = None
     k = 0
@@ -209,10 +213,13 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
             if clear <= 0.0:
                 status, message = "collision", f"d_e <= R_o at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
                 break
-            if d <= S.goal_tol:
+            if d <= S.goal_tol and reached_at is None:
+                reached_at = t
                 status, message = "reached", f"within {S.goal_tol:g} m of the target at t = {t:.2f} s"
-                break
-            if abs(v) < S.stall_speed and ctl.d_G < S.stall_guidance and ctl.branch != BRANCH_TURN:
+                if S.stop_at_goal:
+                    break
+            if reached_at is None and abs(v) < S.stall_speed and ctl.d_G < S.stall_guidance \
+                    and ctl.branch != BRANCH_TURN:
                 stalled_for += 1
                 if stalled_for >= stall_steps:
                     status, message = "stalled", (f"local minimum of V at (x, y) = ({x:.3f}, {y:.3f}), "
@@ -229,4 +236,5 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
     n = k + 1
     data = {c: a[:n] for c, a in cols.items()}
     return SimResult(data, status_words[:n], status, message, scenario, settings,
-                     fallbacks=getattr(controller, "fallbacks", 0), solves=getattr(controller, "solves", 0))
+                     fallbacks=getattr(controller, "fallbacks", 0), solves=getattr(controller, "solves", 0),
+                     reached_at=reached_at)

@@ -1,0 +1,277 @@
+"""Write ``REPLICATION.md`` from ``results/*/metrics.json`` and
+``results/interpretations/metrics.json``: every number of ours in the report comes from those
+files (the paper's numbers are quoted from its text). ``python -m experiments.report``.
+
+Verdict rules are stated next to each claim and applied in code here, never by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from experiments.run import ROOT
+
+TABLES = ("table2", "table3", "table4", "table5", "table6", "table7")
+
+
+def _load(name: str) -> dict:
+    path = ROOT / "results" / name / "metrics.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path.relative_to(ROOT)} is missing: run `dvc repro` (or python -m experiments.run +exp={name})")
+    with open(path) as fh:
+        return json.load(fh)
+
+
+def f(v, spec=".3f") -> str:
+    """Format a number, or say it is absent."""
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, float)):
+        return format(v, spec)
+    return str(v)
+
+
+def _cell(text: str) -> str:
+    """Escape a table cell's pipes so Markdown keeps the columns."""
+    return str(text).replace("|", "\\|")
+
+
+def _st(m: dict) -> str:
+    if m["status"] == "reached":
+        return f"reached in {m['time_to_goal']:.1f} s"
+    return f"**{m['status']}** at {m['duration']:.1f} s, {m['final_distance']:.2f} m from P_T"
+
+
+def claims(R: dict, I: dict) -> list[dict]:
+    """One dict per claim: claim, paper, ours, verdict, rule, figure."""
+    out = []
+    t2, t3, t4, t5, t6, t7 = (R[t]["runs"] for t in TABLES)
+
+    # Figure 5
+    c = [t2["case1__proposed__exact"], t2["case2__proposed__exact"]]
+    ok = all(m["reached"] and m["settle_time_e"] is not None for m in c)
+    out.append(dict(
+        fig="5", claim="Under the MPC the heading tracks the desired heading and the error tends to zero (Table 2, both cases).",
+        paper="error converges to zero in both cases (no number given)",
+        ours="; ".join(f"case {i + 1}: {_st(m)}, |e| <= 0.05 rad from t = {f(m['settle_time_e'], '.1f')} s, final |e| = {f(m['final_abs_e_psiG'], '.4f')} rad"
+                       for i, m in enumerate(c)),
+        verdict="reproduced" if ok else "not reproduced",
+        rule="reproduced if both cases reach P_T and |e_psiG| settles within the 0.05 rad band before the end"))
+
+    # Figures 6 and 7
+    u, k = t3["case1__proposed_unconstrained__exact"], t3["case1__proposed__exact"]
+    v6 = ("reproduced" if k["time_outside_eps"] == 0 and k["tv_e_psiG"] < u["tv_e_psiG"] else
+          "partly" if k["time_outside_eps_mpc"] == 0 and k["tv_e_psiG"] < u["tv_e_psiG"] else "not reproduced")
+    out.append(dict(
+        fig="6", claim="With the constraints the heading error stays inside the |eps| < pi/4 band and fluctuates less than without.",
+        paper="6a fluctuates, 6b stays inside the band (no number given)",
+        ours=(f"time with |e| > pi/4: {f(u['time_outside_eps'], '.2f')} s without, {f(k['time_outside_eps'], '.2f')} s with constraints "
+              f"(in the MPC branch: {f(u['time_outside_eps_mpc'], '.2f')} / {f(k['time_outside_eps_mpc'], '.2f')} s); "
+              f"total variation of e: {f(u['tv_e_psiG'], '.2f')} vs {f(k['tv_e_psiG'], '.2f')} rad; "
+              f"max |e| {f(u['max_abs_e_psiG'])} vs {f(k['max_abs_e_psiG'])} rad (the initial error)"),
+        verdict=v6,
+        rule="reproduced if |e| never leaves the band with constraints and fluctuates less; partly if it leaves it only outside the MPC branch (e.g. the initial error)"))
+    v7 = ("reproduced" if k["time_outside_omega"] == 0 and u["time_outside_omega"] > 0 else
+          "partly" if k["time_outside_omega_mpc"] == 0 and u["time_outside_omega"] > 0 else "not reproduced")
+    out.append(dict(
+        fig="7", claim="With the constraints |omega| stays within 0.5 rad/s; without them it takes excessive values.",
+        paper="7b limited to the band, 7a not (no number given)",
+        ours=(f"max |omega| {f(u['max_abs_omega'], '.2f')} without vs {f(k['max_abs_omega'], '.2f')} rad/s with constraints; "
+              f"time with |omega| > 0.5: {f(u['time_outside_omega'], '.2f')} vs {f(k['time_outside_omega'], '.2f')} s "
+              f"(in the MPC branch: {f(u['time_outside_omega_mpc'], '.2f')} vs {f(k['time_outside_omega_mpc'], '.2f')} s)"),
+        verdict=v7,
+        rule="reproduced if |omega| <= 0.5 throughout with constraints; partly if only in the MPC branch (the stop-and-turn branch of Eq. 10 is not bounded)"))
+
+    m = t4["case1__proposed__exact"]
+    out.append(dict(
+        fig="8", claim="A single elliptical obstacle is avoided and the target reached.",
+        paper="collision-free, smooth, reaches P_T",
+        ours=f"{_st(m)}; min d_e - R_o = {f(m['clearance_de'])}, {f(m['clearance_m'])} m from the safety ellipse; path {f(m['path_length'], '.2f')} m",
+        verdict="reproduced" if m["reached"] and m["clearance_de"] > 0 else "not reproduced",
+        rule="reproduced if P_T is reached with d_e > R_o throughout"))
+
+    e, p = t5["case1__proposed__exact"], t5["case1__proposed__printed"]
+    out.append(dict(
+        fig="9", claim="Among the four obstacles of Table 5 the vehicle reaches the target along a smooth path.",
+        paper="reaches P_T = (9, 10)",
+        ours=f"Eq. 11 exact: {_st(e)}; printed: {_st(p)}",
+        verdict="reproduced" if e["reached"] else ("partly" if p["reached"] else "not reproduced"),
+        rule="reproduced if reached under our default reading (exact); partly if only under the printed one"))
+
+    pr, bl = t6["case1__proposed__exact"], t6["case1__baseline__exact"]
+    ok = (pr["reached"] and bl["reached"] and pr["path_length"] < bl["path_length"]
+          and pr["clearance_rect_m"] < bl["clearance_rect_m"])
+    out.append(dict(
+        fig="10", claim="The equivalent ellipse is less conservative than the equivalent circle around the same rectangle.",
+        paper="ellipse path hugs the rectangle more closely (no number given)",
+        ours=(f"path {f(pr['path_length'], '.2f')} m (ellipse) vs {f(bl['path_length'], '.2f')} m (circle, [11]); closest approach to the "
+              f"rectangle {f(pr['clearance_rect_m'], '.2f')} m vs {f(bl['clearance_rect_m'], '.2f')} m; {_st(pr)} / {_st(bl)}"),
+        verdict="reproduced" if ok else "not reproduced",
+        rule="reproduced if both reach P_T and the ellipse run is both shorter and closer to the rectangle"))
+
+    ds = (pr["settle_time_e"] - bl["settle_time_e"]) if None not in (pr["settle_time_e"], bl["settle_time_e"]) else None
+    slower = ds is not None and ds > 0
+    smoother = pr["tv_e_psiG"] < bl["tv_e_psiG"]
+    out.append(dict(
+        fig="11", claim="The proposed heading error converges about 5 s later than [11]'s but fluctuates much less.",
+        paper="about 5 s slower, smaller fluctuation",
+        ours=(f"|e| <= 0.05 rad from {f(pr['settle_time_e'], '.1f')} s (proposed) vs {f(bl['settle_time_e'], '.1f')} s ([11]), difference "
+              f"{f(ds, '+.1f')} s; total variation of e {f(pr['tv_e_psiG'], '.2f')} vs {f(bl['tv_e_psiG'], '.2f')} rad"),
+        verdict="reproduced" if slower and smoother else ("partly" if slower or smoother else "not reproduced"),
+        rule="reproduced if the proposed error settles later and has smaller total variation; partly if only one holds"))
+    gentle = pr["tv_omega"] < bl["tv_omega"] and pr["max_abs_omega"] < bl["max_abs_omega"]
+    out.append(dict(
+        fig="12", claim="The proposed angular velocity is gentler, without the sharp spikes of [11].",
+        paper="no sharp fluctuations (no number given)",
+        ours=f"max |omega| {f(pr['max_abs_omega'], '.2f')} vs {f(bl['max_abs_omega'], '.2f')} rad/s; total variation {f(pr['tv_omega'], '.1f')} vs {f(bl['tv_omega'], '.1f')} rad/s",
+        verdict="reproduced" if gentle else "not reproduced",
+        rule="reproduced if both the peak and the total variation of omega are lower for the proposed method"))
+
+    rows = []
+    for rd in ("exact", "printed"):
+        a, b = t5[f"case1__proposed__{rd}"], t5[f"case1__baseline__{rd}"]
+        rows.append((rd, a, b))
+    a, b = rows[0][1], rows[0][2]
+    close = abs(a["S_final"] - 0.8) <= 0.2 and abs(b["S_final"] - 0.7) <= 0.2
+    out.append(dict(
+        fig="13", claim="The potential-energy index S of the proposed method is small (about 0.8-0.9) next to [11]'s (text: about 0.7), which the paper reads as superiority.",
+        paper="S about 0.8 (proposed) vs about 0.7 ([11]); conclusion: about 0.9. The paper's own numbers put the proposed method higher.",
+        ours="; ".join(f"Eq. 11 {rd}: S = {f(x['S_final'], '.2f')} (proposed, {x['status']}) vs {f(y['S_final'], '.2f')} ([11], {y['status']})"
+                       for rd, x, y in rows),
+        verdict="reproduced" if close else ("partly" if a["S_final"] < b["S_final"] else "not reproduced"),
+        rule="reproduced if both values are within 0.2 of the paper's; partly if only the ordering proposed < [11] holds; the runs behind these S values end as stated"))
+
+    cases = [(c, t7[f"{c}__proposed__exact"], t7[f"{c}__baseline__exact"]) for c in ("case1", "case2")]
+    close = all(abs(a["S_final"] - 1.0) <= 0.3 and 3.0 <= b["S_final"] <= 4.0 for _, a, b in cases)
+    lower = all(a["S_final"] < b["S_final"] - 0.5 for _, a, b in cases)
+    out.append(dict(
+        fig="14", claim="At a 1 s simulation step, S stays about 1 for the proposed method and 3-4 for [11] (Table 7, two cases).",
+        paper="about 1 vs 3-4",
+        ours="; ".join(f"{c}: S = {f(a['S_final'], '.2f')} (proposed, {_st(a)}) vs {f(b['S_final'], '.2f')} ([11], {_st(b)})" for c, a, b in cases),
+        verdict="reproduced" if close else ("partly" if lower else "not reproduced"),
+        rule="reproduced if every proposed S is within 0.3 of 1 and every [11] S in [3, 4]; partly if proposed is lower by more than 0.5 in both cases; other readings of the 1 s step are in the interpretation section"))
+
+    out.append(dict(
+        fig="Table 8", claim="Input constraints: the proposed method has them, [11] does not.",
+        paper="yes / no",
+        ours=(f"Table 6: time with |omega| > 0.5 rad/s {f(pr['time_outside_omega'], '.2f')} s (proposed; {f(pr['time_outside_omega_mpc'], '.2f')} s in the MPC branch) "
+              f"vs {f(bl['time_outside_omega'], '.2f')} s ([11]); max |omega| {f(pr['max_abs_omega'], '.2f')} vs {f(bl['max_abs_omega'], '.2f')} rad/s"),
+        verdict="reproduced" if pr["time_outside_omega"] == 0 and bl["time_outside_omega"] > 0 else
+                ("partly" if pr["time_outside_omega_mpc"] == 0 else "not reproduced"),
+        rule="reproduced if the bound holds throughout for the proposed method and not for [11]; partly if it holds only in the MPC branch"))
+    out.append(dict(
+        fig="Table 8", claim="State (heading-error) constraints: the proposed method has them, [11] does not.",
+        paper="yes / no",
+        ours=f"Table 6: time with |e| > pi/4 {f(pr['time_outside_eps'], '.2f')} s (proposed) vs {f(bl['time_outside_eps'], '.2f')} s ([11])",
+        verdict="reproduced" if pr["time_outside_eps"] < bl["time_outside_eps"] else "not reproduced",
+        rule="reproduced if the proposed method spends less time outside the band than [11]; by construction of Eq. (10) both switch to turning outside it"))
+    out.append(dict(
+        fig="Table 8", claim="Potential energy S: small for the proposed method, big for [11].",
+        paper="small / big",
+        ours=f"Table 6: S = {f(pr['S_final'], '.2f')} vs {f(bl['S_final'], '.2f')}",
+        verdict="reproduced" if pr["S_final"] < bl["S_final"] else "not reproduced",
+        rule="reproduced if S is lower for the proposed method on the Table 6 scenario"))
+    out.append(dict(
+        fig="Table 8", claim="Obstacle conservatism: weak for the ellipse, strong for the circle.",
+        paper="weak / strong",
+        ours=f"see Figure 10 row: closest approach to the rectangle {f(pr['clearance_rect_m'], '.2f')} vs {f(bl['clearance_rect_m'], '.2f')} m",
+        verdict="reproduced" if pr["clearance_rect_m"] < bl["clearance_rect_m"] else "not reproduced",
+        rule="reproduced if the ellipse run passes closer to the physical rectangle"))
+
+    allruns = [(t, rid, m) for t in TABLES for rid, m in R[t]["runs"].items()]
+    coll = [f"{t}/{rid}" for t, rid, m in allruns if m["status"] == "collision"]
+    dv_exact = max(m["max_dV"] for t, rid, m in allruns if m["reading"] == "exact" and R[t]["runs"] and t != "table7")
+    printed = [m for t, rid, m in allruns if m["reading"] == "printed"]
+    printed += [m for runs in I["eq11_reading"]["variants"]["printed"]["tables"].values() for m in runs.values()]
+    dv_printed = max((m["max_dV"] for m in printed), default=None)
+    out.append(dict(
+        fig="Thm. 1", claim="With V non-increasing and V(0) < min K_o, no collision occurs.",
+        paper="proof",
+        ours=(f"collisions in the paper tables: {', '.join(coll) if coll else 'none'}; largest step increase of V at the 0.01 s step: "
+              f"{f(dv_exact, '.2e')} (Eq. 11 exact), {f(dv_printed, '.2e')} (printed, not a gradient field)"),
+        verdict="reproduced" if not coll and dv_exact <= 1e-6 else "partly",
+        rule="reproduced if no run collides and V never rises by more than 1e-6 in one step under the exact reading"))
+    near = [(t, rid, m) for t, rid, m in allruns if m["status"] == "stalled"]
+    out.append(dict(
+        fig="Thm. 3", claim="d -> 0: the vehicle reaches the target from any admissible start.",
+        paper="proof (with e_xT/e_yT != e_xO/e_yO to exclude local minima)",
+        ours=("runs that stall: " + "; ".join(f"{t}/{rid} at {m['final_distance']:.2f} m" for t, rid, m in near)) if near else "every run reached P_T",
+        verdict="reproduced" if not near else "not reproduced",
+        rule="reproduced if no run stalls; a stall is a point where the guidance vector vanishes away from P_T (a minimum of V, or V's minimum displaced from P_T by the repulsive terms)"))
+    return out
+
+
+def interpretation_section(I: dict) -> list[str]:
+    lines = ["## Interpretation choices and their measured effect", "",
+             "Each choice below is one where the paper is open. The default is what the figures above use; every "
+             "alternative was run on the listed tables (`python -m experiments.interpretations`, variants in "
+             "`conf/interpretations.yaml`). Columns: status, time to goal (s), path (m), closest approach to the "
+             "physical rectangle (m), max |omega| (rad/s), time with |omega| > 0.5 (s), S, total variation of omega (rad/s).", ""]
+    for key, ch in I.items():
+        lines += [f"### {ch['question']}", "", f"Default: **{ch['default']}**. Why: {ch['why']}", "",
+                  "| variant | table / run | status | t_goal | path | rect clr | max abs w | t(abs w>0.5) | S | TV(w) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for name, var in ch["variants"].items():
+            tag = f"**{name}**" if str(name) == str(ch["default"]) else str(name)
+            for table, runs in var["tables"].items():
+                for rid, m in runs.items():
+                    lines.append(f"| {tag} | {table} / {rid} | {m['status']} | {f(m.get('time_to_goal'), '.2f')} | "
+                                 f"{f(m.get('path_length'), '.2f')} | {f(m.get('clearance_rect_m'), '.2f')} | "
+                                 f"{f(m.get('max_abs_omega'), '.2f')} | {f(m.get('time_outside_omega'), '.2f')} | "
+                                 f"{f(m.get('S_final'), '.3f')} | {f(m.get('tv_omega'), '.1f')} |")
+        lines.append("")
+    return lines
+
+
+def render(R: dict, I: dict) -> str:
+    cl = claims(R, I)
+    counts = {v: sum(c["verdict"] == v for c in cl) for v in ("reproduced", "partly", "not reproduced")}
+    L = ["# Replication report: Zhang, Ding, Du (2024), elliptical Gaussian BLF + MPC heading control", "",
+         "<!-- Generated by `python -m experiments.report` (the `report` stage of dvc.yaml) from results/*/metrics.json. Do not edit by hand. -->",
+         "",
+         f"Claims checked: {len(cl)}; reproduced {counts['reproduced']}, partly {counts['partly']}, not reproduced {counts['not reproduced']}. "
+         "Our numbers come from the committed metrics; the paper's are quoted from its text (it gives few). "
+         "Unless a row says otherwise: Eq. (11) exact, forward Euler at 0.01 s, MPC solved at every step, goal tolerance 0.05 m.",
+         "",
+         "| # | Claim (our words) | Paper | Ours | Verdict | Figure |", "|---|---|---|---|---|---|"]
+    for c in cl:
+        figlink = f"[fig{int(c['fig']):02d}](paper_figures/fig{int(c['fig']):02d}.png)" if c["fig"].isdigit() else "-"
+        cells = [_cell(c[k]) for k in ("claim", "paper", "ours")]
+        L.append(f"| {c['fig']} | {' | '.join(cells)} | **{c['verdict']}** | {figlink} |")
+    L += ["", "### Verdict rules", ""]
+    L += [f"- {c['fig']}: {c['rule']}." for c in cl]
+    L += ["", "## All runs of the paper tables", "",
+          "| table | run | status | t_goal (s) | final dist (m) | path (m) | min d_e - R_o | clearance (m) | max abs e (rad) | max abs w (rad/s) | S | MPC fallbacks |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for t in TABLES:
+        for rid, m in R[t]["runs"].items():
+            L.append(f"| {t} | {rid} | {m['status']} | {f(m['time_to_goal'], '.2f')} | {f(m['final_distance'], '.3f')} | "
+                     f"{f(m['path_length'], '.2f')} | {f(m.get('clearance_de'))} | {f(m.get('clearance_m'))} | "
+                     f"{f(m['max_abs_e_psiG'])} | {f(m['max_abs_omega'], '.2f')} | {f(m['S_final'])} | {m['mpc_fallbacks']} |")
+        for case, pairs in R[t].get("notes", {}).get("overlaps", {}).items():
+            L.append(f"| {t} | note | obstacles {pairs} of {case} overlap | | | | | | | | | |")
+    L.append("")
+    L += interpretation_section(I)
+    return "\n".join(L) + "\n"
+
+
+def main(argv=None) -> int:
+    from blfmpc.io import atomic_write_text
+
+    try:
+        R = {t: _load(t) for t in TABLES}
+        I = _load("interpretations")
+    except FileNotFoundError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    atomic_write_text(ROOT / "REPLICATION.md", render(R, I))
+    print("wrote REPLICATION.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
