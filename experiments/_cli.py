@@ -14,6 +14,10 @@ EXIT_CONFIG = 2
 EXIT_INTERRUPTED = 130
 
 
+class CLIError(Exception):
+    """A command-line or composition problem, printed as one line with exit code 2."""
+
+
 class Interrupted(Exception):
     """Raised when SIGINT/SIGTERM arrives outside a simulation loop."""
 
@@ -23,20 +27,17 @@ def _raise_interrupt(signum, frame):  # noqa: ARG001
 
 
 def _first_line(exc: BaseException) -> str:
-    """The most specific one-line description of a Hydra/OmegaConf error."""
-    msgs = []
+    """One line for a Hydra/OmegaConf error: the first message in the cause chain that names a
+    ``full_key`` (as ``key: message``), else the outermost message's first line."""
     e: BaseException | None = exc
     while e is not None:
-        text = str(e).strip()
-        if text:
-            msgs.append(text)
+        text = str(e)
+        if "full_key:" in text:
+            key = text.split("full_key:", 1)[1].split()[0]
+            return f"{key}: {text.strip().splitlines()[0]}"
         e = e.__cause__ or e.__context__
-    text = msgs[-1] if msgs else type(exc).__name__
-    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    keep = [ln for ln in lines if not ln.startswith(("full_key", "object_type", "reference_type"))]
-    key = next((ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("full_key:")), "")
-    line = keep[0] if keep else text
-    return f"{key}: {line}" if key and key not in line else line
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def available_experiments() -> list[str]:
@@ -44,7 +45,7 @@ def available_experiments() -> list[str]:
 
 
 def compose(overrides: Sequence[str]):
-    """Compose ``conf/config.yaml`` with ``overrides``; raises ValueError with one line on error."""
+    """Compose ``conf/config.yaml`` with ``overrides``; raises CLIError with one line on error."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.config_store import ConfigStore
@@ -56,7 +57,7 @@ def compose(overrides: Sequence[str]):
     for ov in overrides:
         key, _, value = ov.lstrip("+~").partition("=")
         if key == "exp" and value not in available_experiments():
-            raise ValueError(f"exp = {value!r}: unknown experiment (available: {', '.join(available_experiments())})")
+            raise CLIError(f"exp = {value!r}: unknown experiment (available: {', '.join(available_experiments())})")
     ConfigStore.instance().store(name="base_schema", node=Config)
     GlobalHydra.instance().clear()
     try:
@@ -64,7 +65,7 @@ def compose(overrides: Sequence[str]):
             cfg = hydra_compose(config_name="config", overrides=list(overrides))
         return OmegaConf.to_container(cfg, resolve=True)
     except Exception as exc:  # Hydra and OmegaConf raise many types; all are config errors here
-        raise ValueError(_first_line(exc)) from None
+        raise CLIError(_first_line(exc)) from None
     finally:
         GlobalHydra.instance().clear()
 
@@ -78,7 +79,7 @@ def sweep(overrides: Sequence[str]) -> list[list[str]]:
         parsed = OverridesParser.create().parse_overrides(list(overrides))
         batches = BasicSweeper.split_arguments(parsed, None)
     except Exception as exc:
-        raise ValueError(_first_line(exc)) from None
+        raise CLIError(_first_line(exc)) from None
     return [job for batch in batches for job in batch]
 
 
@@ -105,7 +106,7 @@ def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], 
                 print(f"[multirun {i + 1}/{len(jobs)}] {' '.join(ov)}", file=sys.stderr)
             code = max(code, job(cfg, ov, i if multirun else None))
         return code
-    except (ValueError, ConfigError) as exc:
+    except (CLIError, ConfigError) as exc:
         print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return EXIT_CONFIG
     except (KeyboardInterrupt, Interrupted):

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import yaml
 
-from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED, compose
+from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED, CLIError, compose
 from experiments.run import ROOT, execute
 
 KEEP = ("status", "reached", "final_distance", "time_to_goal", "path_length", "clearance_de", "clearance_m",
@@ -52,7 +52,7 @@ def main(argv=None) -> int:
 
     try:
         doc = run_all(load_choices(), log=lambda m: print(m, file=sys.stderr, flush=True))
-    except (ValueError, ConfigError) as exc:
+    except (CLIError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_CONFIG
     except KeyboardInterrupt:

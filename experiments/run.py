@@ -19,6 +19,14 @@ from experiments._cli import EXIT_INTERRUPTED, main_with
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _rel(path: Path) -> str:
+    """``path`` relative to the repository when it is inside it, else as given."""
+    try:
+        return str(path.relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
 def _params_view(cfg: dict) -> dict:
     return {k: v for k, v in cfg.items() if k not in ("experiment", "output")}
 
@@ -120,7 +128,8 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     results_dir = ROOT / opt["results_dir"] / exp["name"]
     figures_dir = ROOT / opt["figures_dir"]
     if sweep_index is not None:
-        slug = re.sub(r"[^A-Za-z0-9_.=-]+", "_", ",".join(o for o in overrides if not o.startswith("+exp")))[:80]
+        varied = [o for o in overrides if not o.lstrip("+~").startswith(("exp=", "output."))]
+        slug = re.sub(r"[^A-Za-z0-9_.=-]+", "_", "_".join(varied))[:80]
         results_dir = ROOT / opt["results_dir"] / "sweeps" / exp["name"] / f"{sweep_index:03d}_{slug or 'base'}"
         figures_dir = results_dir / "figures"
     log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if opt["progress"] else (lambda *_: None)
@@ -138,8 +147,8 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     print(summary_table(exp["name"], exp["title"], out["metrics"]))
     if out["notes"].get("overlaps"):
         print(f"  note: overlapping obstacle safety sets: {out['notes']['overlaps']}")
-    print(f"  wrote {results_dir.relative_to(ROOT)}/metrics.json" +
-          (f" and {len(exp['figures'])} figure(s) in {figures_dir.relative_to(ROOT)}/" if opt["write_figures"] and exp["figures"] else ""))
+    print(f"  wrote {_rel(results_dir)}/metrics.json" +
+          (f" and {len(exp['figures'])} figure(s) in {_rel(figures_dir)}/" if opt["write_figures"] and exp["figures"] else ""))
     return {"experiment": exp["name"], "runs": out["metrics"]}
 
 
