@@ -215,8 +215,11 @@ class HeadingMPC:
         n, c, p = self._nz, P.c, P.p
         S = self._state_rows()
         # A z <= b as A z + s = b, s >= 0: state rows (upper, then -lower), then bounds.
+        # kappa <= kappa_max only when it is set: a 1e20 stand-in for "unbounded" wrecks
+        # Clarabel's scaling (wrong "Solved" points, DualInfeasible, InsufficientProgress).
         I = np.eye(n)
-        A = np.vstack([S[:p], -S[p:], I[:c], -I[:c], I[c:c + 1], -I[c:c + 1]])
+        bounded = P.kappa_max is not None
+        A = np.vstack([S[:p], -S[p:], I[:c], -I[:c], -I[c:c + 1]] + ([I[c:c + 1]] if bounded else []))
         b = np.zeros(A.shape[0])
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -235,8 +238,9 @@ class HeadingMPC:
             b[p:2 * p] = emax + Y * eps0
             b[2 * p:2 * p + c] = hi
             b[2 * p + c:2 * p + 2 * c] = -lo
-            b[2 * p + 2 * c] = khi
-            b[2 * p + 2 * c + 1] = 0.0
+            b[2 * p + 2 * c] = 0.0
+            if bounded:
+                b[2 * p + 2 * c + 1] = khi
             return b
 
         def solve(eps0: float, omega_G: float) -> MPCStep:
