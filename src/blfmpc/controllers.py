@@ -15,7 +15,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from .errors import require_choice, require_nonnegative, require_positive
-from .field import FieldParams, guidance, guidance_heading, heading_rate
+from .field import FieldParams, evaluate, guidance_heading, heading_rate
 from .mpc import HeadingMPC, MPCParams
 from .obstacles import Ellipse, ObstacleSet
 
@@ -65,7 +65,8 @@ def turn_law(e_psiG: float, omega_G: float, K_w: float) -> float:
 class Control(NamedTuple):
     """What a controller returns at one call: v (m/s), omega (rad/s), psi_G and e_psiG (rad),
     omega_G = psidot_G (rad/s), d_G (norm of Eq. 11's vector), branch and solve flags (module
-    constants), MPC slack kappa and the solver's status word ("" when no solve was made)."""
+    constants), MPC slack kappa, the solver's status word ("" when no solve was made), and
+    the field's V (Eq. 4) and clearance min_i (d_e,i - R_o,i) at the state."""
 
     v: float
     omega: float
@@ -77,6 +78,8 @@ class Control(NamedTuple):
     solve: int
     slack: float
     status: str
+    V: float
+    clearance: float
 
 
 def _wrap(a: float) -> float:
@@ -95,12 +98,13 @@ class _GuidedController:
         self.speed = speed
 
     def _guide(self, state: np.ndarray):
-        g, J = guidance(state[0], state[1], self.target, self.obs, self.field)
-        d_G, psi_G = guidance_heading(g)
+        fs = evaluate(state[0], state[1], self.target, self.obs, self.field)
+        d_G, psi_G = guidance_heading(fs.g)
         e = _wrap(state[2] - psi_G)
         v = speed_law(e, d_G, self.speed)
-        omega_G = heading_rate(g, J, v, state[2])
-        return v, psi_G, e, omega_G, d_G
+        omega_G = heading_rate(fs.g, fs.J, v, state[2])
+        clear = float((fs.d_e - self.obs.R).min()) if len(self.obs) else math.inf
+        return v, psi_G, e, omega_G, d_G, fs.V, clear
 
     def reset(self) -> None:
         """Clear any internal state before a new run."""
@@ -157,7 +161,7 @@ class ProposedController(_GuidedController):
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
         P = self.params
         if abs(e) >= P.switch:
             self._last_branch = BRANCH_TURN
@@ -165,13 +169,13 @@ class ProposedController(_GuidedController):
             if P.clip_turn and self.mpc_params.constrained:
                 wmax = self.mpc_params.omega_max
                 omega = min(max(omega, -wmax), wmax)
-            return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_TURN, SOLVE_NONE, 0.0, "")
+            return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_TURN, SOLVE_NONE, 0.0, "", V, clear)
         due = (P.sampling == "every_step" or self._last_branch != BRANCH_MPC
                or t >= self._next_solve - 1e-9)
         self._last_branch = BRANCH_MPC
         if not due:
             omega = omega_G + self._held_dw if P.sampling == "zoh_dw" else self._held_omega
-            return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_MPC, SOLVE_NONE, 0.0, "")
+            return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_MPC, SOLVE_NONE, 0.0, "", V, clear)
         self._next_solve = t + self.mpc_params.T
         self.solves += 1
         step = self.mpc.solve(e, omega_G)
@@ -186,7 +190,7 @@ class ProposedController(_GuidedController):
             flag, slack, status = SOLVE_FALLBACK, 0.0, f"fallback:{step.status}"
         self._held_dw = dw
         self._held_omega = omega_G + dw
-        return Control(v, self._held_omega, psi_G, e, omega_G, d_G, BRANCH_MPC, flag, slack, status)
+        return Control(v, self._held_omega, psi_G, e, omega_G, d_G, BRANCH_MPC, flag, slack, status, V, clear)
 
 
 @dataclass(frozen=True)
@@ -226,7 +230,7 @@ class BaselineController(_GuidedController):
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
         P = self.params
         if P.law == "tanh":
             omega = turn_law(e, omega_G, P.K_w)
@@ -238,6 +242,6 @@ class BaselineController(_GuidedController):
                 deriv = _wrap(e - self._prev[1]) / h
             self._prev = (t, e)
             omega = omega_G - (P.kp * e + P.ki * self._integral + P.kd * deriv)
-        return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_BASELINE, SOLVE_NONE, 0.0, "")
+        return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_BASELINE, SOLVE_NONE, 0.0, "", V, clear)
 
 

@@ -1,23 +1,29 @@
 """The improved Gaussian BLF (Eq. 4), its guidance vector (Eq. 11) and the desired-heading
-rate (Eqs. 12-13), vectorised over N obstacles.
+rate (Eqs. 12-13), vectorised over N obstacles (no Python loop over obstacles).
 
-Two readings of Eq. (11) (see ``docs``/``REPLICATION.md``):
+Two readings of Eq. (11) (see REPLICATION.md):
 
 * ``"exact"``: (x_G, y_G) = -grad V, the repulsive terms divided by a_i^2 sigma_i and
   b_i^2 sigma_i. This is what the paper's own derivatives x_s, y_s (after Eq. 12) and its
   Lyapunov argument Vdot = -v d_G cos(e_psiG) need.
 * ``"printed"``: the repulsive terms divided by sigma_i only, as Eq. (11) is typeset. This is
   not a gradient field when a_i, b_i != 1, so Theorem 1's Vdot <= 0 no longer follows.
+
+:func:`evaluate` computes the shared pieces once per point and returns V, the guidance vector,
+its Jacobian and the obstacle measures together (what a controller step needs);
+:func:`potential` and :func:`guidance` are the same formulas for callers that need one.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import require_choice, require_positive
-from .obstacles import ObstacleSet
+from .obstacles import ObstacleSet, measure_from_offsets
 
 READINGS = ("exact", "printed")
 
@@ -35,39 +41,38 @@ class FieldParams:
         require_choice("reading", self.reading, READINGS)
 
 
-def _gaussians(x, y, obs: ObstacleSet):
-    """Shared pieces: e_xOi, e_yOi and E_i = exp(-(d_e,i - R_o,i) / sigma_i) (Eq. 4)."""
-    x = np.asarray(x, dtype=float)[..., None]
-    y = np.asarray(y, dtype=float)[..., None]
-    ex = obs.cx - x
-    ey = obs.cy - y
-    de = ex * ex / (obs.a * obs.a) + ey * ey / (obs.b * obs.b)
-    E = np.exp(-(de - obs.R) / obs.sigma)
-    return ex, ey, de, E
+class FieldState(NamedTuple):
+    """The field at one point: g = (x_G, y_G), J its Jacobian, V (Eq. 4), d_e (Eq. 3, (N,))."""
+
+    g: np.ndarray
+    J: np.ndarray
+    V: float
+    d_e: np.ndarray
 
 
-def potential(x, y, target, obs: ObstacleSet, params: FieldParams) -> np.ndarray:
-    """Eq. (4): V = (r_o / 2) d^2 + sum_i (K_o,i / 2) exp(-(d_e,i - R_o,i) / sigma_i).
+def _gaussians(ex: np.ndarray, ey: np.ndarray, obs: ObstacleSet):
+    """d_e,i (Eq. 3) and E_i = exp(-(d_e,i - R_o,i) / sigma_i), the Gaussian of Eq. (4)."""
+    de = measure_from_offsets(ex, ey, obs)
+    return de, np.exp(-(de - obs.R) * obs.inv_sigma)
 
-    ``x``, ``y`` scalars or arrays of the same shape; returns V of that shape."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    d2 = (target[0] - x) ** 2 + (target[1] - y) ** 2
-    attract = 0.5 * params.r_o * d2
-    if len(obs) == 0:
-        return attract
-    _, _, _, E = _gaussians(x, y, obs)
-    return attract + 0.5 * np.sum(obs.K * E, axis=-1)
+
+def _potential(d2, E: np.ndarray | None, obs: ObstacleSet, r_o: float):
+    """Eq. (4): V = (r_o / 2) d^2 + sum_i (K_o,i / 2) exp(-(d_e,i - R_o,i) / sigma_i),
+    from d^2 = e_xT^2 + e_yT^2 and the Gaussians E_i (last axis = obstacles)."""
+    V = 0.5 * r_o * d2
+    if E is None:
+        return V
+    return V + 0.5 * (E @ obs.K)
 
 
 def _weights(obs: ObstacleSet, reading: str):
     """The factors that multiply K_o,i e_xOi E_i and K_o,i e_yOi E_i in Eq. (11)."""
     if reading == "exact":
-        return 1.0 / (obs.a * obs.a * obs.sigma), 1.0 / (obs.b * obs.b * obs.sigma)
-    return 1.0 / obs.sigma, 1.0 / obs.sigma
+        return obs.inv_a2 * obs.inv_sigma, obs.inv_b2 * obs.inv_sigma
+    return obs.inv_sigma, obs.inv_sigma
 
 
-def guidance(x: float, y: float, target, obs: ObstacleSet, params: FieldParams):
+def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: FieldParams):
     """Eq. (11) and its Jacobian (used by Eqs. 12-13).
 
     x_G = r_o e_xT - sum_i K_o,i w_x,i e_xOi E_i,  y_G = r_o e_yT - sum_i K_o,i w_y,i e_yOi E_i,
@@ -79,49 +84,76 @@ def guidance(x: float, y: float, target, obs: ObstacleSet, params: FieldParams):
         dy_G/dx = -sum K w_y e_yO dE/dx,                dy_G/dy = -r_o + sum K w_y (E - e_yO dE/dy),
 
     which for the exact reading are the paper's printed x_s, y_s coefficients.
-
-    Returns (g, J): g = array([x_G, y_G]); J = 2x2 array [[dx_G/dx, dx_G/dy], [dy_G/dx, dy_G/dy]].
-    """
+    Returns (g, J): g = array([x_G, y_G]); J = [[dx_G/dx, dx_G/dy], [dy_G/dx, dy_G/dy]]."""
     r_o = params.r_o
-    gx = r_o * (target[0] - x)
-    gy = r_o * (target[1] - y)
-    jxx = -r_o
-    jyy = -r_o
-    jxy = 0.0
-    jyx = 0.0
-    if len(obs):
-        ex, ey, _, E = _gaussians(x, y, obs)
+    gx, gy = r_o * exT, r_o * eyT
+    jxx = jyy = -r_o
+    jxy = jyx = 0.0
+    if E is not None:
         wx, wy = _weights(obs, params.reading)
         kx = obs.K * wx * E
         ky = obs.K * wy * E
-        dEx = 2.0 * ex / (obs.a * obs.a * obs.sigma)  # (dE/dx) / E
-        dEy = 2.0 * ey / (obs.b * obs.b * obs.sigma)  # (dE/dy) / E
-        gx -= float(kx @ ex)
-        gy -= float(ky @ ey)
-        jxx += float(kx @ (1.0 - ex * dEx))
-        jxy -= float(kx @ (ex * dEy))
-        jyx -= float(ky @ (ey * dEx))
-        jyy += float(ky @ (1.0 - ey * dEy))
+        dEx = (2.0 * obs.inv_a2 * obs.inv_sigma) * ex   # (dE/dx) / E
+        dEy = (2.0 * obs.inv_b2 * obs.inv_sigma) * ey   # (dE/dy) / E
+        kxex = kx * ex
+        kyey = ky * ey
+        gx -= float(kxex.sum())
+        gy -= float(kyey.sum())
+        jxx += float(kx.sum() - kxex @ dEx)
+        jxy -= float(kxex @ dEy)
+        jyx -= float(kyey @ dEx)
+        jyy += float(ky.sum() - kyey @ dEy)
     return np.array([gx, gy]), np.array([[jxx, jxy], [jyx, jyy]])
+
+
+def evaluate(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> FieldState:
+    """V (Eq. 4), the guidance vector and Jacobian (Eq. 11) and d_e (Eq. 3) at one point,
+    sharing the obstacle offsets and Gaussians."""
+    exT, eyT = target[0] - x, target[1] - y
+    if len(obs):
+        ex, ey = obs.cx - x, obs.cy - y
+        de, E = _gaussians(ex, ey, obs)
+    else:
+        ex = ey = E = None
+        de = np.empty(0)
+    g, J = _guidance(exT, eyT, ex, ey, E, obs, params)
+    V = float(_potential(exT * exT + eyT * eyT, E, obs, params.r_o))
+    return FieldState(g, J, V, de)
+
+
+def potential(x, y, target, obs: ObstacleSet, params: FieldParams) -> np.ndarray:
+    """Eq. (4) at points: ``x``, ``y`` scalars or arrays of one shape; returns V of that shape."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    d2 = (target[0] - x) ** 2 + (target[1] - y) ** 2
+    if len(obs) == 0:
+        return _potential(d2, None, obs, params.r_o)
+    _, E = _gaussians(obs.cx - x[..., None], obs.cy - y[..., None], obs)
+    return _potential(d2, E, obs, params.r_o)
+
+
+def guidance(x: float, y: float, target, obs: ObstacleSet, params: FieldParams):
+    """Eq. (11) at one point: (g, J) as in :func:`_guidance`."""
+    s = evaluate(x, y, target, obs, params)
+    return s.g, s.J
 
 
 def guidance_heading(g: np.ndarray) -> tuple[float, float]:
     """d_G = sqrt(x_G^2 + y_G^2) and psi_G = atan2(y_G, x_G) (after Eq. 11)."""
-    return float(np.hypot(g[0], g[1])), float(np.arctan2(g[1], g[0]))
+    gx, gy = float(g[0]), float(g[1])
+    return math.hypot(gx, gy), math.atan2(gy, gx)
 
 
 def heading_rate(g: np.ndarray, J: np.ndarray, v: float, psi: float) -> float:
     """Eqs. (12)-(13): psidot_G = (ydot_G x_G - y_G xdot_G) / (x_G^2 + y_G^2) with
     [xdot_G, ydot_G] = J [v cos psi, v sin psi] (the paper's v x_s, v y_s). Zero where d_G = 0."""
-    d2 = g[0] * g[0] + g[1] * g[1]
+    gx, gy = float(g[0]), float(g[1])
+    d2 = gx * gx + gy * gy
     if d2 == 0.0:
         return 0.0
-    c, s = np.cos(psi), np.sin(psi)
+    c, s = math.cos(psi), math.sin(psi)
     gdx = v * (J[0, 0] * c + J[0, 1] * s)
     gdy = v * (J[1, 0] * c + J[1, 1] * s)
-    return float((gdy * g[0] - g[1] * gdx) / d2)
+    return float((gdy * gx - gy * gdx) / d2)
 
 
-def wrap_angle(a):
-    """Wrap an angle (rad) to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi

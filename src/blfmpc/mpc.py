@@ -26,6 +26,7 @@ import numpy as np
 from .errors import ConfigError, require_choice, require_nonnegative, require_positive
 
 BACKENDS = ("daqp", "clarabel", "cvxpy")
+INF = 1e30  # marks an absent side of a constraint row (DAQP's convention for infinity)
 
 
 @dataclass(frozen=True)
@@ -104,16 +105,15 @@ class HeadingMPC:
         self._fw = self.Xi.T @ Q @ self.Y                # gradient of J in Omega per unit eps0, / 2
         self._gain = -np.linalg.solve(self._Hw, self._fw)  # unconstrained Omega = gain * eps0
         self._nz = P.c + (1 if P.constrained else 0)
+        self._f = np.zeros(self._nz)
+        if P.constrained:
+            self._A, self._bu, self._bl = self._constraints()
         self._solve = {"daqp": self._setup_daqp, "clarabel": self._setup_clarabel,
                        "cvxpy": self._setup_cvxpy}[P.backend]()
 
-    # -- shared data -----------------------------------------------------------------
-    def _dw_bounds(self, omega_G: float) -> tuple[float, float]:
-        P = self.params
-        return -P.omega_max - omega_G, P.omega_max - omega_G
-
+    # -- the condensed QP, shared by the direct back-ends ------------------------------
     def _hessian(self) -> np.ndarray:
-        """H of 0.5 z' H z + f' z, z = (Omega, kappa)."""
+        """H of 0.5 z' H z + f' z, z = (Omega, kappa): 2 (Xi' Q Xi + R) and 2 beta."""
         P = self.params
         H = np.zeros((self._nz, self._nz))
         H[:P.c, :P.c] = 2.0 * self._Hw
@@ -122,85 +122,90 @@ class HeadingMPC:
         return H
 
     def _linear(self, eps0: float) -> np.ndarray:
-        f = np.zeros(self._nz)
-        f[:self.params.c] = 2.0 * self._fw * eps0
-        return f
+        """f = 2 Xi' Q Y eps0 (and 0 for kappa), written into a reused buffer."""
+        self._f[:self.params.c] = (2.0 * eps0) * self._fw
+        return self._f
 
-    def _state_rows(self) -> np.ndarray:
-        """Rows [Xi, -1] (E - kappa <= eps_max) and [Xi, +1] (E + kappa >= -eps_max)."""
+    def _constraints(self):
+        """bl <= A z <= bu with A = [I; Xi -1; Xi +1]: the first nz rows are the simple bounds on
+        (Omega, kappa), then E - kappa <= eps_max and E + kappa >= -eps_max (E = Y eps0 + Xi Omega).
+        An infinite side is INF; :meth:`_fill` writes the per-solve parts of bu and bl."""
         P = self.params
-        A = np.zeros((2 * P.p, self._nz))
-        A[:P.p, :P.c] = self.Xi
-        A[:P.p, P.c] = -1.0
-        A[P.p:, :P.c] = self.Xi
-        A[P.p:, P.c] = 1.0
-        return A
+        n, c, p = self._nz, P.c, P.p
+        A = np.zeros((n + 2 * p, n))
+        A[:n, :n] = np.eye(n)
+        A[n:n + p, :c] = self.Xi
+        A[n:n + p, c] = -1.0
+        A[n + p:, :c] = self.Xi
+        A[n + p:, c] = 1.0
+        bu = np.full(n + 2 * p, INF)
+        bl = np.full(n + 2 * p, -INF)
+        bu[:c] = bl[:c] = 0.0          # finite sides that _fill sets at every solve
+        bu[n:n + p] = bl[n + p:] = 0.0
+        bl[c] = 0.0
+        if P.kappa_max is not None:
+            bu[c] = P.kappa_max
+        return A, bu, bl
 
-    def _kappa_hi(self) -> float:
-        k = self.params.kappa_max
-        return 1e20 if k is None else k
+    def _fill(self, eps0: float, omega_G: float) -> None:
+        """Bounds of one solve: omega_min - omega_G <= dw <= omega_max - omega_G (omega_G held
+        over the horizon) and the heading-error rows shifted by Y eps0."""
+        P = self.params
+        c, p, n = P.c, P.p, self._nz
+        self._bu[:c] = P.omega_max - omega_G
+        self._bl[:c] = -P.omega_max - omega_G
+        self._bu[n:n + p] = P.eps_max - eps0       # Y = ones
+        self._bl[n + p:] = -P.eps_max - eps0
 
-    def _accept(self, z: np.ndarray, eps0: float, omega_G: float, status: str) -> MPCStep:
-        """Check the returned point (finite, inside the bounds to tol) and wrap it."""
+    def _accept(self, z, status: str, omega_G: float) -> MPCStep:
+        """Accept a returned point only if it is finite and satisfies every row of bl <= A z <= bu
+        to the tolerance (scaled by 1 + |omega_G|); otherwise report ``inaccurate``."""
         P = self.params
         z = np.asarray(z, dtype=float).ravel()
-        ok = status == "optimal" and z.shape == (self._nz,) and bool(np.all(np.isfinite(z)))
-        if ok and P.constrained:
-            lo, hi = self._dw_bounds(omega_G)
-            tol = P.tol * (1.0 + abs(omega_G))
-            moves, kappa = z[:P.c], z[P.c]
-            E = self.Y * eps0 + self.Xi @ moves
-            ok = (moves.min() >= lo - tol and moves.max() <= hi + tol and kappa >= -tol
-                  and kappa <= self._kappa_hi() + tol
-                  and np.all(E <= P.eps_max + kappa + tol) and np.all(E >= -P.eps_max - kappa - tol))
-            if not ok:
-                status = "inaccurate"
+        ok = status == "optimal" and z.shape == (self._nz,)
+        if ok:
+            if P.constrained:
+                Az = self._A @ z
+                viol = float(np.maximum(Az - self._bu, self._bl - Az).max())  # NaN/inf if z is
+            else:
+                viol = 0.0 * float(z.sum())
+            if not (math.isfinite(viol) and viol <= P.tol * (1.0 + abs(omega_G))):
+                ok, status = False, "inaccurate"
         if not ok:
-            return MPCStep(float("nan"), np.full(P.c, np.nan), float("nan"), status, False)
+            return MPCStep(math.nan, np.full(P.c, np.nan), math.nan, status, False)
         slack = float(z[P.c]) if P.constrained else 0.0
-        return MPCStep(float(z[0]), z[:P.c].copy(), max(slack, 0.0), status, True)
+        return MPCStep(float(z[0]), z[:P.c], max(slack, 0.0), status, True)
 
     def solve(self, eps0: float, omega_G: float) -> MPCStep:
         """Solve Eq. (7) for the heading error eps0 (rad) and desired-heading rate omega_G
         (rad/s); never raises on a solver failure: the status says what happened."""
         if not (math.isfinite(eps0) and math.isfinite(omega_G)):
-            return MPCStep(float("nan"), np.full(self.params.c, np.nan), float("nan"), "nonfinite_input", False)
+            return MPCStep(math.nan, np.full(self.params.c, np.nan), math.nan, "nonfinite_input", False)
         if not self.params.constrained and self.params.backend != "cvxpy":
             z = self._gain * eps0
             return MPCStep(float(z[0]), z, 0.0, "optimal", True)
         try:
             return self._solve(eps0, omega_G)
         except Exception as exc:  # a solver raising is a failed solve, reported by status
-            return MPCStep(float("nan"), np.full(self.params.c, np.nan), float("nan"),
+            return MPCStep(math.nan, np.full(self.params.c, np.nan), math.nan,
                            f"error:{type(exc).__name__}", False)
 
     # -- DAQP ------------------------------------------------------------------------
     def _setup_daqp(self):
         import daqp
 
-        P = self.params
-        if not P.constrained:
+        if not self.params.constrained:
             return None
-        A = self._state_rows()
-        inf = 1e30
         n = self._nz
-        bu = np.concatenate([np.full(P.c, 1.0), [self._kappa_hi()], np.full(P.p, P.eps_max), np.full(P.p, inf)])
-        bl = np.concatenate([np.full(P.c, -1.0), [0.0], np.full(P.p, -inf), np.full(P.p, -P.eps_max)])
         model = daqp.Model()
-        model.setup(self._hessian(), np.zeros(n), A, bu, bl)
-        bu_buf, bl_buf = bu.copy(), bl.copy()
-        Y, c, p = self.Y, P.c, P.p
-        emax = P.eps_max
+        # DAQP takes the first n entries of bu/bl as simple bounds and the rest as rows of A.
+        model.setup(self._hessian(), np.zeros(n), np.ascontiguousarray(self._A[n:]), self._bu, self._bl)
 
         def solve(eps0: float, omega_G: float) -> MPCStep:
-            lo, hi = self._dw_bounds(omega_G)
-            bu_buf[:c] = hi
-            bl_buf[:c] = lo
-            bu_buf[c + 1:c + 1 + p] = emax - Y * eps0
-            bl_buf[c + 1 + p:] = -emax - Y * eps0
-            model.update(f=self._linear(eps0), bupper=bu_buf, blower=bl_buf)
+            self._fill(eps0, omega_G)
+            model.update(f=self._linear(eps0), bupper=self._bu, blower=self._bl)
             x, _, flag, _ = model.solve()
-            return self._accept(x, eps0, omega_G, "optimal" if flag == 1 else f"daqp_exitflag_{flag}")
+            return self._accept(x, "optimal" if flag == 1 else f"daqp_exitflag_{flag}", omega_G)
 
         return solve
 
@@ -209,51 +214,35 @@ class HeadingMPC:
         import clarabel
         from scipy import sparse
 
-        P = self.params
-        if not P.constrained:
+        if not self.params.constrained:
             return None
-        n, c, p = self._nz, P.c, P.p
-        S = self._state_rows()
-        # A z <= b as A z + s = b, s >= 0: state rows (upper, then -lower), then bounds.
-        # kappa <= kappa_max only when it is set: a 1e20 stand-in for "unbounded" wrecks
-        # Clarabel's scaling (wrong "Solved" points, DualInfeasible, InsufficientProgress).
-        I = np.eye(n)
-        bounded = P.kappa_max is not None
-        A = np.vstack([S[:p], -S[p:], I[:c], -I[:c], -I[c:c + 1]] + ([I[c:c + 1]] if bounded else []))
-        b = np.zeros(A.shape[0])
+        # A z <= b as A z + s = b, s >= 0, keeping only the finite sides of bl <= A z <= bu
+        # (a huge stand-in for an infinite bound wrecks Clarabel's scaling).
+        upper = np.flatnonzero(self._bu < INF)
+        lower = np.flatnonzero(self._bl > -INF)
+        A = np.vstack([self._A[upper], -self._A[lower]])
         settings = clarabel.DefaultSettings()
         settings.verbose = False
-        settings.presolve_enable = False
+        settings.presolve_enable = False  # required for in-place data updates
         settings.tol_gap_abs = settings.tol_gap_rel = 1e-10
         settings.tol_feas = 1e-10
         Pm = sparse.csc_matrix(np.triu(self._hessian()))
         Am = sparse.csc_matrix(A)
         cones = [clarabel.NonnegativeConeT(A.shape[0])]
         state = {"solver": None}
-        Y, emax, khi = self.Y, P.eps_max, self._kappa_hi()
-
-        def rhs(eps0: float, omega_G: float) -> np.ndarray:
-            lo, hi = self._dw_bounds(omega_G)
-            b[:p] = emax - Y * eps0
-            b[p:2 * p] = emax + Y * eps0
-            b[2 * p:2 * p + c] = hi
-            b[2 * p + c:2 * p + 2 * c] = -lo
-            b[2 * p + 2 * c] = 0.0
-            if bounded:
-                b[2 * p + 2 * c + 1] = khi
-            return b
 
         def solve(eps0: float, omega_G: float) -> MPCStep:
+            self._fill(eps0, omega_G)
             q = self._linear(eps0)
-            bb = rhs(eps0, omega_G)
+            b = np.concatenate([self._bu[upper], -self._bl[lower]])
             if state["solver"] is None:
-                state["solver"] = clarabel.DefaultSolver(Pm, q, Am, bb, cones, settings)
+                state["solver"] = clarabel.DefaultSolver(Pm, q, Am, b, cones, settings)
             else:
-                state["solver"].update(q=q, b=bb)
+                state["solver"].update(q=q, b=b)
             sol = state["solver"].solve()
             st = str(sol.status)
             status = "optimal" if st in ("Solved", "SolverStatus.Solved") else f"clarabel_{st}"
-            return self._accept(np.array(sol.x), eps0, omega_G, status)
+            return self._accept(np.array(sol.x), status, omega_G)
 
         return solve
 
@@ -281,12 +270,14 @@ class HeadingMPC:
 
         def solve(eps0: float, omega_G: float) -> MPCStep:
             e0.value = float(eps0)
-            lo.value, hi.value = self._dw_bounds(omega_G)
+            lo.value, hi.value = -P.omega_max - omega_G, P.omega_max - omega_G
             prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
             status = "optimal" if prob.status == cp.OPTIMAL else f"cvxpy_{prob.status}"
+            if P.constrained:
+                self._fill(eps0, omega_G)  # the acceptance check uses the shared constraint rows
             if om.value is None:
-                return self._accept(np.full(self._nz, np.nan), eps0, omega_G, status)
+                return self._accept(np.full(self._nz, np.nan), status, omega_G)
             z = np.concatenate([om.value, [kappa.value]]) if P.constrained else om.value
-            return self._accept(z, eps0, omega_G, status)
+            return self._accept(z, status, omega_G)
 
         return solve

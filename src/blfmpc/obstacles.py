@@ -140,19 +140,28 @@ class ObstacleSet:
         return cls(arr(lambda o: o.center[0]), arr(lambda o: o.center[1]), arr(lambda o: o.a),
                    arr(lambda o: o.b), arr(lambda o: o.R), arr(lambda o: o.K), arr(lambda o: o.sigma))
 
+    def __post_init__(self) -> None:
+        # derived constants used at every field evaluation
+        object.__setattr__(self, "inv_a2", 1.0 / (self.a * self.a))
+        object.__setattr__(self, "inv_b2", 1.0 / (self.b * self.b))
+        object.__setattr__(self, "inv_sigma", 1.0 / self.sigma)
+
     def __len__(self) -> int:
         return int(self.cx.shape[0])
 
 
+def measure_from_offsets(ex: np.ndarray, ey: np.ndarray, obs: ObstacleSet) -> np.ndarray:
+    """Eq. (3): d_e,i = e_xOi^2 / a_i^2 + e_yOi^2 / b_i^2 (dimensionless; = R_o,i on the safety
+    boundary), from the offsets e_xOi = x_o,i - x, e_yOi = y_o,i - y."""
+    return ex * ex * obs.inv_a2 + ey * ey * obs.inv_b2
+
+
 def elliptic_measure(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:
-    """Eq. (3): d_e,i = e_xOi^2 / a_i^2 + e_yOi^2 / b_i^2, dimensionless, = R_o,i on the safety
-    boundary. ``x``, ``y`` broadcast against the obstacle axis: scalars give shape (N,), arrays
-    of shape (T,) give (T, N)."""
+    """Eq. (3) at points: ``x``, ``y`` broadcast against the obstacle axis, scalars give shape
+    (N,), arrays of shape (T,) give (T, N)."""
     x = np.asarray(x, dtype=float)[..., None]
     y = np.asarray(y, dtype=float)[..., None]
-    ex = obs.cx - x
-    ey = obs.cy - y
-    return ex * ex / (obs.a * obs.a) + ey * ey / (obs.b * obs.b)
+    return measure_from_offsets(obs.cx - x, obs.cy - y, obs)
 
 
 def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e1: np.ndarray,

@@ -12,16 +12,16 @@ from __future__ import annotations
 import math
 import signal
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Optional
 
 import numpy as np
 import pandas as pd
 
-from .controllers import BRANCH_TURN, SOLVE_FALLBACK, SOLVE_OK
+from .controllers import BRANCH_TURN
 from .errors import ConfigError, require_choice, require_finite, require_positive
-from .field import potential
+from .field import evaluate
 from .model import INTEGRATORS, integrator
-from .obstacles import Ellipse, ObstacleSet, Rectangle, check_outside, elliptic_measure
+from .obstacles import Ellipse, ObstacleSet, Rectangle, check_outside
 
 STATUSES = ("reached", "timeout", "stalled", "collision", "diverged", "interrupted")
 
@@ -150,7 +150,10 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
     """Run the closed loop of Eq. (1) under ``controller`` from ``scenario.start``.
 
     ``controller`` has ``control(t, state) -> Control`` (controllers module), ``reset()``, and the
-    attributes ``target``, ``obs`` (ObstacleSet) and ``field`` (FieldParams) it steers with."""
+    attributes ``target``, ``obs`` (ObstacleSet) and ``field`` (FieldParams) it steers with.
+    Rows where the controller was called record its view (psi_G, e_psiG, V, clearance); rows
+    where its inputs are held (``control_dt`` > dt) record the field at the true state and
+    e_psiG against the held psi_G."""
     S = settings
     step = integrator(S.integrator)
     n_max = int(math.floor(S.t_max / S.dt + 1e-9)) + 1
@@ -178,23 +181,23 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
                 break
             if k % hold == 0 or ctl is None:
                 ctl = controller.control(t, state)
-                cols["psi_G"][k] = ctl.psi_G
+                V, clear = ctl.V, ctl.clearance
                 cols["e_psiG"][k] = ctl.e_psiG
-                cols["omega_G"][k] = ctl.omega_G
-                cols["d_G"][k] = ctl.d_G
                 cols["slack"][k] = ctl.slack
-                cols["branch"][k] = ctl.branch
                 cols["solve"][k] = ctl.solve
                 status_words[k] = ctl.status
             else:
-                # inputs held between controller samples; record the controller's last view
-                cols["psi_G"][k] = ctl.psi_G
+                # inputs held between controller samples: record the field at the true state
+                fs = evaluate(x, y, target, obs, fparams)
+                V = fs.V
+                clear = float((fs.d_e - obs.R).min()) if has_obs else math.inf
                 cols["e_psiG"][k] = math.remainder(state[2] - ctl.psi_G, 2.0 * math.pi)
-                cols["omega_G"][k] = ctl.omega_G
-                cols["d_G"][k] = ctl.d_G
                 cols["slack"][k] = 0.0
-                cols["branch"][k] = ctl.branch
                 cols["solve"][k] = 0
+            cols["psi_G"][k] = ctl.psi_G
+            cols["omega_G"][k] = ctl.omega_G
+            cols["d_G"][k] = ctl.d_G
+            cols["branch"][k] = ctl.branch
             v, omega = ctl.v, ctl.omega
             cols["t"][k] = t
             cols["x"][k] = x
@@ -204,8 +207,7 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
             cols["omega"][k] = omega
             d = math.hypot(target[0] - x, target[1] - y)
             cols["d"][k] = d
-            cols["V"][k] = float(potential(x, y, target, obs, fparams))
-            clear = float(np.min(elliptic_measure(x, y, obs) - obs.R)) if has_obs else math.inf
+            cols["V"][k] = V
             cols["clearance"][k] = clear
             if not (math.isfinite(v) and math.isfinite(omega)):
                 status, message = "diverged", f"non-finite input at t = {t:.2f} s"

@@ -1,0 +1,27 @@
+"""The README's library example runs as printed and prints what the README says."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import re
+from pathlib import Path
+
+README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+
+
+def test_readme_example_prints_what_readme_says():
+    code = re.search(r"## Library example\n\n```python\n(.*?)```", README, re.S).group(1)
+    expected = re.search(r"prints `([^`]+)`", README).group(1)
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        exec(compile(code, "README.md", "exec"), {})
+    assert buf.getvalue().strip() == expected
+
+
+def test_readme_starts_with_the_two_setup_commands():
+    block = re.search(r"```bash\n(.*?)```", README, re.S).group(1).strip().splitlines()
+    assert block[0].startswith("python -m pip install -e . && dvc repro")
+    assert block[1].startswith('python -m pip install -e ".[test]" && python -m pytest')
+    ci = (Path(__file__).resolve().parent.parent / ".ci" / "run").read_text()
+    assert 'python -m pip install -q -e ".[test]"' in ci and "python -m pytest -q" in ci
