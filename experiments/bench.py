@@ -1,0 +1,216 @@
+"""Benchmarks (issue: performance). One process, one table, ``results/bench.json``.
+
+    python -m experiments.bench            # about a minute
+    python -m experiments.bench --quick    # fewer repetitions
+    python -m experiments.bench --dvc      # also time `dvc repro --force` end to end
+
+Measures: microseconds per heading-MPC solve for each back-end on the states of a real
+Table 4 run (median, 95th percentile, ratio to the cvxpy reference, largest first-move
+difference); closed-loop steps per second for Table 4 (proposed) and Table 6 (baseline);
+per-step cost with N = 1, 10, 100, 1000 obstacles; wall time of regenerating all tables and
+figures. Timing lives here, never in a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from experiments._cli import compose
+from experiments.run import ROOT, execute, run
+
+TARGETS = {"mpc_median_us": 50.0, "mpc_speedup": 30.0, "steps_per_s": 10_000.0, "n1000_ratio": 5.0,
+           "tables_wall_s": 30.0}
+
+
+def machine() -> dict:
+    model = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import daqp  # noqa: F401
+    import cvxpy
+
+    return {"cores": os.cpu_count(), "cpu": model, "python": platform.python_version(),
+            "numpy": np.__version__, "cvxpy": cvxpy.__version__, "platform": platform.platform()}
+
+
+def _pct(xs, q):
+    return float(np.percentile(np.asarray(xs), q))
+
+
+def bench_mpc(repeats: int) -> dict:
+    """Per-solve time of each back-end on the (e_psiG, omega_G) states where a Table 4 run
+    solved the MPC."""
+    from blfmpc.mpc import HeadingMPC, MPCParams
+
+    cfg = compose(["+exp=table4", "output.write_figures=false"])
+    out = execute(cfg)
+    d = out["records"][0].result.data
+    rows = np.flatnonzero(d["solve"] > 0)
+    states = list(zip(d["e_psiG"][rows], d["omega_G"][rows]))
+    res, first = {}, {}
+    for backend in ("cvxpy", "clarabel", "daqp"):
+        mpc = HeadingMPC(MPCParams(backend=backend))
+        sample = states if backend != "cvxpy" else states[:: max(1, len(states) // 300)]
+        times, moves = [], []
+        for _ in range(repeats if backend != "cvxpy" else 1):
+            for e, w in sample:
+                t0 = time.perf_counter_ns()
+                step = mpc.solve(e, w)
+                times.append((time.perf_counter_ns() - t0) / 1e3)
+                moves.append(step.dw)
+        res[backend] = {"median_us": statistics.median(times), "p95_us": _pct(times, 95), "solves": len(times)}
+        first[backend] = (sample, np.array(moves[:len(sample)]))
+    ref_states, ref = first["cvxpy"]
+    for backend in ("clarabel", "daqp"):
+        mpc = HeadingMPC(MPCParams(backend=backend))
+        mine = np.array([mpc.solve(e, w).dw for e, w in ref_states])
+        res[backend]["max_first_move_diff"] = float(np.max(np.abs(mine - ref)))
+        res[backend]["speedup_vs_cvxpy"] = res["cvxpy"]["median_us"] / res[backend]["median_us"]
+    res["states"] = len(states)
+    return res
+
+
+def _steps_per_s(spec, repeats: int) -> tuple[float, str]:
+    from blfmpc.simulate import simulate
+
+    rates = []
+    for _ in range(repeats):
+        ctl = spec.make_controller()
+        t0 = time.perf_counter()
+        r = simulate(spec.scenario, ctl, spec.settings)
+        rates.append(len(r) / (time.perf_counter() - t0))
+    return statistics.median(rates), r.status
+
+
+def bench_closed_loop(repeats: int) -> dict:
+    from blfmpc.config import build
+
+    out = {}
+    for table, method in (("table4", "proposed"), ("table6", "baseline"), ("table6", "proposed")):
+        runs, _ = build(compose([f"+exp={table}"]))
+        spec = next(s for s in runs if s.method == method)
+        rate, status = _steps_per_s(spec, repeats)
+        out[f"{table}_{method}"] = {"steps_per_s": rate, "status": status}
+    return out
+
+
+def bench_obstacles(repeats: int) -> dict:
+    """Per-step cost (us) of the proposed controller with N obstacles: one ellipse between start
+    and target plus N - 1 small ones on a far grid (so the path is the same), 3 s of motion."""
+    from blfmpc.controllers import ProposedController, ProposedParams, SpeedParams
+    from blfmpc.field import FieldParams
+    from blfmpc.mpc import MPCParams
+    from blfmpc.obstacles import Ellipse
+    from blfmpc.simulate import Scenario, SimSettings, simulate
+
+    out = {}
+    for n in (1, 10, 100, 1000):
+        obs = [Ellipse((3.0, 3.0), 2.0, 1.0)]
+        side = int(np.ceil(np.sqrt(max(n - 1, 1))))
+        for i in range(n - 1):
+            obs.append(Ellipse((100.0 + 3.0 * (i % side), 100.0 + 3.0 * (i // side)), 0.5, 0.4))
+        scen = Scenario((0.0, 0.0, 0.0), (5.0, 6.0), tuple(obs))
+        settings = SimSettings(t_max=3.0)
+        per = []
+        for _ in range(repeats):
+            ctl = ProposedController(scen.target, scen.obstacles, FieldParams(), SpeedParams(), ProposedParams(), MPCParams())
+            t0 = time.perf_counter()
+            r = simulate(scen, ctl, settings)
+            per.append((time.perf_counter() - t0) / len(r) * 1e6)
+        out[str(n)] = {"us_per_step": statistics.median(per)}
+    for n in out:
+        out[n]["ratio_to_1"] = out[n]["us_per_step"] / out["1"]["us_per_step"]
+    return out
+
+
+def bench_tables(with_dvc: bool) -> dict:
+    """Wall time of running every table with its figures (in this process, outputs to a temp
+    dir) and, optionally, of ``dvc repro --force`` (tables, interpretations and report)."""
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        for i in range(1, 8):
+            cfg = compose([f"+exp=table{i}", f"output.results_dir={tmp}/r", f"output.figures_dir={tmp}/f",
+                           "output.progress=false"])
+            import contextlib
+            import io
+
+            with contextlib.redirect_stdout(io.StringIO()):
+                run(cfg)
+        out["tables_in_process_s"] = time.perf_counter() - t0
+    if with_dvc:
+        t0 = time.perf_counter()
+        subprocess.run(["dvc", "repro", "--force", "-q"], cwd=ROOT, check=True)
+        out["dvc_repro_force_s"] = time.perf_counter() - t0
+    return out
+
+
+def render(doc: dict) -> str:
+    m, mpc, cl, ob, tb = doc["machine"], doc["mpc"], doc["closed_loop"], doc["obstacles"], doc["tables"]
+    ok = lambda good: "ok" if good else "MISSED"  # noqa: E731
+    L = [f"machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}", "",
+         f"{'heading MPC (Table 4 states: %d)' % mpc['states']:42s} {'median us':>10s} {'p95 us':>9s} {'x cvxpy':>8s} {'max |d dw|':>11s}"]
+    for b in ("cvxpy", "clarabel", "daqp"):
+        r = mpc[b]
+        L.append(f"  {b:40s} {r['median_us']:10.1f} {r['p95_us']:9.1f} {r.get('speedup_vs_cvxpy', 1.0):8.1f} "
+                 f"{r.get('max_first_move_diff', 0.0):11.1e}")
+    d = mpc["daqp"]
+    L.append(f"  target: median <= {TARGETS['mpc_median_us']:.0f} us and >= {TARGETS['mpc_speedup']:.0f}x: "
+             f"{ok(d['median_us'] <= TARGETS['mpc_median_us'] and d['speedup_vs_cvxpy'] >= TARGETS['mpc_speedup'])}; "
+             f"first moves within 1e-6: {ok(d['max_first_move_diff'] <= 1e-6)}")
+    L += ["", "closed loop (0.01 s steps)"]
+    for k, r in cl.items():
+        L.append(f"  {k:40s} {r['steps_per_s']:10.0f} steps/s  ({r['status']})")
+    L.append(f"  target: >= {TARGETS['steps_per_s']:.0f} steps/s for table4_proposed: "
+             f"{ok(cl['table4_proposed']['steps_per_s'] >= TARGETS['steps_per_s'])}")
+    L += ["", "obstacles N      us/step   ratio to N = 1"]
+    for n, r in ob.items():
+        L.append(f"  {n:>6s}    {r['us_per_step']:9.1f}   {r['ratio_to_1']:6.2f}")
+    L.append(f"  target: N = 1000 <= {TARGETS['n1000_ratio']:.0f}x N = 1: {ok(ob['1000']['ratio_to_1'] <= TARGETS['n1000_ratio'])}")
+    L += ["", f"all seven tables with figures, in process: {tb['tables_in_process_s']:.1f} s "
+              f"(target <= {TARGETS['tables_wall_s']:.0f} s: {ok(tb['tables_in_process_s'] <= TARGETS['tables_wall_s'])})"]
+    if "dvc_repro_force_s" in tb:
+        L.append(f"dvc repro --force (tables + interpretations + report, one process per stage): {tb['dvc_repro_force_s']:.1f} s")
+    return "\n".join(L)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--dvc", action="store_true", help="also time `dvc repro --force` (rewrites the pipeline outputs)")
+    args = ap.parse_args(argv)
+    reps = 1 if args.quick else 3
+    from blfmpc.io import atomic_write_json
+
+    print("benchmarking ...", file=sys.stderr, flush=True)
+    doc = {"machine": machine()}
+    doc["mpc"] = bench_mpc(reps)
+    print("  mpc done", file=sys.stderr, flush=True)
+    doc["closed_loop"] = bench_closed_loop(reps + 2)
+    doc["obstacles"] = bench_obstacles(reps)
+    print("  closed loop and obstacles done", file=sys.stderr, flush=True)
+    doc["tables"] = bench_tables(args.dvc)
+    doc["targets"] = TARGETS
+    atomic_write_json(ROOT / "results" / "bench.json", doc)
+    print(render(doc))
+    print("wrote results/bench.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
