@@ -60,11 +60,9 @@ def _status_text(rec: Record) -> str:
     return f"{m['status'].upper()} at {m['duration']:.1f} s"
 
 
-def _legend(rec: Record, with_reading: bool = False) -> str:
-    name = {"proposed": "proposed (ellipse BLF + MPC)", "proposed_unconstrained": "proposed, MPC unconstrained",
-            "baseline": "[11] (circle BLF + tanh/PID)"}[rec.method]
-    rd = f", Eq. 11 {rec.reading}" if with_reading else ""
-    return f"{name}{rd}: {_status_text(rec)}"
+def _legend(rec: Record) -> str:
+    """The run's own label (method, heading law, Eq. 11 reading) and how it ended."""
+    return f"{rec.label}: {_status_text(rec)}"
 
 
 def _draw_obstacles(ax, scenario, color="tab:orange", label="equivalent ellipse (d_e = R_o)", rect=False):
@@ -191,7 +189,7 @@ def _trajectory(records, title, method="proposed", readings=("exact",), rect=Fal
             first = False
         d = rec.result.data
         ax.plot(d["x"], d["y"], color=METHOD_STYLE[method]["color"], ls=READING_STYLE[reading],
-                lw=1.6, label=_legend(rec, with_reading=len(readings) > 1))
+                lw=1.6, label=_legend(rec))
         _mark_end(ax, rec)
     _trajectory_axes(ax, title)
     ax.legend(loc="upper left", fontsize=7)
