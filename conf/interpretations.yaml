@@ -79,3 +79,11 @@ choices:
     variants:
       stop_at_goal: [sim.stop_at_goal=true]
       run_to_t_max: [sim.stop_at_goal=false]
+  - key: stall_dwell
+    question: "How long speed and guidance must stay near zero at a stable equilibrium before a run is ended as stalled"
+    tables: [table5]
+    default: "2"
+    why: "A stalled run's S keeps growing while the vehicle turns in place, so its S depends on when the run is cut; the status itself does not (saddles are excluded by the stability test)."
+    variants:
+      "2": [sim.stall_dwell=2.0]
+      "10": [sim.stall_dwell=10.0]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import sys
 
+from experiments.interpretations import load_choices
 from experiments.run import ROOT
 
 TABLES = ("table2", "table3", "table4", "table5", "table6", "table7")
@@ -98,8 +99,10 @@ def claims(R: dict, I: dict) -> list[dict]:
         fig="9", claim="Among the four obstacles of Table 5 the vehicle reaches the target along a smooth path.",
         paper="reaches P_T = (9, 10)",
         ours=f"Eq. 11 exact: {_st(e)}; printed: {_st(p)}",
-        verdict="reproduced" if e["reached"] else ("partly" if p["reached"] else "not reproduced"),
-        rule="reproduced if reached under our default reading (exact); partly if only under the printed one"))
+        verdict="reproduced" if e["reached"] else (
+            "partly" if min(e["final_distance"], p["final_distance"]) <= 0.5 else "not reproduced"),
+        rule="reproduced if P_T is reached (within the goal tolerance) under our default reading (exact); partly if under "
+             "either reading the run ends within 0.5 m of P_T, which at the scale of Figure 9 looks like arrival"))
 
     pr, bl = t6["case1__proposed__exact"], t6["case1__baseline__exact"]
     ok = (pr["reached"] and bl["reached"] and pr["path_length"] < bl["path_length"]
@@ -204,16 +207,52 @@ def claims(R: dict, I: dict) -> list[dict]:
     return out
 
 
+def findings(R: dict, I: dict) -> list[str]:
+    """Observations the claims table does not carry, each stated from the metrics."""
+    L = ["## Findings behind the verdicts", ""]
+    allruns = [(t, rid, m) for t in TABLES for rid, m in R[t]["runs"].items()]
+    for t, rid, m in allruns:
+        if m["status"] == "stalled":
+            where = "near the target" if m["final_distance"] < 1.5 else "far from the target"
+            L.append(f"- {t}/{rid} stalls {where}: at (x, y) = ({m['final_x']:.2f}, {m['final_y']:.2f}) m, "
+                     f"{m['final_distance']:.2f} m from P_T, the guidance vector has shrunk to d_G = {m['final_d_G']:.1e}. "
+                     + ("This is a stable equilibrium of the guidance field away from P_T (for the exact reading, a local minimum of V between obstacles)."
+                        if m["final_distance"] >= 1.5 else
+                        "Here the repulsive terms do not vanish at P_T, so the minimum of V sits off the target."))
+    fb = sum(m["mpc_fallbacks"] for _, _, m in allruns)
+    sb = I["slack_bound"]["variants"]
+    fb_unb = sum(m.get("mpc_fallbacks", 0) for runs in sb["unbounded"]["tables"].values() for m in runs.values())
+    fb_10 = sum(m.get("mpc_fallbacks", 0) for runs in sb["10"]["tables"].values() for m in runs.values())
+    L.append(f"- With the slack bounded by kappa_max = 10 the QP is infeasible at some steps (when omega_G is large "
+             f"the bound on omega cannot keep the predicted error inside pi/4 + 10): {fb} solves fell back to the "
+             f"outer-branch correction over all paper tables; on the slack-bound variant tables {fb_10} with the bound "
+             f"and {fb_unb} without it.")
+    c1p, c1b = R["table7"]["runs"]["case1__proposed__exact"], R["table7"]["runs"]["case1__baseline__exact"]
+    L.append(f"- Table 7 at a 1 s step: in case 1 the proposed method covers {c1p['path_length']:.2f} m and [11] "
+             f"{c1b['path_length']:.2f} m in {c1p['duration']:.0f} s; both stay in the stop-and-turn branch, where "
+             f"omega = omega_G - K_w tanh(e) with K_w = 5 over 1 s overshoots the heading error every step, so "
+             f"their S ({c1p['S_final']:.2f} and {c1b['S_final']:.2f}) measures spinning in place, not the controllers' merit.")
+    mx = I["table7_step"]["variants"]["max_step_variable"]["tables"]["table7"]
+    L.append("- Read as the maximum step of a variable-step solver (a 0.01 s step), Table 7 gives " + "; ".join(
+        f"{c}: S = {mx[f'{c}__proposed__exact']['S_final']:.2f} (proposed) vs {mx[f'{c}__baseline__exact']['S_final']:.2f} ([11])"
+        for c in ("case1", "case2")) + ".")
+    L.append("")
+    return L
+
+
 def interpretation_section(I: dict) -> list[str]:
     lines = ["## Interpretation choices and their measured effect", "",
              "Each choice below is one where the paper is open. The default is what the figures above use; every "
              "alternative was run on the listed tables (`python -m experiments.interpretations`, variants in "
              "`conf/interpretations.yaml`). Columns: status, time to goal (s), path (m), closest approach to the "
-             "physical rectangle (m), max |omega| (rad/s), time with |omega| > 0.5 (s), S, total variation of omega (rad/s).", ""]
-    for key, ch in I.items():
+             "physical rectangle (m), max abs(omega) (rad/s), time with abs(omega) > 0.5 (s), S, total variation of "
+             "omega (rad/s), MPC solves replaced by the fallback.", ""]
+    order = [c["key"] for c in load_choices()]
+    for key in sorted(I, key=lambda k: order.index(k) if k in order else len(order)):
+        ch = I[key]
         lines += [f"### {ch['question']}", "", f"Default: **{ch['default']}**. Why: {ch['why']}", "",
-                  "| variant | table / run | status | t_goal | path | rect clr | max abs w | t(abs w>0.5) | S | TV(w) |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "| variant | table / run | status | t_goal | path | rect clr | max abs w | t(abs w>0.5) | S | TV(w) | fallbacks |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for name, var in ch["variants"].items():
             tag = f"**{name}**" if str(name) == str(ch["default"]) else str(name)
             for table, runs in var["tables"].items():
@@ -221,7 +260,7 @@ def interpretation_section(I: dict) -> list[str]:
                     lines.append(f"| {tag} | {table} / {rid} | {m['status']} | {f(m.get('time_to_goal'), '.2f')} | "
                                  f"{f(m.get('path_length'), '.2f')} | {f(m.get('clearance_rect_m'), '.2f')} | "
                                  f"{f(m.get('max_abs_omega'), '.2f')} | {f(m.get('time_outside_omega'), '.2f')} | "
-                                 f"{f(m.get('S_final'), '.3f')} | {f(m.get('tv_omega'), '.1f')} |")
+                                 f"{f(m.get('S_final'), '.3f')} | {f(m.get('tv_omega'), '.1f')} | {f(m.get('mpc_fallbacks'), 'd')} |")
         lines.append("")
     return lines
 
@@ -254,6 +293,7 @@ def render(R: dict, I: dict) -> str:
         for case, pairs in R[t].get("notes", {}).get("overlaps", {}).items():
             L.append(f"| {t} | note | obstacles {pairs} of {case} overlap | | | | | | | | | |")
     L.append("")
+    L += findings(R, I)
     L += interpretation_section(I)
     return "\n".join(L) + "\n"
 

@@ -22,7 +22,8 @@ def s_index(t: np.ndarray, e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray)
     integral over the whole run (which ends at the goal tolerance or t_max).
     Units are mixed (rad^2 s + m^2/s + rad^2/s), as in the paper."""
     t = np.asarray(t, dtype=float)
-    w = 0.5 * (np.asarray(e_psiG) ** 2 + np.asarray(v) ** 2 + np.asarray(omega) ** 2)
+    e = np.remainder(np.asarray(e_psiG, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    w = 0.5 * (e ** 2 + np.asarray(v) ** 2 + np.asarray(omega) ** 2)
     integral = np.concatenate([[0.0], np.cumsum(w[:-1] * np.diff(t))])
     with np.errstate(divide="ignore"):
         return np.log(integral)
@@ -72,6 +73,7 @@ def run_metrics(res: SimResult, eps_max: float | None = None, omega_max: float |
         "final_distance": float(d["d"][-1]),
         "final_x": float(x[-1]),
         "final_y": float(y[-1]),
+        "final_d_G": float(d["d_G"][-1]),
         "time_to_goal": res.reached_at,
         "duration": float(t[-1]),
         "path_length": float(steps.sum()),

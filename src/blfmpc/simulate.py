@@ -3,8 +3,10 @@
 Each row k holds the state at t_k and the inputs applied over [t_k, t_k + dt). The run ends at
 the first of: ``reached`` (distance to target <= goal_tol), ``collision`` (some d_e,i <= R_o,i
 of the controller's own obstacles), ``diverged`` (a non-finite state or input), ``stalled``
-(speed < stall_speed and d_G < stall_guidance for stall_dwell seconds away from the goal: a
-local minimum of V), ``timeout`` (t >= t_max). It never raises on those.
+(speed < stall_speed and d_G < stall_guidance for stall_dwell seconds away from the goal, at a
+point where the guidance field's equilibrium is stable -- its Jacobian has trace < 0 and
+determinant > 0, which for the exact reading of Eq. 11 is a local minimum of V; a saddle, which
+the vehicle leaves in time, does not count), ``timeout`` (t >= t_max). It never raises on those.
 """
 
 from __future__ import annotations
@@ -17,7 +19,6 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from .controllers import BRANCH_TURN
 from .errors import ConfigError, require_choice, require_finite, require_positive
 from .field import evaluate
 from .model import INTEGRATORS, integrator
@@ -146,6 +147,11 @@ class _Interrupt:
         return False
 
 
+def _stable_equilibrium(J: np.ndarray) -> bool:
+    """A 2x2 linearisation xdot = J x is asymptotically stable iff trace J < 0 and det J > 0."""
+    return bool(J[0, 0] + J[1, 1] < 0.0 and J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0] > 0.0)
+
+
 def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult:
     """Run the closed loop of Eq. (1) under ``controller`` from ``scenario.start``.
 
@@ -221,10 +227,10 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
                 if S.stop_at_goal:
                     break
             if reached_at is None and abs(v) < S.stall_speed and ctl.d_G < S.stall_guidance \
-                    and ctl.branch != BRANCH_TURN:
+                    and _stable_equilibrium(evaluate(x, y, target, obs, fparams).J):
                 stalled_for += 1
                 if stalled_for >= stall_steps:
-                    status, message = "stalled", (f"local minimum of V at (x, y) = ({x:.3f}, {y:.3f}), "
+                    status, message = "stalled", (f"stable equilibrium of the guidance field at (x, y) = ({x:.3f}, {y:.3f}), "
                                                   f"{d:.3f} m from the target, t = {t:.2f} s")
                     break
             else:
