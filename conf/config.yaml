@@ -69,7 +69,7 @@ experiment:
   name: table1
   title: "Table 1: base parameters (no scenario; prints the resolved parameters)"
   methods: [proposed]
-  readings: [exact]
+  readings: null       # Eq. (11) readings to run; null = just field.reading
   cases: []
   figures: []
 

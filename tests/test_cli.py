@@ -108,7 +108,8 @@ def test_cli_succeeds_or_exits_2_naming_a_key(valid, invalid, capsys):
         if code == 0:
             assert invalid is None, (overrides, out)
             m = json.loads((Path(tmp) / "table4" / "metrics.json").read_text())
-            assert m["runs"]["case1__proposed__exact"]["status"] in ("reached", "timeout", "stalled")
+            reading = valid.get("field.reading", "exact")
+            assert m["runs"][f"case1__proposed__{reading}"]["status"] in ("reached", "timeout", "stalled")
         else:
             assert code == 2, (overrides, err)
             lines = [ln for ln in err.splitlines() if ln.strip()]

@@ -5,7 +5,7 @@ experiment:
   name: table5
   title: "Table 5 / Figures 9 and 13: four obstacles, proposed vs [11]"
   methods: [proposed, baseline]
-  readings: [exact, printed]
+  readings: [exact, printed]      # both, whatever field.reading says
   figures: [fig09, fig13]
   cases:
     - name: case1

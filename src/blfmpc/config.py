@@ -128,7 +128,7 @@ class ExperimentConf:
     name: str = "table1"
     title: str = "Table 1: base parameters"
     methods: List[str] = dc_field(default_factory=lambda: ["proposed"])
-    readings: List[str] = dc_field(default_factory=lambda: ["exact"])
+    readings: Optional[List[str]] = None   # None: the one reading field.reading
     cases: List[CaseConf] = dc_field(default_factory=list)
     figures: List[str] = dc_field(default_factory=list)
 
@@ -252,7 +252,8 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     """Turn a composed config (a plain mapping, e.g. ``OmegaConf.to_container(cfg)``) into the
     list of runs of its experiment and a dict of warnings/notes.
 
-    Runs are cases x methods x readings, in that order. The baseline's obstacles are the
+    Runs are cases x methods x readings, in that order; ``experiment.readings`` null means the
+    single reading ``field.reading``. The baseline's obstacles are the
     equivalent circles of each case's ellipses (``baseline.circle_source``/``circle_form``).
     Raises :class:`ConfigError` on any invalid value, naming its key path."""
     lib = library_params(cfg)
@@ -262,7 +263,8 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     psi0 = veh.get("psi0", 0.0)
     defaults = _section(cfg, "obstacle")
     methods = list(exp.get("methods", ["proposed"]))
-    readings = list(exp.get("readings", ["exact"]))
+    readings = exp.get("readings")
+    readings = [lib["field"].reading] if readings is None else list(readings)
     for i, m in enumerate(methods):
         if m not in METHODS:
             raise ConfigError(f"experiment.methods[{i}]", m, f"must be one of {', '.join(METHODS)}")

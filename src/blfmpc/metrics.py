@@ -22,7 +22,8 @@ def s_index(t: np.ndarray, e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray)
     integral over the whole run (which ends at the goal tolerance or t_max).
     Units are mixed (rad^2 s + m^2/s + rad^2/s), as in the paper."""
     t = np.asarray(t, dtype=float)
-    e = np.remainder(np.asarray(e_psiG, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    e = np.asarray(e_psiG, dtype=float)
+    e = np.where(np.abs(e) > np.pi, np.remainder(e + np.pi, 2.0 * np.pi) - np.pi, e)  # exact inside
     w = 0.5 * (e ** 2 + np.asarray(v) ** 2 + np.asarray(omega) ** 2)
     integral = np.concatenate([[0.0], np.cumsum(w[:-1] * np.diff(t))])
     with np.errstate(divide="ignore"):

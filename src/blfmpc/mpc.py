@@ -224,7 +224,7 @@ class HeadingMPC:
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         settings.presolve_enable = False  # required for in-place data updates
-        settings.tol_gap_abs = settings.tol_gap_rel = 1e-10
+        settings.tol_gap_abs = settings.tol_gap_rel = 1e-12
         settings.tol_feas = 1e-10
         Pm = sparse.csc_matrix(np.triu(self._hessian()))
         Am = sparse.csc_matrix(A)
@@ -271,7 +271,7 @@ class HeadingMPC:
         def solve(eps0: float, omega_G: float) -> MPCStep:
             e0.value = float(eps0)
             lo.value, hi.value = -P.omega_max - omega_G, P.omega_max - omega_G
-            prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+            prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-10)
             status = "optimal" if prob.status == cp.OPTIMAL else f"cvxpy_{prob.status}"
             if P.constrained:
                 self._fill(eps0, omega_G)  # the acceptance check uses the shared constraint rows
