@@ -6,7 +6,7 @@
 
 Measures: microseconds per heading-MPC solve for each back-end on the states of a real
 Table 4 run (median, 95th percentile, ratio to the cvxpy reference, largest first-move
-difference); closed-loop steps per second for Table 4 (proposed) and Table 6 (baseline);
+difference); closed-loop steps per second for Table 4 (proposed and baseline) and Table 6;
 per-step cost with N = 1, 10, 100, 1000 obstacles; wall time of regenerating all tables and
 figures. Timing lives here, never in a test.
 """
@@ -101,9 +101,9 @@ def bench_closed_loop(repeats: int) -> dict:
     from blfmpc.config import build
 
     out = {}
-    for table, method in (("table4", "proposed"), ("table6", "baseline"), ("table6", "proposed")):
-        runs, _ = build(compose([f"+exp={table}"]))
-        spec = next(s for s in runs if s.method == method)
+    for table, method in (("table4", "proposed"), ("table4", "baseline"), ("table6", "proposed")):
+        runs, _ = build(compose([f"+exp={table}", f"experiment.methods=[{method}]"]))
+        spec = runs[0]
         rate, status = _steps_per_s(spec, repeats)
         out[f"{table}_{method}"] = {"steps_per_s": rate, "status": status}
     return out

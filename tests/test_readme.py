@@ -25,3 +25,13 @@ def test_readme_starts_with_the_two_setup_commands():
     assert block[1].startswith('python -m pip install -e ".[test]" && python -m pytest')
     ci = (Path(__file__).resolve().parent.parent / ".ci" / "run").read_text()
     assert 'python -m pip install -q -e ".[test]"' in ci and "python -m pytest -q" in ci
+
+
+def test_readme_quotes_the_committed_benchmark():
+    import json
+
+    bench = json.loads((Path(__file__).resolve().parent.parent / "results" / "bench.json").read_text())
+    mpc = bench["mpc"]["daqp"]
+    assert f"{mpc['median_us']:.1f} / {mpc['p95_us']:.1f} us" in README
+    assert f"{bench['closed_loop']['table4_proposed']['steps_per_s']:.0f} / " in README
+    assert bench["machine"]["cpu"] in README
