@@ -126,6 +126,11 @@ def fig05(records):
     return fig
 
 
+def _legend_below(ax):
+    """Legend under the axes, so long run labels never cover data or the axis labels."""
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1, frameon=False)
+
+
 def _bands(ax, level, label):
     ax.axhline(level, color="k", ls="--", lw=0.8, label=label)
     ax.axhline(-level, color="k", ls="--", lw=0.8)
@@ -156,7 +161,7 @@ def _constraint_pair(records, key, ylabel, level, band_label, title):
         _bands(ax, level, band_label)
         ax.set_xlabel("time t (s)")
         ax.set_title(tag)
-        ax.legend(loc="best")
+        _legend_below(ax)
     axes[0].set_ylabel(ylabel)
     fig.suptitle(title)
     return fig
@@ -241,7 +246,7 @@ def _compare_series(records, key, ylabel, title):
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.legend(loc="best")
+    _legend_below(ax)
     return fig
 
 
@@ -271,8 +276,8 @@ def _s_axes(ax, records, case=None, reading="exact"):
         ax.plot(d["t"][1:], S[1:], color=st["color"], ls=st["ls"],
                 label=f"{_legend(rec)}; S_final = {rec.metrics['S_final']:.2f}")
     ax.set_xlabel("time t (s)")
-    ax.set_ylabel("S(t) = ln(int (e^2 + v^2 + omega^2)/2 dt)")
-    ax.legend(loc="lower right", fontsize=7)
+    ax.set_ylabel("S(t) (dimensionless)")
+    _legend_below(ax)
 
 
 def fig13(records):
@@ -282,7 +287,7 @@ def fig13(records):
     for ax, reading, tag in zip(axes[0], readings, "ab"):
         _s_axes(ax, records, reading=reading)
         ax.set_title(f"({tag}) Eq. (11) {reading}")
-    fig.suptitle("Figure 13: potential-energy index S, proposed vs [11] (Table 5)")
+    fig.suptitle("Figure 13: potential-energy index S(t) = ln int_0^t (e^2 + v^2 + omega^2)/2 dt, proposed vs [11] (Table 5)")
     return fig
 
 
@@ -294,7 +299,7 @@ def fig14(records):
     for ax, case, tag in zip(axes[0], cases, "ab"):
         _s_axes(ax, records, case=case)
         ax.set_title(f"({tag}) Table 7 {case}")
-    fig.suptitle(f"Figure 14: potential-energy index S at a {dt:g} s step (Table 7)")
+    fig.suptitle(f"Figure 14: S(t) = ln int_0^t (e^2 + v^2 + omega^2)/2 dt at a {dt:g} s step (Table 7)")
     return fig
 
 
