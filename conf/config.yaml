@@ -41,6 +41,7 @@ mpc:                   # Eqs. (5)-(9)
   eps_max: 0.7853981633974483  # Section 4.1.2: -pi/4 < eps < pi/4 (rad)
   omega_max: 0.5       # Section 4.1.2: -0.5 < omega < 0.5 (rad/s)
   backend: daqp        # daqp | clarabel (direct) | cvxpy (reference)
+  tol: 1.0e-6          # a solve is accepted only if it meets every constraint to tol (1 + |omega_G|)
 
 sim:
   dt: 0.01             # Table 1: Step = 0.01 s

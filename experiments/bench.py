@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments._cli import compose
+from blfmpc.config import compose
 from experiments.run import ROOT, execute, run
 
 TARGETS = {"mpc_median_us": 50.0, "mpc_speedup": 30.0, "steps_per_s": 10_000.0, "n1000_ratio": 5.0,
@@ -55,8 +55,12 @@ def _pct(xs, q):
 def bench_mpc(repeats: int) -> dict:
     """Per-solve time of each back-end on the (e_psiG, omega_G) states where a Table 4 run
     solved the MPC."""
-    from blfmpc.mpc import HeadingMPC, MPCParams
+    from dataclasses import replace
 
+    from blfmpc.config import paper_params
+    from blfmpc.mpc import HeadingMPC
+
+    base = paper_params()["mpc"]
     cfg = compose(["+exp=table4", "output.write_figures=false"])
     out = execute(cfg)
     d = out["records"][0].result.data
@@ -64,7 +68,7 @@ def bench_mpc(repeats: int) -> dict:
     states = list(zip(d["e_psiG"][rows], d["omega_G"][rows]))
     res, first = {}, {}
     for backend in ("cvxpy", "clarabel", "daqp"):
-        mpc = HeadingMPC(MPCParams(backend=backend))
+        mpc = HeadingMPC(replace(base, backend=backend))
         sample = states if backend != "cvxpy" else states[:: max(1, len(states) // 300)]
         times, moves = [], []
         for _ in range(repeats if backend != "cvxpy" else 1):
@@ -77,7 +81,7 @@ def bench_mpc(repeats: int) -> dict:
         first[backend] = (sample, np.array(moves[:len(sample)]))
     ref_states, ref = first["cvxpy"]
     for backend in ("clarabel", "daqp"):
-        mpc = HeadingMPC(MPCParams(backend=backend))
+        mpc = HeadingMPC(replace(base, backend=backend))
         mine = np.array([mpc.solve(e, w).dw for e, w in ref_states])
         res[backend]["max_first_move_diff"] = float(np.max(np.abs(mine - ref)))
         res[backend]["speedup_vs_cvxpy"] = res["cvxpy"]["median_us"] / res[backend]["median_us"]
@@ -112,23 +116,27 @@ def bench_closed_loop(repeats: int) -> dict:
 def bench_obstacles(repeats: int) -> dict:
     """Per-step cost (us) of the proposed controller with N obstacles: one ellipse between start
     and target plus N - 1 small ones on a far grid (so the path is the same), 3 s of motion."""
-    from blfmpc.controllers import ProposedController, ProposedParams, SpeedParams
-    from blfmpc.field import FieldParams
-    from blfmpc.mpc import MPCParams
-    from blfmpc.obstacles import Ellipse
-    from blfmpc.simulate import Scenario, SimSettings, simulate
+    from dataclasses import replace
 
+    from blfmpc.config import paper_params
+    from blfmpc.controllers import ProposedController
+    from blfmpc.obstacles import Ellipse
+    from blfmpc.simulate import Scenario, simulate
+
+    P = paper_params()
+    o = P["obstacle"]
     out = {}
     for n in (1, 10, 100, 1000):
-        obs = [Ellipse((3.0, 3.0), 2.0, 1.0)]
+        obs = [Ellipse((3.0, 3.0), 2.0, 1.0, R=o["R_o"], K=o["K_o"], sigma=o["sigma"])]
         side = int(np.ceil(np.sqrt(max(n - 1, 1))))
         for i in range(n - 1):
-            obs.append(Ellipse((100.0 + 3.0 * (i % side), 100.0 + 3.0 * (i // side)), 0.5, 0.4))
+            obs.append(Ellipse((100.0 + 3.0 * (i % side), 100.0 + 3.0 * (i // side)), 0.5, 0.4,
+                               R=o["R_o"], K=o["K_o"], sigma=o["sigma"]))
         scen = Scenario((0.0, 0.0, 0.0), (5.0, 6.0), tuple(obs))
-        settings = SimSettings(t_max=3.0)
+        settings = replace(P["sim"], t_max=3.0)
         per = []
         for _ in range(repeats):
-            ctl = ProposedController(scen.target, scen.obstacles, FieldParams(), SpeedParams(), ProposedParams(), MPCParams())
+            ctl = ProposedController(scen.target, scen.obstacles, P["field"], P["speed"], P["proposed"], P["mpc"])
             t0 = time.perf_counter()
             r = simulate(scen, ctl, settings)
             per.append((time.perf_counter() - t0) / len(r) * 1e6)

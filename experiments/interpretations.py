@@ -13,7 +13,9 @@ from pathlib import Path
 
 import yaml
 
-from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED, CLIError, compose
+from blfmpc.config import compose
+from blfmpc.errors import CompositionError
+from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED
 from experiments.run import ROOT, execute
 
 KEEP = ("status", "reached", "final_distance", "time_to_goal", "path_length", "clearance_de", "clearance_m",
@@ -52,7 +54,7 @@ def main(argv=None) -> int:
 
     try:
         doc = run_all(load_choices(), log=lambda m: print(m, file=sys.stderr, flush=True))
-    except (CLIError, ConfigError) as exc:
+    except (CompositionError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_CONFIG
     except KeyboardInterrupt:

@@ -75,7 +75,8 @@ def execute(cfg: dict, results_dir: Path | None = None, figures_dir: Path | None
         m.update({"case": spec.case, "method": spec.method, "reading": spec.reading, "label": spec.label,
                   "message": res.message})
         metrics[spec.run_id] = m
-        records.append(Record(spec.run_id, spec.case, spec.method, spec.reading, spec.label, res, m))
+        records.append(Record(spec.run_id, spec.case, spec.method, spec.reading, spec.label, res, m,
+                              {k: spec.metric_args[k] for k in ("eps_max", "omega_max")}))
         log(f"[{i + 1}/{len(runs)}] {spec.run_id}: {res.status} at t = {res.data['t'][-1]:.2f} s "
             f"({len(res)} steps, {wall:.2f} s wall)")
     return {"records": records, "metrics": metrics, "notes": notes, "interrupted": None}

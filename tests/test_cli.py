@@ -11,8 +11,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from blfmpc.config import available_experiments, compose
 from experiments import run as run_mod
-from experiments._cli import available_experiments, compose
 
 FAST = ["sim.t_max=3.0", "output.write_figures=false", "output.progress=false"]
 

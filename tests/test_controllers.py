@@ -9,30 +9,39 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from paper import (SETTLE_TOL, 
+    paper_baseline,
+    paper_ellipse,
+    paper_field,
+    paper_mpc,
+    paper_proposed,
+    paper_sim,
+    paper_speed,
+)
 
 from blfmpc import controllers as C
 from blfmpc.errors import ConfigError
-from blfmpc.field import FieldParams, guidance, guidance_heading, heading_rate
+from blfmpc.field import guidance, guidance_heading, heading_rate
 from blfmpc.metrics import run_metrics
 from blfmpc.mpc import HeadingMPC, MPCParams, MPCStep
-from blfmpc.obstacles import Ellipse, ObstacleSet, elliptic_measure
-from blfmpc.simulate import Scenario, SimSettings, simulate
+from blfmpc.obstacles import ObstacleSet, elliptic_measure
+from blfmpc.simulate import Scenario, simulate
 
-T4_OBS = (Ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25),)
+T4_OBS = (paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25),)
 T4_TARGET = (5.0, 6.0)
 
 
 def proposed(mpc_params: MPCParams | None = None, params: C.ProposedParams | None = None,
              mpc_object=None, obstacles=T4_OBS, target=T4_TARGET) -> C.ProposedController:
-    return C.ProposedController(target, obstacles, FieldParams(), C.SpeedParams(),
-                                params or C.ProposedParams(), mpc_params or MPCParams(),
+    return C.ProposedController(target, obstacles, paper_field(), paper_speed(),
+                                params or paper_proposed(), mpc_params or paper_mpc(),
                                 mpc_object=mpc_object)
 
 
 def field_view(x, y, psi, target=T4_TARGET, obstacles=T4_OBS):
     """psi_G, e_psiG, v, omega_G, d_G computed here from the field functions."""
-    sp = C.SpeedParams()
-    g, J = guidance(x, y, target, ObstacleSet.of(obstacles), FieldParams())
+    sp = paper_speed()
+    g, J = guidance(x, y, target, ObstacleSet.of(obstacles), paper_field())
     d_G, psi_G = guidance_heading(g)
     e = math.remainder(psi - psi_G, 2 * math.pi)
     v = C.speed_law(e, d_G, sp)
@@ -60,7 +69,7 @@ def test_assistance_endpoints_and_monotone(n, L):
 @given(e=st.floats(-math.pi, math.pi), d_G=st.floats(0.0, 1e6), K_u=st.floats(0.01, 10.0),
        v_max=st.floats(0.01, 5.0))
 def test_speed_law_bounded(e, d_G, K_u, v_max):
-    sp = C.SpeedParams(K_u=K_u, v_max=v_max)
+    sp = paper_speed(K_u=K_u, v_max=v_max)
     v = C.speed_law(e, d_G, sp)
     assert 0.0 <= v <= v_max
     assert v == pytest.approx(v_max * math.tanh(K_u * C.assistance(e, 2.0, math.pi / 4) * d_G), rel=1e-12)
@@ -94,7 +103,7 @@ def test_proposed_branch_by_heading_error(delta):
         assert ctl.solves == 0
     else:
         assert out.branch == C.BRANCH_MPC and out.solve == C.SOLVE_OK and out.status == "optimal"
-        ref = HeadingMPC(MPCParams()).solve(e, omega_G)
+        ref = HeadingMPC(paper_mpc()).solve(e, omega_G)
         assert out.omega == pytest.approx(omega_G + ref.dw, rel=1e-9, abs=1e-12)
         assert ctl.solves == 1
 
@@ -104,7 +113,7 @@ def test_switch_angle_is_a_parameter():
     psi_G, _, _, _, _ = field_view(x, y, 0.0)
     state = np.array([x, y, psi_G + 0.5])
     assert proposed().control(0.0, state).branch == C.BRANCH_MPC
-    assert proposed(params=C.ProposedParams(switch=0.4)).control(0.0, state).branch == C.BRANCH_TURN
+    assert proposed(params=paper_proposed(switch=0.4)).control(0.0, state).branch == C.BRANCH_TURN
 
 
 def test_default_sampling_solves_at_every_call():
@@ -118,7 +127,7 @@ def test_default_sampling_solves_at_every_call():
 
 
 def test_zoh_omega_holds_omega_between_solves():
-    ctl = proposed(params=C.ProposedParams(sampling="zoh_omega"))
+    ctl = proposed(params=paper_proposed(sampling="zoh_omega"))
     x, y = 0.5, 0.2
     psi_G, _, _, _, _ = field_view(x, y, 0.0)
     s0 = ctl.control(0.0, np.array([x, y, psi_G + 0.3]))
@@ -133,7 +142,7 @@ def test_zoh_omega_holds_omega_between_solves():
 
 
 def test_zoh_dw_holds_the_move_and_feeds_omega_G_forward():
-    ctl = proposed(params=C.ProposedParams(sampling="zoh_dw"))
+    ctl = proposed(params=paper_proposed(sampling="zoh_dw"))
     x, y = 0.5, 0.2
     psi_G, _, _, _, _ = field_view(x, y, 0.0)
     s0 = ctl.control(0.0, np.array([x, y, psi_G + 0.3]))
@@ -162,7 +171,7 @@ def test_turn_branch_unclipped_by_default_and_clipped_on_request():
     psi_G, _, _, _, _ = field_view(x, y, 0.0)
     state = np.array([x, y, psi_G + 1.5])
     assert abs(proposed().control(0.0, state).omega) > 0.5          # Eq. (10) as printed
-    clipped = proposed(params=C.ProposedParams(clip_turn=True)).control(0.0, state)
+    clipped = proposed(params=paper_proposed(clip_turn=True)).control(0.0, state)
     assert clipped.branch == C.BRANCH_TURN and clipped.omega == pytest.approx(-0.5)
 
 
@@ -205,10 +214,10 @@ def _check_fallback_rows(res, rows, fb_status_prefix="fallback:"):
 @pytest.mark.parametrize("sampling", ["every_step", "zoh_omega"])
 @pytest.mark.parametrize("fail", [{0, 3, 7, 20, 50}, set(range(0, 4000, 2))])
 def test_forced_solver_failure_uses_fallback(sampling, fail):
-    mp = MPCParams()
+    mp = paper_mpc()
     wrapper = FailingMPC(HeadingMPC(mp), fail)
-    ctl = proposed(mp, params=C.ProposedParams(sampling=sampling), mpc_object=wrapper)
-    res = simulate(_t4_scenario(), ctl, SimSettings())
+    ctl = proposed(mp, params=paper_proposed(sampling=sampling), mpc_object=wrapper)
+    res = simulate(_t4_scenario(), ctl, paper_sim())
     d = res.data
     assert res.status == "reached", res.message
     solve_rows = np.flatnonzero(d["solve"] != C.SOLVE_NONE)
@@ -228,7 +237,7 @@ def test_forced_solver_failure_uses_fallback(sampling, fail):
     n_fb = len(forced) + len(genuine)
     assert res.fallbacks == ctl.fallbacks == n_fb
     assert np.count_nonzero(d["solve"] == C.SOLVE_FALLBACK) == n_fb
-    m = run_metrics(res)
+    m = run_metrics(res, settle_tol=SETTLE_TOL)
     assert m["mpc_fallbacks"] == n_fb
     assert m["mpc_solves"] == wrapper.calls
 
@@ -237,7 +246,7 @@ def test_genuine_infeasibility_on_table4_goes_to_fallback():
     """With every-step solves, Table 4 meets omega_G ~ -5.7 rad/s near the obstacle; then
     dw >= 5.2 rad/s and the heading error needs a slack above kappa_max = 10 within the horizon,
     so the QP is infeasible and DAQP says so (exit flag -1): the fallback takes those steps."""
-    res = simulate(_t4_scenario(), proposed(), SimSettings())
+    res = simulate(_t4_scenario(), proposed(), paper_sim())
     assert res.status == "reached"
     d = res.data
     rows = np.flatnonzero(d["solve"] == C.SOLVE_FALLBACK)
@@ -253,12 +262,12 @@ def test_genuine_infeasibility_on_table4_goes_to_fallback():
         E_p = e + 10 * 0.2 * (lo if lo > 0 else hi)
         assert abs(E_p) - math.pi / 4 > 10.0
     # and with the slack unbounded the same run needs no fallback
-    res2 = simulate(_t4_scenario(), proposed(MPCParams(kappa_max=None)), SimSettings())
+    res2 = simulate(_t4_scenario(), proposed(paper_mpc(kappa_max=None)), paper_sim())
     assert res2.status == "reached" and res2.fallbacks == 0
 
 
 def test_fallback_when_solve_is_monkeypatched(monkeypatch):
-    ctl = proposed(params=C.ProposedParams(sampling="zoh_omega"))
+    ctl = proposed(params=paper_proposed(sampling="zoh_omega"))
     real = ctl.mpc.solve
     calls = {"n": 0, "forced": 0}
 
@@ -270,7 +279,7 @@ def test_fallback_when_solve_is_monkeypatched(monkeypatch):
         return real(eps0, omega_G)
 
     monkeypatch.setattr(ctl.mpc, "solve", flaky)
-    res = simulate(_t4_scenario(), ctl, SimSettings())
+    res = simulate(_t4_scenario(), ctl, paper_sim())
     assert res.status == "reached"
     n_forced = sum(1 for s in res.solver_status if s == "fallback:forced_failure")
     assert n_forced == calls["forced"] > 0
@@ -279,14 +288,14 @@ def test_fallback_when_solve_is_monkeypatched(monkeypatch):
 
 # -- baseline ----------------------------------------------------------------------------------
 def _baseline(params: C.BaselineParams):
-    return C.BaselineController(T4_TARGET, T4_OBS, FieldParams(), C.SpeedParams(), params)
+    return C.BaselineController(T4_TARGET, T4_OBS, paper_field(), paper_speed(), params)
 
 
 @pytest.mark.parametrize("delta", [0.0, 0.4, -1.2, 2.8])
 def test_baseline_tanh_at_every_angle(delta):
     x, y = 0.5, 0.2
     psi_G, _, _, _, _ = field_view(x, y, 0.0)
-    out = _baseline(C.BaselineParams(law="tanh", K_w=3.0)).control(0.0, np.array([x, y, psi_G + delta]))
+    out = _baseline(paper_baseline(law="tanh", K_w=3.0)).control(0.0, np.array([x, y, psi_G + delta]))
     _, e, v, omega_G, _ = field_view(x, y, psi_G + delta)
     assert out.branch == C.BRANCH_BASELINE and out.solve == C.SOLVE_NONE
     assert out.omega == pytest.approx(omega_G - 3.0 * math.tanh(e), rel=1e-12, abs=1e-15)
@@ -295,7 +304,7 @@ def test_baseline_tanh_at_every_angle(delta):
 
 def test_baseline_pid():
     kp, ki, kd = 2.0, 0.5, 0.1
-    ctl = _baseline(C.BaselineParams(law="pid", kp=kp, ki=ki, kd=kd))
+    ctl = _baseline(paper_baseline(law="pid", kp=kp, ki=ki, kd=kd))
     states = [np.array([0.5, 0.2, 0.9]), np.array([0.51, 0.21, 0.8]), np.array([0.52, 0.22, 0.75])]
     times = [0.0, 0.01, 0.03]
     integral, prev = 0.0, None
@@ -318,22 +327,23 @@ def test_baseline_pid():
 
 @pytest.mark.parametrize("law", ["tanh", "pid"])
 def test_baseline_reaches_table4_target(law):
-    ctl = _baseline(C.BaselineParams(law=law))
-    res = simulate(_t4_scenario(), ctl, SimSettings())
+    ctl = _baseline(paper_baseline(law=law))
+    res = simulate(_t4_scenario(), ctl, paper_sim())
     assert res.status == "reached", res.message
     assert np.all(res.data["branch"] == C.BRANCH_BASELINE)
     assert res.fallbacks == 0 and res.solves == 0
 
 
 # -- parameter checks --------------------------------------------------------------------------
-@pytest.mark.parametrize("cls, kwargs, key", [
-    (C.SpeedParams, {"K_u": 0.0}, "K_u"), (C.SpeedParams, {"v_max": -0.5}, "v_max"),
-    (C.SpeedParams, {"n": 0.0}, "n"), (C.SpeedParams, {"L": 0.0}, "L"),
-    (C.ProposedParams, {"K_w": 0.0}, "K_w"), (C.ProposedParams, {"switch": -1.0}, "switch"),
-    (C.ProposedParams, {"sampling": "sometimes"}, "sampling"),
-    (C.BaselineParams, {"law": "lqr"}, "law"), (C.BaselineParams, {"kp": 0.0}, "kp"),
-    (C.BaselineParams, {"ki": -1.0}, "ki"), (C.BaselineParams, {"kd": -0.1}, "kd"),
+@pytest.mark.parametrize("make, kwargs, key", [
+    (paper_speed, {"K_u": 0.0}, "K_u"), (paper_speed, {"v_max": -0.5}, "v_max"),
+    (paper_speed, {"n": 0.0}, "n"), (paper_speed, {"L": 0.0}, "L"),
+    (paper_proposed, {"K_w": 0.0}, "K_w"), (paper_proposed, {"switch": -1.0}, "switch"),
+    (paper_proposed, {"sampling": "sometimes"}, "sampling"),
+    (paper_baseline, {"law": "lqr"}, "law"), (paper_baseline, {"kp": 0.0}, "kp"),
+    (paper_baseline, {"ki": -1.0}, "ki"), (paper_baseline, {"kd": -0.1}, "kd"),
 ])
-def test_params_reject(cls, kwargs, key):
+def test_params_reject(make, kwargs, key):
+    """Each dataclass rejects a bad value with a message that starts with its key."""
     with pytest.raises(ConfigError, match=rf"^{key} = "):
-        cls(**kwargs)
+        make(**kwargs)

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from paper import paper_ellipse, paper_field
 
 from blfmpc.errors import ConfigError
 from blfmpc.field import (
-    FieldParams,
     evaluate,
     guidance,
     guidance_heading,
@@ -72,7 +72,7 @@ def test_exact_guidance_is_minus_gradient_of_potential(ells, p, target, r_o):
     obs = ObstacleSet.of(ells)
     x, y = p
     assume(_not_deep(x, y, obs))
-    params = FieldParams(r_o=r_o, reading="exact")
+    params = paper_field(r_o=r_o, reading="exact")
     g, _ = guidance(x, y, target, obs, params)
     h = H_FD
     dVdx = (potential(x + h, y, target, obs, params) - potential(x - h, y, target, obs, params)) / (2 * h)
@@ -88,7 +88,7 @@ def test_jacobian_matches_finite_differences(reading, ells, p, target, r_o):
     obs = ObstacleSet.of(ells)
     x, y = p
     assume(_not_deep(x, y, obs))
-    params = FieldParams(r_o=r_o, reading=reading)
+    params = paper_field(r_o=r_o, reading=reading)
     _, J = guidance(x, y, target, obs, params)
     h = H_FD
     gxp, _ = guidance(x + h, y, target, obs, params)
@@ -102,14 +102,14 @@ def test_jacobian_matches_finite_differences(reading, ells, p, target, r_o):
 
 def test_exact_guidance_on_a_hand_computed_point():
     # Table 4 obstacle, point on the x semi-axis at d_e = 1.21: E = exp(-0.21 / 0.25)
-    obs = ObstacleSet.of([Ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25)])
+    obs = ObstacleSet.of([paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25)])
     x, y, target = 3.0 - 2.2, 3.0, (5.0, 6.0)
     E = math.exp(-0.21 / 0.25)
-    g, _ = guidance(x, y, target, obs, FieldParams(reading="exact"))
+    g, _ = guidance(x, y, target, obs, paper_field(reading="exact"))
     gx = (5.0 - x) - 80.0 * 2.2 * E / (4.0 * 0.25)
     gy = 6.0 - y
     np.testing.assert_allclose(g, [gx, gy], rtol=1e-13)
-    g_pr, _ = guidance(x, y, target, obs, FieldParams(reading="printed"))
+    g_pr, _ = guidance(x, y, target, obs, paper_field(reading="printed"))
     np.testing.assert_allclose(g_pr, [(5.0 - x) - 80.0 * 2.2 * E / 0.25, gy], rtol=1e-13)
 
 
@@ -122,18 +122,18 @@ def test_printed_reading_scales_repulsion_by_squared_semi_axes(ells, p, target, 
     ga, _ = _attractive(x, y, target, r_o)
     for e in ells:
         obs = ObstacleSet.of([e])
-        g_ex, _ = guidance(x, y, target, obs, FieldParams(r_o=r_o, reading="exact"))
-        g_pr, _ = guidance(x, y, target, obs, FieldParams(r_o=r_o, reading="printed"))
+        g_ex, _ = guidance(x, y, target, obs, paper_field(r_o=r_o, reading="exact"))
+        g_pr, _ = guidance(x, y, target, obs, paper_field(r_o=r_o, reading="printed"))
         rep_ex, rep_pr = g_ex - ga, g_pr - ga
         scale = 1e-12 * (1.0 + np.abs(ga).sum() + e.a**2 * abs(rep_ex[0]) + e.b**2 * abs(rep_ex[1]))
         np.testing.assert_allclose(rep_pr, [e.a**2 * rep_ex[0], e.b**2 * rep_ex[1]], rtol=1e-10, atol=scale)
 
 
 def test_printed_differs_from_exact_when_a_is_not_one():
-    obs = ObstacleSet.of([Ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25)])
+    obs = ObstacleSet.of([paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25)])
     for (x, y) in [(0.8, 3.0), (3.5, 1.8), (5.0, 3.6)]:
-        g_ex, J_ex = guidance(x, y, (5.0, 6.0), obs, FieldParams(reading="exact"))
-        g_pr, J_pr = guidance(x, y, (5.0, 6.0), obs, FieldParams(reading="printed"))
+        g_ex, J_ex = guidance(x, y, (5.0, 6.0), obs, paper_field(reading="exact"))
+        g_pr, J_pr = guidance(x, y, (5.0, 6.0), obs, paper_field(reading="printed"))
         assert abs(g_pr[0] - g_ex[0]) > 1e-3 * (1.0 + abs(g_ex[0]))
         assert not np.allclose(J_pr, J_ex, rtol=1e-3)
         V_dir_ex = guidance_heading(g_ex)[1]
@@ -145,10 +145,10 @@ def test_printed_differs_from_exact_when_a_is_not_one():
 @given(centers=st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4)), min_size=1, max_size=4),
        p=points, target=targets, K=st.floats(1.0, 150.0), sigma=st.floats(0.1, 1.0), R=st.floats(0.5, 2.0))
 def test_printed_equals_exact_for_unit_circles(centers, p, target, K, sigma, R):
-    ells = [Ellipse(c, 1.0, 1.0, R=R, K=K, sigma=sigma) for c in centers]
+    ells = [paper_ellipse(c, 1.0, 1.0, R=R, K=K, sigma=sigma) for c in centers]
     obs = ObstacleSet.of(ells)
-    g_ex, J_ex = guidance(p[0], p[1], target, obs, FieldParams(reading="exact"))
-    g_pr, J_pr = guidance(p[0], p[1], target, obs, FieldParams(reading="printed"))
+    g_ex, J_ex = guidance(p[0], p[1], target, obs, paper_field(reading="exact"))
+    g_pr, J_pr = guidance(p[0], p[1], target, obs, paper_field(reading="printed"))
     np.testing.assert_allclose(g_pr, g_ex, rtol=1e-14, atol=0.0)
     np.testing.assert_allclose(J_pr, J_ex, rtol=1e-14, atol=0.0)
 
@@ -161,7 +161,7 @@ def test_heading_rate_is_time_derivative_of_psi_G(reading, ells, p, target, r_o,
     obs = ObstacleSet.of(ells)
     x, y = p
     assume(_not_deep(x, y, obs))
-    params = FieldParams(r_o=r_o, reading=reading)
+    params = paper_field(r_o=r_o, reading=reading)
     g, J = guidance(x, y, target, obs, params)
     sg, sJ = _scales(x, y, target, ells, params)
     d_G = math.hypot(g[0], g[1])
@@ -184,7 +184,7 @@ def test_heading_rate_zero_when_guidance_vanishes():
 def test_heading_rate_straight_line_no_obstacles():
     # moving straight toward the target with no obstacle: psi_G is constant
     obs = ObstacleSet.of([])
-    g, J = guidance(0.0, 0.0, (3.0, 4.0), obs, FieldParams())
+    g, J = guidance(0.0, 0.0, (3.0, 4.0), obs, paper_field())
     psi = math.atan2(4.0, 3.0)
     assert abs(heading_rate(g, J, 0.5, psi)) < 1e-15
     # moving perpendicular: psidot_G = v / d
@@ -197,7 +197,7 @@ def test_heading_rate_straight_line_no_obstacles():
 @given(ells=st.lists(ellipses, min_size=2, max_size=4), p=points, target=targets, r_o=r_os)
 def test_vectorised_guidance_is_sum_of_single_obstacles(reading, ells, p, target, r_o):
     x, y = p
-    params = FieldParams(r_o=r_o, reading=reading)
+    params = paper_field(r_o=r_o, reading=reading)
     g, J = guidance(x, y, target, ObstacleSet.of(ells), params)
     ga, Ja = _attractive(x, y, target, r_o)
     g_sum, J_sum = ga.copy(), Ja.copy()
@@ -216,11 +216,11 @@ def test_vectorised_guidance_is_sum_of_single_obstacles(reading, ells, p, target
 
 
 def test_potential_vectorised_over_points():
-    ells = [Ellipse((3.0, 3.0), 2.0, 1.0), Ellipse((6.0, 7.0), 1.0, 2.0, sigma=0.36)]
+    ells = [paper_ellipse((3.0, 3.0), 2.0, 1.0), paper_ellipse((6.0, 7.0), 1.0, 2.0, sigma=0.36)]
     obs = ObstacleSet.of(ells)
     xs = np.linspace(-1.0, 8.0, 7)
     ys = np.linspace(0.5, 9.0, 7)
-    V = potential(xs, ys, (9.0, 10.0), obs, FieldParams())
+    V = potential(xs, ys, (9.0, 10.0), obs, paper_field())
     assert V.shape == xs.shape
     for xi, yi, Vi in zip(xs, ys, V):
         de = [((e.center[0] - xi) / e.a) ** 2 + ((e.center[1] - yi) / e.b) ** 2 for e in ells]
@@ -237,7 +237,7 @@ def test_evaluate_matches_the_single_purpose_functions(reading, ells, p, target,
     elliptic_measure(), its g and J equal guidance()."""
     x, y = p
     obs = ObstacleSet.of(ells)
-    params = FieldParams(r_o=r_o, reading=reading)
+    params = paper_field(r_o=r_o, reading=reading)
     fs = evaluate(x, y, target, obs, params)
     assert fs.V == pytest.approx(float(potential(x, y, target, obs, params)), rel=1e-12, abs=1e-12)
     assert fs.d_e.shape == (len(ells),)
@@ -255,4 +255,4 @@ def test_evaluate_matches_the_single_purpose_functions(reading, ells, p, target,
                                          ({"reading": "typeset"}, "reading")])
 def test_field_params_rejects(kwargs, key):
     with pytest.raises(ConfigError, match=rf"^{key} = "):
-        FieldParams(**kwargs)
+        paper_field(**kwargs)

@@ -9,13 +9,20 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from paper import (OBSTACLE, SETTLE_TOL, 
+    paper_baseline,
+    paper_ellipse,
+    paper_field,
+    paper_mpc,
+    paper_proposed,
+    paper_sim,
+    paper_speed,
+)
 
 from blfmpc import controllers as C
-from blfmpc.field import FieldParams
 from blfmpc.metrics import run_metrics, s_index, settle_time, total_variation
-from blfmpc.mpc import MPCParams
-from blfmpc.obstacles import Ellipse, Rectangle, equivalent_ellipse
-from blfmpc.simulate import COLUMNS, Scenario, SimResult, SimSettings, simulate
+from blfmpc.obstacles import Rectangle, equivalent_ellipse
+from blfmpc.simulate import COLUMNS, Scenario, SimResult, simulate
 
 
 def test_s_index_hand_computed():
@@ -86,15 +93,15 @@ def _synthetic_result(n=5, dt=0.5):
     data["solve"] = np.array([C.SOLVE_NONE, C.SOLVE_OK, C.SOLVE_FALLBACK, C.SOLVE_OK, C.SOLVE_NONE], float)
     data["slack"] = np.array([0.0, 0.1, 0.0, 0.2, 0.0])
     data["clearance"] = np.array([3.0, 2.0, 1.5, 1.0, 2.0])
-    obs = (Ellipse((5.0, 0.0), 1.0, 1.0),)
+    obs = (paper_ellipse((5.0, 0.0), 1.0, 1.0),)
     sc = Scenario((0.0, 0.0, 0.0), (3.0, 4.0), obs)
     status = np.array(["", "optimal", "fallback:x", "optimal", ""], dtype=object)
-    return SimResult(data, status, "timeout", "t_max", sc, SimSettings(dt=dt, t_max=2.0), fallbacks=1, solves=3)
+    return SimResult(data, status, "timeout", "t_max", sc, paper_sim(dt=dt, t_max=2.0), fallbacks=1, solves=3)
 
 
 def test_run_metrics_on_synthetic_result():
     res = _synthetic_result()
-    m = run_metrics(res, eps_max=0.4, omega_max=0.5)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=0.4, omega_max=0.5)
     assert m["path_length"] == pytest.approx(1.0 + 0.5 + 1.0 + 1.0)
     assert m["duration"] == 2.0 and m["steps"] == 5
     assert m["status"] == "timeout" and m["reached"] is False and m["time_to_goal"] is None
@@ -113,7 +120,7 @@ def test_run_metrics_on_synthetic_result():
 
 
 def test_run_metrics_theorem1_flag():
-    m = run_metrics(_synthetic_result())
+    m = run_metrics(_synthetic_result(), settle_tol=SETTLE_TOL)
     assert m["min_K_o"] == 80.0
     assert m["theorem1_condition"] is True  # V0 = 12 < K_o = 80
 
@@ -131,20 +138,20 @@ def _assert_json_ready(m: dict):
 @pytest.fixture(scope="module")
 def t6_runs():
     rect = Rectangle((4.0, 4.0), 2.0 / math.sqrt(2), 1.0 / math.sqrt(2))
-    ell = equivalent_ellipse(rect)
+    ell = equivalent_ellipse(rect, R=OBSTACLE['R_o'], K=OBSTACLE['K_o'], sigma=OBSTACLE['sigma'])
     sc = Scenario((0.0, 0.0, 0.0), (8.0, 8.0), (ell,), rectangles=(rect,))
     out = {}
-    ctl = C.ProposedController(sc.target, sc.obstacles, FieldParams(), C.SpeedParams(), C.ProposedParams(), MPCParams())
-    out["proposed"] = simulate(sc, ctl, SimSettings())
-    base = C.BaselineController(sc.target, sc.obstacles, FieldParams(), C.SpeedParams(), C.BaselineParams())
-    out["baseline"] = simulate(sc, base, SimSettings())
+    ctl = C.ProposedController(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_proposed(), paper_mpc())
+    out["proposed"] = simulate(sc, ctl, paper_sim())
+    base = C.BaselineController(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_baseline())
+    out["baseline"] = simulate(sc, base, paper_sim())
     return out
 
 
 @pytest.mark.parametrize("which", ["proposed", "baseline"])
 def test_run_metrics_json_serialisable_and_path_length(t6_runs, which):
     res = t6_runs[which]
-    m = run_metrics(res, eps_max=math.pi / 4, omega_max=0.5)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=math.pi / 4, omega_max=0.5)
     _assert_json_ready(m)
     x, y = res.data["x"], res.data["y"]
     seg = sum(math.hypot(x[k + 1] - x[k], y[k + 1] - y[k]) for k in range(len(x) - 1))
@@ -161,9 +168,9 @@ def test_run_metrics_json_serialisable_and_path_length(t6_runs, which):
 def test_run_metrics_single_row_run():
     """A run that ends at its first row (start within goal_tol) still gives JSON-ready metrics."""
     sc = Scenario((5.0, 6.0, 0.0), (5.0, 6.02), ())
-    ctl = C.ProposedController(sc.target, (), FieldParams(), C.SpeedParams(), C.ProposedParams(), MPCParams())
-    res = simulate(sc, ctl, SimSettings())
+    ctl = C.ProposedController(sc.target, (), paper_field(), paper_speed(), paper_proposed(), paper_mpc())
+    res = simulate(sc, ctl, paper_sim())
     assert res.status == "reached" and len(res) == 1
-    m = run_metrics(res, eps_max=math.pi / 4, omega_max=0.5)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=math.pi / 4, omega_max=0.5)
     _assert_json_ready(m)
     assert m["path_length"] == 0.0 and m["S_final"] is None and m["max_dV"] == 0.0

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from paper import paper_mpc
 
 from blfmpc.errors import ConfigError
-from blfmpc.mpc import BACKENDS, HeadingMPC, MPCParams, MPCStep, prediction_matrices
+from blfmpc.mpc import BACKENDS, HeadingMPC, MPCStep, prediction_matrices
 
 _CACHE: dict = {}
 
@@ -21,7 +22,7 @@ def mpc(backend: str, _owner: str = "", **kw) -> HeadingMPC:
     not depend on which tests ran before passes its own ``_owner``."""
     key = (_owner, backend, tuple(sorted(kw.items())))
     if key not in _CACHE:
-        _CACHE[key] = HeadingMPC(MPCParams(backend=backend, **kw))
+        _CACHE[key] = HeadingMPC(paper_mpc(backend=backend, **kw))
     return _CACHE[key]
 
 
@@ -145,8 +146,8 @@ def test_backends_reach_the_same_cost(config, eps0, omega_G):
 ])
 def test_known_near_degenerate_points(config, eps0, omega_G, backend):
     kw = CONFIGS[config]
-    d = HeadingMPC(MPCParams(backend="daqp", **kw)).solve(eps0, omega_G)
-    s = HeadingMPC(MPCParams(backend=backend, **kw)).solve(eps0, omega_G)  # fresh: no history
+    d = HeadingMPC(paper_mpc(backend="daqp", **kw)).solve(eps0, omega_G)
+    s = HeadingMPC(paper_mpc(backend=backend, **kw)).solve(eps0, omega_G)  # fresh: no history
     assert d.ok and s.ok
     assert abs(s.dw - d.dw) <= 1e-6
 
@@ -268,5 +269,5 @@ def test_nonfinite_input(backend, eps0, omega_G):
 ])
 def test_mpc_params_rejects(kwargs, key):
     with pytest.raises(ConfigError, match=rf"^{key} = ") as info:
-        MPCParams(**kwargs)
+        paper_mpc(**kwargs)
     assert info.value.key == key

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from paper import OBSTACLE, paper_ellipse
 from scipy.optimize import minimize_scalar
 
 from blfmpc.errors import ConfigError
 from blfmpc.obstacles import (
-    Ellipse,
     ObstacleSet,
     Rectangle,
     boundary_distance,
@@ -41,7 +41,7 @@ def _corners(rect: Rectangle):
 
 
 def test_elliptic_measure_hand_values():
-    obs = ObstacleSet.of([Ellipse((3.0, 3.0), 2.0, 1.0), Ellipse((0.0, 1.0), 1.0, 3.0)])
+    obs = ObstacleSet.of([paper_ellipse((3.0, 3.0), 2.0, 1.0), paper_ellipse((0.0, 1.0), 1.0, 3.0)])
     de = elliptic_measure(1.0, 2.0, obs)
     np.testing.assert_allclose(de, [4.0 / 4.0 + 1.0 / 1.0, 1.0 / 1.0 + 1.0 / 9.0], rtol=1e-15)
     xs = np.array([1.0, 3.0, 5.0])
@@ -51,7 +51,7 @@ def test_elliptic_measure_hand_values():
 @settings(deadline=None, max_examples=60)
 @given(rect=rects, R=levels)
 def test_equivalent_ellipse_passes_through_corners(rect, R):
-    ell = equivalent_ellipse(rect, R=R)
+    ell = equivalent_ellipse(rect, R=R, K=OBSTACLE['K_o'], sigma=OBSTACLE['sigma'])
     xs, ys = _corners(rect)
     de = elliptic_measure(xs, ys, ObstacleSet.of([ell]))[:, 0]
     np.testing.assert_allclose(de, R, rtol=1e-12)
@@ -73,7 +73,7 @@ def test_equivalent_ellipse_passes_through_corners(rect, R):
 def test_equivalent_ellipse_has_least_area_among_ellipses_through_corner(w, h, theta):
     """Every axis-aligned ellipse through (w, h) is A = w / cos(theta), B = h / sin(theta);
     the equivalent ellipse (theta = pi/4) must have a strictly smaller area than the others."""
-    ell = equivalent_ellipse(Rectangle((0.0, 0.0), w, h))
+    ell = equivalent_ellipse(Rectangle((0.0, 0.0), w, h), R=OBSTACLE['R_o'], K=OBSTACLE['K_o'], sigma=OBSTACLE['sigma'])
     A, B = ell.semi_axes
     A2, B2 = w / math.cos(theta), h / math.sin(theta)
     assert (w / A2) ** 2 + (h / B2) ** 2 == pytest.approx(1.0, rel=1e-12)  # through the corner
@@ -84,8 +84,8 @@ def test_equivalent_ellipse_has_least_area_among_ellipses_through_corner(w, h, t
 @given(rect=rects, R=levels)
 def test_equivalent_circle_radius_is_half_diagonal_both_forms(rect, R):
     r = math.hypot(rect.half_width, rect.half_height)
-    scaled = equivalent_circle(rect, R=R, form="scaled")
-    classic = equivalent_circle(rect, R=R, form="classic")
+    scaled = equivalent_circle(rect, R=R, K=OBSTACLE['K_o'], sigma=OBSTACLE['sigma'], form="scaled")
+    classic = equivalent_circle(rect, R=R, K=OBSTACLE['K_o'], sigma=OBSTACLE['sigma'], form="classic")
     for c in (scaled, classic):
         assert c.is_circle
         np.testing.assert_allclose(c.semi_axes, [r, r], rtol=1e-12)
@@ -107,7 +107,7 @@ def test_equivalent_circle_radius_is_half_diagonal_both_forms(rect, R):
 
 def test_equivalent_circle_rejects_unknown_form():
     with pytest.raises(ConfigError, match=r"^form = "):
-        equivalent_circle(Rectangle((0, 0), 1, 1), form="round")
+        equivalent_circle(Rectangle((0, 0), 1, 1), R=1.0, K=OBSTACLE['K_o'], sigma=OBSTACLE['sigma'], form="round")
 
 
 @settings(deadline=None, max_examples=60)
@@ -120,15 +120,15 @@ def test_rectangle_of_inverts_equivalent_ellipse(rect, R):
 
 
 def test_circle_for_sources():
-    ell = equivalent_ellipse(Rectangle((1.0, 2.0), 2.0, 1.0))
-    c_rect = circle_for(ell, source="rectangle")
+    ell = equivalent_ellipse(Rectangle((1.0, 2.0), 2.0, 1.0), R=OBSTACLE['R_o'], K=OBSTACLE['K_o'], sigma=OBSTACLE['sigma'])
+    c_rect = circle_for(ell, source="rectangle", form="scaled")
     assert c_rect.semi_axes[0] == pytest.approx(math.hypot(2.0, 1.0), rel=1e-12)
-    c_ell = circle_for(ell, source="ellipse")
+    c_ell = circle_for(ell, source="ellipse", form="scaled")
     assert c_ell.semi_axes[0] == pytest.approx(max(ell.semi_axes), rel=1e-12)
-    circ = Ellipse((0, 0), 1.5, 1.5)
-    assert circle_for(circ) is circ
+    circ = paper_ellipse((0, 0), 1.5, 1.5)
+    assert circle_for(circ, source="rectangle", form="scaled") is circ
     with pytest.raises(ConfigError, match=r"^source = "):
-        circle_for(ell, source="hull")
+        circle_for(ell, source="hull", form="scaled")
 
 
 def _brute_distance(px, py, cx, cy, A, B, n=20000):
@@ -150,7 +150,7 @@ def _brute_distance(px, py, cx, cy, A, B, n=20000):
 @given(cx=st.floats(-3, 3), cy=st.floats(-3, 3), a=st.floats(0.2, 4.0), b=st.floats(0.2, 4.0),
        R=st.floats(0.5, 2.0), u=st.floats(-2.5, 2.5), w=st.floats(-2.5, 2.5))
 def test_boundary_distance_against_dense_sampling(cx, cy, a, b, R, u, w):
-    ell = Ellipse((cx, cy), a, b, R=R)
+    ell = paper_ellipse((cx, cy), a, b, R=R)
     A, B = ell.semi_axes
     px, py = cx + u * A, cy + w * B  # points inside and outside, scaled to the ellipse
     got = float(boundary_distance(px, py, ObstacleSet.of([ell]))[0])
@@ -161,8 +161,8 @@ def test_boundary_distance_against_dense_sampling(cx, cy, a, b, R, u, w):
 
 
 def test_boundary_distance_hand_values_and_shapes():
-    ell = Ellipse((1.0, -1.0), 2.0, 1.0, R=4.0)  # safety ellipse semi-axes 4, 2
-    obs = ObstacleSet.of([ell, Ellipse((10.0, 10.0), 1.0, 1.0)])
+    ell = paper_ellipse((1.0, -1.0), 2.0, 1.0, R=4.0)  # safety ellipse semi-axes 4, 2
+    obs = ObstacleSet.of([ell, paper_ellipse((10.0, 10.0), 1.0, 1.0)])
     d = boundary_distance(1.0, -1.0, obs)                    # centre: -(minor semi-axis)
     assert d[0] == pytest.approx(-2.0, rel=1e-10)
     d = boundary_distance(np.array([8.0, 1.0]), np.array([-1.0, 3.0]), obs)
@@ -179,10 +179,10 @@ def test_rectangle_distance():
 
 
 def test_overlapping_pairs_finds_intersections_and_containment():
-    big = Ellipse((0.0, 0.0), 3.0, 2.0)
-    inner = Ellipse((0.5, 0.2), 0.5, 0.4)             # entirely inside `big`
-    crossing = Ellipse((3.5, 0.0), 1.0, 1.0)           # crosses big's boundary at x = 3
-    far = Ellipse((20.0, 20.0), 1.0, 1.0)
+    big = paper_ellipse((0.0, 0.0), 3.0, 2.0)
+    inner = paper_ellipse((0.5, 0.2), 0.5, 0.4)             # entirely inside `big`
+    crossing = paper_ellipse((3.5, 0.0), 1.0, 1.0)           # crosses big's boundary at x = 3
+    far = paper_ellipse((20.0, 20.0), 1.0, 1.0)
     assert overlapping_pairs([big, inner]) == [(0, 1)]
     assert overlapping_pairs([inner, big]) == [(0, 1)]
     assert overlapping_pairs([big, crossing]) == [(0, 1)]
@@ -191,29 +191,29 @@ def test_overlapping_pairs_finds_intersections_and_containment():
 
 def test_overlapping_pairs_none_for_separated():
     # Table 5's four obstacles are pairwise separated; two ellipses 0.05 m apart too
-    t5 = [Ellipse((8, 2), 2, 3, K=100), Ellipse((3, 3), 2, 1), Ellipse((6, 7), 1, 2, sigma=0.36),
-          Ellipse((10, 6), 3, 2, K=50, sigma=0.49)]
+    t5 = [paper_ellipse((8, 2), 2, 3, K=100), paper_ellipse((3, 3), 2, 1), paper_ellipse((6, 7), 1, 2, sigma=0.36),
+          paper_ellipse((10, 6), 3, 2, K=50, sigma=0.49)]
     assert overlapping_pairs(t5[1:3]) == []
-    near = [Ellipse((0.0, 0.0), 2.0, 1.0), Ellipse((4.05, 0.0), 2.0, 1.0)]
+    near = [paper_ellipse((0.0, 0.0), 2.0, 1.0), paper_ellipse((4.05, 0.0), 2.0, 1.0)]
     assert overlapping_pairs(near) == []
-    assert overlapping_pairs([Ellipse((0.0, 0.0), 2.0, 1.0)]) == []
+    assert overlapping_pairs([paper_ellipse((0.0, 0.0), 2.0, 1.0)]) == []
     assert overlapping_pairs([]) == []
     # and the same pair pushed together overlaps
-    assert overlapping_pairs([Ellipse((0.0, 0.0), 2.0, 1.0), Ellipse((3.9, 0.0), 2.0, 1.0)]) == [(0, 1)]
+    assert overlapping_pairs([paper_ellipse((0.0, 0.0), 2.0, 1.0), paper_ellipse((3.9, 0.0), 2.0, 1.0)]) == [(0, 1)]
 
 
 def test_table5_overlaps_as_given():
     """Table 5 as extracted: obstacles 1 (8,2) a=2 b=3 and 4 (10,6) a=3 b=2 do intersect
     (the point (9.2, 4.2) is inside both); the others are separated."""
-    t5 = [Ellipse((8, 2), 2, 3, K=100), Ellipse((3, 3), 2, 1), Ellipse((6, 7), 1, 2, sigma=0.36),
-          Ellipse((10, 6), 3, 2, K=50, sigma=0.49)]
+    t5 = [paper_ellipse((8, 2), 2, 3, K=100), paper_ellipse((3, 3), 2, 1), paper_ellipse((6, 7), 1, 2, sigma=0.36),
+          paper_ellipse((10, 6), 3, 2, K=50, sigma=0.49)]
     de = elliptic_measure(9.2, 4.2, ObstacleSet.of(t5))
     assert de[0] < 1 and de[3] < 1
     assert overlapping_pairs(t5) == [(0, 3)]
 
 
 def test_check_outside():
-    obs = [Ellipse((3.0, 3.0), 2.0, 1.0)]
+    obs = [paper_ellipse((3.0, 3.0), 2.0, 1.0)]
     check_outside((0.0, 0.0), obs, "start")            # outside: no error
     check_outside((0.0, 0.0), [], "start")
     with pytest.raises(ConfigError, match=r"^start = .*obstacle 0") as info:
@@ -233,7 +233,7 @@ def test_ellipse_rejects(kwargs, key):
     base = {"center": (3.0, 3.0), "a": 2.0, "b": 1.0}
     base.update(kwargs)
     with pytest.raises(ConfigError, match=rf"^{key} = "):
-        Ellipse(**base)
+        paper_ellipse(**base)
 
 
 @pytest.mark.parametrize("kwargs, key", [({"half_width": 0.0}, "half_width"), ({"half_height": -1.0}, "half_height")])

@@ -9,29 +9,38 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from paper import (SETTLE_TOL, 
+    paper_baseline,
+    paper_ellipse,
+    paper_field,
+    paper_mpc,
+    paper_proposed,
+    paper_sim,
+    paper_speed,
+)
 
 from blfmpc import controllers as C
 from blfmpc.errors import ConfigError
-from blfmpc.field import FieldParams, guidance, potential
+from blfmpc.field import guidance, potential
 from blfmpc.metrics import run_metrics
 from blfmpc.mpc import MPCParams
-from blfmpc.obstacles import Ellipse, ObstacleSet, elliptic_measure
-from blfmpc.simulate import COLUMNS, Scenario, SimSettings, simulate
+from blfmpc.obstacles import ObstacleSet, elliptic_measure
+from blfmpc.simulate import COLUMNS, Scenario, simulate
 
-T4_OBS = (Ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25),)
+T4_OBS = (paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25),)
 T4 = Scenario((0.0, 0.0, 0.0), (5.0, 6.0), T4_OBS, name="table4")
 
 
 def proposed(scenario: Scenario, reading: str = "exact", mpc: MPCParams | None = None,
              params: C.ProposedParams | None = None) -> C.ProposedController:
-    return C.ProposedController(scenario.target, scenario.obstacles, FieldParams(reading=reading),
-                                C.SpeedParams(), params or C.ProposedParams(), mpc or MPCParams())
+    return C.ProposedController(scenario.target, scenario.obstacles, paper_field(reading=reading),
+                                paper_speed(), params or paper_proposed(), mpc or paper_mpc())
 
 
 # -- Table 4 -----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def t4_run():
-    return simulate(T4, proposed(T4), SimSettings())
+    return simulate(T4, proposed(T4), paper_sim())
 
 
 def test_table4_reaches_target_without_collision(t4_run):
@@ -45,7 +54,7 @@ def test_table4_reaches_target_without_collision(t4_run):
     de = elliptic_measure(d["x"], d["y"], ObstacleSet.of(T4_OBS))[:, 0]
     np.testing.assert_allclose(d["clearance"], de - 1.0, rtol=1e-12, atol=1e-12)
     # V column is Eq. (4) at the recorded positions
-    np.testing.assert_allclose(d["V"], potential(d["x"], d["y"], T4.target, ObstacleSet.of(T4_OBS), FieldParams()),
+    np.testing.assert_allclose(d["V"], potential(d["x"], d["y"], T4.target, ObstacleSet.of(T4_OBS), paper_field()),
                                rtol=1e-12)
     assert d["V"][0] < 80.0  # Theorem 1's condition holds for Table 4
     assert np.all(np.diff(d["t"]) == pytest.approx(0.01))
@@ -64,13 +73,13 @@ def test_table4_trajectory_follows_euler_steps(t4_run):
 
 @pytest.mark.parametrize("sampling", ["every_step", "zoh_omega"])
 def test_table4_omega_bounded_in_mpc_branch(sampling):
-    res = simulate(T4, proposed(T4, params=C.ProposedParams(sampling=sampling)), SimSettings())
+    res = simulate(T4, proposed(T4, params=paper_proposed(sampling=sampling)), paper_sim())
     d = res.data
     assert res.status == "reached", res.message
     mpc_rows = d["branch"] == C.BRANCH_MPC
     assert mpc_rows.sum() > 0.5 * len(res)
     assert np.all(np.abs(d["omega"][mpc_rows]) <= 0.5 + 1e-9)
-    m = run_metrics(res, eps_max=math.pi / 4, omega_max=0.5)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=math.pi / 4, omega_max=0.5)
     assert m["time_outside_omega_mpc"] == 0.0
 
 
@@ -78,7 +87,7 @@ def test_table4_zoh_dw_bounded_at_solves_only():
     """sampling="zoh_dw" holds dw and feeds the current omega_G forward, so the bound
     |dw + omega_G| <= omega_max, imposed with omega_G at the solve, holds at the solve rows but
     not in between (omega_G moves during the hold)."""
-    res = simulate(T4, proposed(T4, params=C.ProposedParams(sampling="zoh_dw")), SimSettings())
+    res = simulate(T4, proposed(T4, params=paper_proposed(sampling="zoh_dw")), paper_sim())
     d = res.data
     assert res.status == "reached", res.message
     solved = d["solve"] != C.SOLVE_NONE
@@ -89,7 +98,7 @@ def test_table4_zoh_dw_bounded_at_solves_only():
 
 def test_unconstrained_mpc_exceeds_the_omega_bound():
     """The bound test above can fail: without constraints the MPC branch asks for more."""
-    res = simulate(T4, proposed(T4, mpc=MPCParams(constrained=False)), SimSettings())
+    res = simulate(T4, proposed(T4, mpc=paper_mpc(constrained=False)), paper_sim())
     d = res.data
     mpc_rows = d["branch"] == C.BRANCH_MPC
     assert np.max(np.abs(d["omega"][mpc_rows])) > 0.5 + 1e-3
@@ -102,14 +111,14 @@ def test_table4_exact_reading_v_never_increases(t4_run):
 def test_table4_printed_reading_v_increases():
     """The printed Eq. (11) is not -grad V (a = 2): V then does rise, which is what the
     Theorem-1 property test below would catch."""
-    res = simulate(T4, proposed(T4, reading="printed"), SimSettings())
+    res = simulate(T4, proposed(T4, reading="printed"), paper_sim())
     assert res.status == "reached"
     assert np.max(np.diff(res.data["V"])) > 1e-3
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
 def test_table4_control_dt_holds_inputs(integrator):
-    res = simulate(T4, proposed(T4), SimSettings(integrator=integrator, control_dt=0.05))
+    res = simulate(T4, proposed(T4), paper_sim(integrator=integrator, control_dt=0.05))
     d = res.data
     assert res.status == "reached", res.message
     n = len(res)
@@ -122,7 +131,7 @@ def test_table4_control_dt_holds_inputs(integrator):
 
 
 def test_stop_at_goal_false_runs_to_t_max():
-    res = simulate(T4, proposed(T4), SimSettings(t_max=40.0, stop_at_goal=False))
+    res = simulate(T4, proposed(T4), paper_sim(t_max=40.0, stop_at_goal=False))
     assert res.status == "reached"
     assert res.data["t"][-1] == pytest.approx(40.0)
     assert res.reached_at is not None and res.reached_at < 35.0
@@ -138,7 +147,7 @@ def single_obstacle_scenarios(draw):
     s = draw(st.floats(0.3, 0.7))        # where along the start-target segment
     off = draw(st.floats(-1.5, 1.5))     # sideways offset of the centre (m)
     centre = (s * target[0] - off * math.sin(ang), s * target[1] + off * math.cos(ang))
-    ell = Ellipse(centre, draw(st.floats(0.5, 2.5)), draw(st.floats(0.5, 2.5)), R=1.0,
+    ell = paper_ellipse(centre, draw(st.floats(0.5, 2.5)), draw(st.floats(0.5, 2.5)), R=1.0,
                   K=draw(st.floats(40.0, 150.0)), sigma=draw(st.floats(0.15, 0.6)))
     psi0 = draw(st.floats(-math.pi, math.pi))
     return (0.0, 0.0, psi0), target, ell
@@ -163,10 +172,10 @@ def test_theorem1_no_collision_and_v_nonincreasing(sc):
     # start and target outside the safety set, with a margin
     assume(elliptic_measure(start[0], start[1], obs)[0] > 1.05 * ell.R)
     assume(elliptic_measure(target[0], target[1], obs)[0] > 1.05 * ell.R)
-    V0 = float(potential(start[0], start[1], target, obs, FieldParams()))
+    V0 = float(potential(start[0], start[1], target, obs, paper_field()))
     assume(V0 < ell.K)  # Theorem 1's condition V(0) < K_o
     scenario = Scenario(start, target, (ell,))
-    res = simulate(scenario, proposed(scenario), SimSettings(t_max=40.0))
+    res = simulate(scenario, proposed(scenario), paper_sim(t_max=40.0))
     d = res.data
     assert res.status in ("reached", "stalled", "timeout"), res.message
     assert res.status != "collision"
@@ -182,16 +191,16 @@ def test_local_minimum_stalls_well_before_t_max():
     """Target straight behind a wall-like ellipse (b > a) on the x axis, start heading along
     it: by symmetry y stays 0, and the vehicle stops at a local minimum of V in front of it
     (a minimum, not a saddle, because the wall's width makes V curve up sideways too)."""
-    ell = Ellipse((4.0, 0.0), 1.0, 2.5)
+    ell = paper_ellipse((4.0, 0.0), 1.0, 2.5)
     sc = Scenario((0.0, 0.0, 0.0), (8.0, 0.0), (ell,))
-    res = simulate(sc, proposed(sc), SimSettings(t_max=60.0))
+    res = simulate(sc, proposed(sc), paper_sim(t_max=60.0))
     d = res.data
     assert res.status == "stalled", res.message
     assert d["t"][-1] < 20.0
     assert np.all(d["y"] == 0.0)
     x_end = d["x"][-1]
     assert 0.5 < x_end < 4.0 - 1.0  # in front of the obstacle, far from the target
-    g, J = guidance(x_end, 0.0, sc.target, ObstacleSet.of([ell]), FieldParams())
+    g, J = guidance(x_end, 0.0, sc.target, ObstacleSet.of([ell]), paper_field())
     assert np.hypot(*g) < 1e-2                          # a stationary point of V ...
     assert np.all(np.linalg.eigvalsh(-0.5 * (J + J.T)) > 0.0)  # ... with Hessian -J > 0
     assert d["d"][-1] > 4.0
@@ -200,17 +209,17 @@ def test_local_minimum_stalls_well_before_t_max():
 def test_saddle_does_not_count_as_stall():
     """In front of a circular obstacle the stationary point on the axis is a saddle of V: the
     run sits there by symmetry but is not reported as stalled (it would leave it if perturbed)."""
-    ell = Ellipse((4.0, 0.0), 1.5, 1.5)
+    ell = paper_ellipse((4.0, 0.0), 1.5, 1.5)
     sc = Scenario((0.0, 0.0, 0.0), (8.0, 0.0), (ell,))
-    res = simulate(sc, proposed(sc), SimSettings(t_max=15.0))
+    res = simulate(sc, proposed(sc), paper_sim(t_max=15.0))
     assert res.status == "timeout", res.message
     d = res.data
-    g, J = guidance(d["x"][-1], d["y"][-1], sc.target, ObstacleSet.of([ell]), FieldParams())
+    g, J = guidance(d["x"][-1], d["y"][-1], sc.target, ObstacleSet.of([ell]), paper_field())
     assert np.hypot(*g) < 1e-2 and np.linalg.det(J) < 0.0  # saddle: eigenvalues of both signs
 
 
 def test_tiny_t_max_times_out():
-    res = simulate(T4, proposed(T4), SimSettings(t_max=1.0))
+    res = simulate(T4, proposed(T4), paper_sim(t_max=1.0))
     assert res.status == "timeout"
     assert len(res) == 101 and res.data["t"][-1] == pytest.approx(1.0)
     assert res.reached_at is None
@@ -224,8 +233,8 @@ def test_collision_status_with_a_blind_controller():
             return c._replace(v=0.5, omega=0.0)
 
     sc = Scenario((0.0, 3.0, 0.0), (8.0, 3.0), T4_OBS)
-    ctl = Straight(sc.target, sc.obstacles, FieldParams(), C.SpeedParams(), C.BaselineParams())
-    res = simulate(sc, ctl, SimSettings(t_max=20.0))
+    ctl = Straight(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_baseline())
+    res = simulate(sc, ctl, paper_sim(t_max=20.0))
     assert res.status == "collision"
     assert res.data["clearance"][-1] <= 0.0 and np.all(res.data["clearance"][:-1] > 0.0)
 
@@ -236,8 +245,8 @@ def test_diverged_status_on_nonfinite_input():
             c = super().control(t, state)
             return c._replace(omega=math.nan) if t >= 0.5 else c
 
-    ctl = Broken(T4.target, T4.obstacles, FieldParams(), C.SpeedParams(), C.BaselineParams())
-    res = simulate(T4, ctl, SimSettings())
+    ctl = Broken(T4.target, T4.obstacles, paper_field(), paper_speed(), paper_baseline())
+    res = simulate(T4, ctl, paper_sim())
     assert res.status == "diverged"
     assert res.data["t"][-1] == pytest.approx(0.5)
 
@@ -252,14 +261,14 @@ def test_diverged_status_on_nonfinite_input():
 ])
 def test_sim_settings_rejects(kwargs, key):
     with pytest.raises(ConfigError, match=rf"^{key} = ") as info:
-        SimSettings(**kwargs)
+        paper_sim(**kwargs)
     assert info.value.key == key
 
 
 def test_sim_settings_accepts_multiples():
-    assert SimSettings(control_dt=0.2).hold_steps == 20
-    assert SimSettings(dt=0.1, control_dt=0.3).hold_steps == 3
-    assert SimSettings().hold_steps == 1
+    assert paper_sim(control_dt=0.2).hold_steps == 20
+    assert paper_sim(dt=0.1, control_dt=0.3).hold_steps == 3
+    assert paper_sim().hold_steps == 1
 
 
 @pytest.mark.parametrize("start, target, key", [
@@ -294,5 +303,5 @@ def test_bad_ellipse_parameters(kwargs, key):
     base = {"center": (3.0, 3.0), "a": 2.0, "b": 1.0, "R": 1.0, "K": 80.0, "sigma": 0.25}
     base.update(kwargs)
     with pytest.raises(ConfigError, match=rf"^{key} = ") as info:
-        Ellipse(**base)
+        paper_ellipse(**base)
     assert info.value.key == key

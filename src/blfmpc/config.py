@@ -8,14 +8,19 @@ Data flows one way: config -> :class:`RunSpec` (scenario + controller + settings
 
 from __future__ import annotations
 
-import math
+import dataclasses
+import os
+import typing
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from typing import Any, Callable, List, Mapping, Optional
+from pathlib import Path
+from typing import Any, Callable, List, Mapping, Optional, Sequence
+
+from omegaconf import MISSING
 
 from .controllers import (BaselineController, BaselineParams, ProposedController, ProposedParams,
                           SpeedParams)
-from .errors import ConfigError, require_point, require_positive
+from .errors import CompositionError, ConfigError, require_point, require_positive
 from .field import READINGS, FieldParams
 from .mpc import HeadingMPC, MPCParams
 from .obstacles import Ellipse, circle_for, overlapping_pairs, rectangle_of
@@ -25,109 +30,65 @@ METHODS = ("proposed", "proposed_unconstrained", "baseline")
 
 
 # ----------------------------------------------------------------------------------------
-# Schema (OmegaConf structured config). Types and key names only; values are checked in build.
+# Schema (OmegaConf structured config): key names and types only. Every value comes from
+# conf/config.yaml (Table 1) and conf/exp/*.yaml; a key absent there is an error. The sections
+# that configure a library dataclass mirror its fields, so the two cannot drift apart.
 # ----------------------------------------------------------------------------------------
+def _mirror(cls: type, name: str, extra: tuple = ()) -> type:
+    """A schema dataclass with ``cls``'s field names and types and no defaults (MISSING)."""
+    hints = typing.get_type_hints(cls)
+    fields = [(f.name, hints[f.name], dc_field(default=MISSING)) for f in dataclasses.fields(cls)]
+    return dataclasses.make_dataclass(name, fields + [(n, t, dc_field(default=MISSING)) for n, t in extra])
+
+
+SpeedConf = _mirror(SpeedParams, "SpeedConf")
+HeadingConf = _mirror(ProposedParams, "HeadingConf")
+FieldConf = _mirror(FieldParams, "FieldConf")
+MPCConf = _mirror(MPCParams, "MPCConf")
+SimConf = _mirror(SimSettings, "SimConf")
+BaselineConf = _mirror(BaselineParams, "BaselineConf", (("circle_source", str), ("circle_form", str)))
+
+
 @dataclass
 class VehicleConf:
-    psi0: float = 0.0
-
-
-@dataclass
-class SpeedConf:
-    K_u: float = 1.0
-    v_max: float = 0.5
-    n: float = 2.0
-    L: float = math.pi / 4
-
-
-@dataclass
-class HeadingConf:
-    K_w: float = 5.0
-    switch: float = math.pi / 4
-    sampling: str = "every_step"
-    clip_turn: bool = False
-
-
-@dataclass
-class FieldConf:
-    r_o: float = 1.0
-    reading: str = "exact"
+    psi0: float = MISSING
 
 
 @dataclass
 class ObstacleDefaultsConf:
-    K_o: float = 80.0
-    sigma: float = 0.25
-    R_o: float = 1.0
-
-
-@dataclass
-class MPCConf:
-    p: int = 10
-    c: int = 10
-    T: float = 0.2
-    q: float = 30.0
-    r: float = 5.0
-    beta: float = 10.0
-    kappa_max: Optional[float] = 10.0
-    constrained: bool = True
-    eps_max: float = math.pi / 4
-    omega_max: float = 0.5
-    backend: str = "daqp"
-
-
-@dataclass
-class SimConf:
-    dt: float = 0.01
-    integrator: str = "euler"
-    t_max: float = 60.0
-    goal_tol: float = 0.05
-    control_dt: Optional[float] = None
-    stall_speed: float = 1e-3
-    stall_guidance: float = 1e-2
-    stall_dwell: float = 2.0
-    stop_at_goal: bool = True
+    K_o: float = MISSING
+    sigma: float = MISSING
+    R_o: float = MISSING
 
 
 @dataclass
 class MetricsConf:
-    settle_tol: float = 0.05
-
-
-@dataclass
-class BaselineConf:
-    law: str = "tanh"
-    K_w: float = 5.0
-    kp: float = 5.0
-    ki: float = 0.0
-    kd: float = 0.0
-    circle_source: str = "rectangle"
-    circle_form: str = "scaled"
+    settle_tol: float = MISSING
 
 
 @dataclass
 class ObstacleConf:
-    center: List[float] = dc_field(default_factory=lambda: [0.0, 0.0])
-    a: float = 1.0
-    b: float = 1.0
-    K_o: Optional[float] = None
+    center: List[float] = MISSING
+    a: float = MISSING
+    b: float = MISSING
+    K_o: Optional[float] = None   # None: the obstacle section's value
     sigma: Optional[float] = None
     R_o: Optional[float] = None
 
 
 @dataclass
 class CaseConf:
-    name: str = "case"
-    start: List[float] = dc_field(default_factory=lambda: [0.0, 0.0])
-    target: List[float] = dc_field(default_factory=lambda: [1.0, 1.0])
+    name: str = MISSING
+    start: List[float] = MISSING
+    target: List[float] = MISSING
     obstacles: List[ObstacleConf] = dc_field(default_factory=list)
 
 
 @dataclass
 class ExperimentConf:
-    name: str = "table1"
-    title: str = "Table 1: base parameters"
-    methods: List[str] = dc_field(default_factory=lambda: ["proposed"])
+    name: str = MISSING
+    title: str = MISSING
+    methods: List[str] = MISSING
     readings: Optional[List[str]] = None   # None: the one reading field.reading
     cases: List[CaseConf] = dc_field(default_factory=list)
     figures: List[str] = dc_field(default_factory=list)
@@ -135,26 +96,89 @@ class ExperimentConf:
 
 @dataclass
 class OutputConf:
-    results_dir: str = "results"
-    figures_dir: str = "paper_figures"
-    write_figures: bool = True
-    write_trajectories: bool = True
-    progress: bool = True
+    results_dir: str = MISSING
+    figures_dir: str = MISSING
+    write_figures: bool = MISSING
+    write_trajectories: bool = MISSING
+    progress: bool = MISSING
 
 
 @dataclass
 class Config:
     vehicle: VehicleConf = dc_field(default_factory=VehicleConf)
-    speed: SpeedConf = dc_field(default_factory=SpeedConf)
-    heading: HeadingConf = dc_field(default_factory=HeadingConf)
-    field: FieldConf = dc_field(default_factory=FieldConf)
+    speed: Any = dc_field(default_factory=SpeedConf)
+    heading: Any = dc_field(default_factory=HeadingConf)
+    field: Any = dc_field(default_factory=FieldConf)
     obstacle: ObstacleDefaultsConf = dc_field(default_factory=ObstacleDefaultsConf)
-    mpc: MPCConf = dc_field(default_factory=MPCConf)
-    sim: SimConf = dc_field(default_factory=SimConf)
-    baseline: BaselineConf = dc_field(default_factory=BaselineConf)
+    mpc: Any = dc_field(default_factory=MPCConf)
+    sim: Any = dc_field(default_factory=SimConf)
+    baseline: Any = dc_field(default_factory=BaselineConf)
     metrics: MetricsConf = dc_field(default_factory=MetricsConf)
     experiment: ExperimentConf = dc_field(default_factory=ExperimentConf)
     output: OutputConf = dc_field(default_factory=OutputConf)
+
+
+# ----------------------------------------------------------------------------------------
+# compose: conf/ -> a plain, validated mapping
+# ----------------------------------------------------------------------------------------
+def conf_dir() -> Path:
+    """The Hydra config directory: $BLFMPC_CONF, else the repository's conf/."""
+    return Path(os.environ.get("BLFMPC_CONF", Path(__file__).resolve().parents[2] / "conf"))
+
+
+def available_experiments() -> list[str]:
+    return sorted(p.stem for p in (conf_dir() / "exp").glob("*.yaml"))
+
+
+def _first_line(exc: BaseException) -> str:
+    """One line for a Hydra/OmegaConf error: the first message in the cause chain that names a
+    ``full_key`` (as ``key: message``), else the outermost message's first line."""
+    e: BaseException | None = exc
+    while e is not None:
+        text = str(e)
+        if "full_key:" in text:
+            key = text.split("full_key:", 1)[1].split()[0]
+            return f"{key}: {text.strip().splitlines()[0]}"
+        e = e.__cause__ or e.__context__
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def compose(overrides: Sequence[str] = ()) -> dict:
+    """Compose ``conf/config.yaml`` (Table 1) with Hydra overrides such as ``+exp=table5`` or
+    ``mpc.p=20``, validated against :class:`Config`; raises :class:`CompositionError` with one
+    line (unknown experiment, unknown key, wrong type, missing value)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.config_store import ConfigStore
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    for ov in overrides:
+        key, _, value = ov.lstrip("+~").partition("=")
+        if key == "exp" and value not in available_experiments():
+            raise CompositionError(f"exp = {value!r}: unknown experiment (available: {', '.join(available_experiments())})")
+    ConfigStore.instance().store(name="base_schema", node=Config)
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = hydra_compose(config_name="config", overrides=list(overrides))
+        return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+    except Exception as exc:  # Hydra and OmegaConf raise many types; all are config errors here
+        raise CompositionError(_first_line(exc)) from None
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def paper_params(overrides: Sequence[str] = ()) -> dict:
+    """The library parameter objects of conf/config.yaml (Table 1), with optional overrides:
+    ``field``, ``speed``, ``proposed``, ``mpc``, ``sim``, ``baseline`` (dataclasses), the
+    ``obstacle`` defaults (dict K_o, sigma, R_o), ``settle_tol`` and the baseline's circle
+    construction (``circle_source``, ``circle_form``)."""
+    cfg = compose(overrides)
+    lib = library_params(cfg)
+    lib["obstacle"] = dict(cfg["obstacle"])
+    return lib
 
 
 # ----------------------------------------------------------------------------------------
@@ -204,14 +228,16 @@ def _strict_keys(path: str, given: Mapping, allowed: type) -> None:
 
 def library_params(cfg: Mapping) -> dict:
     """The validated library parameter objects of a config (no scenario): field, speed,
-    proposed, mpc, baseline, sim. Raises ConfigError naming the key."""
+    proposed, mpc, baseline, sim, settle_tol and the baseline's circle construction.
+    Raises ConfigError naming the key."""
     sections = {"vehicle": VehicleConf, "speed": SpeedConf, "heading": HeadingConf, "field": FieldConf,
                 "obstacle": ObstacleDefaultsConf, "mpc": MPCConf, "sim": SimConf, "baseline": BaselineConf,
                 "metrics": MetricsConf}
     for name, schema in sections.items():
         _strict_keys(name, _section(cfg, name), schema)
     f, s, h, m, sim, bl = (_section(cfg, k) for k in ("field", "speed", "heading", "mpc", "sim", "baseline"))
-    for key, val in (("heading.clip_turn", h.get("clip_turn", False)), ("mpc.constrained", m.get("constrained", True))):
+    for key, val in (("heading.clip_turn", h.get("clip_turn")), ("mpc.constrained", m.get("constrained")),
+                     ("sim.stop_at_goal", sim.get("stop_at_goal"))):
         if not isinstance(val, bool):
             raise ConfigError(key, val, "must be true or false")
     out = {
@@ -222,15 +248,13 @@ def library_params(cfg: Mapping) -> dict:
         "sim": _scoped("sim", SimSettings, **sim),
     }
     bl = dict(bl)
-    source = bl.pop("circle_source", "rectangle")
-    form = bl.pop("circle_form", "scaled")
+    source, form = bl.pop("circle_source", None), bl.pop("circle_form", None)
     if source not in ("rectangle", "ellipse"):
         raise ConfigError("baseline.circle_source", source, "must be one of rectangle, ellipse")
     if form not in ("scaled", "classic"):
         raise ConfigError("baseline.circle_form", form, "must be one of scaled, classic")
     out["baseline"] = _scoped("baseline", BaselineParams, **bl)
-    out["settle_tol"] = _scoped("metrics", require_positive, "settle_tol",
-                                _section(cfg, "metrics").get("settle_tol", 0.05))
+    out["settle_tol"] = _scoped("metrics", require_positive, "settle_tol", _section(cfg, "metrics").get("settle_tol"))
     out["circle_source"], out["circle_form"] = source, form
     return out
 
@@ -240,10 +264,9 @@ def _obstacles(path: str, items, defaults: Mapping) -> list[Ellipse]:
     for i, o in enumerate(items):
         p = f"{path}[{i}]"
         _strict_keys(p, o, ObstacleConf)
-        K = o.get("K_o") if o.get("K_o") is not None else defaults.get("K_o", 80.0)
-        sig = o.get("sigma") if o.get("sigma") is not None else defaults.get("sigma", 0.25)
-        R = o.get("R_o") if o.get("R_o") is not None else defaults.get("R_o", 1.0)
-        obs.append(_scoped(p, Ellipse, tuple(o.get("center", ())), o.get("a"), o.get("b"),
+        own = {k: o.get(k) for k in ("K_o", "sigma", "R_o")}
+        K, sig, R = (own[k] if own[k] is not None else defaults.get(k) for k in ("K_o", "sigma", "R_o"))
+        obs.append(_scoped(p, Ellipse, tuple(o.get("center") or ()), o.get("a"), o.get("b"),
                            R=R, K=K, sigma=sig))
     return obs
 
@@ -259,10 +282,9 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     lib = library_params(cfg)
     exp = _section(cfg, "experiment")
     _strict_keys("experiment", exp, ExperimentConf)
-    veh = _section(cfg, "vehicle")
-    psi0 = veh.get("psi0", 0.0)
+    psi0 = _section(cfg, "vehicle").get("psi0")
     defaults = _section(cfg, "obstacle")
-    methods = list(exp.get("methods", ["proposed"]))
+    methods = list(exp.get("methods") or [])
     readings = exp.get("readings")
     readings = [lib["field"].reading] if readings is None else list(readings)
     for i, m in enumerate(methods):
@@ -273,15 +295,15 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
             raise ConfigError(f"experiment.readings[{i}]", r, f"must be one of {', '.join(READINGS)}")
     notes: dict = {"overlaps": {}}
     runs: list[RunSpec] = []
-    cases = list(exp.get("cases", []))
-    names = [c.get("name", f"case{i}") for i, c in enumerate(cases)]
+    cases = list(exp.get("cases") or [])
+    names = [c.get("name") for c in cases]
     if len(set(names)) != len(names):
         raise ConfigError("experiment.cases", names, "case names must be unique")
     for ci, case in enumerate(cases):
         path = f"experiment.cases[{ci}]"
         _strict_keys(path, case, CaseConf)
-        cname = str(case.get("name", f"case{ci}"))
-        ellipses = _obstacles(f"{path}.obstacles", case.get("obstacles", []), defaults)
+        cname = str(case.get("name"))
+        ellipses = _obstacles(f"{path}.obstacles", case.get("obstacles") or [], defaults)
         pairs = overlapping_pairs(ellipses)
         if pairs:
             notes["overlaps"][cname] = pairs

@@ -35,10 +35,10 @@ class SpeedParams:
     """Eq. (10), first line, and Remark 4: K_u (gain on d_G, Table 1: 1), v_max (m/s, 0.5),
     n (exponent of p_L, 2), L (rad, the angle at which p_L reaches 0; Remark 4: pi/4)."""
 
-    K_u: float = 1.0
-    v_max: float = 0.5
-    n: float = 2.0
-    L: float = math.pi / 4
+    K_u: float
+    v_max: float
+    n: float
+    L: float
 
     def __post_init__(self) -> None:
         for key in ("K_u", "v_max", "n", "L"):
@@ -124,10 +124,10 @@ class ProposedParams:
     MPC is constrained (Eq. 10 as printed does not: False).
     """
 
-    K_w: float = 5.0
-    switch: float = math.pi / 4
-    sampling: str = "every_step"
-    clip_turn: bool = False
+    K_w: float
+    switch: float
+    sampling: str
+    clip_turn: bool
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "K_w", require_positive("K_w", self.K_w))
@@ -200,11 +200,11 @@ class BaselineParams:
     Eq. 10, which the paper says is [11]'s controller); ``law="pid"``:
     omega = omega_G - (kp e + ki int e dt + kd de/dt). No input or state constraints."""
 
-    law: str = "tanh"
-    K_w: float = 5.0
-    kp: float = 5.0
-    ki: float = 0.0
-    kd: float = 0.0
+    law: str
+    K_w: float
+    kp: float
+    ki: float
+    kd: float
 
     def __post_init__(self) -> None:
         require_choice("law", self.law, ("tanh", "pid"))

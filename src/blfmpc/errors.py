@@ -20,6 +20,11 @@ class ConfigError(ValueError):
         super().__init__(f"{key} = {value!r}: {rule}")
 
 
+class CompositionError(ValueError):
+    """The configuration could not be composed (unknown experiment or key, wrong type, missing
+    value); the message is one line."""
+
+
 def require_finite(key: str, value: float) -> float:
     """Return ``float(value)`` or raise :class:`ConfigError` when it is not a finite number."""
     try:

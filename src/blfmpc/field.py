@@ -33,8 +33,8 @@ class FieldParams:
     """r_o: attractive gain of Eq. (4) (Table 1: r_o = 1); reading: which form of Eq. (11)
     gives the guidance vector, ``"exact"`` or ``"printed"`` (module docstring)."""
 
-    r_o: float = 1.0
-    reading: str = "exact"
+    r_o: float
+    reading: str
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "r_o", require_positive("r_o", self.r_o))

@@ -49,8 +49,8 @@ def total_variation(x: np.ndarray) -> float:
     return float(np.sum(np.abs(np.diff(x)))) if len(x) > 1 else 0.0
 
 
-def run_metrics(res: SimResult, eps_max: float | None = None, omega_max: float | None = None,
-                settle_tol: float = 0.05) -> dict:
+def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = None,
+                omega_max: float | None = None) -> dict:
     """Scalar metrics of one run, all finite floats, ints, bools or strings (JSON-ready).
 
     clearance_de: min over time and obstacles of d_e,i - R_o,i (dimensionless, > 0 is safe);

@@ -33,23 +33,24 @@ INF = 1e30  # marks an absent side of a constraint row (DAQP's convention for in
 class MPCParams:
     """p: prediction horizon (steps); c: control horizon (steps, c <= p); T: control cycle (s);
     q, r: diagonal weights of Q = q I_p and R = r I_c (Section 4: 30 and 5); beta: slack weight;
+    values come from conf/config.yaml (``blfmpc.config.paper_params``);
     kappa_max: upper bound of the slack (Table 1 kappa = 10; None = unbounded);
     constrained: impose the bounds below (False gives the unconstrained MPC of Figs. 6a, 7a);
     eps_max: |eps| bound (rad); omega_max: |omega| bound (rad/s); backend: see module docstring;
     tol: feasibility tolerance used to accept a solve."""
 
-    p: int = 10
-    c: int = 10
-    T: float = 0.2
-    q: float = 30.0
-    r: float = 5.0
-    beta: float = 10.0
-    kappa_max: Optional[float] = 10.0
-    constrained: bool = True
-    eps_max: float = math.pi / 4
-    omega_max: float = 0.5
-    backend: str = "daqp"
-    tol: float = 1e-6
+    p: int
+    c: int
+    T: float
+    q: float
+    r: float
+    beta: float
+    kappa_max: Optional[float]
+    constrained: bool
+    eps_max: float
+    omega_max: float
+    backend: str
+    tol: float
 
     def __post_init__(self) -> None:
         for key in ("p", "c"):

@@ -28,9 +28,9 @@ class Ellipse:
     center: tuple[float, float]
     a: float
     b: float
-    R: float = 1.0
-    K: float = 80.0
-    sigma: float = 0.25
+    R: float
+    K: float
+    sigma: float
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", require_point("center", self.center))
@@ -62,7 +62,7 @@ class Rectangle:
             object.__setattr__(self, key, require_positive(key, getattr(self, key)))
 
 
-def equivalent_ellipse(rect: Rectangle, R: float = 1.0, K: float = 80.0, sigma: float = 0.25) -> Ellipse:
+def equivalent_ellipse(rect: Rectangle, R: float, K: float, sigma: float) -> Ellipse:
     """Smallest-area axis-aligned ellipse containing ``rect`` (Section 3.1, Figure 2).
 
     Among ellipses through the corner (w, h), w^2/A^2 + h^2/B^2 = 1, the area pi*A*B is least
@@ -73,8 +73,7 @@ def equivalent_ellipse(rect: Rectangle, R: float = 1.0, K: float = 80.0, sigma: 
     return Ellipse(rect.center, rect.half_width * s, rect.half_height * s, R=R, K=K, sigma=sigma)
 
 
-def equivalent_circle(rect: Rectangle, R: float = 1.0, K: float = 80.0, sigma: float = 0.25,
-                      form: str = "scaled") -> Ellipse:
+def equivalent_circle(rect: Rectangle, R: float, K: float, sigma: float, form: str) -> Ellipse:
     """Smallest circle containing ``rect`` (its diagonal is the diameter; Section 3.1, Figure 2).
 
     The circle's radius is r = sqrt(w^2 + h^2). Two ways to put it in the field:
@@ -101,7 +100,7 @@ def rectangle_of(ell: Ellipse) -> Rectangle:
     return Rectangle(ell.center, A / math.sqrt(2.0), B / math.sqrt(2.0))
 
 
-def circle_for(ell: Ellipse, source: str = "rectangle", form: str = "scaled") -> Ellipse:
+def circle_for(ell: Ellipse, source: str, form: str) -> Ellipse:
     """The equivalent circle that the circular-obstacle baseline of [11] uses for ``ell``.
 
     ``source="rectangle"``: the smallest circle containing the physical rectangle that ``ell``

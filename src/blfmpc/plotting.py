@@ -6,7 +6,6 @@ Figure. ``FIGURES`` maps the paper's figure names to them.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -18,6 +17,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Ellipse as EllipsePatch  # noqa: E402
 from matplotlib.patches import Rectangle as RectPatch  # noqa: E402
 
+from .controllers import BRANCH_TURN  # noqa: E402
 from .metrics import s_index  # noqa: E402
 
 plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "legend.fontsize": 8,
@@ -42,6 +42,7 @@ class Record:
     label: str
     result: object  # SimResult
     metrics: dict
+    bounds: dict    # eps_max (rad) and omega_max (rad/s) of the run's MPC
 
 
 def _pick(records: Sequence[Record], **kw) -> list[Record]:
@@ -139,7 +140,7 @@ def _bands(ax, level, label):
 def _shade_turn(ax, rec: Record):
     """Shade the time spent in the stop-and-turn branch of Eq. (10)."""
     d = rec.result.data
-    turn = d["branch"] == 0
+    turn = d["branch"] == BRANCH_TURN
     if not turn.any():
         return
     t = d["t"]
@@ -149,7 +150,7 @@ def _shade_turn(ax, rec: Record):
                    label="stop-and-turn branch" if k == 0 else None)
 
 
-def _constraint_pair(records, key, ylabel, level, band_label, title):
+def _constraint_pair(records, key, ylabel, bound, band_label, title):
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.8), sharey=True)
     for ax, method, tag in zip(axes, ("proposed_unconstrained", "proposed"), ("(a) without constraints",
                                                                               "(b) with constraints")):
@@ -158,7 +159,7 @@ def _constraint_pair(records, key, ylabel, level, band_label, title):
             continue
         _shade_turn(ax, rec)
         _time_series(ax, rec, key, color=METHOD_STYLE[method]["color"], label=_legend(rec))
-        _bands(ax, level, band_label)
+        _bands(ax, rec.bounds[bound], band_label.format(rec.bounds[bound]))
         ax.set_xlabel("time t (s)")
         ax.set_title(tag)
         _legend_below(ax)
@@ -169,14 +170,14 @@ def _constraint_pair(records, key, ylabel, level, band_label, title):
 
 def fig06(records):
     """Figure 6: heading error e_psiG with the MPC without (a) and with (b) constraints, Table 3."""
-    return _constraint_pair(records, "e_psiG", "heading error e_psiG (rad)", math.pi / 4,
-                            "bound |eps| = pi/4", "Figure 6: heading error, MPC without / with constraints (Table 3)")
+    return _constraint_pair(records, "e_psiG", "heading error e_psiG (rad)", "eps_max",
+                            "bound |eps| = {:.3f} rad", "Figure 6: heading error, MPC without / with constraints (Table 3)")
 
 
 def fig07(records):
     """Figure 7: angular velocity omega without (a) and with (b) constraints, Table 3."""
-    return _constraint_pair(records, "omega", "angular velocity omega (rad/s)", 0.5,
-                            "bound |omega| = 0.5 rad/s", "Figure 7: angular velocity, MPC without / with constraints (Table 3)")
+    return _constraint_pair(records, "omega", "angular velocity omega (rad/s)", "omega_max",
+                            "bound |omega| = {:g} rad/s", "Figure 7: angular velocity, MPC without / with constraints (Table 3)")
 
 
 def _trajectory(records, title, method="proposed", readings=("exact",), rect=False, ax=None):

@@ -60,15 +60,15 @@ class SimSettings:
     stall_speed (m/s), stall_guidance, stall_dwell (s): the stall test; stop_at_goal: end the
     run at the goal tolerance (False: run to t_max, status still ``reached`` if it got there)."""
 
-    dt: float = 0.01
-    integrator: str = "euler"
-    t_max: float = 60.0
-    goal_tol: float = 0.05
-    control_dt: Optional[float] = None
-    stall_speed: float = 1e-3
-    stall_guidance: float = 1e-2
-    stall_dwell: float = 2.0
-    stop_at_goal: bool = True
+    dt: float
+    integrator: str
+    t_max: float
+    goal_tol: float
+    control_dt: Optional[float]
+    stall_speed: float
+    stall_guidance: float
+    stall_dwell: float
+    stop_at_goal: bool
 
     def __post_init__(self) -> None:
         if not isinstance(self.stop_at_goal, bool):
