@@ -1,6 +1,6 @@
 """The paper's parameters for tests, read once from conf/config.yaml (Table 1): the library's
 dataclasses have no defaults, so a test builds each one from these and changes only what it
-tests (``paper_mpc(c=3)``). Values never live in the tests or in src/."""
+tests (``paper_mpc(c=3)``), so the paper's values are not copied into tests or src/."""
 
 from __future__ import annotations
 

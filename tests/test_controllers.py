@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from paper import (SETTLE_TOL, 
+from paper import (
+    SETTLE_TOL,
     paper_baseline,
     paper_ellipse,
     paper_field,

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from paper import (OBSTACLE, SETTLE_TOL, 
+from paper import (
+    OBSTACLE,
+    SETTLE_TOL,
     paper_baseline,
     paper_ellipse,
     paper_field,

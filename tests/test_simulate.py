@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from paper import (SETTLE_TOL, 
+from paper import (
+    SETTLE_TOL,
     paper_baseline,
     paper_ellipse,
     paper_field,
@@ -249,6 +250,21 @@ def test_diverged_status_on_nonfinite_input():
     res = simulate(T4, ctl, paper_sim())
     assert res.status == "diverged"
     assert res.data["t"][-1] == pytest.approx(0.5)
+
+
+def test_diverged_status_on_nonfinite_state_keeps_only_written_rows():
+    """Finite but huge inputs overflow the state; the run ends ``diverged`` and the table holds
+    only the rows that were written (no row of NaNs at the end)."""
+    class Runaway(C.BaselineController):
+        def control(self, t, state):
+            c = super().control(t, state)
+            return c._replace(v=1.7e308, omega=0.0) if t >= 0.5 else c
+
+    ctl = Runaway(T4.target, T4.obstacles, paper_field(), paper_speed(), paper_baseline())
+    res = simulate(T4, ctl, paper_sim())
+    assert res.status == "diverged" and "non-finite state" in res.message
+    assert np.all(np.isfinite(res.data["t"])) and len(res) == res.frame().shape[0]
+    assert res.data["t"][-1] > 0.5
 
 
 # -- input checks ------------------------------------------------------------------------------

@@ -177,7 +177,7 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
     reached_at = None
     status, message = "timeout", f"t_max = {S.t_max:g} s reached"
     ctl = None
-    k = 0
+    n = 0  # rows written
     with _Interrupt() as intr:
         for k in range(n_max):
             t = k * S.dt
@@ -185,6 +185,7 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
             if not np.all(np.isfinite(state)):
                 status, message = "diverged", f"non-finite state at t = {t:.2f} s"
                 break
+            n = k + 1
             if k % hold == 0 or ctl is None:
                 ctl = controller.control(t, state)
                 V, clear = ctl.V, ctl.clearance
@@ -241,7 +242,6 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
             if k == n_max - 1:
                 break
             state = step(state, v, omega, S.dt)
-    n = k + 1
     data = {c: a[:n] for c, a in cols.items()}
     return SimResult(data, status_words[:n], status, message, scenario, settings,
                      fallbacks=getattr(controller, "fallbacks", 0), solves=getattr(controller, "solves", 0),
