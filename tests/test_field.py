@@ -256,3 +256,18 @@ def test_evaluate_matches_the_single_purpose_functions(reading, ells, p, target,
 def test_field_params_rejects(kwargs, key):
     with pytest.raises(ConfigError, match=rf"^{key} = "):
         paper_field(**kwargs)
+
+
+def test_equilibrium_near_target_is_where_the_field_vanishes():
+    """Without obstacles the rest point is P_T itself; with one, Newton from P_T lands on a
+    stable zero of the guidance vector that the repulsion has pushed away from P_T."""
+    from blfmpc.field import equilibrium_near
+
+    none = ObstacleSet.of([])
+    assert equilibrium_near(5.0, 6.0, (5.0, 6.0), none, paper_field()) == (5.0, 6.0, True, True)
+    obs = ObstacleSet.of([paper_ellipse((5.0, 4.8), 2.0, 1.0)])  # safety ellipse reaches y = 5.8
+    x, y, stable, ok = equilibrium_near(5.0, 6.0, (5.0, 6.0), obs, paper_field())
+    assert ok and stable
+    g, _ = guidance(x, y, (5.0, 6.0), obs, paper_field())
+    assert np.hypot(*g) < 1e-9
+    assert y > 6.0 and abs(x - 5.0) < 1e-9   # pushed straight away from the obstacle below

@@ -110,7 +110,7 @@ def test_run_metrics_on_synthetic_result():
     assert m["max_dV"] == pytest.approx(0.5)
     assert m["V0"] == 12.0
     assert m["mpc_solves"] == 2 + 1 and m["mpc_fallbacks"] == 1
-    assert m["time_in_mpc_branch"] == pytest.approx(4 * 0.5)
+    assert m["time_in_mpc_branch"] == pytest.approx(3 * 0.5)    # rows 1-3; the last row's input is never applied
     assert m["total_slack"] == pytest.approx(0.3) and m["max_slack"] == pytest.approx(0.2)
     assert m["time_outside_eps"] == pytest.approx(2 * 0.5)      # rows 0 and 1
     assert m["time_outside_eps_mpc"] == pytest.approx(0.5)      # row 1 only
@@ -119,6 +119,14 @@ def test_run_metrics_on_synthetic_result():
     assert m["clearance_de"] == 1.0
     # the nearest recorded point to the unit circle at (5, 0) is (1.5, 0): 2.5 m from its boundary
     assert m["clearance_m"] == pytest.approx(2.5, rel=1e-9)
+
+
+def test_time_outside_ignores_the_last_row():
+    """A bound violated only on the final row (whose input never acts) costs no time."""
+    res = _synthetic_result()
+    res.data["omega"] = np.array([0.0, 0.0, 0.0, 0.0, 9.0])
+    m = run_metrics(res, settle_tol=SETTLE_TOL, omega_max=0.5)
+    assert m["time_outside_omega"] == 0.0 and m["max_abs_omega"] == 9.0
 
 
 def test_run_metrics_theorem1_flag():

@@ -340,5 +340,5 @@ def _make_run(case: str, method: str, reading: str, scen: Scenario, fparams: Fie
             return ProposedController(scen.target, scen.obstacles, fparams, speed, pp, mp, HeadingMPC(mp))
         label = "proposed, MPC " + ("with constraints" if mp.constrained else "without constraints")
     run_id = f"{case}__{method}__{reading}"
-    margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"]}
+    margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"], "field": fparams}
     return RunSpec(run_id, case, method, reading, scen, make, sim, margs, f"{label} (Eq. 11 {reading})")

@@ -157,3 +157,33 @@ def heading_rate(g: np.ndarray, J: np.ndarray, v: float, psi: float) -> float:
     return float((gdy * gx - gy * gdx) / d2)
 
 
+
+
+def stable_jacobian(J: np.ndarray) -> bool:
+    """An equilibrium of pdot = g(p) with Jacobian J is asymptotically stable iff trace J < 0
+    and det J > 0 (2x2)."""
+    return bool(J[0, 0] + J[1, 1] < 0.0 and J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0] > 0.0)
+
+
+def equilibrium_near(x0: float, y0: float, target, obs: ObstacleSet, params: FieldParams,
+                     iterations: int = 60, tol: float = 1e-12):
+    """The zero of the guidance vector (Eq. 11) reached by Newton's method from (x0, y0):
+    p <- p - J^{-1} g. Returns (x, y, stable, converged); stable means the field's Jacobian
+    there has trace < 0 and determinant > 0 (for the exact reading, a local minimum of V).
+    Started at P_T it finds where the vehicle actually comes to rest next to the target: the
+    repulsive terms do not vanish at P_T, so that point is offset from it."""
+    p = np.array([x0, y0], dtype=float)
+    converged = False
+    for _ in range(iterations):
+        s = evaluate(p[0], p[1], target, obs, params)
+        try:
+            dp = np.linalg.solve(s.J, s.g)
+        except np.linalg.LinAlgError:
+            break
+        p = p - dp
+        if not np.all(np.isfinite(p)):
+            break
+        if float(np.hypot(dp[0], dp[1])) < tol:
+            converged = True
+            break
+    return float(p[0]), float(p[1]), stable_jacobian(evaluate(p[0], p[1], target, obs, params).J), converged

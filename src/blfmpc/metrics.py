@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from .controllers import BRANCH_MPC, SOLVE_FALLBACK, SOLVE_OK
+from .field import FieldParams, equilibrium_near
 from .obstacles import ObstacleSet, boundary_distance, rectangle_distance
 from .simulate import SimResult
 
@@ -31,7 +32,18 @@ def s_index(t: np.ndarray, e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray)
 
 
 def _time_outside(mask: np.ndarray, dt: float) -> float:
-    return float(np.count_nonzero(mask) * dt)
+    """Seconds during which ``mask`` holds, counting each row's input interval [t_j, t_j + dt);
+    the last row's input is never applied, so it does not count."""
+    return float(np.count_nonzero(mask[:-1]) * dt)
+
+
+def s_instant(e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """The alternative reading of Section 4.2.2's S as an instantaneous value,
+    ln(e_psiG^2/2 + v^2/2 + omega^2/2): the only form of S that can "fluctuate" as the paper
+    says [11]'s does in Figure 14 (the running integral cannot decrease)."""
+    w = 0.5 * (np.asarray(e_psiG) ** 2 + np.asarray(v) ** 2 + np.asarray(omega) ** 2)
+    with np.errstate(divide="ignore"):
+        return np.log(w)
 
 
 def settle_time(t: np.ndarray, x: np.ndarray, tol: float) -> float | None:
@@ -49,8 +61,21 @@ def total_variation(x: np.ndarray) -> float:
     return float(np.sum(np.abs(np.diff(x)))) if len(x) > 1 else 0.0
 
 
+def _s_at_rest(res: SimResult, S: np.ndarray) -> float | None:
+    """S when the vehicle came to rest: at the end of a reached run, at the start of the stall
+    dwell of a stalled one (so the dwell, a detection setting, does not add to S); None for
+    runs that never came to rest."""
+    if res.status == "reached":
+        k = len(S) - 1 if res.reached_at is None else int(round(res.reached_at / res.settings.dt))
+    elif res.status == "stalled":
+        k = len(S) - 1 - int(math.ceil(res.settings.stall_dwell / res.settings.dt))
+    else:
+        return None
+    return float(S[k]) if 0 < k < len(S) and math.isfinite(S[k]) else None
+
+
 def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = None,
-                omega_max: float | None = None) -> dict:
+                omega_max: float | None = None, field: FieldParams | None = None) -> dict:
     """Scalar metrics of one run, all finite floats, ints, bools or strings (JSON-ready).
 
     clearance_de: min over time and obstacles of d_e,i - R_o,i (dimensionless, > 0 is safe);
@@ -59,7 +84,15 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     max_dV: largest step-to-step increase of V (Theorem 1 needs <= 0 up to integration error);
     time_outside_eps / time_outside_omega: seconds with |e_psiG| > eps_max / |omega| > omega_max
     (any branch); *_mpc: the same restricted to rows in the MPC branch; settle_time_e: first
-    time after which |e_psiG| <= settle_tol (rad) to the end; tv_*: total variation."""
+    time after which |e_psiG| <= settle_tol (rad) to the end; tv_*: total variation;
+    S_rest: S when the vehicle came to rest (see _s_at_rest); S_inst_median: median over the
+    run of :func:`s_instant`; theorem1_condition: V(0) < min K_o
+    (as the proof writes it), theorem1_condition_half: V(0) < min K_o / 2 (the value of V's
+    barrier term at a collision with the 1/2 of Eq. 4); with ``field`` (the run's FieldParams):
+    target_equilibrium_offset, the distance (m) from P_T to the field's equilibrium found by
+    Newton from P_T, and final_to_target_equilibrium, from the final position to it.
+    The clearances are measured against the obstacles of the run's own scenario (circles
+    for the baseline), the rectangle clearance against the common physical rectangles."""
     d = res.data
     dt = res.settings.dt
     t = d["t"]
@@ -86,6 +119,8 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         "tv_e_psiG": total_variation(d["e_psiG"]),
         "tv_omega": total_variation(d["omega"]),
         "S_final": float(S[-1]) if n > 1 else None,
+        "S_rest": _s_at_rest(res, S),
+        "S_inst_median": float(np.median(s_instant(d["e_psiG"][:-1], d["v"][:-1], d["omega"][:-1]))) if n > 1 else None,
         "total_slack": float(np.nansum(d["slack"])),
         "max_slack": float(np.nanmax(d["slack"])),
         "mpc_solves": int(np.count_nonzero((d["solve"] == SOLVE_OK) | (d["solve"] == SOLVE_FALLBACK))),
@@ -100,6 +135,13 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         out["clearance_m"] = float(np.min(boundary_distance(x, y, obs)))
         out["min_K_o"] = float(np.min(obs.K))
         out["theorem1_condition"] = bool(d["V"][0] < np.min(obs.K))
+        out["theorem1_condition_half"] = bool(d["V"][0] < 0.5 * np.min(obs.K))
+    if field is not None:
+        tx, ty = res.scenario.target
+        ex, ey, stable, ok = equilibrium_near(tx, ty, res.scenario.target, obs, field)
+        out["target_equilibrium_offset"] = float(math.hypot(ex - tx, ey - ty)) if ok else None
+        out["target_equilibrium_stable"] = bool(stable and ok)
+        out["final_to_target_equilibrium"] = float(math.hypot(x[-1] - ex, y[-1] - ey)) if ok else None
     if res.scenario.rectangles:
         out["clearance_rect_m"] = float(min(np.min(rectangle_distance(x, y, r)) for r in res.scenario.rectangles))
     if eps_max is not None:

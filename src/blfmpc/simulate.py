@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import ConfigError, require_choice, require_finite, require_positive
-from .field import evaluate
+from .field import evaluate, stable_jacobian
 from .model import INTEGRATORS, integrator
 from .obstacles import Ellipse, ObstacleSet, Rectangle, check_outside
 
@@ -147,11 +147,6 @@ class _Interrupt:
         return False
 
 
-def _stable_equilibrium(J: np.ndarray) -> bool:
-    """A 2x2 linearisation xdot = J x is asymptotically stable iff trace J < 0 and det J > 0."""
-    return bool(J[0, 0] + J[1, 1] < 0.0 and J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0] > 0.0)
-
-
 def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult:
     """Run the closed loop of Eq. (1) under ``controller`` from ``scenario.start``.
 
@@ -228,7 +223,7 @@ def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult
                 if S.stop_at_goal:
                     break
             if reached_at is None and abs(v) < S.stall_speed and ctl.d_G < S.stall_guidance \
-                    and _stable_equilibrium(evaluate(x, y, target, obs, fparams).J):
+                    and stable_jacobian(evaluate(x, y, target, obs, fparams).J):
                 stalled_for += 1
                 if stalled_for >= stall_steps:
                     status, message = "stalled", (f"stable equilibrium of the guidance field at (x, y) = ({x:.3f}, {y:.3f}), "
