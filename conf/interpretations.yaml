@@ -83,7 +83,7 @@ choices:
     question: "How long speed and guidance must stay near zero at a stable equilibrium before a run is ended as stalled"
     tables: [table5]
     default: "2"
-    why: "A stalled run's S keeps growing while the vehicle turns in place, so its S depends on when the run is cut; the status itself does not (saddles are excluded by the stability test)."
+    why: "Saddles are excluded by the stability test, so the dwell only confirms a rest point; a longer dwell can push a run past t_max (stalled becomes timeout), and S_final keeps growing during the dwell because the heading error is frozen while psidot_G of Eqs. 12-13 stays finite as v and d_G vanish together. The report's S comparisons use S at rest, which the dwell does not change."
     variants:
       "2": [sim.stall_dwell=2.0]
       "10": [sim.stall_dwell=10.0]

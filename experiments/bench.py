@@ -197,10 +197,44 @@ def render(doc: dict) -> str:
     return "\n".join(L)
 
 
+def readme_block(doc: dict) -> str:
+    """The README's benchmark table, from a bench document."""
+    m, mpc, cl, ob, tb = doc["machine"], doc["mpc"], doc["closed_loop"], doc["obstacles"], doc["tables"]
+    rows = [
+        f"On {m['cores']} cores of an {m['cpu']} (Python {m['python']}, numpy {m['numpy']}):",
+        "",
+        "| measure | value | target |",
+        "|---|---|---|",
+        f"| heading MPC, DAQP back-end, median / p95 per solve (Table 4 states) | {mpc['daqp']['median_us']:.1f} / {mpc['daqp']['p95_us']:.1f} us | <= 50 us |",
+        f"| the same with cvxpy + Clarabel (reference) / Clarabel direct | {mpc['cvxpy']['median_us']:.0f} / {mpc['clarabel']['median_us']:.0f} us | |",
+        f"| DAQP speed-up over the cvxpy reference; largest first-move difference | {mpc['daqp']['speedup_vs_cvxpy']:.0f}x; "
+        f"{mpc['daqp']['max_first_move_diff']:.1e} rad/s | >= 30x; <= 1e-6 |",
+        f"| closed loop, Table 4, proposed / baseline | {cl['table4_proposed']['steps_per_s']:.0f} / "
+        f"{cl['table4_baseline']['steps_per_s']:.0f} steps/s | >= 10,000 |",
+        f"| per-step cost with 1 / 1000 obstacles | {ob['1']['us_per_step']:.0f} / {ob['1000']['us_per_step']:.0f} us "
+        f"({ob['1000']['ratio_to_1']:.2f}x) | <= 5x |",
+        f"| all seven tables with their figures (in one process) | {tb['tables_in_process_s']:.1f} s | <= 30 s |",
+    ]
+    if "dvc_repro_force_s" in tb:
+        rows.append(f"| `dvc repro --force` (tables, interpretation variants, report; a process per stage) | "
+                    f"{tb['dvc_repro_force_s']:.0f} s | |")
+    return "\n".join(rows)
+
+
+def update_readme(doc: dict, path: Path = ROOT / "README.md") -> None:
+    from blfmpc.io import atomic_write_text
+
+    text = path.read_text()
+    start, end = "<!-- bench:start -->", "<!-- bench:end -->"
+    a, b = text.index(start) + len(start), text.index(end)
+    atomic_write_text(path, text[:a] + "\n" + readme_block(doc) + "\n" + text[b:])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     ap.add_argument("--dvc", action="store_true", help="also time `dvc repro --force` (rewrites the pipeline outputs)")
+    ap.add_argument("--readme", action="store_true", help="rewrite the README's benchmark block from the results")
     args = ap.parse_args(argv)
     reps = 1 if args.quick else 3
     from blfmpc.io import atomic_write_json
@@ -217,6 +251,9 @@ def main(argv=None) -> int:
     atomic_write_json(ROOT / "results" / "bench.json", doc)
     print(render(doc))
     print("wrote results/bench.json")
+    if args.readme:
+        update_readme(doc)
+        print("updated the benchmark block of README.md")
     return 0
 
 

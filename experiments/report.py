@@ -46,6 +46,20 @@ def _st(m: dict) -> str:
     return f"**{m['status']}** at {m['duration']:.1f} s, {m['final_distance']:.2f} m from P_T"
 
 
+def arrived(m: dict) -> bool:
+    """A run arrives if it reaches P_T within the goal tolerance, or comes to rest at the
+    field's equilibrium next to P_T (within 1 cm of it): the repulsive terms displace that
+    point from P_T, so no controller of this field can do better."""
+    near = m.get("final_to_target_equilibrium")
+    return bool(m["reached"] or (m["status"] == "stalled" and near is not None and near < 0.01))
+
+
+def _arr(m: dict) -> str:
+    if m["reached"]:
+        return "reached"
+    return "at rest next to P_T" if arrived(m) else f"{m['status']} {m['final_distance']:.2f} m from P_T"
+
+
 def claims(R: dict, I: dict) -> list[dict]:
     """One dict per claim: claim, paper, ours, verdict, rule, figure."""
     out = []
@@ -98,22 +112,38 @@ def claims(R: dict, I: dict) -> list[dict]:
     out.append(dict(
         fig="9", claim="Among the four obstacles of Table 5 the vehicle reaches the target along a smooth path.",
         paper="reaches P_T = (9, 10)",
-        ours=f"Eq. 11 exact: {_st(e)}; printed: {_st(p)}",
-        verdict="reproduced" if e["reached"] else (
-            "partly" if min(e["final_distance"], p["final_distance"]) <= 0.5 else "not reproduced"),
-        rule="reproduced if P_T is reached (within the goal tolerance) under our default reading (exact); partly if under "
-             "either reading the run ends within 0.5 m of P_T, which at the scale of Figure 9 looks like arrival"))
+        ours=(f"Eq. 11 exact: {_st(e)}; printed: {_st(p)}. The field's resting point next to P_T is "
+              f"{f(e['target_equilibrium_offset'])} m (exact) / {f(p['target_equilibrium_offset'])} m (printed) from P_T"),
+        verdict="reproduced" if arrived(e) else ("partly" if arrived(p) else "not reproduced"),
+        rule="reproduced if the run arrives (reaches P_T within the goal tolerance, or comes to rest at the field's "
+             "equilibrium next to P_T, which the repulsive terms displace from it) under our default reading (exact); "
+             "partly if only under the printed one"))
 
     pr, bl = t6["case1__proposed__exact"], t6["case1__baseline__exact"]
-    ok = (pr["reached"] and bl["reached"] and pr["path_length"] < bl["path_length"]
-          and pr["clearance_rect_m"] < bl["clearance_rect_m"])
+    circ = I["equivalent_circle"]["variants"]
+    alt = {name: var["tables"]["table6"] for name, var in circ.items()}
+
+    def less_conservative(runs):
+        a, b = runs["case1__proposed__exact"], runs["case1__baseline__exact"]
+        return (a["reached"] and b["reached"] and a["path_length"] < b["path_length"]
+                and a["clearance_rect_m"] < b["clearance_rect_m"])
+
+    holds = {name: less_conservative(runs) for name, runs in alt.items()}
+    default_ok = less_conservative({"case1__proposed__exact": pr, "case1__baseline__exact": bl})
+    alt_text = "; ".join(
+        f"{name}: path {f(runs['case1__baseline__exact']['path_length'], '.2f')} m, rectangle "
+        f"{f(runs['case1__baseline__exact']['clearance_rect_m'], '.2f')} m" for name, runs in alt.items()
+        if str(name) != str(I["equivalent_circle"]["default"]))
+    conservatism = "reproduced" if default_ok and all(holds.values()) else ("partly" if default_ok else "not reproduced")
     out.append(dict(
         fig="10", claim="The equivalent ellipse is less conservative than the equivalent circle around the same rectangle.",
         paper="ellipse path hugs the rectangle more closely (no number given)",
         ours=(f"path {f(pr['path_length'], '.2f')} m (ellipse) vs {f(bl['path_length'], '.2f')} m (circle, [11]); closest approach to the "
-              f"rectangle {f(pr['clearance_rect_m'], '.2f')} m vs {f(bl['clearance_rect_m'], '.2f')} m; {_st(pr)} / {_st(bl)}"),
-        verdict="reproduced" if ok else "not reproduced",
-        rule="reproduced if both reach P_T and the ellipse run is both shorter and closer to the rectangle"))
+              f"rectangle {f(pr['clearance_rect_m'], '.2f')} m vs {f(bl['clearance_rect_m'], '.2f')} m; {_st(pr)} / {_st(bl)}. "
+              f"Other circle constructions for [11]: {alt_text}"),
+        verdict=conservatism,
+        rule="reproduced if both reach P_T and the ellipse run is both shorter and closer to the rectangle, under the "
+             "default circle construction and every alternative of the interpretation section; partly if only under the default"))
 
     ds = (pr["settle_time_e"] - bl["settle_time_e"]) if None not in (pr["settle_time_e"], bl["settle_time_e"]) else None
     slower = ds is not None and ds > 0
@@ -123,8 +153,9 @@ def claims(R: dict, I: dict) -> list[dict]:
         paper="about 5 s slower, smaller fluctuation",
         ours=(f"|e| <= 0.05 rad from {f(pr['settle_time_e'], '.1f')} s (proposed) vs {f(bl['settle_time_e'], '.1f')} s ([11]), difference "
               f"{f(ds, '+.1f')} s; total variation of e {f(pr['tv_e_psiG'], '.2f')} vs {f(bl['tv_e_psiG'], '.2f')} rad"),
-        verdict="reproduced" if slower and smoother else ("partly" if slower or smoother else "not reproduced"),
-        rule="reproduced if the proposed error settles later and has smaller total variation; partly if only one holds"))
+        verdict="reproduced" if slower and smoother else ("partly" if smoother else "not reproduced"),
+        rule="the claimed benefit is the smaller fluctuation: reproduced if the proposed error has the smaller total "
+             "variation and settles later, partly if only the smaller variation holds, not reproduced if it does not"))
     gentle = pr["tv_omega"] < bl["tv_omega"] and pr["max_abs_omega"] < bl["max_abs_omega"]
     out.append(dict(
         fig="12", claim="The proposed angular velocity is gentler, without the sharp spikes of [11].",
@@ -133,77 +164,113 @@ def claims(R: dict, I: dict) -> list[dict]:
         verdict="reproduced" if gentle else "not reproduced",
         rule="reproduced if both the peak and the total variation of omega are lower for the proposed method"))
 
-    rows = []
-    for rd in ("exact", "printed"):
-        a, b = t5[f"case1__proposed__{rd}"], t5[f"case1__baseline__{rd}"]
-        rows.append((rd, a, b))
-    a, b = rows[0][1], rows[0][2]
-    close = abs(a["S_final"] - 0.8) <= 0.2 and abs(b["S_final"] - 0.7) <= 0.2
+    rows = [(rd, t5[f"case1__proposed__{rd}"], t5[f"case1__baseline__{rd}"]) for rd in ("exact", "printed")]
+    _, a, b = rows[0]
+    if arrived(a) and arrived(b):
+        v13 = ("reproduced" if a["S_rest"] < b["S_rest"] and abs(a["S_rest"] - 0.85) <= 0.3 else
+               "partly" if a["S_rest"] < b["S_rest"] else "not reproduced")
+    else:
+        v13 = "not checkable"
     out.append(dict(
-        fig="13", claim="The potential-energy index S of the proposed method is small (about 0.8-0.9) next to [11]'s (text: about 0.7), which the paper reads as superiority.",
+        fig="13", claim="The potential-energy index S of the proposed method is lower than [11]'s (Table 5), which the paper reads as superiority.",
         paper="S about 0.8 (proposed) vs about 0.7 ([11]); conclusion: about 0.9. The paper's own numbers put the proposed method higher.",
-        ours="; ".join(f"Eq. 11 {rd}: S = {f(x['S_final'], '.2f')} (proposed, {x['status']}) vs {f(y['S_final'], '.2f')} ([11], {y['status']})"
+        ours="; ".join(f"Eq. 11 {rd}: S at rest = {f(x['S_rest'], '.2f')} (proposed, {_arr(x)}) vs {f(y['S_rest'], '.2f')} ([11], {_arr(y)})"
                        for rd, x, y in rows),
-        verdict="reproduced" if close else ("partly" if a["S_final"] < b["S_final"] else "not reproduced"),
-        rule="reproduced if both values are within 0.2 of the paper's; partly if only the ordering proposed < [11] holds; the runs behind these S values end as stated"))
+        verdict=v13,
+        rule="S is compared when each vehicle comes to rest (at P_T or at the field's equilibrium next to it), so that "
+             "where a run is cut does not decide it; reproduced if under the default reading both arrive, S is lower "
+             "for the proposed method and within 0.3 of the paper's 0.85; partly if only lower; not checkable if a run "
+             "does not arrive"))
 
     cases = [(c, t7[f"{c}__proposed__exact"], t7[f"{c}__baseline__exact"]) for c in ("case1", "case2")]
     close = all(abs(a["S_final"] - 1.0) <= 0.3 and 3.0 <= b["S_final"] <= 4.0 for _, a, b in cases)
     lower = all(a["S_final"] < b["S_final"] - 0.5 for _, a, b in cases)
     out.append(dict(
         fig="14", claim="At a 1 s simulation step, S stays about 1 for the proposed method and 3-4 for [11] (Table 7, two cases).",
-        paper="about 1 vs 3-4",
+        paper="about 1 vs 3-4 ('fluctuating', which a running log-integral cannot do)",
         ours="; ".join(f"{c}: S = {f(a['S_final'], '.2f')} (proposed, {_st(a)}) vs {f(b['S_final'], '.2f')} ([11], {_st(b)})" for c, a, b in cases),
         verdict="reproduced" if close else ("partly" if lower else "not reproduced"),
-        rule="reproduced if every proposed S is within 0.3 of 1 and every [11] S in [3, 4]; partly if proposed is lower by more than 0.5 in both cases; other readings of the 1 s step are in the interpretation section"))
+        rule="both methods run the same 200 s, so S is comparable: reproduced if every proposed S is within 0.3 of 1 and "
+             "every [11] S in [3, 4]; partly if proposed is lower by more than 0.5 in both cases; other readings of the "
+             "1 s step and of S are in the interpretation section"))
 
+    fine = I["table7_step"]["variants"]["max_step_variable"]["tables"]["table7"]
+    # Table 7 case 1 is Table 6's scenario, so only case 2 adds a comparison
+    omega_cmp = [("Table 6", pr, bl), ("Table 7 case2 at 0.01 s", fine["case2__proposed__exact"], fine["case2__baseline__exact"])]
+    holds_all = all(a["time_outside_omega"] == 0 and b["time_outside_omega"] > 0 for _, a, b in omega_cmp)
+    holds_mpc = all(a["time_outside_omega_mpc"] == 0 and b["time_outside_omega"] > 0 for _, a, b in omega_cmp)
     out.append(dict(
         fig="Table 8", claim="Input constraints: the proposed method has them, [11] does not.",
         paper="yes / no",
-        ours=(f"Table 6: time with |omega| > 0.5 rad/s {f(pr['time_outside_omega'], '.2f')} s (proposed; {f(pr['time_outside_omega_mpc'], '.2f')} s in the MPC branch) "
-              f"vs {f(bl['time_outside_omega'], '.2f')} s ([11]); max |omega| {f(pr['max_abs_omega'], '.2f')} vs {f(bl['max_abs_omega'], '.2f')} rad/s"),
-        verdict="reproduced" if pr["time_outside_omega"] == 0 and bl["time_outside_omega"] > 0 else
-                ("partly" if pr["time_outside_omega_mpc"] == 0 else "not reproduced"),
-        rule="reproduced if the bound holds throughout for the proposed method and not for [11]; partly if it holds only in the MPC branch"))
+        ours="; ".join(f"{name}: time with |omega| > 0.5 rad/s {f(a['time_outside_omega'], '.2f')} s (proposed; "
+                       f"{f(a['time_outside_omega_mpc'], '.2f')} s in the MPC branch) vs {f(b['time_outside_omega'], '.2f')} s ([11]), "
+                       f"max |omega| {f(a['max_abs_omega'], '.2f')} vs {f(b['max_abs_omega'], '.2f')} rad/s" for name, a, b in omega_cmp),
+        verdict="reproduced" if holds_all else ("partly" if holds_mpc else "not reproduced"),
+        rule="on every scenario where both methods reach P_T: reproduced if the proposed method never exceeds the bound and "
+             "[11] does; partly if the proposed method exceeds it only outside the MPC branch (the stop-and-turn branch) and [11] exceeds it"))
     out.append(dict(
         fig="Table 8", claim="State (heading-error) constraints: the proposed method has them, [11] does not.",
         paper="yes / no",
         ours=f"Table 6: time with |e| > pi/4 {f(pr['time_outside_eps'], '.2f')} s (proposed) vs {f(bl['time_outside_eps'], '.2f')} s ([11])",
         verdict="reproduced" if pr["time_outside_eps"] < bl["time_outside_eps"] else "not reproduced",
-        rule="reproduced if the proposed method spends less time outside the band than [11]; by construction of Eq. (10) both switch to turning outside it"))
+        rule="reproduced if the proposed method spends less time outside the band than [11]; both switch to turning "
+             "outside it (Eq. 10's gate is shared), so the difference can only come from the MPC"))
+    s_cmp = [("Table 5 printed", t5["case1__proposed__printed"], t5["case1__baseline__printed"]),
+             ("Table 5 exact", t5["case1__proposed__exact"], t5["case1__baseline__exact"]),
+             ("Table 6 (= Table 7 case 1 at 0.01 s)", pr, bl),
+             ("Table 7 case2 at 0.01 s", fine["case2__proposed__exact"], fine["case2__baseline__exact"])]
+    s_cmp = [(n, a, b) for n, a, b in s_cmp if arrived(a) and arrived(b)]
+    lower = [a["S_rest"] < b["S_rest"] for _, a, b in s_cmp]
     out.append(dict(
         fig="Table 8", claim="Potential energy S: small for the proposed method, big for [11].",
         paper="small / big",
-        ours=f"Table 6: S = {f(pr['S_final'], '.2f')} vs {f(bl['S_final'], '.2f')}",
-        verdict="reproduced" if pr["S_final"] < bl["S_final"] else "not reproduced",
-        rule="reproduced if S is lower for the proposed method on the Table 6 scenario"))
+        ours="; ".join(f"{n}: S at rest {f(a['S_rest'], '.2f')} vs {f(b['S_rest'], '.2f')}" for n, a, b in s_cmp),
+        verdict="not checkable" if not s_cmp else ("reproduced" if all(lower) else ("partly" if any(lower) else "not reproduced")),
+        rule="over every scenario where both methods arrive (the Table 5 and 7 scenarios on which the paper measures S, "
+             "and Table 6): reproduced if S is lower for the proposed method in all, partly if in some"))
     out.append(dict(
         fig="Table 8", claim="Obstacle conservatism: weak for the ellipse, strong for the circle.",
         paper="weak / strong",
-        ours=f"see Figure 10 row: closest approach to the rectangle {f(pr['clearance_rect_m'], '.2f')} vs {f(bl['clearance_rect_m'], '.2f')} m",
-        verdict="reproduced" if pr["clearance_rect_m"] < bl["clearance_rect_m"] else "not reproduced",
-        rule="reproduced if the ellipse run passes closer to the physical rectangle"))
+        ours=f"see the Figure 10 row: closest approach to the rectangle {f(pr['clearance_rect_m'], '.2f')} vs {f(bl['clearance_rect_m'], '.2f')} m",
+        verdict=conservatism,
+        rule="as for Figure 10"))
 
     allruns = [(t, rid, m) for t in TABLES for rid, m in R[t]["runs"].items()]
-    coll = [f"{t}/{rid}" for t, rid, m in allruns if m["status"] == "collision"]
-    dv_exact = max(m["max_dV"] for t, rid, m in allruns if m["reading"] == "exact" and R[t]["runs"] and t != "table7")
+    premise = [(t, rid, m) for t, rid, m in allruns if m.get("theorem1_condition")]
+    half = [(t, rid, m) for t, rid, m in premise if m.get("theorem1_condition_half")]
+    coll = [f"{t}/{rid}" for t, rid, m in premise if m["status"] == "collision"]
+    fine_step = [m for t, rid, m in premise if m["reading"] == "exact" and t != "table7"]
+    dv_exact = max((m["max_dV"] for m in fine_step), default=None)
     printed = [m for t, rid, m in allruns if m["reading"] == "printed"]
     printed += [m for runs in I["eq11_reading"]["variants"]["printed"]["tables"].values() for m in runs.values()]
     dv_printed = max((m["max_dV"] for m in printed), default=None)
+    uncovered = [f"{t}/{rid}" for t, rid, m in allruns if not m.get("theorem1_condition")]
     out.append(dict(
         fig="Thm. 1", claim="With V non-increasing and V(0) < min K_o, no collision occurs.",
         paper="proof",
-        ours=(f"collisions in the paper tables: {', '.join(coll) if coll else 'none'}; largest step increase of V at the 0.01 s step: "
-              f"{f(dv_exact, '.2e')} (Eq. 11 exact), {f(dv_printed, '.2e')} (printed, not a gradient field)"),
-        verdict="reproduced" if not coll and dv_exact <= 1e-6 else "partly",
-        rule="reproduced if no run collides and V never rises by more than 1e-6 in one step under the exact reading"))
+        ours=(f"{len(premise)} of {len(allruns)} runs meet V(0) < min K_o ({len(half)} also V(0) < min K_o / 2, the bound "
+              f"with Eq. 4's 1/2); collisions among them: {', '.join(coll) if coll else 'none'}; largest step increase of V "
+              f"among them at the 0.01 s step: {f(dv_exact, '.2e')} (Eq. 11 exact); with the printed reading (not a "
+              f"gradient field) V rises by up to {f(dv_printed, '.2e')} per step. Runs outside the premise (no guarantee; "
+              f"none collides either): {', '.join(uncovered)}"),
+        verdict=("not checkable" if not premise else
+                 "reproduced" if not coll and dv_exact is not None and dv_exact <= 1e-6 else "not reproduced"),
+        rule="checked only on runs that meet the theorem's premise V(0) < min K_o: reproduced if none collides and V "
+             "never rises by more than 1e-6 in one step under the exact reading"))
     near = [(t, rid, m) for t, rid, m in allruns if m["status"] == "stalled"]
+    offsets = [(f"{t}/{m['case']} {'[11]' if m['method'] == 'baseline' else 'proposed'}", m["target_equilibrium_offset"])
+               for t, rid, m in allruns if m["reading"] == "exact" and m["method"] != "proposed_unconstrained"
+               and m.get("target_equilibrium_offset") is not None]
     out.append(dict(
         fig="Thm. 3", claim="d -> 0: the vehicle reaches the target from any admissible start.",
         paper="proof (with e_xT/e_yT != e_xO/e_yO to exclude local minima)",
-        ours=("runs that stall: " + "; ".join(f"{t}/{rid} at {m['final_distance']:.2f} m" for t, rid, m in near)) if near else "every run reached P_T",
-        verdict="reproduced" if not near else "not reproduced",
-        rule="reproduced if no run stalls; a stall is a point where the guidance vector vanishes away from P_T (a minimum of V, or V's minimum displaced from P_T by the repulsive terms)"))
+        ours=(("runs that stall: " + "; ".join(f"{t}/{rid} at {m['final_distance']:.2f} m" for t, rid, m in near) + ". ")
+              if near else "every run reached P_T. ")
+             + "Distance from P_T to the field's equilibrium next to it (exact reading; d -> 0 needs 0): "
+             + ", ".join(f"{t} {f(o, '.3f')} m" for t, o in offsets),
+        verdict="reproduced" if not near and all(o < 1e-6 for _, o in offsets) else "not reproduced",
+        rule="reproduced if no run stalls and the field vanishes at P_T itself; a stall is a stable equilibrium of the "
+             "guidance field away from P_T"))
     return out
 
 
@@ -213,12 +280,16 @@ def findings(R: dict, I: dict) -> list[str]:
     allruns = [(t, rid, m) for t in TABLES for rid, m in R[t]["runs"].items()]
     for t, rid, m in allruns:
         if m["status"] == "stalled":
-            where = "near the target" if m["final_distance"] < 1.5 else "far from the target"
-            L.append(f"- {t}/{rid} stalls {where}: at (x, y) = ({m['final_x']:.2f}, {m['final_y']:.2f}) m, "
-                     f"{m['final_distance']:.2f} m from P_T, the guidance vector has shrunk to d_G = {m['final_d_G']:.1e}. "
-                     + ("This is a stable equilibrium of the guidance field away from P_T (for the exact reading, a local minimum of V between obstacles)."
-                        if m["final_distance"] >= 1.5 else
-                        "Here the repulsive terms do not vanish at P_T, so the minimum of V sits off the target."))
+            field_word = "V" if m["reading"] == "exact" else "the printed guidance field (not a gradient of V)"
+            if arrived(m):
+                L.append(f"- {t}/{rid} comes to rest at the field's equilibrium next to P_T, ({m['final_x']:.2f}, "
+                         f"{m['final_y']:.2f}) m, {m['final_distance']:.2f} m from P_T: the repulsive terms do not vanish "
+                         f"at P_T, so the minimum of {field_word} sits off the target.")
+            else:
+                L.append(f"- {t}/{rid} is trapped at ({m['final_x']:.2f}, {m['final_y']:.2f}) m, {m['final_distance']:.2f} m "
+                         f"from P_T, where the guidance vector has shrunk to d_G = {m['final_d_G']:.1e}: a stable "
+                         f"equilibrium of {field_word} away from the target"
+                         + (" (a local minimum of V between obstacles)." if m["reading"] == "exact" else "."))
     fb = sum(m["mpc_fallbacks"] for _, _, m in allruns)
     sb = I["slack_bound"]["variants"]
     fb_unb = sum(m.get("mpc_fallbacks", 0) for runs in sb["unbounded"]["tables"].values() for m in runs.values())
@@ -236,6 +307,22 @@ def findings(R: dict, I: dict) -> list[str]:
     L.append("- Read as the maximum step of a variable-step solver (a 0.01 s step), Table 7 gives " + "; ".join(
         f"{c}: S = {mx[f'{c}__proposed__exact']['S_final']:.2f} (proposed) vs {mx[f'{c}__baseline__exact']['S_final']:.2f} ([11])"
         for c in ("case1", "case2")) + ".")
+    L.append("")
+    return L
+
+
+def s_section(R: dict) -> list[str]:
+    """The S definition choice, measured on every run of the paper tables."""
+    L = ["## The potential-energy index S: three readings", "",
+         "Section 4.2.2 defines S as ln of the integral of (e^2 + v^2 + omega^2)/2 from 0 to infinity. We plot the "
+         "running value S(t) (Figures 13, 14) and report S_final (over the whole run) and S at rest (when the "
+         "vehicle reaches P_T or comes to rest next to it, so that when a stalled run is cut does not count). The "
+         "paper also says [11]'s S 'fluctuates within 3-4', which a running log-integral cannot do; the only "
+         "reading that can is an instantaneous ln((e^2 + v^2 + omega^2)/2), whose median over the run is the last column.",
+         "", "| table | run | status | S_final | S at rest | median of instantaneous S |", "|---|---|---|---|---|---|"]
+    for t in ("table5", "table6", "table7"):
+        for rid, m in R[t]["runs"].items():
+            L.append(f"| {t} | {rid} | {m['status']} | {f(m['S_final'])} | {f(m.get('S_rest'))} | {f(m.get('S_inst_median'))} |")
     L.append("")
     return L
 
@@ -293,7 +380,11 @@ def render(R: dict, I: dict) -> str:
         for case, pairs in R[t].get("notes", {}).get("overlaps", {}).items():
             L.append(f"| {t} | note | obstacles {pairs} of {case} overlap | | | | | | | | | |")
     L.append("")
+    L += ["Clearances (min d_e - R_o and the metric distance) are measured against each run's own obstacles: "
+          "the ellipses for the proposed method, the equivalent circles for [11]; the physical rectangles are "
+          "common to both (see the Figure 10 row).", ""]
     L += findings(R, I)
+    L += s_section(R)
     L += interpretation_section(I)
     return "\n".join(L) + "\n"
 

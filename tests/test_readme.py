@@ -30,8 +30,7 @@ def test_readme_starts_with_the_two_setup_commands():
 def test_readme_quotes_the_committed_benchmark():
     import json
 
+    from experiments.bench import readme_block
+
     bench = json.loads((Path(__file__).resolve().parent.parent / "results" / "bench.json").read_text())
-    mpc = bench["mpc"]["daqp"]
-    assert f"{mpc['median_us']:.1f} / {mpc['p95_us']:.1f} us" in README
-    assert f"{bench['closed_loop']['table4_proposed']['steps_per_s']:.0f} / " in README
-    assert bench["machine"]["cpu"] in README
+    assert readme_block(bench) in README
