@@ -286,10 +286,11 @@ def findings(R: dict, I: dict) -> list[str]:
                          f"{m['final_y']:.2f}) m, {m['final_distance']:.2f} m from P_T: the repulsive terms do not vanish "
                          f"at P_T, so the minimum of {field_word} sits off the target.")
             else:
+                what = ("a local minimum of V between obstacles" if m["reading"] == "exact" else
+                        "a stable equilibrium of the printed guidance field (not a gradient of V)")
                 L.append(f"- {t}/{rid} is trapped at ({m['final_x']:.2f}, {m['final_y']:.2f}) m, {m['final_distance']:.2f} m "
-                         f"from P_T, where the guidance vector has shrunk to d_G = {m['final_d_G']:.1e}: a stable "
-                         f"equilibrium of {field_word} away from the target"
-                         + (" (a local minimum of V between obstacles)." if m["reading"] == "exact" else "."))
+                         f"from P_T, where the guidance vector has shrunk to d_G = {m['final_d_G']:.1e}: {what}, "
+                         f"away from the target.")
     fb = sum(m["mpc_fallbacks"] for _, _, m in allruns)
     sb = I["slack_bound"]["variants"]
     fb_unb = sum(m.get("mpc_fallbacks", 0) for runs in sb["unbounded"]["tables"].values() for m in runs.values())
