@@ -51,8 +51,7 @@ def summary_table(name: str, title: str, metrics: dict) -> str:
     return "\n".join(lines)
 
 
-def execute(cfg: dict, results_dir: Path | None = None, figures_dir: Path | None = None,
-            log=None) -> dict:
+def execute(cfg: dict, log=None) -> dict:
     """Build the runs of ``cfg``'s experiment, simulate them and return
     ``{"records": [...], "metrics": {run_id: {...}}, "notes": {...}, "interrupted": msg|None}``
     without writing anything (``run`` does the writing)."""
@@ -82,12 +81,11 @@ def execute(cfg: dict, results_dir: Path | None = None, figures_dir: Path | None
     return {"records": records, "metrics": metrics, "notes": notes, "interrupted": None}
 
 
-def _write(cfg: dict, out: dict, results_dir: Path, figures_dir: Path, log) -> list[str]:
+def _write(cfg: dict, out: dict, results_dir: Path, figures_dir: Path, log) -> None:
     from blfmpc.io import atomic_write_json, atomic_write_text, save_figure
     from blfmpc.plotting import FIGURES
 
     exp, opt = cfg["experiment"], cfg["output"]
-    written = []
     runs_dir = results_dir / "runs"
     if opt["write_trajectories"]:
         keep = set()
@@ -103,27 +101,23 @@ def _write(cfg: dict, out: dict, results_dir: Path, figures_dir: Path, log) -> l
 
         for name in exp["figures"]:
             fig = FIGURES[name](out["records"])
-            written += save_figure(fig, figures_dir / name)
+            save_figure(fig, figures_dir / name)
             plt.close(fig)
             log(f"figure {figures_dir / name}.png")
     doc = {"experiment": exp["name"], "title": exp["title"], "runs": out["metrics"], "notes": out["notes"]}
     atomic_write_json(results_dir / "metrics.json", doc)
-    written.append(str(results_dir / "metrics.json"))
-    return written
 
 
 def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     """Run ``cfg``'s experiment and write its outputs; returns the metrics document.
     Raises ConfigError on invalid input; returns ``{"interrupted": msg}`` when stopped."""
     from blfmpc.config import library_params
+    from blfmpc.errors import ConfigError
     from blfmpc.io import atomic_write_json, dumps_json
+    from blfmpc.plotting import FIGURES
 
     exp, opt = cfg["experiment"], cfg["output"]
-    from blfmpc.errors import ConfigError
-
     for i, name in enumerate(exp["figures"]):
-        from blfmpc.plotting import FIGURES
-
         if name not in FIGURES:
             raise ConfigError(f"experiment.figures[{i}]", name, f"must be one of {', '.join(FIGURES)}")
     results_dir = ROOT / opt["results_dir"] / exp["name"]
@@ -136,8 +130,9 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if opt["progress"] else (lambda *_: None)
     if not exp["cases"]:
         library_params(cfg)  # validate
-        print(dumps_json(_params_view(cfg)), end="")
-        atomic_write_json(results_dir / "params.json", _params_view(cfg))
+        params = _params_view(cfg)
+        print(dumps_json(params), end="")
+        atomic_write_json(results_dir / "params.json", params)
         return {"experiment": exp["name"], "runs": {}}
     out = execute(cfg, log=log)
     if out["interrupted"]:
