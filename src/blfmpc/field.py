@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import require_choice, require_positive
+from .errors import ConfigError, require_choice, require_positive
 from .obstacles import ObstacleSet, measure_from_offsets
 
 READINGS = ("exact", "printed")
@@ -66,10 +66,18 @@ def _potential(d2, E: np.ndarray | None, obs: ObstacleSet, r_o: float):
 
 
 def _weights(obs: ObstacleSet, reading: str):
-    """The factors that multiply K_o,i e_xOi E_i and K_o,i e_yOi E_i in Eq. (11)."""
+    """The factors that multiply K_o,i e_xOi E_i and K_o,i e_yOi E_i in Eq. (11) (axis-aligned)."""
     if reading == "exact":
         return obs.inv_a2 * obs.inv_sigma, obs.inv_b2 * obs.inv_sigma
     return obs.inv_sigma, obs.inv_sigma
+
+
+def check_reading(obs: ObstacleSet, params: FieldParams) -> None:
+    """The printed reading of Eq. (11) divides by sigma only, a form written for axis-aligned
+    ellipses; with a rotated model it has no defined meaning, so asking for it is an error."""
+    if params.reading == "printed" and len(obs) and not obs.axis_aligned:
+        raise ConfigError("field.reading", "printed",
+                          "the printed reading of Eq. 11 is defined for axis-aligned ellipses only (use exact)")
 
 
 def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: FieldParams):
@@ -84,12 +92,17 @@ def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: Field
         dy_G/dx = -sum K w_y e_yO dE/dx,                dy_G/dy = -r_o + sum K w_y (E - e_yO dE/dy),
 
     which for the exact reading are the paper's printed x_s, y_s coefficients.
+
+    Rotated models (shape matrix A, d_e = e' A e with e = c - p; exact reading only): with
+    u_i = A_i e_i and w_i = K_o,i E_i / sigma_i, g = -grad V = r_o e_T - sum_i w_i u_i and
+    J = -r_o I + sum_i w_i (A_i - (2 / sigma_i) u_i u_i'), which reduce to the lines above
+    when A_i is diagonal (that path is kept as is so the paper's numbers do not move).
     Returns (g, J): g = array([x_G, y_G]); J = [[dx_G/dx, dx_G/dy], [dy_G/dx, dy_G/dy]]."""
     r_o = params.r_o
     gx, gy = r_o * exT, r_o * eyT
     jxx = jyy = -r_o
     jxy = jyx = 0.0
-    if E is not None:
+    if E is not None and obs.axis_aligned:
         wx, wy = _weights(obs, params.reading)
         kx = obs.K * wx * E
         ky = obs.K * wy * E
@@ -103,6 +116,20 @@ def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: Field
         jxy -= float(kxex @ dEy)
         jyx -= float(kyey @ dEx)
         jyy += float(ky.sum() - kyey @ dEy)
+    elif E is not None:
+        if params.reading != "exact":
+            check_reading(obs, params)
+        ux = obs.A11 * ex + obs.A12 * ey
+        uy = obs.A12 * ex + obs.A22 * ey
+        w = obs.K * obs.inv_sigma * E
+        w2 = 2.0 * w * obs.inv_sigma
+        wux, wuy = w2 * ux, w2 * uy
+        gx -= float(w @ ux)
+        gy -= float(w @ uy)
+        jxx += float(w @ obs.A11 - wux @ ux)
+        jxy += float(w @ obs.A12 - wux @ uy)
+        jyx = jxy
+        jyy += float(w @ obs.A22 - wuy @ uy)
     return np.array([gx, gy]), np.array([[jxx, jxy], [jyx, jyy]])
 
 

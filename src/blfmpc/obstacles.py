@@ -13,7 +13,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .errors import ConfigError, require_point, require_positive
+from .errors import ConfigError, require_finite, require_point, require_positive
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,16 @@ class Ellipse:
     @property
     def is_circle(self) -> bool:
         return self.a == self.b
+
+    @property
+    def angle(self) -> float:
+        """Direction (rad) of the a axis: 0, the ellipse is axis-aligned."""
+        return 0.0
+
+    @property
+    def A(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The shape matrix diag(1/a^2, 1/b^2) of the generalised Eq. (3)."""
+        return ((1.0 / (self.a * self.a), 0.0), (0.0, 1.0 / (self.b * self.b)))
 
 
 @dataclass(frozen=True)
@@ -121,38 +131,132 @@ def circle_for(ell: Ellipse, source: str, form: str) -> Ellipse:
 
 
 @dataclass(frozen=True)
+class EllipseModel:
+    """One obstacle model of Eq. (3) generalised to any orientation:
+    d_e = (p - c)' A (p - c) with A a 2x2 symmetric positive-definite shape matrix (1/m^2);
+    the safety set is d_e <= R. R, K, sigma as in :class:`Ellipse`. An axis-aligned ellipse of
+    semi-axes a, b has A = diag(1/a^2, 1/b^2)."""
+
+    center: tuple[float, float]
+    A: tuple[tuple[float, float], tuple[float, float]]
+    R: float
+    K: float
+    sigma: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", require_point("center", self.center))
+        try:
+            A = np.asarray(self.A, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError("A", self.A, "must be a 2x2 matrix") from None
+        if A.shape != (2, 2) or not np.all(np.isfinite(A)):
+            raise ConfigError("A", self.A, "must be a finite 2x2 matrix")
+        if abs(A[0, 1] - A[1, 0]) > 1e-12 * np.abs(A).max():
+            raise ConfigError("A", self.A, "must be symmetric")
+        a12 = 0.5 * (A[0, 1] + A[1, 0])
+        if not (A[0, 0] > 0.0 and A[0, 0] * A[1, 1] - a12 * a12 > 0.0):
+            raise ConfigError("A", self.A, "must be positive definite")
+        object.__setattr__(self, "A", ((float(A[0, 0]), float(a12)), (float(a12), float(A[1, 1]))))
+        for key in ("R", "K", "sigma"):
+            object.__setattr__(self, key, require_positive(key, getattr(self, key)))
+
+    @classmethod
+    def from_axes(cls, center, a: float, b: float, angle: float, R: float, K: float, sigma: float) -> "EllipseModel":
+        """The ellipse of semi-axes a (along the direction ``angle``, rad CCW) and b in d_e units
+        (the safety boundary has semi-axes a sqrt(R), b sqrt(R)): A = Q diag(1/a^2, 1/b^2) Q'."""
+        a = require_positive("a", a)
+        b = require_positive("b", b)
+        th = require_finite("angle", angle)
+        c, s = math.cos(th), math.sin(th)
+        Q = np.array([[c, -s], [s, c]])
+        A = Q @ np.diag([1.0 / (a * a), 1.0 / (b * b)]) @ Q.T
+        return cls(center, tuple(map(tuple, A)), R=R, K=K, sigma=sigma)
+
+    @property
+    def axes(self) -> tuple[float, float, float]:
+        """(a, b, angle): semi-axes in d_e units and the direction (rad) of the a axis."""
+        w, V = np.linalg.eigh(np.asarray(self.A))
+        return float(1.0 / math.sqrt(w[0])), float(1.0 / math.sqrt(w[1])), float(math.atan2(V[1, 0], V[0, 0]))
+
+    @property
+    def semi_axes(self) -> tuple[float, float]:
+        """Semi-axes (m) of the safety boundary d_e = R."""
+        a, b, _ = self.axes
+        s = math.sqrt(self.R)
+        return (a * s, b * s)
+
+    @property
+    def angle(self) -> float:
+        return self.axes[2]
+
+    @property
+    def is_circle(self) -> bool:
+        return self.A[0][1] == 0.0 and self.A[0][0] == self.A[1][1]
+
+
+def _model_axes(o) -> tuple[float, float, float]:
+    if isinstance(o, Ellipse):
+        return o.a, o.b, 0.0
+    return o.axes
+
+
+@dataclass(frozen=True)
 class ObstacleSet:
-    """N obstacles as arrays of shape (N,), for vectorised fields (no loop over obstacles)."""
+    """N obstacle models as arrays of shape (N,), for vectorised fields (no loop over
+    obstacles): centres, shape matrices A = [[A11, A12], [A12, A22]] of Eq. (3) generalised,
+    R, K, sigma; semi-axes a, b (d_e units) along the direction ``theta`` (rad)."""
 
     cx: np.ndarray
     cy: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
+    A11: np.ndarray
+    A12: np.ndarray
+    A22: np.ndarray
     R: np.ndarray
     K: np.ndarray
     sigma: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    theta: np.ndarray
 
     @classmethod
-    def of(cls, obstacles: Iterable[Ellipse]) -> "ObstacleSet":
+    def of(cls, obstacles: Iterable) -> "ObstacleSet":
+        """From :class:`Ellipse` (axis-aligned: A = diag(1/a^2, 1/b^2) exactly as Eq. 3) and
+        :class:`EllipseModel` objects."""
         obs = list(obstacles)
         arr = lambda f: np.array([f(o) for o in obs], dtype=float)  # noqa: E731
-        return cls(arr(lambda o: o.center[0]), arr(lambda o: o.center[1]), arr(lambda o: o.a),
-                   arr(lambda o: o.b), arr(lambda o: o.R), arr(lambda o: o.K), arr(lambda o: o.sigma))
+        axes = [_model_axes(o) for o in obs]
+
+        def entry(o, i, j):
+            if isinstance(o, Ellipse):
+                return (1.0 / (o.a * o.a), 0.0, 1.0 / (o.b * o.b))[i + j]
+            return o.A[i][j]
+        return cls(arr(lambda o: o.center[0]), arr(lambda o: o.center[1]), arr(lambda o: entry(o, 0, 0)),
+                   arr(lambda o: entry(o, 0, 1)), arr(lambda o: entry(o, 1, 1)), arr(lambda o: o.R),
+                   arr(lambda o: o.K), arr(lambda o: o.sigma), np.array([x[0] for x in axes], float),
+                   np.array([x[1] for x in axes], float), np.array([x[2] for x in axes], float))
 
     def __post_init__(self) -> None:
         # derived constants used at every field evaluation
-        object.__setattr__(self, "inv_a2", 1.0 / (self.a * self.a))
-        object.__setattr__(self, "inv_b2", 1.0 / (self.b * self.b))
+        object.__setattr__(self, "inv_a2", self.A11)
+        object.__setattr__(self, "inv_b2", self.A22)
         object.__setattr__(self, "inv_sigma", 1.0 / self.sigma)
+        object.__setattr__(self, "axis_aligned", bool(np.all(self.A12 == 0.0)))
 
     def __len__(self) -> int:
         return int(self.cx.shape[0])
 
 
+ModelSet = ObstacleSet
+
+
 def measure_from_offsets(ex: np.ndarray, ey: np.ndarray, obs: ObstacleSet) -> np.ndarray:
     """Eq. (3): d_e,i = e_xOi^2 / a_i^2 + e_yOi^2 / b_i^2 (dimensionless; = R_o,i on the safety
-    boundary), from the offsets e_xOi = x_o,i - x, e_yOi = y_o,i - y."""
-    return ex * ex * obs.inv_a2 + ey * ey * obs.inv_b2
+    boundary), from the offsets e_xOi = x_o,i - x, e_yOi = y_o,i - y; for a rotated model the
+    quadratic form e' A e = A11 e_x^2 + 2 A12 e_x e_y + A22 e_y^2."""
+    de = ex * ex * obs.inv_a2 + ey * ey * obs.inv_b2
+    if obs.axis_aligned:
+        return de
+    return de + 2.0 * obs.A12 * ex * ey
 
 
 def elliptic_measure(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:
@@ -161,6 +265,22 @@ def elliptic_measure(x: np.ndarray | float, y: np.ndarray | float, obs: Obstacle
     x = np.asarray(x, dtype=float)[..., None]
     y = np.asarray(y, dtype=float)[..., None]
     return measure_from_offsets(obs.cx - x, obs.cy - y, obs)
+
+
+def measure_gradient(x, y, obs: ObstacleSet) -> np.ndarray:
+    """Gradient of Eq. (3) with respect to the point p = (x, y): grad d_e = 2 A (p - c);
+    shape (..., N, 2) for points of shape (...)."""
+    x = np.asarray(x, dtype=float)[..., None]
+    y = np.asarray(y, dtype=float)[..., None]
+    px, py = x - obs.cx, y - obs.cy
+    return np.stack([2.0 * (obs.A11 * px + obs.A12 * py), 2.0 * (obs.A12 * px + obs.A22 * py)], axis=-1)
+
+
+def measure_hessian(x, y, obs: ObstacleSet) -> np.ndarray:
+    """Hessian of Eq. (3) in p: 2 A, the same at every point; shape (..., N, 2, 2)."""
+    shape = np.broadcast_shapes(np.shape(x), np.shape(y))
+    H = 2.0 * np.stack([np.stack([obs.A11, obs.A12], -1), np.stack([obs.A12, obs.A22], -1)], -2)
+    return np.broadcast_to(H, shape + H.shape).copy()
 
 
 def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e1: np.ndarray,
@@ -200,14 +320,19 @@ def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e
 
 def boundary_distance(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:
     """Signed Euclidean distance (m) from points to each obstacle's safety boundary d_e = R_o:
-    positive outside, negative inside. Shapes as in :func:`elliptic_measure`."""
+    positive outside, negative inside. Shapes as in :func:`elliptic_measure`. A rotated model
+    is handled in its principal frame (offsets turned by -theta)."""
     x = np.asarray(x, dtype=float)[..., None]
     y = np.asarray(y, dtype=float)[..., None]
     sr = np.sqrt(obs.R)
     e0 = np.broadcast_to(obs.a * sr, np.broadcast_shapes(x.shape, obs.a.shape))
     e1 = np.broadcast_to(obs.b * sr, e0.shape)
-    u = np.abs(x - obs.cx)
-    v = np.abs(y - obs.cy)
+    dx, dy = x - obs.cx, y - obs.cy
+    if not obs.axis_aligned:
+        c, s = np.cos(obs.theta), np.sin(obs.theta)
+        dx, dy = c * dx + s * dy, -s * dx + c * dy
+    u = np.abs(dx)
+    v = np.abs(dy)
     dist = _ellipse_distance_quadrant(u, v, e0, e1)
     inside = (u / e0) ** 2 + (v / e1) ** 2 < 1.0
     return np.where(inside, -dist, dist)
@@ -240,10 +365,126 @@ def overlapping_pairs(obstacles: Sequence[Ellipse], samples: int = 256) -> list[
     obs = ObstacleSet.of(obstacles)
     for i, o in enumerate(obstacles):
         A, B = o.semi_axes
-        px = o.center[0] + A * np.cos(th)
-        py = o.center[1] + B * np.sin(th)
+        ca, sa = math.cos(o.angle), math.sin(o.angle)
+        px = o.center[0] + A * np.cos(th) * ca - B * np.sin(th) * sa
+        py = o.center[1] + A * np.cos(th) * sa + B * np.sin(th) * ca
         inside = elliptic_measure(px, py, obs) <= obs.R
         for j in range(len(obstacles)):
             if j != i and inside[:, j].any():
                 pairs.add((min(i, j), max(i, j)))
     return sorted(pairs)
+
+
+# ----------------------------------------------------------------------------------------
+# Constructions: physical shape (blfmpc.world) -> the model a method steers with
+# ----------------------------------------------------------------------------------------
+def _circle_model(center, r: float, R: float, K: float, sigma: float, form: str = "scaled") -> Ellipse:
+    """A circle of radius r (m) as an obstacle model: ``scaled`` a = b = r / sqrt(R) (Remark 2),
+    ``classic`` a = b = 1 m with R_o = r^2 (the measure of [11]); see :func:`equivalent_circle`."""
+    if form == "scaled":
+        s = r / math.sqrt(R)
+        return Ellipse(center, s, s, R=R, K=K, sigma=sigma)
+    if form == "classic":
+        return Ellipse(center, 1.0, 1.0, R=r * r, K=K, sigma=sigma)
+    raise ConfigError("form", form, "must be one of scaled, classic")
+
+
+def paper_construction(shape, R: float, K: float, sigma: float):
+    """Section 3.1 (Figure 2) generalised to a rotated rectangle: the ellipse with the
+    rectangle's centre and axes and semi-axes sqrt(2) times its half-sides (the least-area
+    ellipse through the four corners), scaled so that d_e = R is that ellipse. A circle is
+    its own model. Any other polygon: ConfigError (use ``mvee``)."""
+    from .world import Circle, rectangle_params
+
+    if isinstance(shape, Circle):
+        return _circle_model(shape.center, shape.radius, R, K, sigma)
+    rp = rectangle_params(shape)
+    if rp is None:
+        raise ConfigError("construction", "paper", "the paper's construction needs a rectangle (use mvee)")
+    c, w, h, ang = rp
+    s = math.sqrt(2.0 / R)
+    if ang == 0.0:
+        return Ellipse(c, w * s, h * s, R=R, K=K, sigma=sigma)
+    return EllipseModel.from_axes(c, w * s, h * s, ang, R=R, K=K, sigma=sigma)
+
+
+def mvee(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-volume enclosing ellipse of a point set (Boyd & Vandenberghe, Convex Optimization,
+    Sec. 8.4.1): maximise log det M subject to ||M p_i + d|| <= 1, solved with cvxpy and Clarabel
+    in centred, unit-scaled coordinates. Returns (center c, matrix P) with the ellipse
+    {p : (p - c)' P (p - c) <= 1}."""
+    import cvxpy as cp
+
+    pts = np.asarray(points, dtype=float)
+    mid = pts.mean(axis=0)
+    scale = float(np.max(np.abs(pts - mid)))
+    q = (pts - mid) / scale
+    M = cp.Variable((2, 2), PSD=True)
+    d = cp.Variable(2)
+    cons = [cp.norm(M @ q[i] + d, 2) <= 1.0 for i in range(len(q))]
+    prob = cp.Problem(cp.Maximize(cp.log_det(M)), cons)
+    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12,
+               tol_ktratio=1e-10, max_iter=500)
+    if prob.status not in ("optimal", "optimal_inaccurate") or M.value is None:
+        raise ConfigError("construction", "mvee", f"the enclosing-ellipse problem failed ({prob.status})")
+    Mv = 0.5 * (M.value + M.value.T)
+    c = -np.linalg.solve(Mv, d.value)
+    P = Mv.T @ Mv
+    return c * scale + mid, P / (scale * scale)
+
+
+def mvee_construction(shape, R: float, K: float, sigma: float):
+    """The minimum-volume ellipse enclosing a convex polygon (:func:`mvee` of its vertices),
+    scaled so that d_e = R is that ellipse: A = P / R. On a rectangle it is Section 3.1's
+    ellipse (the least-area ellipse through the corners). A circle is its own model."""
+    from .world import Circle
+
+    if isinstance(shape, Circle):
+        return _circle_model(shape.center, shape.radius, R, K, sigma)
+    c, P = mvee(shape.array)
+    return EllipseModel(tuple(c), tuple(map(tuple, P / R)), R=R, K=K, sigma=sigma)
+
+
+def min_circle(shape) -> tuple[tuple[float, float], float]:
+    """Smallest enclosing circle (centre, radius) of a shape: exact for a circle, shapely's
+    ``minimum_bounding_circle`` / ``minimum_bounding_radius`` (GEOS) for a polygon."""
+    import shapely
+
+    from .world import Circle
+
+    if isinstance(shape, Circle):
+        return shape.center, shape.radius
+    g = shape.geometry
+    c = shapely.minimum_bounding_circle(g).centroid
+    return (float(c.x), float(c.y)), float(shapely.minimum_bounding_radius(g))
+
+
+def min_circle_construction(shape, R: float, K: float, sigma: float, form: str = "scaled") -> Ellipse:
+    """The smallest circle enclosing the shape (Figure 2's equivalent circle of a rectangle),
+    as a model of ``form`` scaled (a = b = r / sqrt(R)) or classic (see :func:`_circle_model`)."""
+    c, r = min_circle(shape)
+    return _circle_model(c, r, R, K, sigma, form)
+
+
+CONSTRUCTIONS = {
+    "paper": paper_construction,
+    "mvee": mvee_construction,
+    "min_circle": min_circle_construction,
+    "min_circle_classic": lambda shape, R, K, sigma: min_circle_construction(shape, R, K, sigma, "classic"),
+}
+
+
+def build_model(shape, construction: str, defaults) -> "Ellipse | EllipseModel":
+    """One shape's model by the named construction; the shape's own K, sigma, R override
+    ``defaults`` (a mapping with K_o, sigma, R_o)."""
+    if construction not in CONSTRUCTIONS:
+        raise ConfigError("construction", construction, f"must be one of {', '.join(CONSTRUCTIONS)}")
+    R = shape.R if shape.R is not None else defaults["R_o"]
+    K = shape.K if shape.K is not None else defaults["K_o"]
+    sig = shape.sigma if shape.sigma is not None else defaults["sigma"]
+    return CONSTRUCTIONS[construction](shape, R, K, sig)
+
+
+def build_models(world, construction: str, defaults) -> ObstacleSet:
+    """The :class:`ModelSet` of every physical obstacle of ``world`` by one construction."""
+    return ObstacleSet.of([build_model(o, construction, defaults) for o in world.obstacles])

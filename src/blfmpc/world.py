@@ -1,0 +1,254 @@
+"""The physical world of a scenario: start, target and the obstacles' true shapes.
+
+A method never steers with these shapes directly: it steers with a *model* of each obstacle
+(an equivalent ellipse or circle, :mod:`blfmpc.obstacles`) built by a named construction.
+Collision and clearance are judged here, against the physical shapes, the same for every method.
+
+Shapes: :class:`Circle` (centre, radius) and :class:`ConvexPolygon` (vertices); rectangles,
+axis-aligned or rotated, are convex polygons (:func:`rectangle`). Lengths in metres, angles in
+radians (counter-clockwise). Every shape carries a shapely geometry for drawing and set
+operations; distances to circles are computed exactly, to polygons by shapely.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Optional, Sequence, Union
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+
+from .errors import ConfigError, require_finite, require_point, require_positive
+
+
+def _gains(obj) -> None:
+    for key in ("K", "sigma", "R"):
+        val = getattr(obj, key)
+        if val is not None:
+            object.__setattr__(obj, key, require_positive(key, val))
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circular obstacle: ``center`` (m), ``radius`` (m) > 0; optional per-obstacle gains
+    ``K`` (K_o), ``sigma``, ``R`` (R_o); None means the configured defaults."""
+
+    center: tuple[float, float]
+    radius: float
+    K: Optional[float] = None
+    sigma: Optional[float] = None
+    R: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", require_point("center", self.center))
+        object.__setattr__(self, "radius", require_positive("radius", self.radius))
+        _gains(self)
+
+    @property
+    def geometry(self) -> Polygon:
+        """A 256-gon of the circle, for drawing and overlap tests only."""
+        return Point(self.center).buffer(self.radius, quad_segs=64)
+
+    def distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Euclidean distance (m) from points to the disc (0 on or inside it), exact."""
+        return np.maximum(np.hypot(np.asarray(x, float) - self.center[0],
+                                   np.asarray(y, float) - self.center[1]) - self.radius, 0.0)
+
+    def rotated(self, angle: float, about=(0.0, 0.0)) -> "Circle":
+        return replace(self, center=tuple(_rotate(np.array([self.center]), angle, about)[0]))
+
+    def translated(self, dx: float, dy: float) -> "Circle":
+        return replace(self, center=(self.center[0] + dx, self.center[1] + dy))
+
+
+@dataclass(frozen=True)
+class ConvexPolygon:
+    """A convex polygonal obstacle: ``vertices`` ((x, y), ...) in metres, either orientation
+    (stored counter-clockwise); at least 3 vertices, convex, not self-intersecting, with area > 0.
+    Optional per-obstacle gains as for :class:`Circle`."""
+
+    vertices: tuple[tuple[float, float], ...]
+    K: Optional[float] = None
+    sigma: Optional[float] = None
+    R: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        try:
+            raw = list(self.vertices)
+        except TypeError:
+            raise ConfigError("vertices", self.vertices, "must be a list of (x, y) points") from None
+        if len(raw) < 3:
+            raise ConfigError("vertices", self.vertices, "a polygon needs at least 3 vertices")
+        pts = [require_point(f"vertices[{i}]", p) for i, p in enumerate(raw)]
+        poly = Polygon(pts)
+        if not poly.is_valid:
+            raise ConfigError("vertices", self.vertices, "the polygon intersects itself")
+        if not poly.area > 1e-12 * max(1.0, poly.length) ** 2:
+            raise ConfigError("vertices", self.vertices, "the polygon has zero area")
+        if not poly.convex_hull.equals(poly) or _has_reflex(pts):
+            raise ConfigError("vertices", self.vertices, "the polygon must be convex")
+        if Polygon(pts).exterior.is_ccw is False:
+            pts = pts[::-1]
+        object.__setattr__(self, "vertices", tuple(pts))
+        _gains(self)
+
+    @property
+    def geometry(self) -> Polygon:
+        return Polygon(self.vertices)
+
+    @property
+    def array(self) -> np.ndarray:
+        """Vertices as an (n, 2) array, counter-clockwise."""
+        return np.asarray(self.vertices, dtype=float)
+
+    def halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Outward unit normals (n, 2) and offsets (n,): the polygon is {p : normals @ p <= h}."""
+        v = self.array
+        e = np.roll(v, -1, axis=0) - v
+        nrm = np.column_stack([e[:, 1], -e[:, 0]])
+        nrm /= np.hypot(nrm[:, 0], nrm[:, 1])[:, None]
+        return nrm, np.einsum("ij,ij->i", nrm, v)
+
+    def distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Euclidean distance (m) from points to the polygon (0 on or inside it), by shapely."""
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        return shapely.distance(self.geometry, shapely.points(x, y))
+
+    def rotated(self, angle: float, about=(0.0, 0.0)) -> "ConvexPolygon":
+        return replace(self, vertices=tuple(map(tuple, _rotate(self.array, angle, about))))
+
+    def translated(self, dx: float, dy: float) -> "ConvexPolygon":
+        return replace(self, vertices=tuple((x + dx, y + dy) for x, y in self.vertices))
+
+
+def _has_reflex(pts: Sequence[tuple[float, float]]) -> bool:
+    """True when consecutive edges turn both ways (a non-convex or collinear-folded ring)."""
+    v = np.asarray(pts, float)
+    e = np.roll(v, -1, axis=0) - v
+    cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+    scale = np.max(np.abs(cross)) if cross.size else 0.0
+    return bool(np.any(cross > 1e-12 * scale) and np.any(cross < -1e-12 * scale))
+
+
+Shape = Union[Circle, ConvexPolygon]
+
+
+def _rotate(p: np.ndarray, angle: float, about) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    q = p - np.asarray(about, float)
+    return np.column_stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]]) + np.asarray(about, float)
+
+
+def rectangle(center, half_width: float, half_height: float, angle: float = 0.0, **gains) -> ConvexPolygon:
+    """The rectangle of half-sizes ``half_width`` (along its own x axis) and ``half_height``,
+    centred at ``center`` and turned counter-clockwise by ``angle`` (rad), as a ConvexPolygon."""
+    c = require_point("center", center)
+    w = require_positive("half_width", half_width)
+    h = require_positive("half_height", half_height)
+    a = require_finite("angle", angle)
+    corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) + np.asarray(c)
+    return ConvexPolygon(tuple(map(tuple, _rotate(corners, a, c))), **gains)
+
+
+def rectangle_params(poly: ConvexPolygon, tol: float = 1e-9):
+    """(center, half_width, half_height, angle) when ``poly`` is a rectangle, else None.
+    The angle is that of the first edge, in (-pi/2, pi/2]."""
+    v = poly.array
+    if v.shape[0] != 4:
+        return None
+    e = np.roll(v, -1, axis=0) - v
+    scale = float(np.max(np.hypot(e[:, 0], e[:, 1])))
+    for i in range(4):
+        if abs(float(e[i] @ e[(i + 1) % 4])) > tol * scale * scale:
+            return None
+    center = v.mean(axis=0)
+    w = 0.5 * math.hypot(*e[0])
+    h = 0.5 * math.hypot(*e[1])
+    ang = math.atan2(e[0, 1], e[0, 0])
+    if ang > math.pi / 2:
+        ang -= math.pi
+    elif ang <= -math.pi / 2:
+        ang += math.pi
+    return (float(center[0]), float(center[1])), w, h, ang
+
+
+@dataclass(frozen=True)
+class World:
+    """start (x0, y0, psi0) in m, m, rad; target (m); obstacles: physical shapes."""
+
+    start: tuple[float, float, float]
+    target: tuple[float, float]
+    obstacles: tuple[Shape, ...] = ()
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        try:
+            start = list(self.start)
+        except TypeError:
+            raise ConfigError("start", self.start, "must be (x0, y0, psi0)") from None
+        if len(start) != 3:
+            raise ConfigError("start", self.start, "must be (x0, y0, psi0)")
+        object.__setattr__(self, "start", tuple(require_finite(f"start[{i}]", v) for i, v in enumerate(start)))
+        object.__setattr__(self, "target", require_point("target", self.target))
+        obs = tuple(self.obstacles)
+        for i, o in enumerate(obs):
+            if not isinstance(o, (Circle, ConvexPolygon)):
+                raise ConfigError(f"obstacles[{i}]", o, "must be a Circle or a ConvexPolygon")
+        object.__setattr__(self, "obstacles", obs)
+        # collision fast path: all polygon half-planes stacked; circles as arrays
+        polys = [o for o in obs if isinstance(o, ConvexPolygon)]
+        circles = [o for o in obs if isinstance(o, Circle)]
+        if polys:
+            hp = [p.halfplanes() for p in polys]
+            nrm = np.vstack([n for n, _ in hp])
+            object.__setattr__(self, "_nx", nrm[:, 0].copy())
+            object.__setattr__(self, "_ny", nrm[:, 1].copy())
+            object.__setattr__(self, "_h", np.concatenate([h for _, h in hp]))
+            object.__setattr__(self, "_starts", np.cumsum([0] + [len(h) for _, h in hp[:-1]]))
+        object.__setattr__(self, "_polys", tuple(polys))
+        object.__setattr__(self, "_ccx", np.array([c.center[0] for c in circles]))
+        object.__setattr__(self, "_ccy", np.array([c.center[1] for c in circles]))
+        object.__setattr__(self, "_cr", np.array([c.radius for c in circles]))
+
+    def distance(self, x, y) -> np.ndarray:
+        """Euclidean distance (m) from each point to the nearest physical obstacle (0 on or
+        inside one; +inf without obstacles); ``x``, ``y`` of one shape, result (T,) flattened."""
+        x = np.atleast_1d(np.asarray(x, float)).ravel()
+        y = np.atleast_1d(np.asarray(y, float)).ravel()
+        out = np.full(x.shape, np.inf)
+        for o in self.obstacles:
+            out = np.minimum(out, o.distance(x, y))
+        return out
+
+    def inside(self, x, y) -> np.ndarray:
+        """Whether each point lies in (or on) some physical obstacle."""
+        return self.distance(x, y) <= 0.0
+
+    def collides(self, x: float, y: float, radius: float = 0.0) -> bool:
+        """Whether a disc of ``radius`` (m) at (x, y) touches an obstacle (the per-step check):
+        a cheap half-plane bound first, the exact distance only near a polygon."""
+        if self._cr.size:
+            if np.any(np.hypot(self._ccx - x, self._ccy - y) <= self._cr + radius):
+                return True
+        if self._polys:
+            s = self._nx * x + self._ny * y - self._h
+            worst = np.maximum.reduceat(s, self._starts)   # a lower bound of each distance
+            near = np.flatnonzero(worst <= radius)
+            for i in near:
+                if radius <= 0.0 or float(self._polys[i].distance(x, y)) <= radius:
+                    return True
+        return False
+
+    def rotated(self, angle: float, about=(0.0, 0.0)) -> "World":
+        """The world turned by ``angle`` (rad, CCW) about ``about``; headings turn by ``angle``."""
+        s = _rotate(np.array([self.start[:2]]), angle, about)[0]
+        t = _rotate(np.array([self.target]), angle, about)[0]
+        return World((float(s[0]), float(s[1]), self.start[2] + angle), (float(t[0]), float(t[1])),
+                     tuple(o.rotated(angle, about) for o in self.obstacles), self.name)
+
+    def translated(self, dx: float, dy: float) -> "World":
+        return World((self.start[0] + dx, self.start[1] + dy, self.start[2]),
+                     (self.target[0] + dx, self.target[1] + dy),
+                     tuple(o.translated(dx, dy) for o in self.obstacles), self.name)
