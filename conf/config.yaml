@@ -65,6 +65,13 @@ baseline:              # reference [11] as the paper describes it (not reproduce
   kd: 0.0              # pid only
   circle_source: rectangle  # smallest circle around the rectangle the ellipse stands for (Figure 2) | ellipse
   circle_form: scaled  # scaled: a = b = r (Remark 2) | classic: d_o^2 - R_o with R_o = r^2 ([11])
+  construction: min_circle  # the baseline's obstacle model: smallest enclosing circle (Figure 2) | mvee | paper
+
+proposed:
+  construction: paper  # the proposed method's obstacle model: paper (Section 3.1's sqrt 2 ellipse of a rectangle; a paper ellipse as given) | mvee (minimum-volume enclosing ellipse) | min_circle
+
+plant:
+  name: unicycle       # Eq. (1); a key of blfmpc.plants.PLANTS
 
 experiment:
   name: table1

@@ -95,8 +95,9 @@ def _steps_per_s(spec, repeats: int) -> tuple[float, str]:
     rates = []
     for _ in range(repeats):
         ctl = spec.make_controller()
+        plant = spec.make_plant()
         t0 = time.perf_counter()
-        r = simulate(spec.scenario, ctl, spec.settings)
+        r = simulate(spec.world, plant, ctl, spec.settings)
         rates.append(len(r) / (time.perf_counter() - t0))
     return statistics.median(rates), r.status
 
@@ -121,6 +122,7 @@ def bench_obstacles(repeats: int) -> dict:
     from blfmpc.config import paper_params
     from blfmpc.controllers import ProposedController
     from blfmpc.obstacles import Ellipse
+    from blfmpc.plants import Unicycle
     from blfmpc.simulate import Scenario, simulate
 
     P = paper_params()
@@ -138,7 +140,7 @@ def bench_obstacles(repeats: int) -> dict:
         for _ in range(repeats):
             ctl = ProposedController(scen.target, scen.obstacles, P["field"], P["speed"], P["proposed"], P["mpc"])
             t0 = time.perf_counter()
-            r = simulate(scen, ctl, settings)
+            r = simulate(scen.world, Unicycle(), ctl, settings)
             per.append((time.perf_counter() - t0) / len(r) * 1e6)
         out[str(n)] = {"us_per_step": statistics.median(per)}
     for n in out:

@@ -51,6 +51,38 @@ def summary_table(name: str, title: str, metrics: dict) -> str:
     return "\n".join(lines)
 
 
+class StopOnSignal:
+    """Turns SIGINT/SIGTERM into a flag that ``simulate`` polls (``should_stop``), so a run ends
+    with status ``interrupted`` and the caller decides what to write (installed only in the
+    main thread; the previous handlers come back on exit)."""
+
+    def __init__(self) -> None:
+        self.flag = False
+        self._old: dict = {}
+
+    def __call__(self) -> bool:
+        return self.flag
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def _handler(self, signum, frame):  # noqa: ARG002
+        self.flag = True
+
+    def __exit__(self, *exc):
+        import signal
+
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+
 def execute(cfg: dict, log=None) -> dict:
     """Build the runs of ``cfg``'s experiment, simulate them and return
     ``{"records": [...], "metrics": {run_id: {...}}, "notes": {...}, "interrupted": msg|None}``
@@ -58,14 +90,14 @@ def execute(cfg: dict, log=None) -> dict:
     from blfmpc.config import build
     from blfmpc.metrics import run_metrics
     from blfmpc.plotting import Record
-    from blfmpc.simulate import simulate
 
     log = log or (lambda *_: None)
     runs, notes = build(cfg)
     records, metrics = [], {}
     for i, spec in enumerate(runs):
         t0 = time.perf_counter()
-        res = simulate(spec.scenario, spec.make_controller(), spec.settings)
+        with StopOnSignal() as stop:
+            res = spec.simulate(should_stop=stop)
         wall = time.perf_counter() - t0
         if res.status == "interrupted":
             return {"records": records, "metrics": metrics, "notes": notes,

@@ -43,3 +43,12 @@ def paper_ellipse(center, a, b, R=None, K=None, sigma=None) -> Ellipse:
     """An obstacle with the config's R_o, K_o, sigma where not given."""
     return Ellipse(center, a, b, R=OBSTACLE["R_o"] if R is None else R, K=OBSTACLE["K_o"] if K is None else K,
                    sigma=OBSTACLE["sigma"] if sigma is None else sigma)
+
+
+def sim(scenario, controller, settings):
+    """Simulate a paper-style Scenario (its world: the rectangles its ellipses stand for) with
+    the unicycle plant."""
+    from blfmpc.plants import Unicycle
+    from blfmpc.simulate import simulate
+
+    return simulate(scenario.world, Unicycle(), controller, settings)

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from paper import (
+    sim,
     SETTLE_TOL,
     paper_baseline,
     paper_ellipse,
@@ -218,7 +219,7 @@ def test_forced_solver_failure_uses_fallback(sampling, fail):
     mp = paper_mpc()
     wrapper = FailingMPC(HeadingMPC(mp), fail)
     ctl = proposed(mp, params=paper_proposed(sampling=sampling), mpc_object=wrapper)
-    res = simulate(_t4_scenario(), ctl, paper_sim())
+    res = sim(_t4_scenario(), ctl, paper_sim())
     d = res.data
     assert res.status == "reached", res.message
     solve_rows = np.flatnonzero(d["solve"] != C.SOLVE_NONE)
@@ -247,7 +248,7 @@ def test_genuine_infeasibility_on_table4_goes_to_fallback():
     """With every-step solves, Table 4 meets omega_G ~ -5.7 rad/s near the obstacle; then
     dw >= 5.2 rad/s and the heading error needs a slack above kappa_max = 10 within the horizon,
     so the QP is infeasible and DAQP says so (exit flag -1): the fallback takes those steps."""
-    res = simulate(_t4_scenario(), proposed(), paper_sim())
+    res = sim(_t4_scenario(), proposed(), paper_sim())
     assert res.status == "reached"
     d = res.data
     rows = np.flatnonzero(d["solve"] == C.SOLVE_FALLBACK)
@@ -263,7 +264,7 @@ def test_genuine_infeasibility_on_table4_goes_to_fallback():
         E_p = e + 10 * 0.2 * (lo if lo > 0 else hi)
         assert abs(E_p) - math.pi / 4 > 10.0
     # and with the slack unbounded the same run needs no fallback
-    res2 = simulate(_t4_scenario(), proposed(paper_mpc(kappa_max=None)), paper_sim())
+    res2 = sim(_t4_scenario(), proposed(paper_mpc(kappa_max=None)), paper_sim())
     assert res2.status == "reached" and res2.fallbacks == 0
 
 
@@ -280,7 +281,7 @@ def test_fallback_when_solve_is_monkeypatched(monkeypatch):
         return real(eps0, omega_G)
 
     monkeypatch.setattr(ctl.mpc, "solve", flaky)
-    res = simulate(_t4_scenario(), ctl, paper_sim())
+    res = sim(_t4_scenario(), ctl, paper_sim())
     assert res.status == "reached"
     n_forced = sum(1 for s in res.solver_status if s == "fallback:forced_failure")
     assert n_forced == calls["forced"] > 0
@@ -329,7 +330,7 @@ def test_baseline_pid():
 @pytest.mark.parametrize("law", ["tanh", "pid"])
 def test_baseline_reaches_table4_target(law):
     ctl = _baseline(paper_baseline(law=law))
-    res = simulate(_t4_scenario(), ctl, paper_sim())
+    res = sim(_t4_scenario(), ctl, paper_sim())
     assert res.status == "reached", res.message
     assert np.all(res.data["branch"] == C.BRANCH_BASELINE)
     assert res.fallbacks == 0 and res.solves == 0

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from paper import (
+    sim,
     OBSTACLE,
     SETTLE_TOL,
     paper_baseline,
@@ -98,7 +99,8 @@ def _synthetic_result(n=5, dt=0.5):
     obs = (paper_ellipse((5.0, 0.0), 1.0, 1.0),)
     sc = Scenario((0.0, 0.0, 0.0), (3.0, 4.0), obs)
     status = np.array(["", "optimal", "fallback:x", "optimal", ""], dtype=object)
-    return SimResult(data, status, "timeout", "t_max", sc, paper_sim(dt=dt, t_max=2.0), fallbacks=1, solves=3)
+    return SimResult(data, {"solver_status": status}, "timeout", "t_max", sc.world, paper_sim(dt=dt, t_max=2.0),
+                     fallbacks=1, solves=3, models=sc.models)
 
 
 def test_run_metrics_on_synthetic_result():
@@ -119,6 +121,8 @@ def test_run_metrics_on_synthetic_result():
     assert m["clearance_de"] == 1.0
     # the nearest recorded point to the unit circle at (5, 0) is (1.5, 0): 2.5 m from its boundary
     assert m["clearance_m"] == pytest.approx(2.5, rel=1e-9)
+    # the world holds the square the unit circle stands for (half-side 1 / sqrt 2): from (1.5, 0)
+    assert m["clearance_world_m"] == pytest.approx(5.0 - 1.0 / math.sqrt(2.0) - 1.5, rel=1e-12)
 
 
 def test_time_outside_ignores_the_last_row():
@@ -152,9 +156,9 @@ def t6_runs():
     sc = Scenario((0.0, 0.0, 0.0), (8.0, 8.0), (ell,), rectangles=(rect,))
     out = {}
     ctl = C.ProposedController(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_proposed(), paper_mpc())
-    out["proposed"] = simulate(sc, ctl, paper_sim())
+    out["proposed"] = sim(sc, ctl, paper_sim())
     base = C.BaselineController(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_baseline())
-    out["baseline"] = simulate(sc, base, paper_sim())
+    out["baseline"] = sim(sc, base, paper_sim())
     return out
 
 
@@ -172,6 +176,10 @@ def test_run_metrics_json_serialisable_and_path_length(t6_runs, which):
     assert m["S_final"] == pytest.approx(float(s_index(res.data["t"], res.data["e_psiG"], res.data["v"],
                                                         res.data["omega"])[-1]), rel=1e-10)
     assert "clearance_rect_m" in m and m["clearance_rect_m"] > 0.0
+    # the world is the physical rectangle, whatever model the method steered with
+    world = res.world
+    assert m["clearance_world_m"] == pytest.approx(float(np.min(world.distance(x, y))), rel=1e-12)
+    assert m["clearance_world_m"] == pytest.approx(m["clearance_rect_m"], rel=1e-12)
     assert m["mpc_fallbacks"] == res.fallbacks
 
 
@@ -179,7 +187,7 @@ def test_run_metrics_single_row_run():
     """A run that ends at its first row (start within goal_tol) still gives JSON-ready metrics."""
     sc = Scenario((5.0, 6.0, 0.0), (5.0, 6.02), ())
     ctl = C.ProposedController(sc.target, (), paper_field(), paper_speed(), paper_proposed(), paper_mpc())
-    res = simulate(sc, ctl, paper_sim())
+    res = sim(sc, ctl, paper_sim())
     assert res.status == "reached" and len(res) == 1
     m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=math.pi / 4, omega_max=0.5)
     _assert_json_ready(m)

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from paper import (
+    sim,
     SETTLE_TOL,
     paper_baseline,
     paper_ellipse,
@@ -25,7 +26,7 @@ from blfmpc.errors import ConfigError
 from blfmpc.field import guidance, potential
 from blfmpc.metrics import run_metrics
 from blfmpc.mpc import MPCParams
-from blfmpc.obstacles import ObstacleSet, elliptic_measure
+from blfmpc.obstacles import ObstacleSet, elliptic_measure, rectangle_of
 from blfmpc.simulate import COLUMNS, Scenario, simulate
 
 T4_OBS = (paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25),)
@@ -41,7 +42,7 @@ def proposed(scenario: Scenario, reading: str = "exact", mpc: MPCParams | None =
 # -- Table 4 -----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def t4_run():
-    return simulate(T4, proposed(T4), paper_sim())
+    return sim(T4, proposed(T4), paper_sim())
 
 
 def test_table4_reaches_target_without_collision(t4_run):
@@ -74,7 +75,7 @@ def test_table4_trajectory_follows_euler_steps(t4_run):
 
 @pytest.mark.parametrize("sampling", ["every_step", "zoh_omega"])
 def test_table4_omega_bounded_in_mpc_branch(sampling):
-    res = simulate(T4, proposed(T4, params=paper_proposed(sampling=sampling)), paper_sim())
+    res = sim(T4, proposed(T4, params=paper_proposed(sampling=sampling)), paper_sim())
     d = res.data
     assert res.status == "reached", res.message
     mpc_rows = d["branch"] == C.BRANCH_MPC
@@ -88,7 +89,7 @@ def test_table4_zoh_dw_bounded_at_solves_only():
     """sampling="zoh_dw" holds dw and feeds the current omega_G forward, so the bound
     |dw + omega_G| <= omega_max, imposed with omega_G at the solve, holds at the solve rows but
     not in between (omega_G moves during the hold)."""
-    res = simulate(T4, proposed(T4, params=paper_proposed(sampling="zoh_dw")), paper_sim())
+    res = sim(T4, proposed(T4, params=paper_proposed(sampling="zoh_dw")), paper_sim())
     d = res.data
     assert res.status == "reached", res.message
     solved = d["solve"] != C.SOLVE_NONE
@@ -99,7 +100,7 @@ def test_table4_zoh_dw_bounded_at_solves_only():
 
 def test_unconstrained_mpc_exceeds_the_omega_bound():
     """The bound test above can fail: without constraints the MPC branch asks for more."""
-    res = simulate(T4, proposed(T4, mpc=paper_mpc(constrained=False)), paper_sim())
+    res = sim(T4, proposed(T4, mpc=paper_mpc(constrained=False)), paper_sim())
     d = res.data
     mpc_rows = d["branch"] == C.BRANCH_MPC
     assert np.max(np.abs(d["omega"][mpc_rows])) > 0.5 + 1e-3
@@ -112,14 +113,14 @@ def test_table4_exact_reading_v_never_increases(t4_run):
 def test_table4_printed_reading_v_increases():
     """The printed Eq. (11) is not -grad V (a = 2): V then does rise, which is what the
     Theorem-1 property test below would catch."""
-    res = simulate(T4, proposed(T4, reading="printed"), paper_sim())
+    res = sim(T4, proposed(T4, reading="printed"), paper_sim())
     assert res.status == "reached"
     assert np.max(np.diff(res.data["V"])) > 1e-3
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
 def test_table4_control_dt_holds_inputs(integrator):
-    res = simulate(T4, proposed(T4), paper_sim(integrator=integrator, control_dt=0.05))
+    res = sim(T4, proposed(T4), paper_sim(integrator=integrator, control_dt=0.05))
     d = res.data
     assert res.status == "reached", res.message
     n = len(res)
@@ -132,7 +133,7 @@ def test_table4_control_dt_holds_inputs(integrator):
 
 
 def test_stop_at_goal_false_runs_to_t_max():
-    res = simulate(T4, proposed(T4), paper_sim(t_max=40.0, stop_at_goal=False))
+    res = sim(T4, proposed(T4), paper_sim(t_max=40.0, stop_at_goal=False))
     assert res.status == "reached"
     assert res.data["t"][-1] == pytest.approx(40.0)
     assert res.reached_at is not None and res.reached_at < 35.0
@@ -176,7 +177,7 @@ def test_theorem1_no_collision_and_v_nonincreasing(sc):
     V0 = float(potential(start[0], start[1], target, obs, paper_field()))
     assume(V0 < ell.K)  # Theorem 1's condition V(0) < K_o
     scenario = Scenario(start, target, (ell,))
-    res = simulate(scenario, proposed(scenario), paper_sim(t_max=40.0))
+    res = sim(scenario, proposed(scenario), paper_sim(t_max=40.0))
     d = res.data
     assert res.status in ("reached", "stalled", "timeout"), res.message
     assert res.status != "collision"
@@ -194,7 +195,7 @@ def test_local_minimum_stalls_well_before_t_max():
     (a minimum, not a saddle, because the wall's width makes V curve up sideways too)."""
     ell = paper_ellipse((4.0, 0.0), 1.0, 2.5)
     sc = Scenario((0.0, 0.0, 0.0), (8.0, 0.0), (ell,))
-    res = simulate(sc, proposed(sc), paper_sim(t_max=60.0))
+    res = sim(sc, proposed(sc), paper_sim(t_max=60.0))
     d = res.data
     assert res.status == "stalled", res.message
     assert d["t"][-1] < 20.0
@@ -212,7 +213,7 @@ def test_saddle_does_not_count_as_stall():
     run sits there by symmetry but is not reported as stalled (it would leave it if perturbed)."""
     ell = paper_ellipse((4.0, 0.0), 1.5, 1.5)
     sc = Scenario((0.0, 0.0, 0.0), (8.0, 0.0), (ell,))
-    res = simulate(sc, proposed(sc), paper_sim(t_max=15.0))
+    res = sim(sc, proposed(sc), paper_sim(t_max=15.0))
     assert res.status == "timeout", res.message
     d = res.data
     g, J = guidance(d["x"][-1], d["y"][-1], sc.target, ObstacleSet.of([ell]), paper_field())
@@ -220,7 +221,7 @@ def test_saddle_does_not_count_as_stall():
 
 
 def test_tiny_t_max_times_out():
-    res = simulate(T4, proposed(T4), paper_sim(t_max=1.0))
+    res = sim(T4, proposed(T4), paper_sim(t_max=1.0))
     assert res.status == "timeout"
     assert len(res) == 101 and res.data["t"][-1] == pytest.approx(1.0)
     assert res.reached_at is None
@@ -235,9 +236,41 @@ def test_collision_status_with_a_blind_controller():
 
     sc = Scenario((0.0, 3.0, 0.0), (8.0, 3.0), T4_OBS)
     ctl = Straight(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_baseline())
-    res = simulate(sc, ctl, paper_sim(t_max=20.0))
+    res = sim(sc, ctl, paper_sim(t_max=20.0))
     assert res.status == "collision"
-    assert res.data["clearance"][-1] <= 0.0 and np.all(res.data["clearance"][:-1] > 0.0)
+    # judged against the physical rectangle: the run ends at the first row inside it ...
+    dist = sc.world.distance(res.data["x"], res.data["y"])
+    assert dist[-1] == 0.0 and np.all(dist[:-1] > 0.0)
+    assert res.data["x"][-1] == pytest.approx(3.0 - 2.0 / math.sqrt(2.0), abs=0.5 * 0.01 + 1e-9)
+    # ... not when the model's safety ellipse (which contains the rectangle) was entered
+    assert np.any(res.data["clearance"][:-1] <= 0.0)
+
+
+def test_collision_is_judged_against_the_world_for_both_methods():
+    """The same straight path collides at the same row whether the controller models the
+    rectangle by its equivalent ellipse (proposed) or by its equivalent circle (baseline):
+    collision is a property of the world, not of the model."""
+    from blfmpc.obstacles import circle_for
+
+    def straight(cls):
+        class Straight(cls):
+            def control(self, t, state):
+                return super().control(t, state)._replace(v=0.5, omega=0.0)
+        return Straight
+
+    ell = T4_OBS[0]
+    circ = circle_for(ell, "rectangle", "scaled")
+    rows = {}
+    for name, cls, model, extra in (("proposed", C.ProposedController, ell, (paper_proposed(), paper_mpc())),
+                                    ("baseline", C.BaselineController, circ, (paper_baseline(),))):
+        sc = Scenario((0.0, 3.3, 0.0), (8.0, 3.3), (model,), rectangles=(rectangle_of(ell),))
+        ctl = straight(cls)(sc.target, sc.obstacles, paper_field(), paper_speed(), *extra)
+        res = sim(sc, ctl, paper_sim(t_max=20.0))
+        assert res.status == "collision", name
+        first_model_violation = int(np.flatnonzero(res.data["clearance"] <= 0.0)[0])
+        rows[name] = (len(res), first_model_violation)
+    assert rows["proposed"][0] == rows["baseline"][0]
+    assert rows["proposed"][1] != rows["baseline"][1]      # the models disagree, the world does not
 
 
 def test_diverged_status_on_nonfinite_input():
@@ -247,7 +280,7 @@ def test_diverged_status_on_nonfinite_input():
             return c._replace(omega=math.nan) if t >= 0.5 else c
 
     ctl = Broken(T4.target, T4.obstacles, paper_field(), paper_speed(), paper_baseline())
-    res = simulate(T4, ctl, paper_sim())
+    res = sim(T4, ctl, paper_sim())
     assert res.status == "diverged"
     assert res.data["t"][-1] == pytest.approx(0.5)
 
@@ -261,7 +294,7 @@ def test_diverged_status_on_nonfinite_state_keeps_only_written_rows():
             return c._replace(v=1.7e308, omega=0.0) if t >= 0.5 else c
 
     ctl = Runaway(T4.target, T4.obstacles, paper_field(), paper_speed(), paper_baseline())
-    res = simulate(T4, ctl, paper_sim())
+    res = sim(T4, ctl, paper_sim())
     assert res.status == "diverged" and "non-finite state" in res.message
     assert np.all(np.isfinite(res.data["t"])) and len(res) == res.frame().shape[0]
     assert res.data["t"][-1] > 0.5

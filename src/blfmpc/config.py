@@ -2,13 +2,21 @@
 :func:`build`, the one place where a composed config becomes library objects and where every
 value is checked (a :class:`ConfigError` names the key path, the value and the rule).
 
-Data flows one way: config -> :class:`RunSpec` (scenario + controller + settings) ->
-``simulate`` -> trajectory -> metrics and figures.
+Data flows one way: config -> :class:`RunSpec` (world + each method's obstacle models +
+controller + plant + settings) -> ``simulate`` -> trajectory -> metrics and figures.
+
+Obstacles in a case: ``{center, a, b}`` is a *paper ellipse* (Tables 2-7): its physical shape
+is the rectangle it stands for (Section 3.1 inverse), the proposed method's model is the ellipse
+itself, the baseline's the circle of ``baseline.circle_source`` / ``circle_form``.
+``{type: polygon, vertices}``, ``{type: rectangle, center, half_width, half_height, angle_deg}``
+and ``{type: circle, center, radius}`` are physical shapes; each method's model comes from the
+construction it names (``proposed.construction``, ``baseline.construction``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import typing
 from dataclasses import dataclass
@@ -18,15 +26,20 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 
 from omegaconf import MISSING
 
-from .controllers import (BaselineController, BaselineParams, ProposedController, ProposedParams,
-                          SpeedParams)
+from .controllers import CONTROLLERS, BaselineParams, ProposedParams, SpeedParams
 from .errors import CompositionError, ConfigError, require_point, require_positive
 from .field import READINGS, FieldParams
-from .mpc import HeadingMPC, MPCParams
-from .obstacles import Ellipse, circle_for, overlapping_pairs, rectangle_of
-from .simulate import Scenario, SimSettings
+from .mpc import MPCParams
+from .obstacles import (CONSTRUCTIONS, Ellipse, ObstacleSet, build_model, check_outside, circle_for,
+                        min_circle_construction, overlapping_pairs, rectangle_of)
+from .plants import PLANTS
+from .simulate import SimSettings
+from .world import Circle, ConvexPolygon, World, rectangle
 
-METHODS = ("proposed", "proposed_unconstrained", "baseline")
+# experiment method -> (registered controller, its config section's overrides, whose construction)
+METHODS = {"proposed": ("proposed", {}, "proposed"),
+           "proposed_unconstrained": ("proposed", {"constrained": False}, "proposed"),
+           "baseline": ("baseline", {}, "baseline")}
 
 
 # ----------------------------------------------------------------------------------------
@@ -46,7 +59,18 @@ HeadingConf = _mirror(ProposedParams, "HeadingConf")
 FieldConf = _mirror(FieldParams, "FieldConf")
 MPCConf = _mirror(MPCParams, "MPCConf")
 SimConf = _mirror(SimSettings, "SimConf")
-BaselineConf = _mirror(BaselineParams, "BaselineConf", (("circle_source", str), ("circle_form", str)))
+BaselineConf = _mirror(BaselineParams, "BaselineConf", (("circle_source", str), ("circle_form", str),
+                                                        ("construction", str)))
+
+
+@dataclass
+class ProposedConf:
+    construction: str = MISSING   # paper | mvee | min_circle: the proposed method's obstacle model
+
+
+@dataclass
+class PlantConf:
+    name: str = MISSING           # a key of blfmpc.plants.PLANTS
 
 
 @dataclass
@@ -68,9 +92,15 @@ class MetricsConf:
 
 @dataclass
 class ObstacleConf:
-    center: List[float] = MISSING
-    a: float = MISSING
-    b: float = MISSING
+    type: Optional[str] = None    # None: a paper ellipse {center, a, b}; polygon | rectangle | circle
+    center: Optional[List[float]] = None
+    a: Optional[float] = None
+    b: Optional[float] = None
+    vertices: Optional[List[List[float]]] = None
+    half_width: Optional[float] = None
+    half_height: Optional[float] = None
+    angle_deg: Optional[float] = None
+    radius: Optional[float] = None
     K_o: Optional[float] = None   # None: the obstacle section's value
     sigma: Optional[float] = None
     R_o: Optional[float] = None
@@ -113,6 +143,8 @@ class Config:
     mpc: Any = dc_field(default_factory=MPCConf)
     sim: Any = dc_field(default_factory=SimConf)
     baseline: Any = dc_field(default_factory=BaselineConf)
+    proposed: ProposedConf = dc_field(default_factory=ProposedConf)
+    plant: PlantConf = dc_field(default_factory=PlantConf)
     metrics: MetricsConf = dc_field(default_factory=MetricsConf)
     experiment: ExperimentConf = dc_field(default_factory=ExperimentConf)
     output: OutputConf = dc_field(default_factory=OutputConf)
@@ -186,19 +218,31 @@ def paper_params(overrides: Sequence[str] = ()) -> dict:
 # ----------------------------------------------------------------------------------------
 @dataclass
 class RunSpec:
-    """One closed-loop run: ids, the scenario its controller sees, the controller factory and the
-    settings; ``metric_args`` = keyword arguments of ``metrics.run_metrics`` (constraint bounds
-    and the settle tolerance)."""
+    """One closed-loop run: ids, the physical world, the obstacle models its controller steers
+    with, the controller and plant factories and the settings; ``metric_args`` = keyword
+    arguments of ``metrics.run_metrics`` (constraint bounds and the settle tolerance);
+    ``construction``: the name of the models' construction (``paper-ellipse``/``paper-circle``
+    for a paper ellipse's own model and its baseline circle)."""
 
     run_id: str
     case: str
     method: str
     reading: str
-    scenario: Scenario
+    world: World
+    models: ObstacleSet
     make_controller: Callable[[], Any]
+    make_plant: Callable[[], Any]
     settings: SimSettings
     metric_args: dict
     label: str
+    construction: str = ""
+
+    def simulate(self, should_stop=None):
+        """Run this spec's closed loop (``blfmpc.simulate.simulate``)."""
+        from .simulate import simulate
+
+        return simulate(self.world, self.make_plant(), self.make_controller(), self.settings,
+                        should_stop=should_stop)
 
 
 def _scoped(path: str, fn: Callable, *args, **kwargs):
@@ -232,7 +276,7 @@ def library_params(cfg: Mapping) -> dict:
     Raises ConfigError naming the key."""
     sections = {"vehicle": VehicleConf, "speed": SpeedConf, "heading": HeadingConf, "field": FieldConf,
                 "obstacle": ObstacleDefaultsConf, "mpc": MPCConf, "sim": SimConf, "baseline": BaselineConf,
-                "metrics": MetricsConf}
+                "metrics": MetricsConf, "proposed": ProposedConf, "plant": PlantConf}
     for name, schema in sections.items():
         _strict_keys(name, _section(cfg, name), schema)
     f, s, h, m, sim, bl = (_section(cfg, k) for k in ("field", "speed", "heading", "mpc", "sim", "baseline"))
@@ -249,6 +293,14 @@ def library_params(cfg: Mapping) -> dict:
     }
     bl = dict(bl)
     source, form = bl.pop("circle_source", None), bl.pop("circle_form", None)
+    constructions = {"baseline": bl.pop("construction", None),
+                     "proposed": _section(cfg, "proposed").get("construction")}
+    for who, c in constructions.items():
+        if c not in CONSTRUCTIONS:
+            raise ConfigError(f"{who}.construction", c, f"must be one of {', '.join(CONSTRUCTIONS)}")
+    plant = _section(cfg, "plant").get("name")
+    if plant not in PLANTS:
+        raise ConfigError("plant.name", plant, f"must be one of {', '.join(PLANTS)}")
     if source not in ("rectangle", "ellipse"):
         raise ConfigError("baseline.circle_source", source, "must be one of rectangle, ellipse")
     if form not in ("scaled", "classic"):
@@ -256,19 +308,63 @@ def library_params(cfg: Mapping) -> dict:
     out["baseline"] = _scoped("baseline", BaselineParams, **bl)
     out["settle_tol"] = _scoped("metrics", require_positive, "settle_tol", _section(cfg, "metrics").get("settle_tol"))
     out["circle_source"], out["circle_form"] = source, form
+    out["construction"] = constructions
+    out["plant"] = plant
     return out
 
 
-def _obstacles(path: str, items, defaults: Mapping) -> list[Ellipse]:
-    obs = []
-    for i, o in enumerate(items):
-        p = f"{path}[{i}]"
-        _strict_keys(p, o, ObstacleConf)
-        own = {k: o.get(k) for k in ("K_o", "sigma", "R_o")}
-        K, sig, R = (own[k] if own[k] is not None else defaults.get(k) for k in ("K_o", "sigma", "R_o"))
-        obs.append(_scoped(p, Ellipse, tuple(o.get("center") or ()), o.get("a"), o.get("b"),
-                           R=R, K=K, sigma=sig))
-    return obs
+def _gains(o: Mapping, defaults: Mapping) -> tuple[float, float, float]:
+    own = {k: o.get(k) for k in ("K_o", "sigma", "R_o")}
+    return tuple(own[k] if own[k] is not None else defaults.get(k) for k in ("K_o", "sigma", "R_o"))
+
+
+def _obstacle(p: str, o: Mapping, defaults: Mapping):
+    """One config obstacle -> (physical shape, the paper ellipse when it is one, else None)."""
+    _strict_keys(p, o, ObstacleConf)
+    K, sig, R = _gains(o, defaults)
+    kind = o.get("type")
+    keys = {"polygon": ("vertices",), "rectangle": ("center", "half_width", "half_height", "angle_deg"),
+            "circle": ("center", "radius"), None: ("center", "a", "b")}
+    if kind not in keys:
+        raise ConfigError(f"{p}.type", kind, "must be one of polygon, rectangle, circle (or absent: a paper ellipse)")
+    for k in ("center", "a", "b", "vertices", "half_width", "half_height", "angle_deg", "radius"):
+        if o.get(k) is not None and k not in keys[kind]:
+            raise ConfigError(f"{p}.{k}", o.get(k), f"is not a key of a {kind or 'paper ellipse'} obstacle")
+    for k in keys[kind]:
+        if o.get(k) is None and not (kind == "rectangle" and k == "angle_deg"):
+            raise ConfigError(f"{p}.{k}", None, f"is required for a {kind or 'paper ellipse'} obstacle")
+    own = {"K": o.get("K_o"), "sigma": o.get("sigma"), "R": o.get("R_o")}
+    if kind is None:
+        ell = _scoped(p, Ellipse, tuple(o.get("center") or ()), o.get("a"), o.get("b"), R=R, K=K, sigma=sig)
+        r = rectangle_of(ell)
+        return _scoped(p, rectangle, r.center, r.half_width, r.half_height, 0.0, **own), ell
+    if kind == "polygon":
+        return _scoped(p, ConvexPolygon, tuple(tuple(v) for v in o["vertices"]), **own), None
+    if kind == "circle":
+        return _scoped(p, Circle, tuple(o["center"]), o["radius"], **own), None
+    ang = o.get("angle_deg") or 0.0
+    from .errors import require_finite
+
+    ang = _scoped(p, require_finite, "angle_deg", ang)
+    return _scoped(p, rectangle, tuple(o["center"]), o["half_width"], o["half_height"], math.radians(ang), **own), None
+
+
+def method_model(shape, ell, who: str, lib: dict, defaults: Mapping):
+    """The obstacle model that ``who`` (proposed | baseline) steers with for one obstacle:
+    a paper ellipse keeps its own ellipse (proposed, construction paper) and the baseline's
+    circle of circle_source/circle_form (construction min_circle), exactly as the paper's
+    tables mean them; any other shape (or construction) by :data:`CONSTRUCTIONS`."""
+    name = lib["construction"][who]
+    if ell is not None and name == "paper":
+        return ell, "paper"
+    if ell is not None and name == "min_circle":
+        return _scoped(who, circle_for, ell, lib["circle_source"], lib["circle_form"]), "min_circle"
+    if name == "min_circle":
+        R = shape.R if shape.R is not None else defaults["R_o"]
+        K = shape.K if shape.K is not None else defaults["K_o"]
+        sig = shape.sigma if shape.sigma is not None else defaults["sigma"]
+        return _scoped(f"{who}.construction", min_circle_construction, shape, R, K, sig, lib["circle_form"]), name
+    return _scoped(f"{who}.construction", build_model, shape, name, defaults), name
 
 
 def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
@@ -276,8 +372,8 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     list of runs of its experiment and a dict of warnings/notes.
 
     Runs are cases x methods x readings, in that order; ``experiment.readings`` null means the
-    single reading ``field.reading``. The baseline's obstacles are the
-    equivalent circles of each case's ellipses (``baseline.circle_source``/``circle_form``).
+    single reading ``field.reading``. Each case is a :class:`World` (physical shapes); each
+    method's obstacle models come from :func:`method_model`.
     Raises :class:`ConfigError` on any invalid value, naming its key path."""
     lib = library_params(cfg)
     exp = _section(cfg, "experiment")
@@ -288,8 +384,9 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     readings = exp.get("readings")
     readings = [lib["field"].reading] if readings is None else list(readings)
     for i, m in enumerate(methods):
-        if m not in METHODS:
-            raise ConfigError(f"experiment.methods[{i}]", m, f"must be one of {', '.join(METHODS)}")
+        if m not in METHODS and m not in CONTROLLERS:
+            raise ConfigError(f"experiment.methods[{i}]", m,
+                              f"must be one of {', '.join(sorted(set(METHODS) | set(CONTROLLERS)))}")
     for i, r in enumerate(readings):
         if r not in READINGS:
             raise ConfigError(f"experiment.readings[{i}]", r, f"must be one of {', '.join(READINGS)}")
@@ -303,42 +400,58 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
         path = f"experiment.cases[{ci}]"
         _strict_keys(path, case, CaseConf)
         cname = str(case.get("name"))
-        ellipses = _obstacles(f"{path}.obstacles", case.get("obstacles") or [], defaults)
-        pairs = overlapping_pairs(ellipses)
-        if pairs:
-            notes["overlaps"][cname] = pairs
-        rects = tuple(rectangle_of(e) for e in ellipses)
+        items = [_obstacle(f"{path}.obstacles[{i}]", o, defaults) for i, o in enumerate(case.get("obstacles") or [])]
         start = (*_scoped(path, require_point, "start", case.get("start")), psi0)
         target = _scoped(path, require_point, "target", case.get("target"))
+        world = _scoped(path, World, start, target, tuple(s for s, _ in items), cname)
+        models_of: dict = {}
+
+        def models_for(who):
+            if who not in models_of:
+                built = [method_model(sh, ell, who, lib, defaults) for sh, ell in items]
+                models_of[who] = ([m for m, _ in built], built[0][1] if built else "")
+            return models_of[who]
+        pairs = overlapping_pairs(models_for("proposed")[0])   # the proposed models (paper ellipses)
+        if pairs:
+            notes["overlaps"][cname] = pairs
         for method in methods:
-            if method == "baseline":
-                obs = [_scoped("baseline", circle_for, e, lib["circle_source"], lib["circle_form"]) for e in ellipses]
-            else:
-                obs = ellipses
-            scen = _scoped(path, Scenario, start, target, tuple(obs), rects, cname)
+            who = METHODS[method][2] if method in METHODS else "proposed"
+            models, cons = models_for(who)
+            for key, pt in (("start", start[:2]), ("target", target)):
+                _scoped(path, check_outside, pt, models, key)
+            mset = ObstacleSet.of(models)
             for reading in readings:
                 fparams = FieldParams(lib["field"].r_o, reading)
-                runs.append(_make_run(cname, method, reading, scen, fparams, lib))
+                runs.append(_make_run(cname, method, reading, world, mset, fparams, lib, cons,
+                                      paper=all(e is not None for _, e in items)))
     return runs, notes
 
 
-def _make_run(case: str, method: str, reading: str, scen: Scenario, fparams: FieldParams, lib: dict) -> RunSpec:
+def _make_run(case: str, method: str, reading: str, world: World, models: ObstacleSet, fparams: FieldParams,
+              lib: dict, construction: str, paper: bool) -> RunSpec:
+    name, section, _ = METHODS.get(method, (method, {}, "proposed"))
+    cls = CONTROLLERS[name]
     mp: MPCParams = lib["mpc"]
-    if method == "proposed_unconstrained":
-        mp = MPCParams(**{**mp.__dict__, "constrained": False})
-    speed, sim = lib["speed"], lib["sim"]
-    if method == "baseline":
-        bp = lib["baseline"]
+    if section.get("constrained") is not None:
+        mp = MPCParams(**{**mp.__dict__, "constrained": section["constrained"]})
+    run_lib = {**lib, "field": fparams}
+    if len(models):
+        from .field import check_reading
 
-        def make():
-            return BaselineController(scen.target, scen.obstacles, fparams, speed, bp)
-        label = f"[11] circle BLF + {bp.law} heading"
-    else:
-        pp = lib["proposed"]
+        _scoped("experiment.readings", check_reading, models, fparams)
 
-        def make(mp=mp):
-            return ProposedController(scen.target, scen.obstacles, fparams, speed, pp, mp, HeadingMPC(mp))
+    def make():
+        return cls.from_config(section, world.target, models, run_lib)
+    plant_cls = PLANTS[lib["plant"]]
+    if name == "baseline":
+        label = f"[11] circle BLF + {lib['baseline'].law} heading"
+    elif name == "proposed":
         label = "proposed, MPC " + ("with constraints" if mp.constrained else "without constraints")
+    else:
+        label = name
+    if not paper and construction:
+        label += f", {construction} model"
     run_id = f"{case}__{method}__{reading}"
     margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"], "field": fparams}
-    return RunSpec(run_id, case, method, reading, scen, make, sim, margs, f"{label} (Eq. 11 {reading})")
+    return RunSpec(run_id, case, method, reading, world, models, make, plant_cls, lib["sim"], margs,
+                   f"{label} (Eq. 11 {reading})", construction)

@@ -1,9 +1,22 @@
 """Control laws: the proposed controller (Eq. 10 with the MPC of Eqs. 5-9) and the
 circular-BLF baseline of reference [11].
 
-Both share one call shape, ``controller.control(t, state) -> Control``, and the same guidance
-(Eq. 11) and speed law (Eq. 10, first line); they differ in the heading law and in the
-obstacles they are given (the baseline is handed equivalent circles by the scenario builder).
+Both share the same guidance (Eq. 11) and speed law (Eq. 10, first line); they differ in the
+heading law and in the obstacle models they are given (the baseline is handed equivalent
+circles by the scenario builder).
+
+The controller interface (what ``blfmpc.simulate`` calls): a class registered in
+:data:`CONTROLLERS` with :func:`register_controller` has
+
+* ``from_config(section, target, models, lib) -> controller`` (``section``: its config
+  mapping, ``models``: the scenario's :class:`~blfmpc.obstacles.ModelSet`, ``lib``: the
+  validated library parameters of :func:`blfmpc.config.library_params`);
+* ``measurement_names`` (the plant states it reads, in order) and ``diagnostic_names``;
+* ``reset()`` and ``step(t, measurement) -> ((v, omega), diagnostics)``, diagnostics a
+  NamedTuple whose fields become trajectory columns (string fields go to ``text`` columns);
+* optionally ``held(t, measurement, diagnostics)`` (the diagnostics to record on rows where
+  the command is held, ``sim.control_dt`` > dt) and ``at_rest(measurement, tol) -> bool``
+  (the stall rule: the field that steers it is at a stable equilibrium, |guidance| < tol).
 """
 
 from __future__ import annotations
@@ -17,7 +30,19 @@ import numpy as np
 from .errors import require_choice, require_nonnegative, require_positive
 from .field import FieldParams, evaluate, guidance_heading, heading_rate
 from .mpc import HeadingMPC, MPCParams
+from .field import check_reading, stable_jacobian
 from .obstacles import Ellipse, ObstacleSet
+
+CONTROLLERS: dict[str, type] = {}
+
+
+def register_controller(name: str):
+    """Class decorator: make a controller available as an experiment method ``name``."""
+    def deco(cls):
+        CONTROLLERS[name] = cls
+        cls.registered_name = name
+        return cls
+    return deco
 
 BRANCH_TURN = 0      # |e_psiG| >= switch angle: stop-and-turn branch of Eq. (10)
 BRANCH_MPC = 1       # |e_psiG| <  switch angle: MPC branch of Eq. (10)
@@ -86,20 +111,65 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-class _GuidedController:
-    """Shared part: guidance (Eq. 11), heading rate (Eqs. 12-13) and the speed law."""
+DIAGNOSTICS = tuple(f for f in Control._fields if f not in ("v", "omega"))
 
-    def __init__(self, target: Sequence[float], obstacles: Sequence[Ellipse], field: FieldParams,
-                 speed: SpeedParams):
+
+class _GuidedController:
+    """Shared part: guidance (Eq. 11), heading rate (Eqs. 12-13) and the speed law.
+    ``obstacles``: a ModelSet or a sequence of obstacle models."""
+
+    measurement_names = ("x", "y", "psi")
+    diagnostic_names = Control._fields
+    text_diagnostics = ("status",)
+
+    def __init__(self, target: Sequence[float], obstacles, field: FieldParams, speed: SpeedParams):
         self.target = (float(target[0]), float(target[1]))
-        self.obstacles = tuple(obstacles)
-        self.obs = ObstacleSet.of(self.obstacles)
+        if isinstance(obstacles, ObstacleSet):
+            self.obs = obstacles
+            self.obstacles = ()
+        else:
+            self.obstacles = tuple(obstacles)
+            self.obs = ObstacleSet.of(self.obstacles)
+        check_reading(self.obs, field)
         self.field = field
         self.speed = speed
+        self._fs = None
+        self._d_G = math.inf
+
+    @property
+    def models(self) -> ObstacleSet:
+        return self.obs
+
+    def step(self, t: float, measurement: np.ndarray):
+        """The controller interface: ((v, omega), diagnostics) at time t."""
+        c = self.control(t, measurement)
+        return (c.v, c.omega), c
+
+    def held(self, t: float, measurement: np.ndarray, last: Control) -> Control:  # noqa: ARG002
+        """Diagnostics on a row where ``last``'s command is held: the field at the true state,
+        e_psiG against the held psi_G, no slack and no solve."""
+        fs = evaluate(measurement[0], measurement[1], self.target, self.obs, self.field)
+        self._fs = (measurement[0], measurement[1], fs)
+        clear = float((fs.d_e - self.obs.R).min()) if len(self.obs) else math.inf
+        return last._replace(e_psiG=math.remainder(measurement[2] - last.psi_G, 2.0 * math.pi),
+                             slack=0.0, solve=SOLVE_NONE, status="", V=fs.V, clearance=clear)
+
+    def at_rest(self, measurement: np.ndarray, tol: float) -> bool:
+        """Stall test: the norm d_G of the guidance vector at the last controller call below
+        ``tol``, at a stable equilibrium of the guidance field at ``measurement`` (Jacobian
+        trace < 0, determinant > 0; for the exact reading a local minimum of V)."""
+        if self._d_G >= tol:
+            return False
+        x, y = measurement[0], measurement[1]
+        fs = self._fs[2] if self._fs is not None and self._fs[0] == x and self._fs[1] == y else \
+            evaluate(x, y, self.target, self.obs, self.field)
+        return stable_jacobian(fs.J)
 
     def _guide(self, state: np.ndarray):
         fs = evaluate(state[0], state[1], self.target, self.obs, self.field)
+        self._fs = (state[0], state[1], fs)
         d_G, psi_G = guidance_heading(fs.g)
+        self._d_G = d_G
         e = _wrap(state[2] - psi_G)
         v = speed_law(e, d_G, self.speed)
         omega_G = heading_rate(fs.g, fs.J, v, state[2])
@@ -135,6 +205,7 @@ class ProposedParams:
         require_choice("sampling", self.sampling, SAMPLINGS)
 
 
+@register_controller("proposed")
 class ProposedController(_GuidedController):
     """Eq. (10): speed law with p_L, stop-and-turn branch for |e_psiG| >= switch, else
     omega = omega_G + dw from the heading MPC (Eq. 6).
@@ -151,6 +222,14 @@ class ProposedController(_GuidedController):
         self.mpc_params = mpc
         self.mpc = mpc_object if mpc_object is not None else HeadingMPC(mpc)
         self.reset()
+
+    @classmethod
+    def from_config(cls, section, target, models, lib: dict) -> "ProposedController":
+        """``section`` may set ``constrained`` (bool) to override mpc.constrained."""
+        mp: MPCParams = lib["mpc"]
+        if section and section.get("constrained") is not None:
+            mp = MPCParams(**{**mp.__dict__, "constrained": bool(section["constrained"])})
+        return cls(target, models, lib["field"], lib["speed"], lib["proposed"], mp, HeadingMPC(mp))
 
     def reset(self) -> None:
         self._held_dw = 0.0
@@ -214,6 +293,7 @@ class BaselineParams:
             object.__setattr__(self, key, require_nonnegative(key, getattr(self, key)))
 
 
+@register_controller("baseline")
 class BaselineController(_GuidedController):
     """The circular-BLF controller of [11] as the paper describes it: the same guidance and
     speed law, equivalent circles for obstacles, heading by :class:`BaselineParams`'s law."""
@@ -222,6 +302,10 @@ class BaselineController(_GuidedController):
         super().__init__(target, obstacles, field, speed)
         self.params = params
         self.reset()
+
+    @classmethod
+    def from_config(cls, section, target, models, lib: dict) -> "BaselineController":  # noqa: ARG003
+        return cls(target, models, lib["field"], lib["speed"], lib["baseline"])
 
     def reset(self) -> None:
         self._integral = 0.0

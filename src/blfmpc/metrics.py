@@ -8,8 +8,9 @@ import numpy as np
 
 from .controllers import BRANCH_MPC, SOLVE_FALLBACK, SOLVE_OK
 from .field import FieldParams, equilibrium_near
-from .obstacles import ObstacleSet, boundary_distance, rectangle_distance
+from .obstacles import ObstacleSet, boundary_distance
 from .simulate import SimResult
+from .world import ConvexPolygon, rectangle_params
 
 
 def s_index(t: np.ndarray, e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -75,7 +76,8 @@ def _s_at_rest(res: SimResult, S: np.ndarray) -> float | None:
 
 
 def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = None,
-                omega_max: float | None = None, field: FieldParams | None = None) -> dict:
+                omega_max: float | None = None, field: FieldParams | None = None,
+                models: ObstacleSet | None = None) -> dict:
     """Scalar metrics of one run, all finite floats, ints, bools or strings (JSON-ready).
 
     clearance_de: min over time and obstacles of d_e,i - R_o,i (dimensionless, > 0 is safe);
@@ -91,8 +93,11 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     barrier term at a collision with the 1/2 of Eq. 4); with ``field`` (the run's FieldParams):
     target_equilibrium_offset, the distance (m) from P_T to the field's equilibrium found by
     Newton from P_T, and final_to_target_equilibrium, from the final position to it.
-    The clearances are measured against the obstacles of the run's own scenario (circles
-    for the baseline), the rectangle clearance against the common physical rectangles."""
+    clearance_world_m: min Euclidean distance (m) to the world's physical obstacles (the same
+    shapes for every method; 0 = touching), when the world has any.
+    clearance_de, clearance_m and the Theorem 1 keys are measured against the obstacle models
+    the run steered with (``models``, else ``res.models``: circles for the baseline);
+    clearance_rect_m against the world's rectangles."""
     d = res.data
     dt = res.settings.dt
     t = d["t"]
@@ -100,7 +105,10 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     n = len(t)
     S = s_index(t, d["e_psiG"], d["v"], d["omega"])
     steps = np.hypot(np.diff(x), np.diff(y))
-    obs = ObstacleSet.of(res.scenario.obstacles)
+    obs = models if models is not None else res.models
+    if obs is None:
+        obs = ObstacleSet.of(())
+    world = res.world
     out: dict = {
         "status": res.status,
         "reached": bool(res.reached),
@@ -137,13 +145,16 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         out["theorem1_condition"] = bool(d["V"][0] < np.min(obs.K))
         out["theorem1_condition_half"] = bool(d["V"][0] < 0.5 * np.min(obs.K))
     if field is not None:
-        tx, ty = res.scenario.target
-        ex, ey, stable, ok = equilibrium_near(tx, ty, res.scenario.target, obs, field)
+        tx, ty = world.target
+        ex, ey, stable, ok = equilibrium_near(tx, ty, world.target, obs, field)
         out["target_equilibrium_offset"] = float(math.hypot(ex - tx, ey - ty)) if ok else None
         out["target_equilibrium_stable"] = bool(stable and ok)
         out["final_to_target_equilibrium"] = float(math.hypot(x[-1] - ex, y[-1] - ey)) if ok else None
-    if res.scenario.rectangles:
-        out["clearance_rect_m"] = float(min(np.min(rectangle_distance(x, y, r)) for r in res.scenario.rectangles))
+    rects = [o for o in world.obstacles if isinstance(o, ConvexPolygon) and rectangle_params(o) is not None]
+    if rects:
+        out["clearance_rect_m"] = float(min(np.min(r.distance(x, y)) for r in rects))
+    if world.obstacles:
+        out["clearance_world_m"] = float(np.min(world.distance(x, y)))
     if eps_max is not None:
         big = np.abs(d["e_psiG"]) > eps_max
         out["time_outside_eps"] = _time_outside(big, dt)

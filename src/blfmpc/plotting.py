@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Ellipse as EllipsePatch  # noqa: E402
-from matplotlib.patches import Rectangle as RectPatch  # noqa: E402
+from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
 from .controllers import BRANCH_TURN  # noqa: E402
 from .metrics import s_index  # noqa: E402
@@ -66,17 +66,27 @@ def _legend(rec: Record) -> str:
     return f"{rec.label}: {_status_text(rec)}"
 
 
-def _draw_obstacles(ax, scenario, color="tab:orange", label="equivalent ellipse (d_e = R_o)", rect=False):
-    for i, o in enumerate(scenario.obstacles):
-        A, B = o.semi_axes
-        ax.add_patch(EllipsePatch(o.center, 2 * A, 2 * B, fill=True, alpha=0.15, color=color,
+def _draw_obstacles(ax, result, color="tab:orange", label="equivalent ellipse (d_e = R_o)", rect=False):
+    """A run's obstacle models (safety boundaries d_e = R_o, from ``result.models``) and, with
+    ``rect``, the world's physical shapes."""
+    obs = result.models
+    for i in range(len(obs) if obs is not None else 0):
+        sr = float(np.sqrt(obs.R[i]))
+        w, h = 2 * obs.a[i] * sr, 2 * obs.b[i] * sr
+        ang = float(np.degrees(obs.theta[i]))
+        c = (obs.cx[i], obs.cy[i])
+        ax.add_patch(EllipsePatch(c, w, h, angle=ang, fill=True, alpha=0.15, color=color,
                                   label=label if i == 0 else None))
-        ax.add_patch(EllipsePatch(o.center, 2 * A, 2 * B, fill=False, color=color, lw=1.2))
+        ax.add_patch(EllipsePatch(c, w, h, angle=ang, fill=False, color=color, lw=1.2))
     if rect:
-        for i, r in enumerate(scenario.rectangles):
-            ax.add_patch(RectPatch((r.center[0] - r.half_width, r.center[1] - r.half_height),
-                                   2 * r.half_width, 2 * r.half_height, fill=True, color="tab:green",
-                                   alpha=0.5, label="physical rectangle" if i == 0 else None))
+        _draw_world(ax, result.world)
+
+
+def _draw_world(ax, world, label="physical obstacle"):
+    for i, o in enumerate(world.obstacles):
+        xy = np.asarray(o.geometry.exterior.coords)
+        ax.add_patch(PolygonPatch(xy, closed=True, fill=True, color="tab:green", alpha=0.5,
+                                  label=label if i == 0 else None))
 
 
 def _endpoints(ax, scenario):
@@ -190,8 +200,8 @@ def _trajectory(records, title, method="proposed", readings=("exact",), rect=Fal
         if rec is None:
             continue
         if first:
-            _draw_obstacles(ax, rec.result.scenario, rect=rect)
-            _endpoints(ax, rec.result.scenario)
+            _draw_obstacles(ax, rec.result, rect=rect)
+            _endpoints(ax, rec.result.world)
             first = False
         d = rec.result.data
         ax.plot(d["x"], d["y"], color=METHOD_STYLE[method]["color"], ls=READING_STYLE[reading],
@@ -218,10 +228,10 @@ def fig10(records):
     prop = _one(records, method="proposed", reading="exact")
     base = _one(records, method="baseline", reading="exact")
     if prop is not None:
-        _draw_obstacles(ax, prop.result.scenario, rect=True)
+        _draw_obstacles(ax, prop.result, rect=True)
     if base is not None:
-        _draw_obstacles(ax, base.result.scenario, color="tab:pink", label="equivalent circle ([11])")
-    scen = (prop or base).result.scenario
+        _draw_obstacles(ax, base.result, color="tab:pink", label="equivalent circle ([11])")
+    scen = (prop or base).result.world
     _endpoints(ax, scen)
     for rec in (prop, base):
         if rec is None:

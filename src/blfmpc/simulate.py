@@ -1,36 +1,41 @@
-"""Closed-loop simulation: (scenario, controller, settings) -> trajectory and status.
+"""Closed-loop simulation: (world, plant, controller, settings) -> trajectory and status.
 
-Each row k holds the state at t_k and the inputs applied over [t_k, t_k + dt). The run ends at
-the first of: ``reached`` (distance to target <= goal_tol), ``collision`` (some d_e,i <= R_o,i
-of the controller's own obstacles), ``diverged`` (a non-finite state or input), ``stalled``
-(speed < stall_speed and d_G < stall_guidance for stall_dwell seconds away from the goal, at a
-point where the guidance field's equilibrium is stable -- its Jacobian has trace < 0 and
-determinant > 0, which for the exact reading of Eq. 11 is a local minimum of V; a saddle, which
-the vehicle leaves in time, does not count), ``timeout`` (t >= t_max). It never raises on those.
+``simulate`` owns the loop and the stop rules and nothing else. Each row k holds the state at
+t_k and the inputs applied over [t_k, t_k + dt). The run ends at the first of: ``reached``
+(distance to the target <= goal_tol), ``collision`` (the vehicle's position, widened by the
+plant's ``footprint_radius``, touches a *physical* obstacle of the world -- the same test for
+every method, whatever model it steers with), ``diverged`` (a non-finite state or input),
+``stalled`` (commanded speed < stall_speed for stall_dwell seconds away from the goal while the
+controller reports ``at_rest`` -- for the guided controllers: guidance norm < stall_guidance at a
+stable equilibrium of the field (Jacobian trace < 0, det > 0; a saddle, which the vehicle
+leaves in time, does not count)), ``timeout`` (t >= t_max), ``interrupted`` (an optional
+``should_stop()`` returned True; the CLI sets it from a signal). It never raises on those.
 """
 
 from __future__ import annotations
 
 import math
-import signal
 from dataclasses import dataclass
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 import pandas as pd
 
 from .errors import ConfigError, require_choice, require_finite, require_positive
-from .field import evaluate, stable_jacobian
-from .model import INTEGRATORS, integrator
-from .obstacles import Ellipse, ObstacleSet, Rectangle, check_outside
+from .obstacles import Ellipse, ObstacleSet, Rectangle, check_outside, rectangle_of
+from .plants import INTEGRATORS, IdentityLoop, Unicycle, stepper
+from .world import Circle, World, rectangle
 
 STATUSES = ("reached", "timeout", "stalled", "collision", "diverged", "interrupted")
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """start: (x0, y0, psi0) in m, m, rad; target (m); obstacles: what the controller's field
-    uses (checked for collision); rectangles: physical obstacles (for metrics and plots)."""
+    """A paper-style scenario (convenience for the library example and tests): start
+    (x0, y0, psi0) in m, m, rad; target (m); obstacles: the obstacle *models* the controller
+    uses (paper ellipses); rectangles: the physical obstacles, by default the rectangle each
+    ellipse stands for (Section 3.1 inverse, :func:`~blfmpc.obstacles.rectangle_of`).
+    ``world`` is the physical scenario that ``simulate`` judges collisions against."""
 
     start: tuple[float, float, float]
     target: tuple[float, float]
@@ -51,6 +56,16 @@ class Scenario:
         object.__setattr__(self, "rectangles", tuple(self.rectangles))
         check_outside(start[:2], self.obstacles, "start")
         check_outside(self.target, self.obstacles, "target")
+
+    @property
+    def world(self) -> World:
+        rects = self.rectangles or tuple(rectangle_of(e) for e in self.obstacles if isinstance(e, Ellipse))
+        shapes = tuple(rectangle(r.center, r.half_width, r.half_height) for r in rects)
+        return World(self.start, self.target, shapes, self.name)
+
+    @property
+    def models(self) -> ObstacleSet:
+        return ObstacleSet.of(self.obstacles)
 
 
 @dataclass(frozen=True)
@@ -90,154 +105,151 @@ class SimSettings:
         return 1 if self.control_dt is None else int(round(self.control_dt / self.dt))
 
 
-COLUMNS = ("t", "x", "y", "psi", "psi_G", "e_psiG", "v", "omega", "omega_G", "d_G", "d", "V",
-           "clearance", "slack", "branch", "solve")
+COLUMNS = ("t", "x", "y", "psi", "v", "omega", "psi_G", "e_psiG", "omega_G", "d_G", "branch", "solve",
+           "slack", "V", "clearance", "d")   # the columns of a unicycle run under the guided controllers
 
 
 @dataclass
 class SimResult:
-    """Time-major arrays (one row per step, ``COLUMNS``), the MPC solver status words, the end
-    status and a one-line message; ``frame()`` is the pandas view."""
+    """Time-major arrays (one row per step): ``data`` (numeric columns: t, the plant's states and
+    inputs, v_cmd/omega_cmd when the inputs are not the command, the controller's numeric
+    diagnostics, d = distance to the target), ``text`` (string diagnostics; the solver's status
+    word is ``solver_status``), the end status and a one-line message; ``frame()`` is the
+    pandas view. ``models``: the obstacle models the controller steered with, when it says."""
 
     data: dict[str, np.ndarray]
-    solver_status: np.ndarray
+    text: dict[str, np.ndarray]
     status: str
     message: str
-    scenario: Scenario
+    world: World
     settings: SimSettings
     fallbacks: int = 0
     solves: int = 0
     reached_at: Optional[float] = None
+    models: Optional[ObstacleSet] = None
 
     @property
     def reached(self) -> bool:
         return self.status == "reached"
 
+    @property
+    def solver_status(self) -> np.ndarray:
+        return self.text.get("solver_status", np.full(len(self), "", dtype=object))
+
     def __len__(self) -> int:
         return int(self.data["t"].shape[0])
 
     def frame(self) -> pd.DataFrame:
-        df = pd.DataFrame({k: self.data[k] for k in COLUMNS})
-        df["solver_status"] = self.solver_status
+        df = pd.DataFrame(dict(self.data))
+        for k, v in self.text.items():
+            df[k] = v
         return df
 
 
-class _Interrupt:
-    """Turns SIGINT/SIGTERM into a flag the loop checks, so a run ends with status
-    ``interrupted`` and the caller decides what to write (installed only in the main thread)."""
+def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=None,
+             should_stop: Optional[Callable[[], bool]] = None) -> SimResult:
+    """Run the closed loop: ``plant`` (blfmpc.plants) from ``plant.initial_state(world.start)``
+    under ``controller`` (blfmpc.controllers interface), the command turned into plant inputs
+    by ``inner_loop`` (identity by default), integrated by ``settings.integrator``.
 
-    def __init__(self) -> None:
-        self.flag = False
-        self._old: dict = {}
-
-    def __enter__(self):
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._old[sig] = signal.signal(sig, self._handler)
-        return self
-
-    def _handler(self, signum, frame):  # noqa: ARG002
-        self.flag = True
-
-    def __exit__(self, *exc):
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
-        return False
-
-
-def simulate(scenario: Scenario, controller, settings: SimSettings) -> SimResult:
-    """Run the closed loop of Eq. (1) under ``controller`` from ``scenario.start``.
-
-    ``controller`` has ``control(t, state) -> Control`` (controllers module), ``reset()``, and the
-    attributes ``target``, ``obs`` (ObstacleSet) and ``field`` (FieldParams) it steers with.
-    Rows where the controller was called record its view (psi_G, e_psiG, V, clearance); rows
-    where its inputs are held (``control_dt`` > dt) record the field at the true state and
-    e_psiG against the held psi_G."""
+    The controller is stepped every ``settings.hold_steps`` rows; on rows in between its
+    command is held and its ``held(t, measurement, diagnostics)`` (if any) gives the row's
+    diagnostics. Stop rules: module docstring."""
     S = settings
-    step = integrator(S.integrator)
+    step = stepper(plant, S.integrator)
+    loop = inner_loop if inner_loop is not None else IdentityLoop()
+    snames, unames = tuple(plant.state_names), tuple(plant.input_names)
+    ix, iy = snames.index("x"), snames.index("y")
+    midx = [snames.index(m) for m in controller.measurement_names]
+    direct = midx == list(range(len(snames)))
+    with_cmd = unames != ("v", "omega")
+    taken = {"t", "d", *snames, *unames} | ({"v_cmd", "omega_cmd"} if with_cmd else set())
+    text_names = tuple(getattr(controller, "text_diagnostics", ()))
+    dnames = tuple(controller.diagnostic_names)
     n_max = int(math.floor(S.t_max / S.dt + 1e-9)) + 1
-    cols = {k: np.full(n_max, np.nan) for k in COLUMNS}
-    status_words = np.full(n_max, "", dtype=object)
-    obs: ObstacleSet = controller.obs
-    target = controller.target
-    fparams = controller.field
-    has_obs = len(obs) > 0
+    X = np.full((n_max, len(snames)), np.nan)
+    U = np.full((n_max, len(unames)), np.nan)
+    C = np.full((n_max, 2), np.nan)
+    tcol = np.full(n_max, np.nan)
+    dcol = np.full(n_max, np.nan)
+    num = [(j, np.full(n_max, np.nan)) for j, n in enumerate(dnames) if n not in taken and n not in text_names]
+    txt = [(j, np.full(n_max, "", dtype=object)) for j, n in enumerate(dnames) if n in text_names]
+    held = getattr(controller, "held", None)
+    at_rest = getattr(controller, "at_rest", None)
+    footprint = float(getattr(plant, "footprint_radius", 0.0) or 0.0)
+    tx, ty = world.target
     hold = S.hold_steps
     stall_steps = int(math.ceil(S.stall_dwell / S.dt))
-    state = np.array(scenario.start, dtype=float)
+    state = np.asarray(plant.initial_state(world.start), dtype=float)
     controller.reset()
+    loop.reset()
     stalled_for = 0
     reached_at = None
     status, message = "timeout", f"t_max = {S.t_max:g} s reached"
-    ctl = None
+    diag = cmd = None
     n = 0  # rows written
-    with _Interrupt() as intr:
-        for k in range(n_max):
-            t = k * S.dt
-            x, y = state[0], state[1]
-            if not np.all(np.isfinite(state)):
-                status, message = "diverged", f"non-finite state at t = {t:.2f} s"
+    for k in range(n_max):
+        t = k * S.dt
+        if not np.all(np.isfinite(state)):
+            status, message = "diverged", f"non-finite state at t = {t:.2f} s"
+            break
+        x, y = state[ix], state[iy]
+        n = k + 1
+        meas = state if direct else state[midx]
+        if k % hold == 0 or diag is None:
+            cmd, diag = controller.step(t, meas)
+            for j, arr in txt:
+                arr[k] = diag[j]
+        elif held is not None:
+            diag = held(t, meas, diag)
+        for j, arr in num:
+            arr[k] = diag[j]
+        v, omega = cmd
+        u = loop.inputs(t, state, cmd)
+        tcol[k] = t
+        X[k] = state
+        U[k] = u
+        C[k, 0] = v
+        C[k, 1] = omega
+        d = math.hypot(tx - x, ty - y)
+        dcol[k] = d
+        if not (math.isfinite(v) and math.isfinite(omega)) or (with_cmd and not np.all(np.isfinite(u))):
+            status, message = "diverged", f"non-finite input at t = {t:.2f} s"
+            break
+        if world.collides(x, y, footprint):
+            status, message = "collision", f"touches a physical obstacle at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
+            break
+        if d <= S.goal_tol and reached_at is None:
+            reached_at = t
+            status, message = "reached", f"within {S.goal_tol:g} m of the target at t = {t:.2f} s"
+            if S.stop_at_goal:
                 break
-            n = k + 1
-            if k % hold == 0 or ctl is None:
-                ctl = controller.control(t, state)
-                V, clear = ctl.V, ctl.clearance
-                cols["e_psiG"][k] = ctl.e_psiG
-                cols["slack"][k] = ctl.slack
-                cols["solve"][k] = ctl.solve
-                status_words[k] = ctl.status
-            else:
-                # inputs held between controller samples: record the field at the true state
-                fs = evaluate(x, y, target, obs, fparams)
-                V = fs.V
-                clear = float((fs.d_e - obs.R).min()) if has_obs else math.inf
-                cols["e_psiG"][k] = math.remainder(state[2] - ctl.psi_G, 2.0 * math.pi)
-                cols["slack"][k] = 0.0
-                cols["solve"][k] = 0
-            cols["psi_G"][k] = ctl.psi_G
-            cols["omega_G"][k] = ctl.omega_G
-            cols["d_G"][k] = ctl.d_G
-            cols["branch"][k] = ctl.branch
-            v, omega = ctl.v, ctl.omega
-            cols["t"][k] = t
-            cols["x"][k] = x
-            cols["y"][k] = y
-            cols["psi"][k] = state[2]
-            cols["v"][k] = v
-            cols["omega"][k] = omega
-            d = math.hypot(target[0] - x, target[1] - y)
-            cols["d"][k] = d
-            cols["V"][k] = V
-            cols["clearance"][k] = clear
-            if not (math.isfinite(v) and math.isfinite(omega)):
-                status, message = "diverged", f"non-finite input at t = {t:.2f} s"
+        if reached_at is None and abs(v) < S.stall_speed and at_rest is not None \
+                and at_rest(meas, S.stall_guidance):
+            stalled_for += 1
+            if stalled_for >= stall_steps:
+                status, message = "stalled", (f"stable equilibrium of the guidance field at (x, y) = ({x:.3f}, {y:.3f}), "
+                                              f"{d:.3f} m from the target, t = {t:.2f} s")
                 break
-            if clear <= 0.0:
-                status, message = "collision", f"d_e <= R_o at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
-                break
-            if d <= S.goal_tol and reached_at is None:
-                reached_at = t
-                status, message = "reached", f"within {S.goal_tol:g} m of the target at t = {t:.2f} s"
-                if S.stop_at_goal:
-                    break
-            if reached_at is None and abs(v) < S.stall_speed and ctl.d_G < S.stall_guidance \
-                    and stable_jacobian(evaluate(x, y, target, obs, fparams).J):
-                stalled_for += 1
-                if stalled_for >= stall_steps:
-                    status, message = "stalled", (f"stable equilibrium of the guidance field at (x, y) = ({x:.3f}, {y:.3f}), "
-                                                  f"{d:.3f} m from the target, t = {t:.2f} s")
-                    break
-            else:
-                stalled_for = 0
-            if intr.flag:
-                status, message = "interrupted", f"interrupted by a signal at t = {t:.2f} s"
-                break
-            if k == n_max - 1:
-                break
-            state = step(state, v, omega, S.dt)
-    data = {c: a[:n] for c, a in cols.items()}
-    return SimResult(data, status_words[:n], status, message, scenario, settings,
+        else:
+            stalled_for = 0
+        if should_stop is not None and should_stop():
+            status, message = "interrupted", f"interrupted at t = {t:.2f} s"
+            break
+        if k == n_max - 1:
+            break
+        state = step(t, state, u, S.dt)
+    data = {"t": tcol[:n]}
+    for i, name in enumerate(snames):
+        data[name] = X[:n, i]
+    for i, name in enumerate(unames):
+        data[name] = U[:n, i]
+    if with_cmd:
+        data["v_cmd"], data["omega_cmd"] = C[:n, 0], C[:n, 1]
+    for j, arr in num:
+        data[dnames[j]] = arr[:n]
+    data["d"] = dcol[:n]
+    text = {("solver_status" if dnames[j] == "status" else dnames[j]): arr[:n] for j, arr in txt}
+    return SimResult(data, text, status, message, world, settings,
                      fallbacks=getattr(controller, "fallbacks", 0), solves=getattr(controller, "solves", 0),
-                     reached_at=reached_at)
+                     reached_at=reached_at, models=getattr(controller, "models", None))
