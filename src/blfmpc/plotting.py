@@ -82,7 +82,12 @@ def _draw_obstacles(ax, result, color="tab:orange", label="equivalent ellipse (d
         _draw_world(ax, result.world)
 
 
-def _draw_world(ax, world, label="physical obstacle"):
+def _draw_world(ax, world, label=None):
+    from .world import rectangle_params
+
+    if label is None:
+        rect = all(hasattr(o, "vertices") and rectangle_params(o) is not None for o in world.obstacles)
+        label = "physical rectangle" if rect else "physical obstacle"
     for i, o in enumerate(world.obstacles):
         xy = np.asarray(o.geometry.exterior.coords)
         ax.add_patch(PolygonPatch(xy, closed=True, fill=True, color="tab:green", alpha=0.5,
