@@ -103,32 +103,43 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     t = d["t"]
     x, y = d["x"], d["y"]
     n = len(t)
-    S = s_index(t, d["e_psiG"], d["v"], d["omega"])
     steps = np.hypot(np.diff(x), np.diff(y))
     obs = models if models is not None else res.models
     if obs is None:
         obs = ObstacleSet.of(())
     world = res.world
+    # the speed and turn rate of S and the bounds: the command when the plant's inputs differ
+    v = d["v_cmd"] if "v_cmd" in d else d["v"]
+    omega = d["omega_cmd"] if "omega_cmd" in d else d["omega"]
     out: dict = {
         "status": res.status,
         "reached": bool(res.reached),
         "final_distance": float(d["d"][-1]),
         "final_x": float(x[-1]),
         "final_y": float(y[-1]),
-        "final_d_G": float(d["d_G"][-1]),
         "time_to_goal": res.reached_at,
         "duration": float(t[-1]),
         "path_length": float(steps.sum()),
+        "max_abs_omega": float(np.nanmax(np.abs(omega))),
+        "max_v": float(np.nanmax(v)),
+        "tv_omega": total_variation(omega),
+        "steps": int(n),
+    }
+    guided = all(k in d for k in ("e_psiG", "d_G", "slack", "solve", "branch", "V", "clearance"))
+    if not guided:   # a controller without the guidance field's diagnostics: generic keys only
+        if world.obstacles:
+            out["clearance_world_m"] = float(np.min(world.distance(x, y)))
+        return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}
+    S = s_index(t, d["e_psiG"], v, omega)
+    out.update({
+        "final_d_G": float(d["d_G"][-1]),
         "max_abs_e_psiG": float(np.nanmax(np.abs(d["e_psiG"]))),
-        "max_abs_omega": float(np.nanmax(np.abs(d["omega"]))),
-        "max_v": float(np.nanmax(d["v"])),
         "final_abs_e_psiG": float(abs(d["e_psiG"][-1])),
         "settle_time_e": settle_time(t, d["e_psiG"], settle_tol),
         "tv_e_psiG": total_variation(d["e_psiG"]),
-        "tv_omega": total_variation(d["omega"]),
         "S_final": float(S[-1]) if n > 1 else None,
         "S_rest": _s_at_rest(res, S),
-        "S_inst_median": float(np.median(s_instant(d["e_psiG"][:-1], d["v"][:-1], d["omega"][:-1]))) if n > 1 else None,
+        "S_inst_median": float(np.median(s_instant(d["e_psiG"][:-1], v[:-1], omega[:-1]))) if n > 1 else None,
         "total_slack": float(np.nansum(d["slack"])),
         "max_slack": float(np.nanmax(d["slack"])),
         "mpc_solves": int(np.count_nonzero((d["solve"] == SOLVE_OK) | (d["solve"] == SOLVE_FALLBACK))),
@@ -136,8 +147,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         "time_in_mpc_branch": _time_outside(d["branch"] == BRANCH_MPC, dt),
         "max_dV": float(np.max(np.diff(d["V"]))) if n > 1 else 0.0,
         "V0": float(d["V"][0]),
-        "steps": int(n),
-    }
+    })
     if len(obs):
         out["clearance_de"] = float(np.min(d["clearance"]))
         out["clearance_m"] = float(np.min(boundary_distance(x, y, obs)))
@@ -160,7 +170,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         out["time_outside_eps"] = _time_outside(big, dt)
         out["time_outside_eps_mpc"] = _time_outside(big & (d["branch"] == BRANCH_MPC), dt)
     if omega_max is not None:
-        big = np.abs(d["omega"]) > omega_max + 1e-12
+        big = np.abs(omega) > omega_max + 1e-12
         out["time_outside_omega"] = _time_outside(big, dt)
         out["time_outside_omega_mpc"] = _time_outside(big & (d["branch"] == BRANCH_MPC), dt)
     return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}

@@ -83,10 +83,11 @@ class ConvexPolygon:
             raise ConfigError("vertices", self.vertices, "a polygon needs at least 3 vertices")
         pts = [require_point(f"vertices[{i}]", p) for i, p in enumerate(raw)]
         poly = Polygon(pts)
+        hull = poly.convex_hull
+        if not hull.area > 1e-12 * max(1.0, hull.length) ** 2:
+            raise ConfigError("vertices", self.vertices, "the polygon has zero area")
         if not poly.is_valid:
             raise ConfigError("vertices", self.vertices, "the polygon intersects itself")
-        if not poly.area > 1e-12 * max(1.0, poly.length) ** 2:
-            raise ConfigError("vertices", self.vertices, "the polygon has zero area")
         if not poly.convex_hull.equals(poly) or _has_reflex(pts):
             raise ConfigError("vertices", self.vertices, "the polygon must be convex")
         if Polygon(pts).exterior.is_ccw is False:

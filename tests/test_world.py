@@ -1,0 +1,354 @@
+"""The physical world and the obstacle models built from it: rotated-ellipse d_e, gradient and
+Hessian against finite differences, the field of a rotated model against finite differences,
+the constructions (MVEE vs Section 3.1 on rectangles, MVEE containment and area on random convex
+polygons, smallest circle vs a brute-force search), rotation invariance of a whole closed-loop
+run, a toy controller registered from this file, and the bad-input errors."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from paper import OBSTACLE, SETTLE_TOL, paper_field, paper_mpc, paper_proposed, paper_sim, paper_speed
+
+from blfmpc import controllers as C
+from blfmpc.config import build, compose
+from blfmpc.errors import ConfigError
+from blfmpc.field import FieldParams, guidance, potential
+from blfmpc.metrics import run_metrics
+from blfmpc.obstacles import (CONSTRUCTIONS, EllipseModel, ObstacleSet, boundary_distance, build_models,
+                              elliptic_measure, measure_gradient, measure_hessian, min_circle)
+from blfmpc.plants import Unicycle
+from blfmpc.simulate import simulate
+from blfmpc.world import Circle, ConvexPolygon, World, rectangle
+
+R, K, SIG = OBSTACLE["R_o"], OBSTACLE["K_o"], OBSTACLE["sigma"]
+angles = st.floats(-math.pi, math.pi, allow_nan=False)
+coord = st.floats(-6.0, 6.0, allow_nan=False)
+axis = st.floats(0.3, 3.0, allow_nan=False)
+
+
+def _rotated(a, b, th, c=(1.0, -0.5)):
+    return EllipseModel.from_axes(c, a, b, th, R=R, K=K, sigma=SIG)
+
+
+# -- rotated ellipse: d_e, gradient, Hessian ---------------------------------------------------
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(a=axis, b=axis, th=angles, x=coord, y=coord)
+def test_rotated_measure_matches_its_definition_and_finite_differences(a, b, th, x, y):
+    m = _rotated(a, b, th)
+    obs = ObstacleSet.of([m])
+    # definition: the offset in the ellipse's own axes, (u/a)^2 + (v/b)^2
+    dx, dy = x - m.center[0], y - m.center[1]
+    u = math.cos(th) * dx + math.sin(th) * dy
+    v = -math.sin(th) * dx + math.cos(th) * dy
+    assert elliptic_measure(x, y, obs)[0] == pytest.approx((u / a) ** 2 + (v / b) ** 2, rel=1e-10, abs=1e-12)
+    h = 1e-6
+    f = lambda px, py: float(elliptic_measure(px, py, obs)[0])  # noqa: E731
+    fd = np.array([(f(x + h, y) - f(x - h, y)) / (2 * h), (f(x, y + h) - f(x, y - h)) / (2 * h)])
+    np.testing.assert_allclose(measure_gradient(x, y, obs)[0], fd, rtol=1e-6, atol=1e-6)
+    g = lambda px, py: measure_gradient(px, py, obs)[0]  # noqa: E731
+    fdH = np.column_stack([(g(x + h, y) - g(x - h, y)) / (2 * h), (g(x, y + h) - g(x, y - h)) / (2 * h)])
+    np.testing.assert_allclose(measure_hessian(x, y, obs)[0], fdH, rtol=1e-6, atol=1e-6)
+
+
+def test_measure_derivatives_vectorise_over_points_and_obstacles():
+    obs = ObstacleSet.of([_rotated(2.0, 1.0, 0.3), _rotated(1.0, 0.5, -1.1, c=(3.0, 2.0))])
+    x, y = np.linspace(-1, 1, 7), np.linspace(0, 2, 7)
+    assert measure_gradient(x, y, obs).shape == (7, 2, 2)
+    assert measure_hessian(x, y, obs).shape == (7, 2, 2, 2)
+    np.testing.assert_allclose(measure_gradient(x, y, obs)[3, 1], measure_gradient(x[3], y[3], obs)[1])
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(a=axis, b=axis, th=angles, x=coord, y=coord)
+def test_rotated_field_is_minus_grad_V_with_the_right_jacobian(a, b, th, x, y):
+    obs = ObstacleSet.of([_rotated(a, b, th)])
+    assume(elliptic_measure(x, y, obs)[0] > 0.3)   # the Gaussian is astronomically steep deep inside
+    fp = paper_field(reading="exact")
+    tgt = (5.0, 6.0)
+    g, J = guidance(x, y, tgt, obs, fp)
+    h = 1e-6
+    V = lambda px, py: float(potential(px, py, tgt, obs, fp))  # noqa: E731
+    grad = np.array([(V(x + h, y) - V(x - h, y)) / (2 * h), (V(x, y + h) - V(x, y - h)) / (2 * h)])
+    scale = 1.0 + float(np.abs(g).max())
+    np.testing.assert_allclose(g, -grad, atol=1e-5 * scale)
+    gp = lambda px, py: guidance(px, py, tgt, obs, fp)[0]  # noqa: E731
+    fdJ = np.column_stack([(gp(x + h, y) - gp(x - h, y)) / (2 * h), (gp(x, y + h) - gp(x, y - h)) / (2 * h)])
+    np.testing.assert_allclose(J, fdJ, atol=1e-4 * (1.0 + float(np.abs(J).max())))
+
+
+def test_rotated_model_at_angle_zero_gives_the_axis_aligned_field():
+    from blfmpc.obstacles import Ellipse
+
+    ell = Ellipse((3.0, 3.0), 2.0, 1.0, R=R, K=K, sigma=SIG)
+    # a tiny non-zero A12 forces the general path; it must agree with the axis-aligned one
+    rot = _rotated(2.0, 1.0, 1e-12, c=(3.0, 3.0))
+    for x, y in ((0.5, 0.2), (2.0, 4.5), (5.5, 3.1)):
+        g0, J0 = guidance(x, y, (5.0, 6.0), ObstacleSet.of([ell]), paper_field())
+        g1, J1 = guidance(x, y, (5.0, 6.0), ObstacleSet.of([rot]), paper_field())
+        np.testing.assert_allclose(g1, g0, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(J1, J0, rtol=1e-9, atol=1e-9)
+
+
+def test_rotated_boundary_distance_against_shapely():
+    m = _rotated(2.0, 1.0, 0.6)
+    A, B = m.semi_axes
+    ring = shapely.affinity.rotate(shapely.affinity.scale(shapely.Point(m.center).buffer(1.0, quad_segs=512),
+                                                          A, B, origin=m.center), 0.6, origin=m.center, use_radians=True)
+    pts = [(4.0, 2.0), (-2.0, 1.0), (1.5, 2.5), (1.1, -0.4)]
+    d = boundary_distance(np.array([p[0] for p in pts]), np.array([p[1] for p in pts]), ObstacleSet.of([m]))[:, 0]
+    for (px, py), di in zip(pts, d):
+        ref = ring.exterior.distance(shapely.Point(px, py))
+        assert abs(di) == pytest.approx(ref, abs=2e-4)
+        assert (di < 0) == ring.contains(shapely.Point(px, py))
+
+
+def test_printed_reading_with_a_rotated_model_is_a_config_error():
+    obs = ObstacleSet.of([_rotated(2.0, 1.0, 0.5)])
+    with pytest.raises(ConfigError, match=r"^field\.reading = 'printed': .*axis-aligned"):
+        C.BaselineController((5.0, 6.0), obs, paper_field(reading="printed"), paper_speed(), C.BaselineParams(
+            law="tanh", K_w=5.0, kp=5.0, ki=0.0, kd=0.0))
+
+
+# -- constructions -------------------------------------------------------------------------------
+@pytest.mark.parametrize("deg", [0.0, 30.0, 60.0, 90.0, -45.0, 137.0])
+def test_mvee_equals_the_papers_sqrt2_ellipse_on_rectangles(deg):
+    rect = rectangle((4.0, -1.0), 1.7, 0.6, math.radians(deg))
+    m = CONSTRUCTIONS["mvee"](rect, R, K, SIG)
+    p = CONSTRUCTIONS["paper"](rect, R, K, SIG)
+    np.testing.assert_allclose(np.asarray(m.A), np.asarray(p.A), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(m.center, p.center, atol=1e-6)
+    # and the paper's construction is Section 3.1's: semi-axes sqrt(2) w, sqrt(2) h at d_e = R
+    assert sorted(p.semi_axes) == pytest.approx(sorted((math.sqrt(2) * 1.7, math.sqrt(2) * 0.6)), rel=1e-12)
+
+
+@st.composite
+def convex_polygons(draw):
+    n = draw(st.integers(3, 9))
+    pts = draw(st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), min_size=n, max_size=n))
+    hull = shapely.MultiPoint(pts).convex_hull
+    assume(hull.geom_type == "Polygon" and hull.area > 0.05)
+    verts = list(hull.exterior.coords)[:-1]
+    assume(len(verts) >= 3)
+    return ConvexPolygon(tuple(verts))
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(poly=convex_polygons())
+def test_mvee_of_a_convex_polygon_contains_it_and_beats_the_circle(poly):
+    m = CONSTRUCTIONS["mvee"](poly, R, K, SIG)
+    v = poly.array
+    de = elliptic_measure(v[:, 0], v[:, 1], ObstacleSet.of([m]))[:, 0]
+    assert np.all(de <= R * (1 + 1e-6))                       # every vertex inside d_e <= R
+    A, B = m.semi_axes
+    _, r = min_circle(poly)
+    assert math.pi * A * B <= math.pi * r * r * (1 + 1e-6)    # no larger than the enclosing circle
+
+
+def _brute_min_circle(v):
+    """Smallest enclosing circle by exhaustive search over circles through 2 or 3 vertices."""
+    best = (None, math.inf)
+    cands = []
+    for p, q in itertools.combinations(v, 2):
+        cands.append(((p + q) / 2, np.linalg.norm(p - q) / 2))
+    for p, q, s in itertools.combinations(v, 3):
+        M = 2 * np.array([q - p, s - p])
+        if abs(np.linalg.det(M)) < 1e-12:
+            continue
+        c = np.linalg.solve(M, np.array([q @ q - p @ p, s @ s - p @ p]))
+        cands.append((c, np.linalg.norm(p - c)))
+    for c, r in cands:
+        if r < best[1] and np.all(np.linalg.norm(v - c, axis=1) <= r * (1 + 1e-12) + 1e-12):
+            best = (c, r)
+    return best
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(poly=convex_polygons())
+def test_min_circle_matches_a_brute_force_search(poly):
+    c, r = min_circle(poly)
+    bc, br = _brute_min_circle(poly.array)
+    assert r == pytest.approx(br, rel=1e-7)
+    np.testing.assert_allclose(c, bc, atol=1e-6 * (1 + br))
+    m = CONSTRUCTIONS["min_circle"](poly, R, K, SIG)
+    assert m.semi_axes[0] == pytest.approx(r, rel=1e-12) and m.is_circle
+
+
+def test_constructions_of_a_circle_are_the_circle():
+    circ = Circle((1.0, 2.0), 0.8)
+    for name in ("paper", "mvee", "min_circle"):
+        m = CONSTRUCTIONS[name](circ, R, K, SIG)
+        assert m.center == (1.0, 2.0) and m.semi_axes == pytest.approx((0.8, 0.8), rel=1e-12)
+
+
+def test_paper_construction_rejects_a_non_rectangle():
+    tri = ConvexPolygon(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)))
+    with pytest.raises(ConfigError, match="needs a rectangle"):
+        CONSTRUCTIONS["paper"](tri, R, K, SIG)
+
+
+# -- world -----------------------------------------------------------------------------------
+def test_world_distance_inside_and_collides():
+    w = World((0.0, 0.0, 0.0), (9.0, 9.0), (rectangle((4.0, 4.0), 1.0, 0.5, math.radians(30)), Circle((7.0, 1.0), 0.5)))
+    x = np.array([4.0, 7.0, 7.0, 0.0])
+    y = np.array([4.0, 1.7, 1.0, 0.0])
+    d = w.distance(x, y)
+    assert d[0] == 0.0 and d[2] == 0.0
+    assert d[1] == pytest.approx(0.2, abs=1e-12)
+    assert d[3] == pytest.approx(min(w.obstacles[0].geometry.distance(shapely.Point(0, 0)), math.hypot(7, 1) - 0.5))
+    assert list(w.inside(x, y)) == [True, False, True, False]
+    assert w.collides(4.0, 4.0) and not w.collides(7.0, 1.7) and w.collides(7.0, 1.7, radius=0.25)
+    # half-plane fast path and exact distance agree near a corner
+    corner = np.asarray(w.obstacles[0].vertices[0])
+    p = corner + np.array([0.05, -0.3])
+    assert w.collides(*p, radius=float(w.distance(*p)[0]) + 1e-9)
+    assert not w.collides(*p, radius=float(w.distance(*p)[0]) - 1e-9)
+
+
+@pytest.mark.parametrize("bad, match", [
+    (((0, 0), (1, 0)), "at least 3 vertices"),
+    (((0, 0), (2, 0), (1, 0.2), (2, 2), (0, 2)), "convex"),
+    (((0, 0), (1, 1), (2, 2)), "zero area"),
+    (((0, 0), (2, 2), (2, 0), (0, 2)), "intersects itself"),
+    (((0, 0), (1, 0), (0, math.inf)), "finite"),
+])
+def test_bad_polygons_raise_one_line_errors(bad, match):
+    with pytest.raises(ConfigError, match=match) as exc:
+        ConvexPolygon(bad)
+    assert "\n" not in str(exc.value)
+
+
+def _table6_cfg(obstacle: dict, *over):
+    cfg = compose(["+exp=table6", "output.write_figures=false", *over])
+    cfg["experiment"]["cases"][0]["obstacles"] = [obstacle]
+    return cfg
+
+
+@pytest.mark.parametrize("obstacle, key, match", [
+    ({"type": "polygon", "vertices": [[0, 0], [1, 0]]}, "experiment.cases[0].obstacles[0].vertices", "at least 3"),
+    ({"type": "polygon", "vertices": [[3, 3], [5, 3], [4, 3.5], [5, 5], [3, 5]]},
+     "experiment.cases[0].obstacles[0].vertices", "convex"),
+    ({"type": "polygon", "vertices": [[3, 3], [4, 4], [5, 5]]}, "experiment.cases[0].obstacles[0].vertices", "zero area"),
+    ({"type": "rectangle", "center": [4, 4], "half_width": 1.0, "half_height": 0.5, "angle_deg": float("nan")},
+     "experiment.cases[0].obstacles[0].angle_deg", "finite"),
+    ({"type": "rectangle", "center": [4, 4], "half_width": 1.0, "half_height": 0.5, "angle_deg": float("inf")},
+     "experiment.cases[0].obstacles[0].angle_deg", "finite"),
+    ({"type": "hexagon", "center": [4, 4]}, "experiment.cases[0].obstacles[0].type", "must be one of"),
+    ({"type": "circle", "center": [4, 4]}, "experiment.cases[0].obstacles[0].radius", "required"),
+])
+def test_bad_config_obstacles_name_their_key(obstacle, key, match):
+    with pytest.raises(ConfigError, match=match) as exc:
+        build(_table6_cfg(obstacle))
+    assert str(exc.value).startswith(f"{key} = ") and "\n" not in str(exc.value)
+
+
+def test_printed_reading_with_a_rotated_rectangle_is_a_config_error():
+    cfg = _table6_cfg({"type": "rectangle", "center": [4, 4], "half_width": 1.4, "half_height": 0.7,
+                       "angle_deg": 30.0}, "field.reading=printed")
+    with pytest.raises(ConfigError, match=r"field\.reading = 'printed'"):
+        build(cfg)
+
+
+def test_config_shapes_become_world_and_models():
+    cfg = _table6_cfg({"type": "rectangle", "center": [4, 4], "half_width": 1.4, "half_height": 0.7,
+                       "angle_deg": 30.0}, "proposed.construction=mvee")
+    runs, _ = build(cfg)
+    prop, base = runs
+    assert prop.world is base.world or prop.world == base.world
+    assert prop.construction == "mvee" and base.construction == "min_circle"
+    assert not prop.models.axis_aligned and base.models.a[0] == base.models.b[0]
+    np.testing.assert_allclose(prop.models.theta[0] % math.pi, math.radians(30.0), atol=1e-6)
+
+
+# -- rotation invariance of a whole run --------------------------------------------------------
+def _run_world(world: World, construction="paper"):
+    models = build_models(world, construction, OBSTACLE)
+    ctl = C.ProposedController(world.target, models, paper_field(reading="exact"), paper_speed(), paper_proposed(),
+                               paper_mpc())
+    return simulate(world, Unicycle(), ctl, paper_sim())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("deg", [30.0, 60.0, 200.0])
+def test_rotating_a_scenario_rotates_its_trajectory(deg):
+    base = World((0.0, 0.0, 0.0), (8.0, 8.0), (rectangle((4.0, 4.0), 2 / math.sqrt(2), 1 / math.sqrt(2)),))
+    th = math.radians(deg)
+    r0 = _run_world(base)
+    r1 = _run_world(base.rotated(th, about=(1.0, 2.0)))
+    assert r0.status == r1.status == "reached" and len(r0) == len(r1)
+    c, s = math.cos(th), math.sin(th)
+    x0, y0 = r0.data["x"] - 1.0, r0.data["y"] - 2.0
+    np.testing.assert_allclose(r1.data["x"], 1.0 + c * x0 - s * y0, atol=1e-6)
+    np.testing.assert_allclose(r1.data["y"], 2.0 + s * x0 + c * y0, atol=1e-6)
+    np.testing.assert_allclose(r1.data["v"], r0.data["v"], atol=1e-6)
+    np.testing.assert_allclose(r1.data["omega"], r0.data["omega"], atol=1e-6)
+
+
+def test_translation_and_rotation_of_a_world_move_its_shapes():
+    w = World((0.0, 0.0, 0.1), (8.0, 8.0), (rectangle((4.0, 4.0), 1.0, 0.5), Circle((6.0, 1.0), 0.3)))
+    t = w.translated(1.0, -2.0)
+    assert t.start == (1.0, -2.0, 0.1) and t.obstacles[1].center == (7.0, -1.0)
+    r = w.rotated(math.pi / 2)
+    assert r.start[2] == pytest.approx(0.1 + math.pi / 2)
+    assert r.obstacles[1].center == pytest.approx((-1.0, 6.0))
+    assert r.obstacles[0].geometry.area == pytest.approx(2.0)
+
+
+# -- a controller registered from this file --------------------------------------------------
+class PursuitDiag(tuple):
+    pass
+
+
+@C.register_controller("toy_pure_pursuit")
+class PurePursuit:
+    """Steer straight at the target, ignoring obstacles: omega = k * wrap(bearing - psi)."""
+
+    measurement_names = ("x", "y", "psi")
+    diagnostic_names = ("bearing_error",)
+
+    def __init__(self, target, gain, speed):
+        self.target, self.gain, self.speed = target, gain, speed
+
+    @classmethod
+    def from_config(cls, section, target, models, lib):  # noqa: ARG003
+        return cls(target, section.get("gain", 1.0), lib["speed"].v_max)
+
+    def reset(self):
+        pass
+
+    def step(self, t, m):  # noqa: ARG002
+        err = math.remainder(math.atan2(self.target[1] - m[1], self.target[0] - m[0]) - m[2], 2 * math.pi)
+        d = math.hypot(self.target[0] - m[0], self.target[1] - m[1])
+        return (min(self.speed, d), self.gain * err), (err,)
+
+
+def test_a_toy_controller_runs_through_simulate_and_run_metrics():
+    from blfmpc.config import paper_params
+
+    assert C.CONTROLLERS["toy_pure_pursuit"] is PurePursuit
+    lib = paper_params()
+    world = World((0.0, 0.0, 0.0), (3.0, 4.0), (Circle((10.0, 10.0), 1.0),))
+    ctl = C.CONTROLLERS["toy_pure_pursuit"].from_config({"gain": 2.0}, world.target, None, lib)
+    res = simulate(world, Unicycle(), ctl, paper_sim())
+    assert res.status == "reached"
+    assert set(res.data) == {"t", "x", "y", "psi", "v", "omega", "bearing_error", "d"}
+    m = run_metrics(res, settle_tol=SETTLE_TOL)
+    assert m["status"] == "reached" and m["clearance_world_m"] > 0.0
+    # a straight line from a start already facing away by atan2(4, 3): the path is at least 5 m
+    assert m["path_length"] >= 5.0 - 0.05 and "clearance_de" not in m
+
+
+def test_a_toy_controller_collides_with_the_world():
+    from blfmpc.config import paper_params
+
+    world = World((0.0, 0.0, 0.0), (6.0, 0.0), (rectangle((3.0, 0.0), 0.5, 0.5, math.radians(45)),))
+    ctl = PurePursuit.from_config({}, world.target, None, paper_params())
+    res = simulate(world, Unicycle(), ctl, paper_sim())
+    assert res.status == "collision"
+    assert res.data["x"][-1] == pytest.approx(3.0 - 0.5 * math.sqrt(2), abs=0.006)
