@@ -159,3 +159,20 @@ stages:
     outs:
       - REPLICATION.md:
           cache: false
+  rotated:
+    cmd: python -m experiments.run +exp=rotated output.progress=false
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/run.py
+      - conf/config.yaml
+      - conf/exp/rotated.yaml
+    outs:
+      - results/rotated/runs
+      - results/rotated/fig_rotated.png:
+          cache: false
+      - results/rotated/fig_rotated.pdf:
+          cache: false
+    metrics:
+      - results/rotated/metrics.json:
+          cache: false

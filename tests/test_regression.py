@@ -83,3 +83,12 @@ def test_report_matches_committed_metrics():
     """REPLICATION.md is what the committed metrics say (the report stage was rerun)."""
     R = {t: _load(t) for t in TABLES}
     assert (ROOT / "REPLICATION.md").read_text() == render(R, _load("interpretations"))
+
+
+def test_rotated_experiment_matches_baseline():
+    """Beyond the paper: ``+exp=rotated`` (Table 6's rectangle turned by 30 and 60 degrees)."""
+    cfg = compose(["+exp=rotated", "output.write_figures=false", "output.progress=false"])
+    out = execute(cfg)
+    new = {"experiment": "rotated", "title": cfg["experiment"]["title"], "runs": out["metrics"], "notes": out["notes"]}
+    problems = compare(new, _load("rotated"))
+    assert not problems, "rotated regressed (rerun `dvc repro rotated` if intended):\n" + "\n".join(problems[:30])

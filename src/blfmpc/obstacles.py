@@ -8,6 +8,7 @@ are dimensionless because d_e is.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -423,13 +424,19 @@ def mvee(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     d = cp.Variable(2)
     cons = [cp.norm(M @ q[i] + d, 2) <= 1.0 for i in range(len(q))]
     prob = cp.Problem(cp.Maximize(cp.log_det(M)), cons)
-    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12,
-               tol_ktratio=1e-10, max_iter=500)
+    with warnings.catch_warnings():   # "optimal_inaccurate" at these tight tolerances is ~1e-7 off
+        warnings.simplefilter("ignore", UserWarning)
+        prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12,
+                   tol_ktratio=1e-10, max_iter=500)
     if prob.status not in ("optimal", "optimal_inaccurate") or M.value is None:
         raise ConfigError("construction", "mvee", f"the enclosing-ellipse problem failed ({prob.status})")
     Mv = 0.5 * (M.value + M.value.T)
     c = -np.linalg.solve(Mv, d.value)
     P = Mv.T @ Mv
+    # containment exactly: scale by the largest vertex measure when the solver is a hair off
+    off = q - c
+    worst = float(np.max(np.einsum("ij,jk,ik->i", off, P, off)))
+    P = P / max(1.0, worst)
     return c * scale + mid, P / (scale * scale)
 
 

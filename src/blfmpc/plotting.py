@@ -319,7 +319,52 @@ def fig14(records):
     return fig
 
 
+MODEL_NAMES = {"mvee": "MVEE ellipse", "min_circle": "enclosing circle", "paper": "Section 3.1 ellipse",
+               "min_circle_classic": "enclosing circle (classic)"}
+
+
+def _model_name(rec: Record) -> str:
+    for key, name in sorted(MODEL_NAMES.items(), key=lambda kv: -len(kv[0])):
+        if f", {key} model" in rec.label:
+            return name
+    return "model"
+
+
+def fig_rotated(records):
+    """Beyond the paper (``+exp=rotated``): per case, the physical (rotated) rectangle, each
+    method's obstacle model (safety boundary d_e = R_o: the MVEE ellipse of the proposed method,
+    the enclosing circle of [11]) and both trajectories."""
+    cases = sorted({r.case for r in records})
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.0 * len(cases), 6.6), squeeze=False)
+    for j, case in enumerate(cases):
+        ax = axes[0, j]
+        prop = _one(records, case=case, method="proposed", reading="exact")
+        base = _one(records, case=case, method="baseline", reading="exact")
+        if prop is not None:
+            _draw_obstacles(ax, prop.result, label=f"proposed's model: {_model_name(prop)}", rect=True)
+        if base is not None:
+            _draw_obstacles(ax, base.result, color="tab:pink", label=f"[11]'s model: {_model_name(base)}",
+                            rect=prop is None)
+        _endpoints(ax, (prop or base).result.world)
+        for rec, who in ((prop, "proposed"), (base, "[11]")):
+            if rec is None:
+                continue
+            st = METHOD_STYLE[rec.method]
+            d = rec.result.data
+            clr = rec.metrics.get("clearance_world_m")
+            ax.plot(d["x"], d["y"], color=st["color"], ls=st["ls"], lw=1.6,
+                    label=f"{who}: {_status_text(rec)}, min distance to rectangle {clr:.2f} m")
+            _mark_end(ax, rec)
+        turn = case[3:] if case.startswith("rot") else ""
+        _trajectory_axes(ax, f"({'abcd'[j]}) rectangle turned by {turn} deg" if turn else case)
+        _legend_below(ax)
+    fig.suptitle("Rotated Table 6 rectangle: proposed (MPC, Eq. 11 exact) vs [11] (tanh heading)")
+    fig.tight_layout()
+    return fig
+
+
 FIGURES: dict[str, Callable[[Sequence[Record]], plt.Figure]] = {
     "fig05": fig05, "fig06": fig06, "fig07": fig07, "fig08": fig08, "fig09": fig09,
     "fig10": fig10, "fig11": fig11, "fig12": fig12, "fig13": fig13, "fig14": fig14,
+    "fig_rotated": fig_rotated,
 }
