@@ -137,10 +137,11 @@ def bench_obstacles(repeats: int) -> dict:
         scen = Scenario((0.0, 0.0, 0.0), (5.0, 6.0), tuple(obs))
         settings = replace(P["sim"], t_max=3.0)
         per = []
+        world = scen.world
         for _ in range(repeats):
             ctl = ProposedController(scen.target, scen.obstacles, P["field"], P["speed"], P["proposed"], P["mpc"])
             t0 = time.perf_counter()
-            r = simulate(scen.world, Unicycle(), ctl, settings)
+            r = simulate(world, Unicycle(), ctl, settings)
             per.append((time.perf_counter() - t0) / len(r) * 1e6)
         out[str(n)] = {"us_per_step": statistics.median(per)}
     for n in out:

@@ -198,20 +198,24 @@ class World:
             if not isinstance(o, (Circle, ConvexPolygon)):
                 raise ConfigError(f"obstacles[{i}]", o, "must be a Circle or a ConvexPolygon")
         object.__setattr__(self, "obstacles", obs)
-        # collision fast path: all polygon half-planes stacked; circles as arrays
-        polys = [o for o in obs if isinstance(o, ConvexPolygon)]
-        circles = [o for o in obs if isinstance(o, Circle)]
-        if polys:
-            hp = [p.halfplanes() for p in polys]
-            nrm = np.vstack([n for n, _ in hp])
-            object.__setattr__(self, "_nx", nrm[:, 0].copy())
-            object.__setattr__(self, "_ny", nrm[:, 1].copy())
-            object.__setattr__(self, "_h", np.concatenate([h for _, h in hp]))
-            object.__setattr__(self, "_starts", np.cumsum([0] + [len(h) for _, h in hp[:-1]]))
-        object.__setattr__(self, "_polys", tuple(polys))
-        object.__setattr__(self, "_ccx", np.array([c.center[0] for c in circles]))
-        object.__setattr__(self, "_ccy", np.array([c.center[1] for c in circles]))
-        object.__setattr__(self, "_cr", np.array([c.radius for c in circles]))
+        # collision fast path: each shape's bounding circle, then (near it) its half-planes
+        bx, by, br, detail = [], [], [], []
+        for o in obs:
+            if isinstance(o, Circle):
+                bx.append(o.center[0]); by.append(o.center[1]); br.append(o.radius)  # noqa: E702
+                detail.append(None)
+            else:
+                v = o.array
+                c = v.mean(axis=0)
+                bx.append(float(c[0])); by.append(float(c[1]))  # noqa: E702
+                br.append(float(np.max(np.hypot(v[:, 0] - c[0], v[:, 1] - c[1]))))
+                nrm, h = o.halfplanes()
+                detail.append(tuple(zip(nrm[:, 0].tolist(), nrm[:, 1].tolist(), h.tolist())))
+        object.__setattr__(self, "_bound", tuple(zip(bx, by, br)))
+        object.__setattr__(self, "_bx", np.array(bx))
+        object.__setattr__(self, "_by", np.array(by))
+        object.__setattr__(self, "_br", np.array(br))
+        object.__setattr__(self, "_detail", tuple(detail))
 
     def distance(self, x, y) -> np.ndarray:
         """Euclidean distance (m) from each point to the nearest physical obstacle (0 on or
@@ -229,17 +233,27 @@ class World:
 
     def collides(self, x: float, y: float, radius: float = 0.0) -> bool:
         """Whether a disc of ``radius`` (m) at (x, y) touches an obstacle (the per-step check):
-        a cheap half-plane bound first, the exact distance only near a polygon."""
-        if self._cr.size:
-            if np.any(np.hypot(self._ccx - x, self._ccy - y) <= self._cr + radius):
+        each shape's bounding circle first, then a polygon's half-planes (inside iff every
+        n . p <= h; outside, max(n . p - h) is a lower bound of the distance), the exact
+        distance only when that bound is within ``radius``."""
+        if len(self._bound) <= 8:
+            near = [i for i, (cx, cy, r) in enumerate(self._bound) if math.hypot(cx - x, cy - y) <= r + radius]
+        else:
+            dx = self._bx - x
+            dy = self._by - y
+            rr = self._br + radius
+            hit = dx * dx + dy * dy <= rr * rr
+            if not hit.any():
+                return False
+            near = np.flatnonzero(hit).tolist()
+        for i in near:
+            hp = self._detail[i]
+            if hp is None:        # a circle: its bounding circle is exact
                 return True
-        if self._polys:
-            s = self._nx * x + self._ny * y - self._h
-            worst = np.maximum.reduceat(s, self._starts)   # a lower bound of each distance
-            near = np.flatnonzero(worst <= radius)
-            for i in near:
-                if radius <= 0.0 or float(self._polys[i].distance(x, y)) <= radius:
-                    return True
+            worst = max(nx * x + ny * y - h for nx, ny, h in hp)
+            if worst <= 0.0 or (radius > 0.0 and worst <= radius
+                                and float(self.obstacles[i].distance(x, y)) <= radius):
+                return True
         return False
 
     def rotated(self, angle: float, about=(0.0, 0.0)) -> "World":
