@@ -7,6 +7,8 @@ import io
 import re
 from pathlib import Path
 
+import pytest
+
 README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
 
 
@@ -34,3 +36,31 @@ def test_readme_quotes_the_committed_benchmark():
 
     bench = json.loads((Path(__file__).resolve().parent.parent / "results" / "bench.json").read_text())
     assert readme_block(bench) in README
+
+
+def _recipes():
+    section = README[README.index("## Extending"):]
+    return re.findall(r"### (.*?)\n.*?```python\n(.*?)```\n\nprints `([^`]+)`", section, re.S)
+
+
+def test_readme_has_the_three_extending_recipes():
+    assert [name for name, _, _ in _recipes()] == ["An obstacle shape", "A controller", "A plant"]
+
+
+@pytest.mark.parametrize("index", range(3))
+def test_readme_extending_recipe_runs_and_prints_what_readme_says(index):
+    from blfmpc.controllers import CONTROLLERS
+    from blfmpc.obstacles import CONSTRUCTIONS
+    from blfmpc.plants import PLANTS
+
+    name, code, expected = _recipes()[index]
+    saved = [(reg, dict(reg)) for reg in (CONTROLLERS, CONSTRUCTIONS, PLANTS)]
+    buf = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(buf):
+            exec(compile(code, f"README.md ({name})", "exec"), {})
+    finally:   # the recipes register names; leave the registries as they were
+        for reg, old in saved:
+            reg.clear()
+            reg.update(old)
+    assert buf.getvalue().strip() == expected
