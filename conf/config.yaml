@@ -3,6 +3,7 @@
 # blfmpc.config.build checks every value (positive gains, c <= p, start outside obstacles ...).
 defaults:
   - base_schema
+  - plant: unicycle    # config group conf/plant/: the vehicle model (blfmpc.plants.PLANTS)
   - _self_
 
 vehicle:
@@ -69,9 +70,6 @@ baseline:              # reference [11] as the paper describes it (not reproduce
 
 proposed:
   construction: paper  # the proposed method's obstacle model: paper (Section 3.1's sqrt 2 ellipse of a rectangle; a paper ellipse as given) | mvee (minimum-volume enclosing ellipse) | min_circle
-
-plant:
-  name: unicycle       # Eq. (1); a key of blfmpc.plants.PLANTS
 
 experiment:
   name: table1

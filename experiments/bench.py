@@ -95,9 +95,9 @@ def _steps_per_s(spec, repeats: int) -> tuple[float, str]:
     rates = []
     for _ in range(repeats):
         ctl = spec.make_controller()
-        plant = spec.make_plant()
+        plant, loop = spec.make_plant()
         t0 = time.perf_counter()
-        r = simulate(spec.world, plant, ctl, spec.settings)
+        r = simulate(spec.world, plant, ctl, spec.settings, inner_loop=loop)
         rates.append(len(r) / (time.perf_counter() - t0))
     return statistics.median(rates), r.status
 

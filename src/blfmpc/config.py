@@ -68,9 +68,6 @@ class ProposedConf:
     construction: str = MISSING   # paper | mvee | min_circle: the proposed method's obstacle model
 
 
-@dataclass
-class PlantConf:
-    name: str = MISSING           # a key of blfmpc.plants.PLANTS
 
 
 @dataclass
@@ -144,7 +141,7 @@ class Config:
     sim: Any = dc_field(default_factory=SimConf)
     baseline: Any = dc_field(default_factory=BaselineConf)
     proposed: ProposedConf = dc_field(default_factory=ProposedConf)
-    plant: PlantConf = dc_field(default_factory=PlantConf)
+    plant: Any = dc_field(default_factory=dict)   # config group conf/plant/: name + the plant's own keys
     metrics: MetricsConf = dc_field(default_factory=MetricsConf)
     experiment: ExperimentConf = dc_field(default_factory=ExperimentConf)
     output: OutputConf = dc_field(default_factory=OutputConf)
@@ -231,7 +228,7 @@ class RunSpec:
     world: World
     models: ObstacleSet
     make_controller: Callable[[], Any]
-    make_plant: Callable[[], Any]
+    make_plant: Callable[[], Any]   # () -> (plant, inner loop or None)
     settings: SimSettings
     metric_args: dict
     label: str
@@ -241,7 +238,8 @@ class RunSpec:
         """Run this spec's closed loop (``blfmpc.simulate.simulate``)."""
         from .simulate import simulate
 
-        return simulate(self.world, self.make_plant(), self.make_controller(), self.settings,
+        plant, loop = self.make_plant()
+        return simulate(self.world, plant, self.make_controller(), self.settings, inner_loop=loop,
                         should_stop=should_stop)
 
 
@@ -276,7 +274,7 @@ def library_params(cfg: Mapping) -> dict:
     Raises ConfigError naming the key."""
     sections = {"vehicle": VehicleConf, "speed": SpeedConf, "heading": HeadingConf, "field": FieldConf,
                 "obstacle": ObstacleDefaultsConf, "mpc": MPCConf, "sim": SimConf, "baseline": BaselineConf,
-                "metrics": MetricsConf, "proposed": ProposedConf, "plant": PlantConf}
+                "metrics": MetricsConf, "proposed": ProposedConf}
     for name, schema in sections.items():
         _strict_keys(name, _section(cfg, name), schema)
     f, s, h, m, sim, bl = (_section(cfg, k) for k in ("field", "speed", "heading", "mpc", "sim", "baseline"))
@@ -298,7 +296,8 @@ def library_params(cfg: Mapping) -> dict:
     for who, c in constructions.items():
         if c not in CONSTRUCTIONS:
             raise ConfigError(f"{who}.construction", c, f"must be one of {', '.join(CONSTRUCTIONS)}")
-    plant = _section(cfg, "plant").get("name")
+    plant_section = dict(_section(cfg, "plant"))
+    plant = plant_section.get("name")
     if plant not in PLANTS:
         raise ConfigError("plant.name", plant, f"must be one of {', '.join(PLANTS)}")
     if source not in ("rectangle", "ellipse"):
@@ -310,7 +309,22 @@ def library_params(cfg: Mapping) -> dict:
     out["circle_source"], out["circle_form"] = source, form
     out["construction"] = constructions
     out["plant"] = plant
+    out["plant_section"] = plant_section
     return out
+
+
+def plant_factory(lib: dict):
+    """``() -> (plant, inner_loop or None)`` for the configured plant: a registered class with
+    ``from_config(section)`` gets the plant section, otherwise it is built without arguments;
+    a plant class with ``inner_loop(section)`` provides its inner loop (else the identity)."""
+    cls = PLANTS[lib["plant"]]
+    section = lib.get("plant_section", {"name": lib["plant"]})
+
+    def make():
+        plant = _scoped("plant", cls.from_config, section) if hasattr(cls, "from_config") else cls()
+        loop = _scoped("plant", cls.inner_loop, section) if hasattr(cls, "inner_loop") else None
+        return plant, loop
+    return make
 
 
 def _gains(o: Mapping, defaults: Mapping) -> tuple[float, float, float]:
@@ -442,7 +456,6 @@ def _make_run(case: str, method: str, reading: str, world: World, models: Obstac
 
     def make():
         return cls.from_config(section, world.target, models, run_lib)
-    plant_cls = PLANTS[lib["plant"]]
     if name == "baseline":
         label = f"[11] circle BLF + {lib['baseline'].law} heading"
     elif name == "proposed":
@@ -453,5 +466,5 @@ def _make_run(case: str, method: str, reading: str, world: World, models: Obstac
         label += f", {construction} model"
     run_id = f"{case}__{method}__{reading}"
     margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"], "field": fparams}
-    return RunSpec(run_id, case, method, reading, world, models, make, plant_cls, lib["sim"], margs,
+    return RunSpec(run_id, case, method, reading, world, models, make, plant_factory(lib), lib["sim"], margs,
                    f"{label} (Eq. 11 {reading})", construction)
