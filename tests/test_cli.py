@@ -24,7 +24,7 @@ def _main(argv, capsys):
 
 
 def test_every_table_has_a_config_and_composes():
-    assert available_experiments() == [f"table{i}" for i in range(1, 8)]
+    assert available_experiments() == ["rotated"] + [f"table{i}" for i in range(1, 8)]
     for name in available_experiments():
         cfg = compose([f"+exp={name}"])
         assert cfg["experiment"]["name"] == name

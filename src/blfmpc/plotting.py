@@ -31,6 +31,11 @@ METHOD_STYLE = {
 READING_STYLE = {"exact": "-", "printed": ":"}
 
 
+def _style(method: str) -> dict:
+    """A method's line style; a registered controller without one of its own is drawn grey."""
+    return METHOD_STYLE.get(method, {"color": "tab:gray", "ls": "-."})
+
+
 @dataclass
 class Record:
     """One finished run as the figures see it."""
@@ -173,7 +178,7 @@ def _constraint_pair(records, key, ylabel, bound, band_label, title):
         if rec is None:
             continue
         _shade_turn(ax, rec)
-        _time_series(ax, rec, key, color=METHOD_STYLE[method]["color"], label=_legend(rec))
+        _time_series(ax, rec, key, color=_style(method)["color"], label=_legend(rec))
         _bands(ax, rec.bounds[bound], band_label.format(rec.bounds[bound]))
         ax.set_xlabel("time t (s)")
         ax.set_title(tag)
@@ -209,7 +214,7 @@ def _trajectory(records, title, method="proposed", readings=("exact",), rect=Fal
             _endpoints(ax, rec.result.world)
             first = False
         d = rec.result.data
-        ax.plot(d["x"], d["y"], color=METHOD_STYLE[method]["color"], ls=READING_STYLE[reading],
+        ax.plot(d["x"], d["y"], color=_style(method)["color"], ls=READING_STYLE[reading],
                 lw=1.6, label=_legend(rec))
         _mark_end(ax, rec)
     _trajectory_axes(ax, title)
@@ -241,7 +246,7 @@ def fig10(records):
     for rec in (prop, base):
         if rec is None:
             continue
-        st = METHOD_STYLE[rec.method]
+        st = _style(rec.method)
         d = rec.result.data
         ax.plot(d["x"], d["y"], color=st["color"], ls=st["ls"], lw=1.6, label=_legend(rec))
         _mark_end(ax, rec)
@@ -256,7 +261,7 @@ def _compare_series(records, key, ylabel, title):
         rec = _one(records, method=method, reading="exact")
         if rec is None:
             continue
-        st = METHOD_STYLE[method]
+        st = _style(method)
         _time_series(ax, rec, key, color=st["color"], ls=st["ls"], label=_legend(rec))
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("time t (s)")
@@ -288,7 +293,7 @@ def _s_axes(ax, records, case=None, reading="exact"):
             continue
         d = rec.result.data
         S = s_index(d["t"], d["e_psiG"], d["v"], d["omega"])
-        st = METHOD_STYLE[method]
+        st = _style(method)
         ax.plot(d["t"][1:], S[1:], color=st["color"], ls=st["ls"],
                 label=f"{_legend(rec)}; S_final = {rec.metrics['S_final']:.2f}")
     ax.set_xlabel("time t (s)")
@@ -349,7 +354,7 @@ def fig_rotated(records):
         for rec, who in ((prop, "proposed"), (base, "[11]")):
             if rec is None:
                 continue
-            st = METHOD_STYLE[rec.method]
+            st = _style(rec.method)
             d = rec.result.data
             clr = rec.metrics.get("clearance_world_m")
             ax.plot(d["x"], d["y"], color=st["color"], ls=st["ls"], lw=1.6,
