@@ -251,7 +251,7 @@ def test_bad_config_obstacles_name_their_key(obstacle, key, match):
 def test_printed_reading_with_a_rotated_rectangle_is_a_config_error():
     cfg = _table6_cfg({"type": "rectangle", "center": [4, 4], "half_width": 1.4, "half_height": 0.7,
                        "angle_deg": 30.0}, "field.reading=printed")
-    with pytest.raises(ConfigError, match=r"field\.reading = 'printed'"):
+    with pytest.raises(ConfigError, match=r"^field\.reading = 'printed': .*axis-aligned"):
         build(cfg)
 
 
@@ -352,3 +352,19 @@ def test_a_toy_controller_collides_with_the_world():
     res = simulate(world, Unicycle(), ctl, paper_sim())
     assert res.status == "collision"
     assert res.data["x"][-1] == pytest.approx(3.0 - 0.5 * math.sqrt(2), abs=0.006)
+
+
+@pytest.mark.parametrize("override, key", [
+    ("experiment.cases.0.obstacles.0.angle_deg=nan", "experiment.cases[0].obstacles[0].angle_deg"),
+    ("experiment.cases.0.obstacles.0.half_width=0", "experiment.cases[0].obstacles[0].half_width"),
+    ("field.reading=printed", "field.reading"),
+    ("proposed.construction=ellipse", "proposed.construction"),
+])
+def test_cli_bad_shapes_exit_2_with_one_line(override, key, tmp_path, capsys):
+    from experiments import run as run_mod
+
+    code = run_mod.main(["+exp=rotated", override, f"output.results_dir={tmp_path}", f"output.figures_dir={tmp_path}"])
+    _, err = capsys.readouterr()
+    lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {key} = ")
+    assert not any(tmp_path.iterdir())

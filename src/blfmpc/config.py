@@ -452,7 +452,7 @@ def _make_run(case: str, method: str, reading: str, world: World, models: Obstac
     if len(models):
         from .field import check_reading
 
-        _scoped("experiment.readings", check_reading, models, fparams)
+        check_reading(models, fparams)   # ConfigError with key field.reading
 
     def make():
         return cls.from_config(section, world.target, models, run_lib)
