@@ -368,3 +368,13 @@ def test_cli_bad_shapes_exit_2_with_one_line(override, key, tmp_path, capsys):
     lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
     assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {key} = ")
     assert not any(tmp_path.iterdir())
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(poly=convex_polygons(), x=coord, y=coord, n=st.integers(1, 12))
+def test_free_radius_is_a_lower_bound_of_the_distance(poly, x, y, n):
+    """The loop skips collision tests within World.free_radius, so it must never exceed the
+    true distance (with few obstacles and with many, the two code paths)."""
+    shapes = tuple(poly.translated(3.0 * i, 0.0) for i in range(n)) + (Circle((0.0, 5.0), 0.7),)
+    w = World((20.0, 20.0, 0.0), (21.0, 21.0), shapes)
+    assert w.free_radius(x, y) <= float(w.distance(x, y)[0]) + 1e-12

@@ -187,6 +187,7 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     reached_at = None
     status, message = "timeout", f"t_max = {S.t_max:g} s reached"
     diag = cmd = None
+    free, fx, fy = 0.0, 0.0, 0.0   # collision-free radius (m) around (fx, fy); 0 = test this row
     n = 0  # rows written
     for k in range(n_max):
         t = k * S.dt
@@ -216,9 +217,14 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
         if not (math.isfinite(v) and math.isfinite(omega)) or (with_cmd and not np.all(np.isfinite(u))):
             status, message = "diverged", f"non-finite input at t = {t:.2f} s"
             break
-        if world.collides(x, y, footprint):
-            status, message = "collision", f"touches a physical obstacle at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
-            break
+        if free > 0.0:   # distance guaranteed free of obstacles at the last full test, less the path since
+            free -= math.hypot(x - fx, y - fy)
+            fx, fy = x, y
+        if free <= 0.0:
+            if world.collides(x, y, footprint):
+                status, message = "collision", f"touches a physical obstacle at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
+                break
+            free, fx, fy = world.free_radius(x, y) - footprint, x, y
         if d <= S.goal_tol and reached_at is None:
             reached_at = t
             status, message = "reached", f"within {S.goal_tol:g} m of the target at t = {t:.2f} s"

@@ -256,6 +256,16 @@ class World:
                 return True
         return False
 
+    def free_radius(self, x: float, y: float) -> float:
+        """A lower bound (m) of the distance from (x, y) to every obstacle: the gap to the
+        nearest bounding circle (0 inside one; +inf without obstacles). The loop skips the
+        collision test while the vehicle has moved less than this (minus its footprint)."""
+        if not self._bound:
+            return math.inf
+        if len(self._bound) <= 8:
+            return max(0.0, min(math.hypot(cx - x, cy - y) - r for cx, cy, r in self._bound))
+        return max(0.0, float(np.min(np.hypot(self._bx - x, self._by - y) - self._br)))
+
     def rotated(self, angle: float, about=(0.0, 0.0)) -> "World":
         """The world turned by ``angle`` (rad, CCW) about ``about``; headings turn by ``angle``."""
         s = _rotate(np.array([self.start[:2]]), angle, about)[0]
