@@ -23,7 +23,7 @@ from blfmpc.world import Circle, World
 def test_unicycle_written_out_euler_is_the_generic_euler(x, y, psi, v, w, dt):
     p = Unicycle()
     s = np.array([x, y, psi])
-    np.testing.assert_allclose(p.euler_step(s, (v, w), dt), euler(p, 0.0, s, (v, w), dt), rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(p.euler_step(0.0, s, (v, w), dt), euler(p, 0.0, s, (v, w), dt), rtol=1e-14, atol=1e-14)
 
 
 def test_rk4_on_the_unicycle_is_exact_for_a_straight_line_and_close_on_a_circle():

@@ -53,7 +53,7 @@ class Unicycle:
         return np.array([start[0], start[1], start[2]], dtype=float)
 
     @staticmethod
-    def euler_step(state: np.ndarray, u: Sequence[float], dt: float) -> np.ndarray:
+    def euler_step(t: float, state: np.ndarray, u: Sequence[float], dt: float) -> np.ndarray:  # noqa: ARG004
         """One forward-Euler step of Eq. (1), written out (the generic :func:`euler` on
         :meth:`rhs` gives the same step up to rounding; this form keeps the paper tables'
         committed numbers to the last bit and is faster)."""
@@ -90,11 +90,11 @@ def rk4(plant, t: float, x: np.ndarray, u, dt: float) -> np.ndarray:
 
 def stepper(plant, name: str) -> Callable[[float, np.ndarray, object, float], np.ndarray]:
     """``step(t, x, u, dt)`` for ``plant`` by the integrator ``name`` (``"euler"``, ``"rk4"``);
-    a plant's own written-out ``euler_step`` is used when it has one."""
+    a plant's own written-out ``euler_step(t, x, u, dt)`` is used when it has one."""
     if name == "euler":
         own = getattr(plant, "euler_step", None)
         if own is not None:
-            return lambda t, x, u, dt: own(x, u, dt)
+            return own
         return lambda t, x, u, dt: euler(plant, t, x, u, dt)
     if name == "rk4":
         return lambda t, x, u, dt: rk4(plant, t, x, u, dt)

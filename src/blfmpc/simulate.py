@@ -157,7 +157,8 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     diagnostics. Stop rules: module docstring."""
     S = settings
     step = stepper(plant, S.integrator)
-    loop = inner_loop if inner_loop is not None else IdentityLoop()
+    identity = inner_loop is None
+    loop = IdentityLoop() if identity else inner_loop
     snames, unames = tuple(plant.state_names), tuple(plant.input_names)
     ix, iy = snames.index("x"), snames.index("y")
     midx = [snames.index(m) for m in controller.measurement_names]
@@ -169,6 +170,7 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     n_max = int(math.floor(S.t_max / S.dt + 1e-9)) + 1
     X = np.full((n_max, len(snames)), np.nan)
     U = np.full((n_max, len(unames)), np.nan)
+    U0, U1 = (U[:, 0], U[:, 1]) if not with_cmd else (None, None)   # views: (v, omega) inputs as scalars
     C = np.full((n_max, 2), np.nan)
     tcol = np.full(n_max, np.nan)
     dcol = np.full(n_max, np.nan)
@@ -206,12 +208,17 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
         for j, arr in num:
             arr[k] = diag[j]
         v, omega = cmd
-        u = loop.inputs(t, state, cmd)
         tcol[k] = t
         X[k] = state
-        U[k] = u
-        C[k, 0] = v
-        C[k, 1] = omega
+        if with_cmd:
+            u = loop.inputs(t, state, cmd)
+            U[k] = u
+            C[k, 0] = v
+            C[k, 1] = omega
+        else:                 # the inputs are the command (v, omega)
+            u = cmd if identity else loop.inputs(t, state, cmd)
+            U0[k] = u[0]
+            U1[k] = u[1]
         d = math.hypot(tx - x, ty - y)
         dcol[k] = d
         if not (math.isfinite(v) and math.isfinite(omega)) or (with_cmd and not np.all(np.isfinite(u))):
