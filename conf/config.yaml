@@ -42,6 +42,13 @@ mpc:                   # Eqs. (5)-(9)
   omega_max: 0.5       # Section 4.1.2: -0.5 < omega < 0.5 (rad/s)
   backend: daqp        # daqp | clarabel (direct) | cvxpy (reference)
   tol: 1.0e-6          # a solve is accepted only if it meets every constraint to tol (1 + |omega_G|)
+  # Clarabel's stopping tolerances (back-ends clarabel and cvxpy; DAQP, an active-set solver,
+  # ends on a vertex with its own defaults). Absolute and relative duality gap: at 1e-12 the
+  # interior-point back-ends agree with DAQP to 1e-8 in dw over random states (60,000 tried:
+  # 6e-9); at 1e-10 near-degenerate changes of active set differed by 1e-6..5e-6 (kept as
+  # regression points in tests/test_mpc.py). Primal/dual feasibility: 1e-10, below tol above.
+  solver_tol_gap: 1.0e-12
+  solver_tol_feas: 1.0e-10
 
 sim:
   dt: 0.01             # Table 1: Step = 0.01 s

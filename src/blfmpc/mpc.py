@@ -8,24 +8,35 @@ with the heading-error bound softened by the slack kappa (eps_min - kappa <= E <
 0 <= kappa <= kappa_max) and hard bounds omega_min <= dw + omega_G(k) <= omega_max, omega_G
 held over the horizon. The applied move is the first one (Eq. 6).
 
-Back-ends, all solving the same condensed QP in z = (Omega, kappa):
-``cvxpy`` (readable reference: Parameters, DPP, Clarabel), ``daqp`` (direct: dual active set,
-matrices set up once, per solve only f and the bounds change), ``clarabel`` (direct: Clarabel's
-own API with in-place ``update`` of q and b). With ``constrained=False`` the problem is the
-unconstrained least-squares one and the direct back-ends use its closed-form gain.
+Structure:
+
+- :class:`CondensedQP` is the mathematics, built once from :class:`MPCParams`: the prediction
+  matrices, the Hessian, the constraint rows, and per state ``linear(eps0)`` (the linear term),
+  ``bounds(eps0, omega_G)`` (the two sides of the rows) and ``accept(z, ...)`` (the check that
+  turns a returned point into an :class:`MPCStep`).
+- A back-end is a plain class built from a ``CondensedQP`` with one method
+  ``solve(eps0, omega_G) -> MPCStep``, registered by name in :data:`SOLVERS` (``mpc.backend``):
+  ``daqp`` (direct: dual active set, matrices set up once, per solve only f and the bounds
+  change), ``clarabel`` (direct: Clarabel's own API with in-place ``update`` of q and b),
+  ``cvxpy`` (readable reference: Parameters, DPP, Clarabel). Its ``errors`` attribute names the
+  exceptions that mean "the solver failed on this problem"; only those become a failed step
+  (a fallback in the controller), anything else is a bug and propagates.
+- :class:`HeadingMPC` is the one stateful object the controllers use:
+  ``HeadingMPC(params).solve(eps0, omega_G) -> MPCStep``. With ``constrained=False`` the problem
+  is the unconstrained least-squares one and the direct back-ends use its closed-form gain.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
 from .errors import ConfigError, require_choice, require_nonnegative, require_positive
 
-BACKENDS = ("daqp", "clarabel", "cvxpy")
+BACKENDS = ("daqp", "clarabel", "cvxpy")  # the built-in back-ends (SOLVERS holds every registered one)
 INF = 1e30  # marks an absent side of a constraint row (DAQP's convention for infinity)
 
 
@@ -36,8 +47,11 @@ class MPCParams:
     values come from conf/config.yaml (``blfmpc.config.paper_params``);
     kappa_max: upper bound of the slack (Table 1 kappa = 10; None = unbounded);
     constrained: impose the bounds below (False gives the unconstrained MPC of Figs. 6a, 7a);
-    eps_max: |eps| bound (rad); omega_max: |omega| bound (rad/s); backend: see module docstring;
-    tol: feasibility tolerance used to accept a solve."""
+    eps_max: |eps| bound (rad); omega_max: |omega| bound (rad/s); backend: a name in
+    :data:`SOLVERS` (see module docstring); tol: feasibility tolerance used to accept a solve;
+    solver_tol_gap: Clarabel's absolute and relative duality-gap tolerance and solver_tol_feas
+    its feasibility tolerance (the ``clarabel`` and ``cvxpy`` back-ends; DAQP, an active-set
+    method, ends on a vertex and keeps its own defaults)."""
 
     p: int
     c: int
@@ -51,6 +65,8 @@ class MPCParams:
     omega_max: float
     backend: str
     tol: float
+    solver_tol_gap: float
+    solver_tol_feas: float
 
     def __post_init__(self) -> None:
         for key in ("p", "c"):
@@ -59,17 +75,18 @@ class MPCParams:
                 raise ConfigError(key, val, "must be an integer >= 1")
         if self.c > self.p:
             raise ConfigError("c", self.c, f"the control horizon must be <= the prediction horizon p = {self.p}")
-        for key in ("T", "q", "r", "beta", "eps_max", "omega_max", "tol"):
+        for key in ("T", "q", "r", "beta", "eps_max", "omega_max", "tol", "solver_tol_gap", "solver_tol_feas"):
             object.__setattr__(self, key, require_positive(key, getattr(self, key)))
         if self.kappa_max is not None:
             object.__setattr__(self, "kappa_max", require_nonnegative("kappa_max", self.kappa_max))
-        require_choice("backend", self.backend, BACKENDS)
+        require_choice("backend", self.backend, tuple(SOLVERS))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MPCStep:
     """Result of one solve: dw (rad/s) the first move, moves the whole Omega, slack kappa,
-    status (``"optimal"`` or the solver's word for a failure), ok = status accepted."""
+    status (``"optimal"`` or the solver's word for a failure), ok = status accepted.
+    (``eq=False``: two steps compare by identity; field-wise ``==`` on the array would raise.)"""
 
     dw: float
     moves: np.ndarray
@@ -89,196 +106,322 @@ def prediction_matrices(p: int, c: int, T: float) -> tuple[np.ndarray, np.ndarra
     return Y, Xi
 
 
-@dataclass
-class HeadingMPC:
-    """The one stateful object: built once, then ``solve(eps0, omega_G) -> MPCStep``."""
 
-    params: MPCParams
-    Y: np.ndarray = field(init=False, repr=False)
-    Xi: np.ndarray = field(init=False, repr=False)
 
-    def __post_init__(self) -> None:
-        P = self.params
+class CondensedQP:
+    """Eqs. (7)-(8) condensed into one QP in z = (Omega, kappa) (z = Omega when unconstrained):
+
+        min 0.5 z' H z + f(eps0)' z   s.t.   lo(eps0, omega_G) <= A z <= hi(eps0, omega_G),
+
+    H = 2 (Xi' Q Xi + R) and 2 beta, f = 2 Xi' Q Y eps0 (J minus its constant q p eps0^2);
+    A = [I; Xi -1; Xi +1]: the first n rows are the simple bounds on (Omega, kappa), then
+    E - kappa <= eps_max and E + kappa >= -eps_max with E = Y eps0 + Xi Omega. An infinite side is
+    :data:`INF`. Built once; ``lo0``/``hi0`` are the bounds with their state-dependent sides at 0
+    (which sides are finite). :meth:`linear` and :meth:`bounds` write into buffers of this object
+    and return them: the next call overwrites what the previous one returned."""
+
+    def __init__(self, params: MPCParams):
+        P = params
+        self.params = P
+        self.constrained = P.constrained
+        self.n = P.c + (1 if P.constrained else 0)
         self.Y, self.Xi = prediction_matrices(P.p, P.c, P.T)
         Q = P.q * np.eye(P.p)
         R = P.r * np.eye(P.c)
-        self._Hw = self.Xi.T @ Q @ self.Xi + R           # Hessian of J in Omega, / 2
+        Hw = self.Xi.T @ Q @ self.Xi + R                 # Hessian of J in Omega, / 2
         self._fw = self.Xi.T @ Q @ self.Y                # gradient of J in Omega per unit eps0, / 2
-        self._gain = -np.linalg.solve(self._Hw, self._fw)  # unconstrained Omega = gain * eps0
-        self._nz = P.c + (1 if P.constrained else 0)
-        self._f = np.zeros(self._nz)
+        self.gain = -np.linalg.solve(Hw, self._fw)       # unconstrained Omega = gain * eps0
+        self.H = np.zeros((self.n, self.n))
+        self.H[:P.c, :P.c] = 2.0 * Hw
         if P.constrained:
-            self._A, self._bu, self._bl = self._constraints()
-        self._solve = {"daqp": self._setup_daqp, "clarabel": self._setup_clarabel,
-                       "cvxpy": self._setup_cvxpy}[P.backend]()
-
-    # -- the condensed QP, shared by the direct back-ends ------------------------------
-    def _hessian(self) -> np.ndarray:
-        """H of 0.5 z' H z + f' z, z = (Omega, kappa): 2 (Xi' Q Xi + R) and 2 beta."""
-        P = self.params
-        H = np.zeros((self._nz, self._nz))
-        H[:P.c, :P.c] = 2.0 * self._Hw
+            self.H[P.c, P.c] = 2.0 * P.beta
+        self._f = np.zeros(self.n)
+        self.A = self.lo0 = self.hi0 = None
+        self._lo = self._hi = None
         if P.constrained:
-            H[P.c, P.c] = 2.0 * P.beta
-        return H
+            self.A, self.lo0, self.hi0 = self._rows()
+            self._lo, self._hi = self.lo0.copy(), self.hi0.copy()
 
-    def _linear(self, eps0: float) -> np.ndarray:
-        """f = 2 Xi' Q Y eps0 (and 0 for kappa), written into a reused buffer."""
-        self._f[:self.params.c] = (2.0 * eps0) * self._fw
-        return self._f
-
-    def _constraints(self):
-        """bl <= A z <= bu with A = [I; Xi -1; Xi +1]: the first nz rows are the simple bounds on
-        (Omega, kappa), then E - kappa <= eps_max and E + kappa >= -eps_max (E = Y eps0 + Xi Omega).
-        An infinite side is INF; :meth:`_fill` writes the per-solve parts of bu and bl."""
+    def __repr__(self) -> str:
         P = self.params
-        n, c, p = self._nz, P.c, P.p
+        return f"CondensedQP(p={P.p}, c={P.c}, n={self.n}, constrained={P.constrained})"
+
+    def _rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A and the bound templates lo0, hi0 (the sides that :meth:`bounds` sets are 0)."""
+        P = self.params
+        n, c, p = self.n, P.c, P.p
         A = np.zeros((n + 2 * p, n))
         A[:n, :n] = np.eye(n)
         A[n:n + p, :c] = self.Xi
         A[n:n + p, c] = -1.0
         A[n + p:, :c] = self.Xi
         A[n + p:, c] = 1.0
-        bu = np.full(n + 2 * p, INF)
-        bl = np.full(n + 2 * p, -INF)
-        bu[:c] = bl[:c] = 0.0          # finite sides that _fill sets at every solve
-        bu[n:n + p] = bl[n + p:] = 0.0
-        bl[c] = 0.0
+        hi = np.full(n + 2 * p, INF)
+        lo = np.full(n + 2 * p, -INF)
+        hi[:c] = lo[:c] = 0.0          # set per state by bounds()
+        hi[n:n + p] = lo[n + p:] = 0.0
+        lo[c] = 0.0                    # kappa >= 0
         if P.kappa_max is not None:
-            bu[c] = P.kappa_max
-        return A, bu, bl
+            hi[c] = P.kappa_max
+        for arr in (A, lo, hi):
+            arr.flags.writeable = False
+        return A, lo, hi
 
-    def _fill(self, eps0: float, omega_G: float) -> None:
-        """Bounds of one solve: omega_min - omega_G <= dw <= omega_max - omega_G (omega_G held
-        over the horizon) and the heading-error rows shifted by Y eps0."""
+    def linear(self, eps0: float) -> np.ndarray:
+        """f = 2 Xi' Q Y eps0 (and 0 for kappa) for the heading error eps0 (rad)."""
+        self._f[:self.params.c] = (2.0 * eps0) * self._fw
+        return self._f
+
+    def bounds(self, eps0: float, omega_G: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) for one state: omega_min - omega_G <= dw <= omega_max - omega_G (omega_G held
+        over the horizon) and the heading-error rows shifted by Y eps0 (Y = ones)."""
         P = self.params
-        c, p, n = P.c, P.p, self._nz
-        self._bu[:c] = P.omega_max - omega_G
-        self._bl[:c] = -P.omega_max - omega_G
-        self._bu[n:n + p] = P.eps_max - eps0       # Y = ones
-        self._bl[n + p:] = -P.eps_max - eps0
+        c, p, n = P.c, P.p, self.n
+        lo, hi = self._lo, self._hi
+        hi[:c] = P.omega_max - omega_G
+        lo[:c] = -P.omega_max - omega_G
+        hi[n:n + p] = P.eps_max - eps0
+        lo[n + p:] = -P.eps_max - eps0
+        return lo, hi
 
-    def _accept(self, z, status: str, omega_G: float) -> MPCStep:
-        """Accept a returned point only if it is finite and satisfies every row of bl <= A z <= bu
-        to the tolerance (scaled by 1 + |omega_G|); otherwise report ``inaccurate``."""
+    def unconstrained(self, eps0: float) -> np.ndarray:
+        """The unconstrained minimiser Omega = -(Xi' Q Xi + R)^-1 Xi' Q Y eps0."""
+        return self.gain * eps0
+
+    def failed(self, status: str) -> MPCStep:
+        """The step reported for a failed solve: NaN moves, ok False."""
+        return MPCStep(math.nan, np.full(self.params.c, np.nan), math.nan, status, False)
+
+    def accept(self, z, status: str, omega_G: float,
+               bounds: Optional[tuple[np.ndarray, np.ndarray]] = None) -> MPCStep:
+        """Turn a back-end's point z and status into an :class:`MPCStep`. Accepted only if the
+        status is ``optimal``, z has n finite entries and meets every row of ``bounds`` (the
+        (lo, hi) of this state, from :meth:`bounds`; None when unconstrained) to ``tol`` scaled by
+        1 + |omega_G|; otherwise a failed step (status ``inaccurate`` when only the check fails)."""
         P = self.params
         z = np.asarray(z, dtype=float).ravel()
-        ok = status == "optimal" and z.shape == (self._nz,)
+        ok = status == "optimal" and z.shape == (self.n,)
         if ok:
             if P.constrained:
-                Az = self._A @ z
-                viol = float(np.maximum(Az - self._bu, self._bl - Az).max())  # NaN/inf if z is
+                lo, hi = bounds
+                Az = self.A @ z
+                viol = float(np.maximum(Az - hi, lo - Az).max())  # NaN/inf if z is
             else:
                 viol = 0.0 * float(z.sum())
             if not (math.isfinite(viol) and viol <= P.tol * (1.0 + abs(omega_G))):
                 ok, status = False, "inaccurate"
         if not ok:
-            return MPCStep(math.nan, np.full(P.c, np.nan), math.nan, status, False)
+            return self.failed(status)
         slack = float(z[P.c]) if P.constrained else 0.0
         return MPCStep(float(z[0]), z[:P.c], max(slack, 0.0), status, True)
 
-    def solve(self, eps0: float, omega_G: float) -> MPCStep:
-        """Solve Eq. (7) for the heading error eps0 (rad) and desired-heading rate omega_G
-        (rad/s); never raises on a solver failure: the status says what happened."""
-        if not (math.isfinite(eps0) and math.isfinite(omega_G)):
-            return MPCStep(math.nan, np.full(self.params.c, np.nan), math.nan, "nonfinite_input", False)
-        if not self.params.constrained and self.params.backend != "cvxpy":
-            z = self._gain * eps0
-            return MPCStep(float(z[0]), z, 0.0, "optimal", True)
-        try:
-            return self._solve(eps0, omega_G)
-        except Exception as exc:  # a solver raising is a failed solve, reported by status
-            return MPCStep(math.nan, np.full(self.params.c, np.nan), math.nan,
-                           f"error:{type(exc).__name__}", False)
 
-    # -- DAQP ------------------------------------------------------------------------
-    def _setup_daqp(self):
+# ----------------------------------------------------------------------------------------
+# Back-ends
+# ----------------------------------------------------------------------------------------
+SOLVERS: dict[str, type] = {}
+
+
+def register_backend(name: str):
+    """Class decorator: make a back-end class selectable as ``mpc.backend = name``."""
+    def deco(cls: type) -> type:
+        cls.name = name
+        SOLVERS[name] = cls
+        return cls
+    return deco
+
+
+class Backend:
+    """A solver of a :class:`CondensedQP`: built once, ``solve(eps0, omega_G) -> MPCStep``.
+
+    ``errors``: the exception types that mean the solver failed on this problem; HeadingMPC
+    turns those (and only those) into a failed step with status ``error:<type>``. The base has
+    numpy's :class:`numpy.linalg.LinAlgError` (a numerically singular or non-convergent
+    factorisation), a numerical failure rather than a bug; the built-in back-ends do not
+    factorise with numpy per solve, a registered one may. ``uses_closed_form``: with
+    ``constrained=False`` HeadingMPC uses the closed-form gain instead of this back-end."""
+
+    name = ""
+    errors: tuple[type[BaseException], ...] = (np.linalg.LinAlgError,)
+    uses_closed_form = True
+
+    def __init__(self, qp: CondensedQP):
+        self.qp = qp
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.qp!r})"
+
+    def solve(self, eps0: float, omega_G: float) -> MPCStep:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class ClosedForm(Backend):
+    """The unconstrained MPC: Omega = gain * eps0 (least squares, no solver)."""
+
+    name = "closed_form"
+
+    def solve(self, eps0: float, omega_G: float) -> MPCStep:
+        z = self.qp.unconstrained(eps0)
+        return MPCStep(float(z[0]), z, 0.0, "optimal", True)
+
+
+@register_backend("daqp")
+class DAQPBackend(Backend):
+    """DAQP (dual active set), set up once with H and the constraint rows; per solve only f and
+    the bounds are updated. DAQP reports every failure of a solve as a negative exit flag
+    (infeasible, cycling, unbounded, iteration limit, ...), which becomes the status
+    ``daqp_exitflag_<flag>``; it raises only on malformed arguments (TypeError/ValueError from
+    its argument conversion: a bug) or when solving a model whose set-up failed (RuntimeError),
+    which is checked here at construction. So no exception of its own is a failed solve."""
+
+    def __init__(self, qp: CondensedQP):
         import daqp
 
-        if not self.params.constrained:
-            return None
-        n = self._nz
-        model = daqp.Model()
-        # DAQP takes the first n entries of bu/bl as simple bounds and the rest as rows of A.
-        model.setup(self._hessian(), np.zeros(n), np.ascontiguousarray(self._A[n:]), self._bu, self._bl)
+        super().__init__(qp)
+        if not qp.constrained:
+            raise ValueError("DAQPBackend needs the constrained QP (the unconstrained one is ClosedForm)")
+        n = qp.n
+        self.model = daqp.Model()
+        # DAQP takes the first n entries of hi/lo as simple bounds and the rest as rows of A.
+        # (copies: DAQP's memoryviews need writeable arrays; it copies the data in any case)
+        flag, _ = self.model.setup(qp.H, np.zeros(n), np.array(qp.A[n:], order="C"), qp.hi0.copy(),
+                                   qp.lo0.copy())
+        if flag < 0:
+            raise RuntimeError(f"DAQP could not set up the heading MPC's QP (exit flag {flag})")
 
-        def solve(eps0: float, omega_G: float) -> MPCStep:
-            self._fill(eps0, omega_G)
-            model.update(f=self._linear(eps0), bupper=self._bu, blower=self._bl)
-            x, _, flag, _ = model.solve()
-            return self._accept(x, "optimal" if flag == 1 else f"daqp_exitflag_{flag}", omega_G)
+    def solve(self, eps0: float, omega_G: float) -> MPCStep:
+        qp = self.qp
+        lo, hi = qp.bounds(eps0, omega_G)
+        self.model.update(f=qp.linear(eps0), bupper=hi, blower=lo)
+        x, _, flag, _ = self.model.solve()
+        return qp.accept(x, "optimal" if flag == 1 else f"daqp_exitflag_{flag}", omega_G, (lo, hi))
 
-        return solve
 
-    # -- Clarabel (direct) -------------------------------------------------------------
-    def _setup_clarabel(self):
+@register_backend("clarabel")
+class ClarabelBackend(Backend):
+    """Clarabel's own API: A z + s = b, s >= 0 with only the finite sides of lo <= A z <= hi
+    (a huge stand-in for an infinite bound wrecks Clarabel's scaling); the solver is built at the
+    first solve (it equilibrates that data) and then updated in place (q, b). Clarabel reports
+    numerical trouble as a status (NumericalError, InsufficientProgress, MaxIterations, ...),
+    which becomes ``clarabel_<status>``; it raises a bare ``Exception`` only for malformed data
+    (dimensions, types: a bug here) and pyo3's PanicException (a BaseException) for an
+    internal panic, so no exception of its own is a failed solve."""
+
+    def __init__(self, qp: CondensedQP):
         import clarabel
         from scipy import sparse
 
-        if not self.params.constrained:
-            return None
-        # A z <= b as A z + s = b, s >= 0, keeping only the finite sides of bl <= A z <= bu
-        # (a huge stand-in for an infinite bound wrecks Clarabel's scaling).
-        upper = np.flatnonzero(self._bu < INF)
-        lower = np.flatnonzero(self._bl > -INF)
-        A = np.vstack([self._A[upper], -self._A[lower]])
+        super().__init__(qp)
+        if not qp.constrained:
+            raise ValueError("ClarabelBackend needs the constrained QP (the unconstrained one is ClosedForm)")
+        P = qp.params
+        self._upper = np.flatnonzero(qp.hi0 < INF)
+        self._lower = np.flatnonzero(qp.lo0 > -INF)
+        A = np.vstack([qp.A[self._upper], -qp.A[self._lower]])
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         settings.presolve_enable = False  # required for in-place data updates
-        settings.tol_gap_abs = settings.tol_gap_rel = 1e-12
-        settings.tol_feas = 1e-10
-        Pm = sparse.csc_matrix(np.triu(self._hessian()))
-        Am = sparse.csc_matrix(A)
-        cones = [clarabel.NonnegativeConeT(A.shape[0])]
-        state = {"solver": None}
+        settings.tol_gap_abs = settings.tol_gap_rel = P.solver_tol_gap
+        settings.tol_feas = P.solver_tol_feas
+        self._settings = settings
+        self._P = sparse.csc_matrix(np.triu(qp.H))
+        self._A = sparse.csc_matrix(A)
+        self._cones = [clarabel.NonnegativeConeT(A.shape[0])]
+        self._make = clarabel.DefaultSolver
+        self.solver = None
 
-        def solve(eps0: float, omega_G: float) -> MPCStep:
-            self._fill(eps0, omega_G)
-            q = self._linear(eps0)
-            b = np.concatenate([self._bu[upper], -self._bl[lower]])
-            if state["solver"] is None:
-                state["solver"] = clarabel.DefaultSolver(Pm, q, Am, b, cones, settings)
-            else:
-                state["solver"].update(q=q, b=b)
-            sol = state["solver"].solve()
-            st = str(sol.status)
-            status = "optimal" if st in ("Solved", "SolverStatus.Solved") else f"clarabel_{st}"
-            return self._accept(np.array(sol.x), status, omega_G)
+    def solve(self, eps0: float, omega_G: float) -> MPCStep:
+        qp = self.qp
+        lo, hi = qp.bounds(eps0, omega_G)
+        q = qp.linear(eps0)
+        b = np.concatenate([hi[self._upper], -lo[self._lower]])
+        if self.solver is None:
+            self.solver = self._make(self._P, q, self._A, b, self._cones, self._settings)
+        else:
+            self.solver.update(q=q, b=b)
+        sol = self.solver.solve()
+        st = str(sol.status)
+        status = "optimal" if st in ("Solved", "SolverStatus.Solved") else f"clarabel_{st}"
+        return qp.accept(np.array(sol.x), status, omega_G, (lo, hi))
 
-        return solve
 
-    # -- cvxpy reference ---------------------------------------------------------------
-    def _setup_cvxpy(self):
+@register_backend("cvxpy")
+class CvxpyBackend(Backend):
+    """The readable reference: Eq. (7) written in cvxpy from Y and Xi (Parameters eps0 and the
+    dw bounds, DPP), solved by Clarabel through cvxpy, also without constraints. cvxpy reports
+    an infeasible or inaccurate solve as ``problem.status`` (``cvxpy_<status>``) and raises
+    ``cvxpy.error.SolverError`` when the solver itself fails (e.g. Clarabel's NumericalError):
+    that is a failed solve. DCPError/DPPError/ParameterError mean a modelling bug and propagate."""
+
+    uses_closed_form = False
+
+    def __init__(self, qp: CondensedQP):
         import cvxpy as cp
 
-        P = self.params
-        om = cp.Variable(P.c, name="Omega")
-        e0 = cp.Parameter(name="eps0")
-        E = self.Y * e0 + self.Xi @ om
+        super().__init__(qp)
+        self.errors = Backend.errors + (cp.error.SolverError,)
+        P = qp.params
+        self._cp = cp
+        self._om = om = cp.Variable(P.c, name="Omega")
+        self._e0 = e0 = cp.Parameter(name="eps0")
+        E = qp.Y * e0 + qp.Xi @ om
         cost = P.q * cp.sum_squares(E) + P.r * cp.sum_squares(om)
         cons = []
-        lo = cp.Parameter(name="dw_min")
-        hi = cp.Parameter(name="dw_max")
+        self._lo = lo = cp.Parameter(name="dw_min")
+        self._hi = hi = cp.Parameter(name="dw_max")
+        self._kappa = None
         if P.constrained:
-            kappa = cp.Variable(name="kappa")
+            self._kappa = kappa = cp.Variable(name="kappa")
             cost = cost + P.beta * cp.square(kappa)
             cons = [E <= P.eps_max + kappa, E >= -P.eps_max - kappa, om >= lo, om <= hi, kappa >= 0]
             if P.kappa_max is not None:
                 cons.append(kappa <= P.kappa_max)
-        prob = cp.Problem(cp.Minimize(cost), cons)
-        if not prob.is_dpp():  # pragma: no cover - a modelling error, not a run-time state
+        self.problem = cp.Problem(cp.Minimize(cost), cons)
+        if not self.problem.is_dpp():  # pragma: no cover - a modelling error, not a run-time state
             raise RuntimeError("the cvxpy heading MPC is not DPP")
+        self._tols = {"tol_gap_abs": P.solver_tol_gap, "tol_gap_rel": P.solver_tol_gap,
+                      "tol_feas": P.solver_tol_feas}
 
-        def solve(eps0: float, omega_G: float) -> MPCStep:
-            e0.value = float(eps0)
-            lo.value, hi.value = -P.omega_max - omega_G, P.omega_max - omega_G
-            prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-10)
-            status = "optimal" if prob.status == cp.OPTIMAL else f"cvxpy_{prob.status}"
-            if P.constrained:
-                self._fill(eps0, omega_G)  # the acceptance check uses the shared constraint rows
-            if om.value is None:
-                return self._accept(np.full(self._nz, np.nan), status, omega_G)
-            z = np.concatenate([om.value, [kappa.value]]) if P.constrained else om.value
-            return self._accept(z, status, omega_G)
+    def solve(self, eps0: float, omega_G: float) -> MPCStep:
+        qp, cp, P = self.qp, self._cp, self.qp.params
+        self._e0.value = float(eps0)
+        self._lo.value, self._hi.value = -P.omega_max - omega_G, P.omega_max - omega_G
+        self.problem.solve(solver=cp.CLARABEL, **self._tols)
+        status = "optimal" if self.problem.status == cp.OPTIMAL else f"cvxpy_{self.problem.status}"
+        bounds = qp.bounds(eps0, omega_G) if P.constrained else None  # the acceptance check's rows
+        om = self._om.value
+        if om is None:
+            return qp.accept(np.full(qp.n, np.nan), status, omega_G, bounds)
+        z = np.concatenate([om, [self._kappa.value]]) if P.constrained else om
+        return qp.accept(z, status, omega_G, bounds)
 
-        return solve
+
+# ----------------------------------------------------------------------------------------
+# The controller's object
+# ----------------------------------------------------------------------------------------
+class HeadingMPC:
+    """The one stateful object: built once, then ``solve(eps0, omega_G) -> MPCStep``.
+    ``qp`` is its :class:`CondensedQP`, ``backend`` the solver object (the closed form when
+    unconstrained and the chosen back-end allows it). Compares by identity."""
+
+    def __init__(self, params: MPCParams):
+        self.params = params
+        self.qp = CondensedQP(params)
+        cls = SOLVERS[params.backend]
+        self.backend = ClosedForm(self.qp) if not params.constrained and cls.uses_closed_form else cls(self.qp)
+        self._errors = tuple(self.backend.errors)
+
+    def __repr__(self) -> str:
+        P = self.params
+        return f"HeadingMPC(backend={P.backend!r}, p={P.p}, c={P.c}, constrained={P.constrained})"
+
+    def solve(self, eps0: float, omega_G: float) -> MPCStep:
+        """Solve Eq. (7) for the heading error eps0 (rad) and desired-heading rate omega_G
+        (rad/s). A solver failure (a status, or one of the back-end's ``errors``) is reported
+        by the step's status, never raised; any other exception is a bug and propagates."""
+        if not (math.isfinite(eps0) and math.isfinite(omega_G)):
+            return self.qp.failed("nonfinite_input")
+        try:
+            return self.backend.solve(eps0, omega_G)
+        except self._errors as exc:
+            return self.qp.failed(f"error:{type(exc).__name__}")
