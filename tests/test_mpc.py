@@ -11,7 +11,9 @@ from hypothesis import strategies as st
 from paper import paper_mpc
 
 from blfmpc.errors import ConfigError
-from blfmpc.mpc import BACKENDS, HeadingMPC, MPCStep, prediction_matrices
+from blfmpc.config import paper_params
+from blfmpc.mpc import (BACKENDS, INF, SOLVERS, Backend, CondensedQP, HeadingMPC, MPCStep,
+                         prediction_matrices)
 
 _CACHE: dict = {}
 
@@ -266,8 +268,177 @@ def test_nonfinite_input(backend, eps0, omega_G):
     ({"eps_max": 0.0}, "eps_max"),
     ({"omega_max": -0.5}, "omega_max"),
     ({"backend": "osqp"}, "backend"),
+    ({"solver_tol_gap": 0.0}, "solver_tol_gap"),
+    ({"solver_tol_gap": -1e-12}, "solver_tol_gap"),
+    ({"solver_tol_gap": float("nan")}, "solver_tol_gap"),
+    ({"solver_tol_feas": 0.0}, "solver_tol_feas"),
+    ({"solver_tol_feas": float("inf")}, "solver_tol_feas"),
 ])
 def test_mpc_params_rejects(kwargs, key):
     with pytest.raises(ConfigError, match=rf"^{key} = ") as info:
         paper_mpc(**kwargs)
     assert info.value.key == key
+
+
+@pytest.mark.parametrize("override, line", [
+    ("mpc.solver_tol_gap=0", r"^mpc\.solver_tol_gap = 0(\.0)?: must be > 0$"),
+    ("mpc.solver_tol_gap=-1e-12", r"^mpc\.solver_tol_gap = -1e-12: must be > 0$"),
+    ("mpc.solver_tol_feas=0", r"^mpc\.solver_tol_feas = 0(\.0)?: must be > 0$"),
+])
+def test_solver_tolerances_validated_from_config(override, line):
+    with pytest.raises(ConfigError, match=line):
+        paper_params([override])
+
+
+# -- the condensed QP against Eq. (7) and the constraints written out from the loop simulation ----
+@pytest.mark.parametrize("config", list(CONFIGS) + ["unconstrained"])
+def test_condensed_qp_objective_is_eq7(config):
+    """0.5 z' H z + f(eps0)' z differs from Eq. (7) at z (E from the loop simulation) by the
+    constant q p eps0^2 only, for random z and eps0."""
+    kw = {"constrained": False} if config == "unconstrained" else CONFIGS[config]
+    P = paper_mpc(**kw)
+    qp = CondensedQP(P)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        eps0 = rng.uniform(-1.0, 1.0)
+        z = rng.normal(size=qp.n)
+        om = z[:P.c]
+        E = simulate_prediction(P.p, P.c, P.T, eps0, om)
+        J = P.q * E @ E + P.r * om @ om + (P.beta * z[P.c] ** 2 if P.constrained else 0.0)
+        quad = 0.5 * z @ qp.H @ z + qp.linear(eps0) @ z
+        assert quad + P.q * P.p * eps0**2 == pytest.approx(J, rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("config", list(CONFIGS))
+def test_constraint_rows_are_the_papers_bounds(config):
+    """The finite sides of lo <= A z <= hi, as margins at random (eps0, omega_G, z), are exactly
+    the margins of Eq. (7)'s constraints written out with E from the loop simulation:
+    omega_max -+ (dw + omega_G), eps_max + kappa -+ E, kappa and kappa_max - kappa."""
+    P = paper_mpc(**CONFIGS[config])
+    qp = CondensedQP(P)
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        eps0, omega_G = rng.uniform(-1.0, 1.0), rng.uniform(-3.0, 3.0)
+        z = rng.normal(size=qp.n)
+        om, kappa = z[:P.c], z[P.c]
+        lo, hi = qp.bounds(eps0, omega_G)
+        Az = qp.A @ z
+        got = np.concatenate([(hi - Az)[hi < INF], (Az - lo)[lo > -INF]])
+        E = simulate_prediction(P.p, P.c, P.T, eps0, om)
+        want = [P.omega_max - (om + omega_G), (om + omega_G) + P.omega_max,
+                P.eps_max + kappa - E, P.eps_max + kappa + E, [kappa]]
+        if P.kappa_max is not None:
+            want.append([P.kappa_max - kappa])
+        want = np.concatenate(want)
+        assert got.shape == want.shape
+        np.testing.assert_allclose(np.sort(got), np.sort(want), rtol=1e-12, atol=1e-12)
+
+
+# -- what becomes a fallback and what propagates -------------------------------------------------
+class _Raiser:
+    """Stands in for a solver object: every call raises ``exc``."""
+
+    def __init__(self, exc: BaseException):
+        self.exc = exc
+
+    def __call__(self, *args, **kwargs):
+        raise self.exc
+
+    def __getattr__(self, name):
+        return self
+
+
+def _break(m: HeadingMPC, exc: BaseException, monkeypatch) -> None:
+    """Make the solver inside m's back-end raise ``exc`` (not HeadingMPC's own code)."""
+    if m.params.backend == "daqp":
+        monkeypatch.setattr(m.backend, "model", _Raiser(exc))
+    elif m.params.backend == "clarabel":
+        monkeypatch.setattr(m.backend, "_make", _Raiser(exc))
+        monkeypatch.setattr(m.backend, "solver", None)
+    else:
+        monkeypatch.setattr(m.backend.problem, "solve", _Raiser(exc))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("exc", [TypeError("bad argument"), AttributeError("no such thing"),
+                                 ValueError("shape mismatch"), KeyError("x"), RuntimeError("not set up")])
+def test_programming_error_in_a_backend_propagates(backend, exc, monkeypatch):
+    m = HeadingMPC(paper_mpc(backend=backend))
+    _break(m, exc, monkeypatch)
+    with pytest.raises(type(exc)):
+        m.solve(0.1, 0.0)
+
+
+def test_solver_error_is_a_fallback(monkeypatch):
+    import cvxpy as cp
+
+    m = HeadingMPC(paper_mpc(backend="cvxpy"))
+    _break(m, cp.error.SolverError("Solver 'CLARABEL' failed."), monkeypatch)
+    s = m.solve(0.1, 0.0)
+    assert isinstance(s, MPCStep) and not s.ok and s.status == "error:SolverError"
+    assert math.isnan(s.dw) and np.isnan(s.moves).all() and s.moves.shape == (m.params.c,)
+    monkeypatch.undo()
+    assert m.solve(0.1, 0.0).ok  # the same object solves again once the solver recovers
+
+
+@pytest.mark.parametrize("exc, fallback", [(np.linalg.LinAlgError("singular"), True),
+                                           (TypeError("wrong call"), False),
+                                           (ZeroDivisionError("bug"), False)])
+def test_registered_backend_errors(exc, fallback, monkeypatch):
+    """A back-end registered by name is selectable through MPCParams; of what it raises only its
+    declared ``errors`` (the base: numpy's LinAlgError) become a failed step."""
+
+    class Toy(Backend):
+        def solve(self, eps0, omega_G):
+            raise exc
+
+    monkeypatch.setitem(SOLVERS, "toy", Toy)
+    m = HeadingMPC(paper_mpc(backend="toy"))
+    assert isinstance(m.backend, Toy)
+    if fallback:
+        s = m.solve(0.1, 0.0)
+        assert not s.ok and s.status == f"error:{type(exc).__name__}"
+    else:
+        with pytest.raises(type(exc)):
+            m.solve(0.1, 0.0)
+
+
+def test_real_programming_error_propagates(monkeypatch):
+    """A genuine bug (calling the QP's bounds with a missing argument) is a TypeError that
+    reaches the caller instead of turning every step into a silent fallback."""
+
+    class Buggy(Backend):
+        def solve(self, eps0, omega_G):
+            lo, hi = self.qp.bounds(eps0)
+            return self.qp.accept(np.zeros(self.qp.n), "optimal", omega_G, (lo, hi))
+
+    monkeypatch.setitem(SOLVERS, "buggy", Buggy)
+    with pytest.raises(TypeError, match="omega_G"):
+        HeadingMPC(paper_mpc(backend="buggy")).solve(0.1, 0.0)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_objects_compare_without_raising(backend):
+    """Plain classes compare by identity (a dataclass compared its arrays and raised)."""
+    a, b = HeadingMPC(paper_mpc(backend=backend)), HeadingMPC(paper_mpc(backend=backend))
+    assert a == a and a != b and not (a == b)
+    assert a.qp == a.qp and a.qp != b.qp and a.backend != b.backend
+    assert [a, b].index(b) == 1 and a in {a, b}
+    s, t = a.solve(0.1, 0.0), a.solve(0.1, 0.0)
+    assert s == s and s != t
+    assert a.params == b.params  # the parameters stay a value
+
+
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy"])
+def test_solver_tolerances_reach_clarabel(backend):
+    """A loose gap/feasibility tolerance makes Clarabel stop in fewer iterations than the
+    configured 1e-12 / 1e-10 on a state where the bounds bind."""
+    def iterations(**kw) -> int:
+        m = HeadingMPC(paper_mpc(backend=backend, **kw))
+        assert m.solve(0.3, -2.0).ok
+        if backend == "cvxpy":
+            return m.backend.problem.solver_stats.num_iters
+        return m.backend.solver.solve().iterations
+
+    tight, loose = iterations(), iterations(solver_tol_gap=1e-2, solver_tol_feas=1e-2)
+    assert loose < tight, (loose, tight)
