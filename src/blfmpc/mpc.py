@@ -136,6 +136,12 @@ class CondensedQP:
         if P.constrained:
             self.H[P.c, P.c] = 2.0 * P.beta
         self._f = np.zeros(self.n)
+        # scalars and index sets read at every solve
+        self._c, self._tol, self._zshape = P.c, P.tol, (self.n,)
+        self._omega_max, self._eps_max = P.omega_max, P.eps_max
+        self._moves = slice(0, P.c)
+        self._upper_rows = slice(self.n, self.n + P.p)       # E - kappa <= eps_max
+        self._lower_rows = slice(self.n + P.p, self.n + 2 * P.p)  # E + kappa >= -eps_max
         self.A = self.lo0 = self.hi0 = None
         self._lo = self._hi = None
         if P.constrained:
@@ -169,19 +175,18 @@ class CondensedQP:
 
     def linear(self, eps0: float) -> np.ndarray:
         """f = 2 Xi' Q Y eps0 (and 0 for kappa) for the heading error eps0 (rad)."""
-        self._f[:self.params.c] = (2.0 * eps0) * self._fw
+        self._f[self._moves] = (2.0 * eps0) * self._fw
         return self._f
 
     def bounds(self, eps0: float, omega_G: float) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) for one state: omega_min - omega_G <= dw <= omega_max - omega_G (omega_G held
         over the horizon) and the heading-error rows shifted by Y eps0 (Y = ones)."""
-        P = self.params
-        c, p, n = P.c, P.p, self.n
         lo, hi = self._lo, self._hi
-        hi[:c] = P.omega_max - omega_G
-        lo[:c] = -P.omega_max - omega_G
-        hi[n:n + p] = P.eps_max - eps0
-        lo[n + p:] = -P.eps_max - eps0
+        w, e = self._omega_max, self._eps_max
+        hi[self._moves] = w - omega_G
+        lo[self._moves] = -w - omega_G
+        hi[self._upper_rows] = e - eps0
+        lo[self._lower_rows] = -e - eps0
         return lo, hi
 
     def unconstrained(self, eps0: float) -> np.ndarray:
@@ -198,22 +203,22 @@ class CondensedQP:
         status is ``optimal``, z has n finite entries and meets every row of ``bounds`` (the
         (lo, hi) of this state, from :meth:`bounds`; None when unconstrained) to ``tol`` scaled by
         1 + |omega_G|; otherwise a failed step (status ``inaccurate`` when only the check fails)."""
-        P = self.params
         z = np.asarray(z, dtype=float).ravel()
-        ok = status == "optimal" and z.shape == (self.n,)
+        ok = status == "optimal" and z.shape == self._zshape
         if ok:
-            if P.constrained:
+            if self.constrained:
                 lo, hi = bounds
                 Az = self.A @ z
                 viol = float(np.maximum(Az - hi, lo - Az).max())  # NaN/inf if z is
             else:
                 viol = 0.0 * float(z.sum())
-            if not (math.isfinite(viol) and viol <= P.tol * (1.0 + abs(omega_G))):
+            if not (math.isfinite(viol) and viol <= self._tol * (1.0 + abs(omega_G))):
                 ok, status = False, "inaccurate"
         if not ok:
             return self.failed(status)
-        slack = float(z[P.c]) if P.constrained else 0.0
-        return MPCStep(float(z[0]), z[:P.c], max(slack, 0.0), status, True)
+        c = self._c
+        slack = float(z[c]) if self.constrained else 0.0
+        return MPCStep(float(z[0]), z[:c], max(slack, 0.0), status, True)
 
 
 # ----------------------------------------------------------------------------------------
@@ -260,8 +265,12 @@ class ClosedForm(Backend):
 
     name = "closed_form"
 
+    def __init__(self, qp: CondensedQP):
+        super().__init__(qp)
+        self._gain = qp.gain
+
     def solve(self, eps0: float, omega_G: float) -> MPCStep:
-        z = self.qp.unconstrained(eps0)
+        z = self._gain * eps0  # qp.unconstrained(eps0), inlined: this is the whole solve
         return MPCStep(float(z[0]), z, 0.0, "optimal", True)
 
 
