@@ -23,6 +23,7 @@ heading:               # Eq. (10), angular-velocity branches
 field:
   r_o: 1.0             # Table 1: r_o
   reading: exact       # Eq. (11): exact (-grad V, divided by a^2 sigma) | printed (divided by sigma only)
+  attractive: quadratic  # Eq. (4): r_o d^2 / 2 as printed | conic (r_o d, a reader's alternative; not the paper)
 
 obstacle:              # defaults for every obstacle that does not set its own
   K_o: 80.0            # Table 1: K_o

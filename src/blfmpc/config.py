@@ -317,7 +317,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
                 obs = ellipses
             scen = _scoped(path, Scenario, start, target, tuple(obs), rects, cname)
             for reading in readings:
-                fparams = FieldParams(lib["field"].r_o, reading)
+                fparams = dataclasses.replace(lib["field"], reading=reading)
                 runs.append(_make_run(cname, method, reading, scen, fparams, lib))
     return runs, notes
 

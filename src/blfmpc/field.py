@@ -26,19 +26,24 @@ from .errors import require_choice, require_positive
 from .obstacles import ObstacleSet, measure_from_offsets
 
 READINGS = ("exact", "printed")
+ATTRACTIVE = ("quadratic", "conic")
 
 
 @dataclass(frozen=True)
 class FieldParams:
     """r_o: attractive gain of Eq. (4) (Table 1: r_o = 1); reading: which form of Eq. (11)
-    gives the guidance vector, ``"exact"`` or ``"printed"`` (module docstring)."""
+    gives the guidance vector, ``"exact"`` or ``"printed"`` (module docstring); attractive:
+    ``"quadratic"`` (Eq. 4 as printed, r_o d^2 / 2) or ``"conic"`` (r_o d, a reader's
+    alternative that Eq. 4 does not print; see :func:`_attraction`)."""
 
     r_o: float
     reading: str
+    attractive: str
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "r_o", require_positive("r_o", self.r_o))
         require_choice("reading", self.reading, READINGS)
+        require_choice("attractive", self.attractive, ATTRACTIVE)
 
 
 class FieldState(NamedTuple):
@@ -56,10 +61,27 @@ def _gaussians(ex: np.ndarray, ey: np.ndarray, obs: ObstacleSet):
     return de, np.exp(-(de - obs.R) * obs.inv_sigma)
 
 
-def _potential(d2, E: np.ndarray | None, obs: ObstacleSet, r_o: float):
+def _attraction(exT: float, eyT: float, r_o: float, attractive: str):
+    """The attractive part of Eq. (11) and its Jacobian: -grad of Eq. (4)'s r_o d^2 / 2 is
+    r_o (e_xT, e_yT) with Jacobian -r_o I (``"quadratic"``, the paper). ``"conic"`` is a reader's
+    alternative, not the paper's: V_att = r_o d (the conic attractive potential of the
+    potential-field literature, e.g. Choset et al., Principles of Robot Motion, MIT Press 2005,
+    Ch. 4), whose pull r_o e_T / d has length r_o everywhere but at P_T; its Jacobian is (r_o / d^3) [[-e_yT^2, e_xT e_yT],
+    [e_xT e_yT, -e_xT^2]]; at d = 0 both are taken as 0."""
+    if attractive == "quadratic":
+        return r_o * exT, r_o * eyT, -r_o, 0.0, -r_o
+    d = math.hypot(exT, eyT)
+    if d == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    c = r_o / d ** 3
+    return r_o * exT / d, r_o * eyT / d, -c * eyT * eyT, c * exT * eyT, -c * exT * exT
+
+
+def _potential(d2, E: np.ndarray | None, obs: ObstacleSet, r_o: float, attractive: str = "quadratic"):
     """Eq. (4): V = (r_o / 2) d^2 + sum_i (K_o,i / 2) exp(-(d_e,i - R_o,i) / sigma_i),
-    from d^2 = e_xT^2 + e_yT^2 and the Gaussians E_i (last axis = obstacles)."""
-    V = 0.5 * r_o * d2
+    from d^2 = e_xT^2 + e_yT^2 and the Gaussians E_i (last axis = obstacles); with
+    ``attractive="conic"`` the first term is r_o d instead (see :func:`_attraction`)."""
+    V = 0.5 * r_o * d2 if attractive == "quadratic" else r_o * np.sqrt(d2)
     if E is None:
         return V
     return V + 0.5 * (E @ obs.K)
@@ -85,10 +107,8 @@ def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: Field
 
     which for the exact reading are the paper's printed x_s, y_s coefficients.
     Returns (g, J): g = array([x_G, y_G]); J = [[dx_G/dx, dx_G/dy], [dy_G/dx, dy_G/dy]]."""
-    r_o = params.r_o
-    gx, gy = r_o * exT, r_o * eyT
-    jxx = jyy = -r_o
-    jxy = jyx = 0.0
+    gx, gy, jxx, jxy, jyy = _attraction(exT, eyT, params.r_o, params.attractive)
+    jyx = jxy
     if E is not None:
         wx, wy = _weights(obs, params.reading)
         kx = obs.K * wx * E
@@ -117,7 +137,7 @@ def evaluate(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) 
         ex = ey = E = None
         de = np.empty(0)
     g, J = _guidance(exT, eyT, ex, ey, E, obs, params)
-    V = float(_potential(exT * exT + eyT * eyT, E, obs, params.r_o))
+    V = float(_potential(exT * exT + eyT * eyT, E, obs, params.r_o, params.attractive))
     return FieldState(g, J, V, de)
 
 
@@ -127,9 +147,9 @@ def potential(x, y, target, obs: ObstacleSet, params: FieldParams) -> np.ndarray
     y = np.asarray(y, dtype=float)
     d2 = (target[0] - x) ** 2 + (target[1] - y) ** 2
     if len(obs) == 0:
-        return _potential(d2, None, obs, params.r_o)
+        return _potential(d2, None, obs, params.r_o, params.attractive)
     _, E = _gaussians(obs.cx - x[..., None], obs.cy - y[..., None], obs)
-    return _potential(d2, E, obs, params.r_o)
+    return _potential(d2, E, obs, params.r_o, params.attractive)
 
 
 def guidance(x: float, y: float, target, obs: ObstacleSet, params: FieldParams):
