@@ -91,6 +91,8 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     barrier term at a collision with the 1/2 of Eq. 4); with ``field`` (the run's FieldParams):
     target_equilibrium_offset, the distance (m) from P_T to the field's equilibrium found by
     Newton from P_T, and final_to_target_equilibrium, from the final position to it.
+    S_speed_rest / S_speed_final: the speed term of S alone, ln of the integral of v^2 / 2 dt
+    (to rest, as S_rest, / over the run): a lower bound on S from the run's own speed profile.
     The clearances are measured against the obstacles of the run's own scenario (circles
     for the baseline), the rectangle clearance against the common physical rectangles."""
     d = res.data
@@ -99,6 +101,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     x, y = d["x"], d["y"]
     n = len(t)
     S = s_index(t, d["e_psiG"], d["v"], d["omega"])
+    S_v = s_index(t, np.zeros(n), d["v"], np.zeros(n))   # speed term of S alone
     steps = np.hypot(np.diff(x), np.diff(y))
     obs = ObstacleSet.of(res.scenario.obstacles)
     out: dict = {
@@ -120,6 +123,8 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         "tv_omega": total_variation(d["omega"]),
         "S_final": float(S[-1]) if n > 1 else None,
         "S_rest": _s_at_rest(res, S),
+        "S_speed_rest": _s_at_rest(res, S_v),
+        "S_speed_final": float(S_v[-1]) if n > 1 and np.isfinite(S_v[-1]) else None,
         "S_inst_median": float(np.median(s_instant(d["e_psiG"][:-1], d["v"][:-1], d["omega"][:-1]))) if n > 1 else None,
         "total_slack": float(np.nansum(d["slack"])),
         "max_slack": float(np.nanmax(d["slack"])),
