@@ -144,11 +144,40 @@ stages:
     metrics:
       - results/interpretations/metrics.json:
           cache: false
+  table5_search:
+    cmd: python -m experiments.table5_search
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/run.py
+      - experiments/table5_search.py
+      - conf/config.yaml
+      - conf/exp/table5.yaml
+      - conf/table5_search.yaml
+    outs:
+      - paper_figures/table5_search_flow.png:
+          cache: false
+      - paper_figures/table5_search_flow.pdf:
+          cache: false
+      - paper_figures/table5_search_sweep.png:
+          cache: false
+      - paper_figures/table5_search_sweep.pdf:
+          cache: false
+    metrics:
+      - results/table5_search/metrics.json:
+          cache: false
+  # The report also rewrites README.md's summary block (between the summary markers); README.md
+  # is not declared an output (dvc would delete it before the stage runs); tests/test_report.py
+  # checks that the block matches.
   report:
     cmd: python -m experiments.report
     deps:
       - experiments/report.py
+      - conf/config.yaml
+      - conf/claims.yaml
       - conf/interpretations.yaml
+      - conf/table5_search.yaml
+      - results/table5_search/metrics.json
       - results/table2/metrics.json
       - results/table3/metrics.json
       - results/table4/metrics.json
