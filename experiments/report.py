@@ -1,19 +1,31 @@
-"""Write ``REPLICATION.md`` from ``results/*/metrics.json`` and
-``results/interpretations/metrics.json``: every number of ours in the report comes from those
-files (the paper's numbers are quoted from its text). ``python -m experiments.report``.
+"""Write ``REPLICATION.md`` and README's summary paragraph from the claims data file
+``conf/claims.yaml`` and the committed metrics (``results/*/metrics.json``,
+``results/interpretations/metrics.json``, ``results/table5_search/metrics.json``).
+``python -m experiments.report``.
 
-Verdict rules are stated next to each claim and applied in code here, never by hand.
+Every number of ours in the report comes from those files (the paper's are in the claims
+file, paraphrased). Each verdict rule is stated once, as text in the claims file, and applied
+once, by the pure function of :data:`VERDICTS` that the claim names; tests/test_report.py tests
+each on small synthetic metrics.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import sys
+from pathlib import Path
+
+import yaml
 
 from experiments.interpretations import load_choices
 from experiments.run import ROOT
 
 TABLES = ("table2", "table3", "table4", "table5", "table6", "table7")
+CLAIMS = ROOT / "conf" / "claims.yaml"
+README = ROOT / "README.md"
+SUMMARY_START, SUMMARY_END = "<!-- summary:start -->", "<!-- summary:end -->"
+VERDICT_WORDS = ("reproduced", "partly", "not reproduced", "not checkable")
 
 
 def _load(name: str) -> dict:
@@ -22,6 +34,11 @@ def _load(name: str) -> dict:
         raise FileNotFoundError(f"{path.relative_to(ROOT)} is missing: run `dvc repro` (or python -m experiments.run +exp={name})")
     with open(path) as fh:
         return json.load(fh)
+
+
+def load_claims(path: Path = CLAIMS) -> dict:
+    with open(path) as fh:
+        return yaml.safe_load(fh)
 
 
 def f(v, spec=".3f") -> str:
@@ -40,251 +57,557 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|")
 
 
+# ---------------------------------------------------------------------------------------
+# Run states: the primitives every rule uses
+# ---------------------------------------------------------------------------------------
+def at_rest(m: dict, th: dict) -> bool:
+    """The run reached P_T, or came to rest (stalled) at the field's rest point next to P_T
+    (within th["rest_tol"] m of it): it did all the field asks, so its S is comparable."""
+    near = m.get("final_to_target_equilibrium")
+    return bool(m["reached"] or (m["status"] == "stalled" and near is not None and near < th["rest_tol"]))
+
+
+def arrived(m: dict, th: dict) -> bool:
+    """The run reached P_T, or came to rest at the field's rest point next to P_T no farther
+    than th["arrive_distance"] m from P_T."""
+    return bool(m["reached"] or (at_rest(m, th) and m["final_distance"] <= th["arrive_distance"]))
+
+
+def _fine_step(m: dict) -> bool:
+    """The run used the 0.01 s step (not Table 7's 1 s), from its own duration and step count."""
+    return m["steps"] > 1 and m["duration"] / (m["steps"] - 1) <= 0.0100001
+
+
+# ---------------------------------------------------------------------------------------
+# Verdict rules (pure functions of metric dicts and thresholds; text in conf/claims.yaml)
+# ---------------------------------------------------------------------------------------
+def v_fig5(r: dict, th: dict) -> str:
+    return "reproduced" if all(m["reached"] and m["settle_time_e"] is not None for m in r.values()) else "not reproduced"
+
+
+def v_fig6(r: dict, th: dict) -> str:
+    u, k = r["unconstrained"], r["constrained"]
+    less = k["tv_e_psiG"] < u["tv_e_psiG"]
+    if less and k["time_outside_eps"] == 0:
+        return "reproduced"
+    if less and k.get("time_outside_eps_mpc") == 0:
+        return "partly"
+    return "not reproduced"
+
+
+def v_fig7(r: dict, th: dict) -> str:
+    u, k = r["unconstrained"], r["constrained"]
+    if u["time_outside_omega"] > 0 and k["time_outside_omega"] == 0:
+        return "reproduced"
+    if u["time_outside_omega"] > 0 and k["time_outside_omega_mpc"] == 0:
+        return "partly"
+    return "not reproduced"
+
+
+def v_fig8(r: dict, th: dict) -> str:
+    m = r["run"]
+    return "reproduced" if m["reached"] and m["clearance_de"] > 0 else "not reproduced"
+
+
+def v_fig9(r: dict, th: dict) -> str:
+    m = r["run"]
+    return "reproduced" if arrived(m, th) else ("partly" if at_rest(m, th) else "not reproduced")
+
+
+def _less_conservative(a: dict, b: dict) -> bool:
+    return bool(a["reached"] and b["reached"] and a["path_length"] < b["path_length"]
+                and a["clearance_rect_m"] < b["clearance_rect_m"])
+
+
+def v_fig10(r: dict, th: dict) -> str:
+    default = _less_conservative(r["ellipse"], r["circle"])
+    alts = [_less_conservative(r["ellipse"], m) for k, m in r.items() if k.startswith("circle ")]
+    return "reproduced" if default and all(alts) else ("partly" if default else "not reproduced")
+
+
+def v_fig11(r: dict, th: dict) -> str:
+    p, b = r["proposed"], r["baseline"]
+    smoother = p["tv_e_psiG"] < b["tv_e_psiG"]
+    slower = None not in (p["settle_time_e"], b["settle_time_e"]) and p["settle_time_e"] > b["settle_time_e"]
+    return "reproduced" if smoother and slower else ("partly" if smoother else "not reproduced")
+
+
+def v_fig12(r: dict, th: dict) -> str:
+    p, b = r["proposed"], r["baseline"]
+    return "reproduced" if p["tv_omega"] < b["tv_omega"] and p["max_abs_omega"] < b["max_abs_omega"] else "not reproduced"
+
+
+def _paper_S(role: str, th: dict) -> float:
+    return th[f"paper_S_fig13_{role}"]
+
+
+def v_fig13(r: dict, th: dict) -> str:
+    tol = th["S_tol"]
+    rest = {role: at_rest(m, th) and m.get("S_rest") is not None for role, m in r.items()}
+    off = [role for role, m in r.items() if rest[role] and (abs(m["S_rest"] - _paper_S(role, th)) > tol or
+                                                            (m.get("S_speed_rest") or float("-inf")) > _paper_S(role, th) + tol)]
+    if off:
+        return "not reproduced (magnitude)"
+    return "reproduced" if all(rest.values()) else "not checkable"
+
+
+def v_fig14(r: dict, th: dict) -> str:
+    cases = sorted({k.split()[0] for k in r})
+    pairs = [(r[f"{c} proposed"], r[f"{c} baseline"]) for c in cases]
+    close = all(abs(a["S_final"] - th["fig14_proposed"]) <= th["S_tol"]
+                and th["fig14_baseline_low"] <= b["S_final"] <= th["fig14_baseline_high"] for a, b in pairs)
+    lower = all(a["S_final"] < b["S_final"] - th["fig14_margin"] for a, b in pairs)
+    return "reproduced" if close else ("partly" if lower else "not reproduced")
+
+
+def v_t8_input(pairs: list, th: dict) -> str:
+    if not pairs:
+        return "not checkable"
+    if all(a["time_outside_omega"] == 0 and b["time_outside_omega"] > 0 for _, a, b in pairs):
+        return "reproduced"
+    if all(a["time_outside_omega_mpc"] == 0 and b["time_outside_omega"] > 0 for _, a, b in pairs):
+        return "partly"
+    return "not reproduced"
+
+
+def v_t8_state(pairs: list, th: dict) -> str:
+    differ = [(a, b) for _, a, b in pairs if not (a["time_outside_eps"] == 0 and b["time_outside_eps"] == 0)]
+    if not differ:
+        return "not checkable"
+    less = [a["time_outside_eps"] < b["time_outside_eps"] for a, b in differ]
+    return "reproduced" if all(less) else ("partly" if any(less) else "not reproduced")
+
+
+def v_t8_S(pairs: list, th: dict) -> str:
+    if not pairs:
+        return "not checkable"
+    lower = [a["S_rest"] < b["S_rest"] for _, a, b in pairs]
+    return "reproduced" if all(lower) else ("partly" if any(lower) else "not reproduced")
+
+
+def v_thm1(runs: list, th: dict) -> str:
+    premise = [m for _, m in runs if m.get("theorem1_condition_half")]
+    if not premise:
+        return "not checkable"
+    collided = any(m["status"] == "collision" for m in premise)
+    rises = [m["max_dV"] for m in premise if m["reading"] == "exact" and _fine_step(m)]
+    if collided or (rises and max(rises) > th["dV_tol"]):
+        return "not reproduced"
+    return "reproduced" if any(m["status"] == "collision" for _, m in runs) else "partly"
+
+
+def v_thm3(runs: list, th: dict) -> str:
+    runs = [(n, m) for n, m in runs if _fine_step(m)]
+    ok = all(m["reached"] for _, m in runs) and all(
+        m.get("target_equilibrium_offset") is not None and m["target_equilibrium_offset"] < th["equilibrium_tol"]
+        for _, m in runs if m["reading"] == "exact")
+    return "reproduced" if ok else "not reproduced"
+
+
+VERDICTS = {name[2:]: fn for name, fn in globals().items() if name.startswith("v_") and callable(fn)}
+
+
+# ---------------------------------------------------------------------------------------
+# Run selection
+# ---------------------------------------------------------------------------------------
+def resolve(ref: str, R: dict, I: dict) -> dict:
+    """The metrics of ``[choice=variant:]table/case/method/reading``."""
+    source, _, path = ref.rpartition(":")
+    table, case, method, reading = path.split("/")
+    rid = f"{case}__{method}__{reading}"
+    if source:
+        choice, variant = source.split("=", 1)
+        return I[choice]["variants"][variant]["tables"][table][rid]
+    return R[table]["runs"][rid]
+
+
+def _source_runs(sources: list[str], R: dict, I: dict):
+    """(source label, table, run id, metrics) for every run of the named sources."""
+    for src in sources:
+        if src == "paper":
+            for t in TABLES:
+                for rid, m in R[t]["runs"].items():
+                    yield "", t, rid, m
+        else:
+            choice, variant = src.split("=", 1)
+            for t, runs in I[choice]["variants"][variant]["tables"].items():
+                for rid, m in runs.items():
+                    yield f"{src}: ", t, rid, m
+
+
+def select(kind: str, sources: list[str], R: dict, I: dict, th: dict):
+    """Run sets chosen by a rule rather than listed: pairs (label, proposed, [11]) of one
+    scenario where both ``both_reached`` / ``both_at_rest``; or (label, metrics) for ``all``
+    runs / the ``proposed`` method's runs."""
+    rows = list(_source_runs(sources, R, I))
+    if kind in ("all", "proposed"):
+        keep = [(f"{s}{t}/{rid}", m) for s, t, rid, m in rows
+                if kind == "all" or rid.split("__")[1] in ("proposed", "proposed_unconstrained")]
+        return keep
+    test = {"both_reached": lambda m: m["reached"], "both_at_rest": lambda m: at_rest(m, th)}[kind]
+    by = {(s, t, rid.split("__")[0], rid.split("__")[2]): {} for s, t, rid, _ in rows}
+    for s, t, rid, m in rows:
+        case, method, reading = rid.split("__")
+        by[(s, t, case, reading)][method] = m
+    out = []
+    for (s, t, case, reading), ms in by.items():
+        a, b = ms.get("proposed"), ms.get("baseline")
+        if a is not None and b is not None and test(a) and test(b):
+            out.append((f"{s}{t} {case} ({reading})", a, b))
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# What we measured, in words (one function per claim)
+# ---------------------------------------------------------------------------------------
 def _st(m: dict) -> str:
     if m["status"] == "reached":
         return f"reached in {m['time_to_goal']:.1f} s"
     return f"**{m['status']}** at {m['duration']:.1f} s, {m['final_distance']:.2f} m from P_T"
 
 
-def arrived(m: dict) -> bool:
-    """A run arrives if it reaches P_T within the goal tolerance, or comes to rest at the
-    field's equilibrium next to P_T (within 1 cm of it): the repulsive terms displace that
-    point from P_T, so no controller of this field can do better."""
-    near = m.get("final_to_target_equilibrium")
-    return bool(m["reached"] or (m["status"] == "stalled" and near is not None and near < 0.01))
-
-
-def _arr(m: dict) -> str:
+def _end(m: dict, th: dict) -> str:
     if m["reached"]:
-        return "reached"
-    return "at rest next to P_T" if arrived(m) else f"{m['status']} {m['final_distance']:.2f} m from P_T"
+        return "reached P_T"
+    if at_rest(m, th):
+        return f"at the field's rest point, {m['final_distance']:.2f} m from P_T"
+    return f"{m['status']} {m['final_distance']:.2f} m from P_T"
 
 
-def claims(R: dict, I: dict) -> list[dict]:
-    """One dict per claim: claim, paper, ours, verdict, rule, figure."""
-    out = []
-    t2, t3, t4, t5, t6, t7 = (R[t]["runs"] for t in TABLES)
+def o_fig5(r, th):
+    return "; ".join(f"{k}: {_st(m)}, |e| <= 0.05 rad from t = {f(m['settle_time_e'], '.1f')} s, final |e| = "
+                     f"{f(m['final_abs_e_psiG'], '.4f')} rad" for k, m in r.items())
 
-    # Figure 5
-    c = [t2["case1__proposed__exact"], t2["case2__proposed__exact"]]
-    ok = all(m["reached"] and m["settle_time_e"] is not None for m in c)
-    out.append(dict(
-        fig="5", claim="Under the MPC the heading tracks the desired heading and the error tends to zero (Table 2, both cases).",
-        paper="error converges to zero in both cases (no number given)",
-        ours="; ".join(f"case {i + 1}: {_st(m)}, |e| <= 0.05 rad from t = {f(m['settle_time_e'], '.1f')} s, final |e| = {f(m['final_abs_e_psiG'], '.4f')} rad"
-                       for i, m in enumerate(c)),
-        verdict="reproduced" if ok else "not reproduced",
-        rule="reproduced if both cases reach P_T and |e_psiG| settles within the 0.05 rad band before the end"))
 
-    # Figures 6 and 7
-    u, k = t3["case1__proposed_unconstrained__exact"], t3["case1__proposed__exact"]
-    v6 = ("reproduced" if k["time_outside_eps"] == 0 and k["tv_e_psiG"] < u["tv_e_psiG"] else
-          "partly" if k["time_outside_eps_mpc"] == 0 and k["tv_e_psiG"] < u["tv_e_psiG"] else "not reproduced")
-    out.append(dict(
-        fig="6", claim="With the constraints the heading error stays inside the |eps| < pi/4 band and fluctuates less than without.",
-        paper="6a fluctuates, 6b stays inside the band (no number given)",
-        ours=(f"time with |e| > pi/4: {f(u['time_outside_eps'], '.2f')} s without, {f(k['time_outside_eps'], '.2f')} s with constraints "
-              f"(in the MPC branch: {f(u['time_outside_eps_mpc'], '.2f')} / {f(k['time_outside_eps_mpc'], '.2f')} s); "
-              f"total variation of e: {f(u['tv_e_psiG'], '.2f')} vs {f(k['tv_e_psiG'], '.2f')} rad; "
-              f"max |e| {f(u['max_abs_e_psiG'])} vs {f(k['max_abs_e_psiG'])} rad (the initial error)"),
-        verdict=v6,
-        rule="reproduced if |e| never leaves the band with constraints and fluctuates less; partly if it leaves it only outside the MPC branch (e.g. the initial error)"))
-    v7 = ("reproduced" if k["time_outside_omega"] == 0 and u["time_outside_omega"] > 0 else
-          "partly" if k["time_outside_omega_mpc"] == 0 and u["time_outside_omega"] > 0 else "not reproduced")
-    out.append(dict(
-        fig="7", claim="With the constraints |omega| stays within 0.5 rad/s; without them it takes excessive values.",
-        paper="7b limited to the band, 7a not (no number given)",
-        ours=(f"max |omega| {f(u['max_abs_omega'], '.2f')} without vs {f(k['max_abs_omega'], '.2f')} rad/s with constraints; "
-              f"time with |omega| > 0.5: {f(u['time_outside_omega'], '.2f')} vs {f(k['time_outside_omega'], '.2f')} s "
-              f"(in the MPC branch: {f(u['time_outside_omega_mpc'], '.2f')} vs {f(k['time_outside_omega_mpc'], '.2f')} s)"),
-        verdict=v7,
-        rule="reproduced if |omega| <= 0.5 throughout with constraints; partly if only in the MPC branch (the stop-and-turn branch of Eq. 10 is not bounded)"))
+def o_fig6(r, th):
+    u, k = r["unconstrained"], r["constrained"]
+    return (f"total variation of e {f(u['tv_e_psiG'], '.2f')} rad without vs {f(k['tv_e_psiG'], '.2f')} rad with constraints; "
+            f"time with |e| > pi/4 {f(u['time_outside_eps'], '.2f')} vs {f(k['time_outside_eps'], '.2f')} s (in the MPC branch "
+            f"{f(u.get('time_outside_eps_mpc'), '.2f')} vs {f(k.get('time_outside_eps_mpc'), '.2f')} s; max |e| "
+            f"{f(k['max_abs_e_psiG'])} rad is the initial error)")
 
-    m = t4["case1__proposed__exact"]
-    out.append(dict(
-        fig="8", claim="A single elliptical obstacle is avoided and the target reached.",
-        paper="collision-free, smooth, reaches P_T",
-        ours=f"{_st(m)}; min d_e - R_o = {f(m['clearance_de'])}, {f(m['clearance_m'])} m from the safety ellipse; path {f(m['path_length'], '.2f')} m",
-        verdict="reproduced" if m["reached"] and m["clearance_de"] > 0 else "not reproduced",
-        rule="reproduced if P_T is reached with d_e > R_o throughout"))
 
-    e, p = t5["case1__proposed__exact"], t5["case1__proposed__printed"]
-    out.append(dict(
-        fig="9", claim="Among the four obstacles of Table 5 the vehicle reaches the target along a smooth path.",
-        paper="reaches P_T = (9, 10)",
-        ours=(f"Eq. 11 exact: {_st(e)}; printed: {_st(p)}. The field's resting point next to P_T is "
-              f"{f(e['target_equilibrium_offset'])} m (exact) / {f(p['target_equilibrium_offset'])} m (printed) from P_T"),
-        verdict="reproduced" if arrived(e) else ("partly" if arrived(p) else "not reproduced"),
-        rule="reproduced if the run arrives (reaches P_T within the goal tolerance, or comes to rest at the field's "
-             "equilibrium next to P_T, which the repulsive terms displace from it) under our default reading (exact); "
-             "partly if only under the printed one"))
+def o_fig7(r, th):
+    u, k = r["unconstrained"], r["constrained"]
+    return (f"max |omega| {f(u['max_abs_omega'], '.2f')} without vs {f(k['max_abs_omega'], '.2f')} rad/s with constraints; "
+            f"time with |omega| > 0.5: {f(u['time_outside_omega'], '.2f')} vs {f(k['time_outside_omega'], '.2f')} s "
+            f"(in the MPC branch: {f(u['time_outside_omega_mpc'], '.2f')} vs {f(k['time_outside_omega_mpc'], '.2f')} s)")
 
-    pr, bl = t6["case1__proposed__exact"], t6["case1__baseline__exact"]
-    circ = I["equivalent_circle"]["variants"]
-    alt = {name: var["tables"]["table6"] for name, var in circ.items()}
 
-    def less_conservative(runs):
-        a, b = runs["case1__proposed__exact"], runs["case1__baseline__exact"]
-        return (a["reached"] and b["reached"] and a["path_length"] < b["path_length"]
-                and a["clearance_rect_m"] < b["clearance_rect_m"])
+def o_fig8(r, th):
+    m = r["run"]
+    return (f"{_st(m)}; min d_e - R_o = {f(m['clearance_de'])}, {f(m['clearance_m'])} m from the safety ellipse; "
+            f"path {f(m['path_length'], '.2f')} m")
 
-    holds = {name: less_conservative(runs) for name, runs in alt.items()}
-    default_ok = less_conservative({"case1__proposed__exact": pr, "case1__baseline__exact": bl})
-    alt_text = "; ".join(
-        f"{name}: path {f(runs['case1__baseline__exact']['path_length'], '.2f')} m, rectangle "
-        f"{f(runs['case1__baseline__exact']['clearance_rect_m'], '.2f')} m" for name, runs in alt.items()
-        if str(name) != str(I["equivalent_circle"]["default"]))
-    conservatism = "reproduced" if default_ok and all(holds.values()) else ("partly" if default_ok else "not reproduced")
-    out.append(dict(
-        fig="10", claim="The equivalent ellipse is less conservative than the equivalent circle around the same rectangle.",
-        paper="ellipse path hugs the rectangle more closely (no number given)",
-        ours=(f"path {f(pr['path_length'], '.2f')} m (ellipse) vs {f(bl['path_length'], '.2f')} m (circle, [11]); closest approach to the "
-              f"rectangle {f(pr['clearance_rect_m'], '.2f')} m vs {f(bl['clearance_rect_m'], '.2f')} m; {_st(pr)} / {_st(bl)}. "
-              f"Other circle constructions for [11]: {alt_text}"),
-        verdict=conservatism,
-        rule="reproduced if both reach P_T and the ellipse run is both shorter and closer to the rectangle, under the "
-             "default circle construction and every alternative of the interpretation section; partly if only under the default"))
 
-    ds = (pr["settle_time_e"] - bl["settle_time_e"]) if None not in (pr["settle_time_e"], bl["settle_time_e"]) else None
-    slower = ds is not None and ds > 0
-    smoother = pr["tv_e_psiG"] < bl["tv_e_psiG"]
-    out.append(dict(
-        fig="11", claim="The proposed heading error converges about 5 s later than [11]'s but fluctuates much less.",
-        paper="about 5 s slower, smaller fluctuation",
-        ours=(f"|e| <= 0.05 rad from {f(pr['settle_time_e'], '.1f')} s (proposed) vs {f(bl['settle_time_e'], '.1f')} s ([11]), difference "
-              f"{f(ds, '+.1f')} s; total variation of e {f(pr['tv_e_psiG'], '.2f')} vs {f(bl['tv_e_psiG'], '.2f')} rad"),
-        verdict="reproduced" if slower and smoother else ("partly" if smoother else "not reproduced"),
-        rule="the claimed benefit is the smaller fluctuation: reproduced if the proposed error has the smaller total "
-             "variation and settles later, partly if only the smaller variation holds, not reproduced if it does not"))
-    gentle = pr["tv_omega"] < bl["tv_omega"] and pr["max_abs_omega"] < bl["max_abs_omega"]
-    out.append(dict(
-        fig="12", claim="The proposed angular velocity is gentler, without the sharp spikes of [11].",
-        paper="no sharp fluctuations (no number given)",
-        ours=f"max |omega| {f(pr['max_abs_omega'], '.2f')} vs {f(bl['max_abs_omega'], '.2f')} rad/s; total variation {f(pr['tv_omega'], '.1f')} vs {f(bl['tv_omega'], '.1f')} rad/s",
-        verdict="reproduced" if gentle else "not reproduced",
-        rule="reproduced if both the peak and the total variation of omega are lower for the proposed method"))
+def o_fig9(r, th):
+    m = r["run"]
+    return (f"{_st(m)}; {m['final_to_target_equilibrium']:.3f} m from the field's rest point next to P_T, which is "
+            f"{f(m['target_equilibrium_offset'])} m from P_T")
 
-    rows = [(rd, t5[f"case1__proposed__{rd}"], t5[f"case1__baseline__{rd}"]) for rd in ("exact", "printed")]
-    _, a, b = rows[0]
-    if arrived(a) and arrived(b):
-        v13 = ("reproduced" if a["S_rest"] < b["S_rest"] and abs(a["S_rest"] - 0.85) <= 0.3 else
-               "partly" if a["S_rest"] < b["S_rest"] else "not reproduced")
+
+def o_fig10(r, th):
+    e, c = r["ellipse"], r["circle"]
+    alts = "; ".join(f"{k[7:]}: path {f(m['path_length'], '.2f')} m, rectangle {f(m['clearance_rect_m'], '.2f')} m"
+                     for k, m in r.items() if k.startswith("circle "))
+    return (f"path {f(e['path_length'], '.2f')} m (ellipse) vs {f(c['path_length'], '.2f')} m (circle, [11]); closest approach "
+            f"to the rectangle {f(e['clearance_rect_m'], '.2f')} vs {f(c['clearance_rect_m'], '.2f')} m; {_st(e)} / {_st(c)}. "
+            f"Other circle constructions for [11]: {alts}")
+
+
+def o_fig11(r, th):
+    p, b = r["proposed"], r["baseline"]
+    ds = None if None in (p["settle_time_e"], b["settle_time_e"]) else p["settle_time_e"] - b["settle_time_e"]
+    return (f"|e| <= 0.05 rad from {f(p['settle_time_e'], '.1f')} s (proposed) vs {f(b['settle_time_e'], '.1f')} s ([11]), "
+            f"difference {f(ds, '+.1f')} s; total variation of e {f(p['tv_e_psiG'], '.2f')} vs {f(b['tv_e_psiG'], '.2f')} rad")
+
+
+def o_fig12(r, th):
+    p, b = r["proposed"], r["baseline"]
+    return (f"max |omega| {f(p['max_abs_omega'], '.2f')} vs {f(b['max_abs_omega'], '.2f')} rad/s; total variation "
+            f"{f(p['tv_omega'], '.1f')} vs {f(b['tv_omega'], '.1f')} rad/s")
+
+
+def o_fig13(r, th):
+    p, b = r["proposed"], r["baseline"]
+    parts = [f"{who}: S at rest {f(m['S_rest'], '.2f')} (paper {_paper_S(role, th)}), speed term alone "
+             f"{f(m.get('S_speed_rest'), '.2f')} over {m['path_length']:.1f} m ({_end(m, th)})"
+             for role, who, m in (("proposed", "proposed", p), ("baseline", "[11]", b))]
+    if at_rest(p, th) and at_rest(b, th):
+        parts.append("lower for the proposed method, as Table 8 says and Figure 13's numbers do not"
+                     if p["S_rest"] < b["S_rest"] else "higher for the proposed method, as Figure 13's numbers say")
     else:
-        v13 = "not checkable"
-    out.append(dict(
-        fig="13", claim="The potential-energy index S of the proposed method is lower than [11]'s (Table 5), which the paper reads as superiority.",
-        paper="S about 0.8 (proposed) vs about 0.7 ([11]); conclusion: about 0.9. The paper's own numbers put the proposed method higher.",
-        ours="; ".join(f"Eq. 11 {rd}: S at rest = {f(x['S_rest'], '.2f')} (proposed, {_arr(x)}) vs {f(y['S_rest'], '.2f')} ([11], {_arr(y)})"
-                       for rd, x, y in rows),
-        verdict=v13,
-        rule="S is compared when each vehicle comes to rest (at P_T or at the field's equilibrium next to it), so that "
-             "where a run is cut does not decide it; reproduced if under the default reading both arrive, S is lower "
-             "for the proposed method and within 0.3 of the paper's 0.85; partly if only lower; not checkable if a run "
-             "does not arrive"))
+        parts.append("not comparable (the proposed run is not at rest next to P_T)" if not at_rest(p, th)
+                     else "not comparable ([11] is not at rest next to P_T)")
+    return "; ".join(parts)
 
-    cases = [(c, t7[f"{c}__proposed__exact"], t7[f"{c}__baseline__exact"]) for c in ("case1", "case2")]
-    close = all(abs(a["S_final"] - 1.0) <= 0.3 and 3.0 <= b["S_final"] <= 4.0 for _, a, b in cases)
-    lower = all(a["S_final"] < b["S_final"] - 0.5 for _, a, b in cases)
-    out.append(dict(
-        fig="14", claim="At a 1 s simulation step, S stays about 1 for the proposed method and 3-4 for [11] (Table 7, two cases).",
-        paper="about 1 vs 3-4 ('fluctuating', which a running log-integral cannot do)",
-        ours="; ".join(f"{c}: S = {f(a['S_final'], '.2f')} (proposed, {_st(a)}) vs {f(b['S_final'], '.2f')} ([11], {_st(b)})" for c, a, b in cases),
-        verdict="reproduced" if close else ("partly" if lower else "not reproduced"),
-        rule="both methods run the same 200 s, so S is comparable: reproduced if every proposed S is within 0.3 of 1 and "
-             "every [11] S in [3, 4]; partly if proposed is lower by more than 0.5 in both cases; other readings of the "
-             "1 s step and of S are in the interpretation section"))
 
-    fine = I["table7_step"]["variants"]["max_step_variable"]["tables"]["table7"]
-    # Table 7 case 1 is Table 6's scenario, so only case 2 adds a comparison
-    omega_cmp = [("Table 6", pr, bl), ("Table 7 case2 at 0.01 s", fine["case2__proposed__exact"], fine["case2__baseline__exact"])]
-    holds_all = all(a["time_outside_omega"] == 0 and b["time_outside_omega"] > 0 for _, a, b in omega_cmp)
-    holds_mpc = all(a["time_outside_omega_mpc"] == 0 and b["time_outside_omega"] > 0 for _, a, b in omega_cmp)
-    out.append(dict(
-        fig="Table 8", claim="Input constraints: the proposed method has them, [11] does not.",
-        paper="yes / no",
-        ours="; ".join(f"{name}: time with |omega| > 0.5 rad/s {f(a['time_outside_omega'], '.2f')} s (proposed; "
-                       f"{f(a['time_outside_omega_mpc'], '.2f')} s in the MPC branch) vs {f(b['time_outside_omega'], '.2f')} s ([11]), "
-                       f"max |omega| {f(a['max_abs_omega'], '.2f')} vs {f(b['max_abs_omega'], '.2f')} rad/s" for name, a, b in omega_cmp),
-        verdict="reproduced" if holds_all else ("partly" if holds_mpc else "not reproduced"),
-        rule="on every scenario where both methods reach P_T: reproduced if the proposed method never exceeds the bound and "
-             "[11] does; partly if the proposed method exceeds it only outside the MPC branch (the stop-and-turn branch) and [11] exceeds it"))
-    out.append(dict(
-        fig="Table 8", claim="State (heading-error) constraints: the proposed method has them, [11] does not.",
-        paper="yes / no",
-        ours=f"Table 6: time with |e| > pi/4 {f(pr['time_outside_eps'], '.2f')} s (proposed) vs {f(bl['time_outside_eps'], '.2f')} s ([11])",
-        verdict="reproduced" if pr["time_outside_eps"] < bl["time_outside_eps"] else "not reproduced",
-        rule="reproduced if the proposed method spends less time outside the band than [11]; both switch to turning "
-             "outside it (Eq. 10's gate is shared), so the difference can only come from the MPC"))
-    s_cmp = [("Table 5 printed", t5["case1__proposed__printed"], t5["case1__baseline__printed"]),
-             ("Table 5 exact", t5["case1__proposed__exact"], t5["case1__baseline__exact"]),
-             ("Table 6 (= Table 7 case 1 at 0.01 s)", pr, bl),
-             ("Table 7 case2 at 0.01 s", fine["case2__proposed__exact"], fine["case2__baseline__exact"])]
-    s_cmp = [(n, a, b) for n, a, b in s_cmp if arrived(a) and arrived(b)]
-    lower = [a["S_rest"] < b["S_rest"] for _, a, b in s_cmp]
-    out.append(dict(
-        fig="Table 8", claim="Potential energy S: small for the proposed method, big for [11].",
-        paper="small / big",
-        ours="; ".join(f"{n}: S at rest {f(a['S_rest'], '.2f')} vs {f(b['S_rest'], '.2f')}" for n, a, b in s_cmp),
-        verdict="not checkable" if not s_cmp else ("reproduced" if all(lower) else ("partly" if any(lower) else "not reproduced")),
-        rule="over every scenario where both methods arrive (the Table 5 and 7 scenarios on which the paper measures S, "
-             "and Table 6): reproduced if S is lower for the proposed method in all, partly if in some"))
-    out.append(dict(
-        fig="Table 8", claim="Obstacle conservatism: weak for the ellipse, strong for the circle.",
-        paper="weak / strong",
-        ours=f"see the Figure 10 row: closest approach to the rectangle {f(pr['clearance_rect_m'], '.2f')} vs {f(bl['clearance_rect_m'], '.2f')} m",
-        verdict=conservatism,
-        rule="as for Figure 10"))
+def o_fig14(r, th):
+    cases = sorted({k.split()[0] for k in r})
+    return "; ".join(f"{c}: S = {f(r[c + ' proposed']['S_final'], '.2f')} (proposed, {_st(r[c + ' proposed'])}) vs "
+                     f"{f(r[c + ' baseline']['S_final'], '.2f')} ([11], {_st(r[c + ' baseline'])})" for c in cases)
 
-    allruns = [(t, rid, m) for t in TABLES for rid, m in R[t]["runs"].items()]
-    premise = [(t, rid, m) for t, rid, m in allruns if m.get("theorem1_condition")]
-    half = [(t, rid, m) for t, rid, m in premise if m.get("theorem1_condition_half")]
-    coll = [f"{t}/{rid}" for t, rid, m in premise if m["status"] == "collision"]
-    fine_step = [m for t, rid, m in premise if m["reading"] == "exact" and t != "table7"]
-    dv_exact = max((m["max_dV"] for m in fine_step), default=None)
-    printed = [m for t, rid, m in allruns if m["reading"] == "printed"]
-    printed += [m for runs in I["eq11_reading"]["variants"]["printed"]["tables"].values() for m in runs.values()]
-    dv_printed = max((m["max_dV"] for m in printed), default=None)
-    uncovered = [f"{t}/{rid}" for t, rid, m in allruns if not m.get("theorem1_condition")]
-    out.append(dict(
-        fig="Thm. 1", claim="With V non-increasing and V(0) < min K_o, no collision occurs.",
-        paper="proof",
-        ours=(f"{len(premise)} of {len(allruns)} runs meet V(0) < min K_o ({len(half)} also V(0) < min K_o / 2, the bound "
-              f"with Eq. 4's 1/2); collisions among them: {', '.join(coll) if coll else 'none'}; largest step increase of V "
-              f"among them at the 0.01 s step: {f(dv_exact, '.2e')} (Eq. 11 exact); with the printed reading (not a "
-              f"gradient field) V rises by up to {f(dv_printed, '.2e')} per step. Runs outside the premise (no guarantee; "
-              f"none collides either): {', '.join(uncovered)}"),
-        verdict=("not checkable" if not premise else
-                 "reproduced" if not coll and dv_exact is not None and dv_exact <= 1e-6 else "not reproduced"),
-        rule="checked only on runs that meet the theorem's premise V(0) < min K_o: reproduced if none collides and V "
-             "never rises by more than 1e-6 in one step under the exact reading"))
-    near = [(t, rid, m) for t, rid, m in allruns if m["status"] == "stalled"]
-    offsets = [(f"{t}/{m['case']} {'[11]' if m['method'] == 'baseline' else 'proposed'}", m["target_equilibrium_offset"])
-               for t, rid, m in allruns if m["reading"] == "exact" and m["method"] != "proposed_unconstrained"
-               and m.get("target_equilibrium_offset") is not None]
-    out.append(dict(
-        fig="Thm. 3", claim="d -> 0: the vehicle reaches the target from any admissible start.",
-        paper="proof (with e_xT/e_yT != e_xO/e_yO to exclude local minima)",
-        ours=(("runs that stall: " + "; ".join(f"{t}/{rid} at {m['final_distance']:.2f} m" for t, rid, m in near) + ". ")
-              if near else "every run reached P_T. ")
-             + "Distance from P_T to the field's equilibrium next to it (exact reading; d -> 0 needs 0): "
-             + ", ".join(f"{t} {f(o, '.3f')} m" for t, o in offsets),
-        verdict="reproduced" if not near and all(o < 1e-6 for _, o in offsets) else "not reproduced",
-        rule="reproduced if no run stalls and the field vanishes at P_T itself; a stall is a stable equilibrium of the "
-             "guidance field away from P_T"))
+
+def o_t8_input(pairs, th):
+    return "; ".join(f"{n}: time with |omega| > 0.5 rad/s {f(a['time_outside_omega'], '.2f')} s (proposed; "
+                     f"{f(a['time_outside_omega_mpc'], '.2f')} s in the MPC branch) vs {f(b['time_outside_omega'], '.2f')} s "
+                     f"([11]), max |omega| {f(a['max_abs_omega'], '.2f')} vs {f(b['max_abs_omega'], '.2f')} rad/s"
+                     for n, a, b in pairs) or "no scenario where both reach P_T"
+
+
+def o_t8_state(pairs, th):
+    return "; ".join(f"{n}: time with |e| > pi/4 {f(a['time_outside_eps'], '.2f')} s (proposed) vs "
+                     f"{f(b['time_outside_eps'], '.2f')} s ([11])" for n, a, b in pairs) or "no scenario where both reach P_T"
+
+
+def o_t8_S(pairs, th):
+    return "; ".join(f"{n}: S at rest {f(a['S_rest'], '.2f')} vs {f(b['S_rest'], '.2f')}" for n, a, b in pairs) \
+        or "no scenario where both come to rest"
+
+
+def o_t8_conservatism(r, th):
+    return (f"see the Figure 10 row: closest approach to the rectangle {f(r['ellipse']['clearance_rect_m'], '.2f')} vs "
+            f"{f(r['circle']['clearance_rect_m'], '.2f')} m")
+
+
+def o_thm1(runs, th):
+    full = [n for n, m in runs if m.get("theorem1_condition")]
+    half = [(n, m) for n, m in runs if m.get("theorem1_condition_half")]
+    coll = [n for n, m in half if m["status"] == "collision"]
+    rises = [m["max_dV"] for _, m in half if m["reading"] == "exact" and _fine_step(m)]
+    anycoll = [n for n, m in runs if m["status"] == "collision"]
+    printed = [m["max_dV"] for _, m in runs if m["reading"] == "printed"]
+    return (f"{len(half)} of {len(runs)} runs meet the corrected premise V(0) < min K_o / 2 ({len(full)} meet the printed "
+            f"V(0) < min K_o); collisions among them: {', '.join(coll) or 'none'}; largest one-step rise of V among them "
+            f"(exact reading, 0.01 s step): {f(max(rises) if rises else None, '.2e')}; smallest d_e - R_o among them "
+            f"{f(min((m['clearance_de'] for _, m in half), default=None), '.3f')}. Collisions in any run: {', '.join(anycoll) or 'none'}, "
+            f"so no run tests the no-collision half. With the printed reading (not a gradient field) V rises by up to "
+            f"{f(max(printed) if printed else None, '.2e')} per step")
+
+
+def o_thm3(runs, th):
+    runs = [(n, m) for n, m in runs if _fine_step(m)]
+    stopped = [f"{n} {m['status']} {m['final_distance']:.2f} m from P_T" for n, m in runs if not m["reached"]]
+    offs = [f"{n.split('/')[0]}/{n.split('/')[1].split('__')[0]} {f(m['target_equilibrium_offset'], '.3f')} m"
+            for n, m in runs if m["reading"] == "exact" and m.get("target_equilibrium_offset") is not None
+            and "unconstrained" not in n]
+    return (("runs that do not reach P_T: " + "; ".join(stopped) + ". ") if stopped else "every run reached P_T. ") + \
+        "Distance from P_T to the field's rest point next to it (exact reading; d -> 0 needs 0): " + ", ".join(offs)
+
+
+OURS = {name[2:]: fn for name, fn in globals().items() if name.startswith("o_") and callable(fn)}
+
+
+# ---------------------------------------------------------------------------------------
+# Claims -> rows
+# ---------------------------------------------------------------------------------------
+def evaluate_claims(C: dict, R: dict, I: dict) -> list[dict]:
+    """One row per claim: label, figure, claim, paper, short, rule, cases [(name, verdict, ours)],
+    verdict (the first case's: our default readings)."""
+    th = C["thresholds"]
+    rows = []
+    for c in C["claims"]:
+        vfn, ofn = VERDICTS[c["verdict"]], OURS.get(c["id"], OURS.get(c["verdict"]))
+        if "select" in c:
+            runs = select(c["select"], c["sources"], R, I, th)
+            cases = [("default", vfn(runs, th), ofn(runs, th))]
+        else:
+            cases = []
+            for case in c["cases"]:
+                runs = {role: resolve(ref, R, I) for role, ref in case["runs"].items()}
+                cases.append((case["name"], vfn(runs, th), ofn(runs, th)))
+        rows.append({"label": c["label"], "figure": c.get("figure"), "claim": c["claim"], "paper": c["paper"],
+                     "short": c["short"], "rule": c["rule"].format(**th), "cases": cases, "verdict": cases[0][1]})
+    return rows
+
+
+def _verdict_cell(row: dict) -> str:
+    if len(row["cases"]) == 1:
+        return f"**{row['cases'][0][1]}**"
+    return "; ".join(f"**{v}** ({n})" if i == 0 else f"{v} ({n})" for i, (n, v, _) in enumerate(row["cases"]))
+
+
+def _ours_cell(row: dict) -> str:
+    if len(row["cases"]) == 1:
+        return row["cases"][0][2]
+    return " ".join(f"*{n}*: {o}." for n, _, o in row["cases"])
+
+
+def counts(rows: list[dict]) -> dict:
+    """Claims per verdict under our default readings ('not reproduced (magnitude)' is 'not reproduced')."""
+    out = {v: 0 for v in VERDICT_WORDS}
+    for r in rows:
+        out[next(v for v in reversed(VERDICT_WORDS) if r["verdict"].startswith(v))] += 1
     return out
 
 
-def findings(R: dict, I: dict) -> list[str]:
+def summary(rows: list[dict], search: dict | None, th: dict) -> str:
+    """README's summary paragraph: what holds, under which reading."""
+    n = counts(rows)
+    groups = []
+    for v in VERDICT_WORDS:
+        names = [r["short"] for r in rows if r["verdict"].startswith(v)]
+        if names:
+            groups.append(f"{v}: {'; '.join(names)}")
+    dep = [r for r in rows if len({v for _, v, _ in r["cases"]}) > 1]
+    text = (f"Of {len(rows)} claims, under our default readings (Eq. 11 exact, MPC solved at every 0.01 s step) "
+            f"{n['reproduced']} are reproduced, {n['partly']} partly, {n['not reproduced']} not reproduced and "
+            f"{n['not checkable']} not checkable. " + ". ".join(g[0].upper() + g[1:] for g in groups) + ".")
+    if dep:
+        text += " Where the reading decides: " + "; ".join(
+            f"{r['short']} is " + ", ".join(f"{v} ({n_})" for n_, v, _ in r["cases"]) for r in dep) + "."
+    if search:
+        text += " " + search_summary(search, th)
+    return text
+
+
+# ---------------------------------------------------------------------------------------
+# The Table 5 search
+# ---------------------------------------------------------------------------------------
+def _outcome(m: dict, th: dict) -> str:
+    if m["reached"]:
+        return "reaches P_T"
+    if at_rest(m, th):
+        return f"rests {m['final_distance']:.2f} m from P_T" + (" (arrives)" if arrived(m, th) else "")
+    return f"{m['status']} at ({m['final_x']:.2f}, {m['final_y']:.2f}), {m['final_distance']:.2f} m from P_T"
+
+
+def _flow_outcome(fl: dict, th: dict) -> str:
+    if fl["status"] == "target":
+        return "reaches P_T"
+    near = fl.get("end_to_target_equilibrium")
+    if fl["status"] == "rest" and near is not None and near < th["rest_tol"]:
+        return f"ends at the field's rest point next to P_T, {fl['end_distance']:.2f} m from it"
+    what = {"rest": "a rest point of the field", "collision": "a safety set", "length": "the end of its length budget"}
+    return f"ends at {what.get(fl['status'], fl['status'])}, ({fl['end_x']:.2f}, {fl['end_y']:.2f}), {fl['end_distance']:.2f} m from P_T"
+
+
+def _brief(m: dict, th: dict) -> str:
+    """A closed-loop run's end in a few words (sweep tables)."""
+    if m["reached"]:
+        return "reaches P_T"
+    return f"{'rests' if at_rest(m, th) else m['status']} {m['final_distance']:.2f} m off"
+
+
+def _brief_flow(fl: dict, th: dict) -> str:
+    if fl["status"] == "target":
+        return "reaches P_T"
+    near = fl.get("end_to_target_equilibrium")
+    word = "rests" if fl["status"] == "rest" and near is not None and near < th["rest_tol"] else fl["status"]
+    return f"{word} {fl['end_distance']:.2f} m off"
+
+
+def escapes(entry: dict, th: dict) -> bool:
+    """A closed-loop run that is not trapped: it reaches P_T or rests at the field's rest point next to it."""
+    return at_rest(entry["closed"], th)
+
+
+def _intervals(values: list[float], flags: list[bool]) -> str:
+    """'60-81 escape, 82-110 trapped' style run-length text."""
+    out, start = [], 0
+    for i in range(1, len(values) + 1):
+        if i == len(values) or flags[i] != flags[start]:
+            lo, hi = values[start], values[i - 1]
+            rng = f"{lo:g}" if lo == hi else f"{lo:g}-{hi:g}"
+            out.append(f"{rng} {'escapes' if flags[start] else 'trapped'}")
+            start = i
+    return ", ".join(out)
+
+
+def _num_items(d: dict) -> list:
+    """A sweep's (key, value) pairs in numeric key order (JSON keys are strings, sorted as text)."""
+    return sorted(d.items(), key=lambda kv: float(kv[0]))
+
+
+def _alternatives(S: dict) -> list:
+    """The search's alternatives in the order of conf/table5_search.yaml (JSON sorts the keys)."""
+    order = [a["key"] for a in yaml.safe_load((ROOT / "conf" / "table5_search.yaml").read_text())["alternatives"]]
+    return sorted(S["alternatives"].items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else len(order))
+
+
+def search_summary(S: dict, th: dict) -> str:
+    alt = S["alternatives"]["as_printed"]["readings"]
+    Kd = dict(_num_items(S["K_o1"]))
+    K = [float(k) for k in Kd]
+    parts = []
+    for rd in alt:
+        fl = alt[rd]["flow"]
+        parts.append(f"under the {rd} reading the field's flow line from P {_flow_outcome(fl, th)}, and K_o,1 "
+                     f"(Table 5: {S['scenario']['obstacles'][0]['K_o']:g}) gives "
+                     + _intervals(K, [escapes(v[rd], th) for v in Kd.values()]))
+    alts = [a for k, a in _alternatives(S) if k != "as_printed"]
+    both = [a["name"] + (" (contradicts the text)" if a["contradicts_text"] else "") for a in alts
+            if all(escapes(v, th) for v in a["readings"].values())]
+    one = [a["name"] + (" (contradicts the text)" if a["contradicts_text"] else "") + " under "
+           + " and ".join(rd for rd, v in a["readings"].items() if escapes(v, th)) for a in alts
+           if 0 < sum(escapes(v, th) for v in a["readings"].values()) < len(a["readings"])]
+    return ("Table 5's trap is a property of the field, not of the controller (a closed-loop run escapes if it reaches "
+            "P_T or rests at the field's rest point next to it): " + "; ".join(parts) +
+            ". Of the other readings a reader may suspect, the closed loop escapes under both readings of Eq. 11 with "
+            + ("; ".join(both) if both else "none") + "; under one only with " + ("; ".join(one) if one else "none") + ".")
+
+
+def search_section(S: dict, th: dict) -> list[str]:
+    L = ["## Table 5's trap: robust or not", "",
+         "Generated from results/table5_search/metrics.json (`python -m experiments.table5_search`, settings in "
+         "conf/table5_search.yaml; figures paper_figures/table5_search_flow.png and table5_search_sweep.png). The "
+         "proposed method on Table 5's scenario, under both readings of Eq. (11), changed in one respect at a time. "
+         "The flow line follows the guidance direction itself, dp/ds = g/|g| (an ideal heading tracker, "
+         f"scipy solve_ivp, ended at |g| < {S['flow_settings']['g_tol']:g} or within "
+         f"{S['flow_settings']['goal_tol']:g} m of P_T): where it ends is a property of the field. A closed-loop run "
+         f"escapes if it reaches P_T or rests at the field's rest point next to P_T (within {th['rest_tol']} m of it).",
+         "", "### Where the field itself leads", "",
+         "| reading | flow line from P | length (m) | closed loop |", "|---|---|---|---|"]
+    for rd, v in S["alternatives"]["as_printed"]["readings"].items():
+        L.append(f"| {rd} | {_flow_outcome(v['flow'], th)} | {v['flow']['length']:.2f} | {_outcome(v['closed'], th)} |")
+    L += ["", "### Other readings a reader may suspect", "",
+          "| reading | why (not) defensible | contradicts the text | Eq. 11 | flow line | closed loop |",
+          "|---|---|---|---|---|---|"]
+    for key, a in _alternatives(S):
+        for i, (rd, v) in enumerate(a["readings"].items()):
+            head = f"**{_cell(a['name'])}**: {_cell(a['what'])} | {_cell(a['why'])} | {f(a['contradicts_text'])}" if i == 0 else " | | "
+            L.append(f"| {head} | {rd} | {_flow_outcome(v['flow'], th)} | {_outcome(v['closed'], th)} |")
+    Kd = dict(_num_items(S["K_o1"]))
+    K = [float(k) for k in Kd]
+    L += ["", "### Sweep of K_o,1 (obstacle 1's gain; Table 5: "
+          f"{S['scenario']['obstacles'][0]['K_o']:g})", ""]
+    for rd in S["alternatives"]["as_printed"]["readings"]:
+        L.append(f"- Eq. 11 {rd}, closed loop: " + _intervals(K, [escapes(v[rd], th) for v in Kd.values()])
+                 + "; flow line: " + _intervals(K, [v[rd]["flow"]["status"] == "target" or
+                                                   (v[rd]["flow"].get("end_to_target_equilibrium") or 1.0) < th["rest_tol"]
+                                                   for v in Kd.values()]) + ".")
+    L += ["", "Cells: how the run ends and its distance to P_T; *rests* = at the field's rest point next to P_T "
+          "(an escape), *stalled* = at another rest point (trapped).", "",
+          "| K_o,1 | " + " | ".join(f"{rd}: closed loop | {rd}: flow line" for rd in S["alternatives"]["as_printed"]["readings"]) + " |",
+          "|---|" + "---|---|" * len(S["alternatives"]["as_printed"]["readings"])]
+    for k, v in Kd.items():
+        L.append(f"| {k} | " + " | ".join(f"{_brief(e['closed'], th)} | {_brief_flow(e['flow'], th)}" for e in v.values()) + " |")
+    L += ["", "### Sweep of each sigma_i (Table 5's value times a factor, the others as Table 5)", "",
+          "| obstacle | sigma_i | " + " | ".join(f"{rd}: closed loop | {rd}: flow line" for rd in S["alternatives"]["as_printed"]["readings"]) + " |",
+          "|---|---|" + "---|---|" * len(S["alternatives"]["as_printed"]["readings"])]
+    for j, sw in S["sigma"].items():
+        for fac, e in _num_items(sw):
+            L.append(f"| {j} | {e['sigma']:.4g} (x {fac}) | " + " | ".join(
+                f"{_brief(x['closed'], th)} | {_brief_flow(x['flow'], th)}" for x in e["readings"].values()) + " |")
+    L.append("")
+    return L
+
+
+# ---------------------------------------------------------------------------------------
+# Sections
+# ---------------------------------------------------------------------------------------
+def findings(R: dict, I: dict, th: dict, search: dict | None = None) -> list[str]:
     """Observations the claims table does not carry, each stated from the metrics."""
     L = ["## Findings behind the verdicts", ""]
     allruns = [(t, rid, m) for t in TABLES for rid, m in R[t]["runs"].items()]
     for t, rid, m in allruns:
         if m["status"] == "stalled":
             field_word = "V" if m["reading"] == "exact" else "the printed guidance field (not a gradient of V)"
-            if arrived(m):
-                L.append(f"- {t}/{rid} comes to rest at the field's equilibrium next to P_T, ({m['final_x']:.2f}, "
-                         f"{m['final_y']:.2f}) m, {m['final_distance']:.2f} m from P_T: the repulsive terms do not vanish "
-                         f"at P_T, so the minimum of {field_word} sits off the target.")
+            if at_rest(m, th):
+                verdict = "arrives" if arrived(m, th) else f"does not count as arriving (more than {th['arrive_distance']} m)"
+                L.append(f"- {t}/{rid} comes to rest at the field's rest point next to P_T, ({m['final_x']:.2f}, "
+                         f"{m['final_y']:.2f}) m, {m['final_distance']:.2f} m from P_T, and {verdict}: the repulsive terms "
+                         f"do not vanish at P_T, so the minimum of {field_word} sits off the target.")
             else:
                 what = ("a local minimum of V between obstacles" if m["reading"] == "exact" else
                         "a stable equilibrium of the printed guidance field (not a gradient of V)")
@@ -308,8 +631,29 @@ def findings(R: dict, I: dict) -> list[str]:
     L.append("- Read as the maximum step of a variable-step solver (a 0.01 s step), Table 7 gives " + "; ".join(
         f"{c}: S = {mx[f'{c}__proposed__exact']['S_final']:.2f} (proposed) vs {mx[f'{c}__baseline__exact']['S_final']:.2f} ([11])"
         for c in ("case1", "case2")) + ".")
+    bounds = [(f"{t}/{rid}", m) for t, rid, m in allruns if m.get("S_speed_rest") is not None]
+    L.append("- The speed term of S alone, ln of the integral of v^2/2 dt to rest, is a lower bound on S whatever the "
+             "heading controller: " + ", ".join(f"{n} {m['S_speed_rest']:.2f} ({m['path_length']:.1f} m)" for n, m in bounds)
+             + ". Under Eq. 10's speed law v stays near v_max most of the way, so the bound is about "
+             "ln((v_max/2) x path length)" + _straight_line_bound(search, th) + ".")
     L.append("")
     return L
+
+
+def _straight_line_bound(search: dict | None, th: dict) -> str:
+    """ln((v_max / 2) x |P P_T|) for Table 5's straight line, v_max from conf/config.yaml."""
+    if not search:
+        return ""
+    import math
+
+    from blfmpc.config import paper_params
+
+    vmax = paper_params()["speed"].v_max
+    (x0, y0), (x1, y1) = search["scenario"]["start"], search["scenario"]["target"]
+    L = math.hypot(x1 - x0, y1 - y0)
+    b = math.log(vmax / 2 * L)
+    return (f": ln({vmax / 2:g} x {L:.1f}) = {b:.2f} even for Table 5's straight line from P to P_T, above "
+            f"Figure 13's {th['paper_S_fig13_proposed']} and {th['paper_S_fig13_baseline']}")
 
 
 def s_section(R: dict) -> list[str]:
@@ -318,12 +662,15 @@ def s_section(R: dict) -> list[str]:
          "Section 4.2.2 defines S as ln of the integral of (e^2 + v^2 + omega^2)/2 from 0 to infinity. We plot the "
          "running value S(t) (Figures 13, 14) and report S_final (over the whole run) and S at rest (when the "
          "vehicle reaches P_T or comes to rest next to it, so that when a stalled run is cut does not count). The "
-         "paper also says [11]'s S 'fluctuates within 3-4', which a running log-integral cannot do; the only "
-         "reading that can is an instantaneous ln((e^2 + v^2 + omega^2)/2), whose median over the run is the last column.",
-         "", "| table | run | status | S_final | S at rest | median of instantaneous S |", "|---|---|---|---|---|---|"]
+         "paper also says [11]'s S 'fluctuates within 3-4'; a running log-integral only rises, so that phrase fits it "
+         "at most loosely (a curve climbing through 3-4), while an instantaneous ln((e^2 + v^2 + omega^2)/2) does "
+         "fluctuate: its median over the run is the last column.",
+         "", "| table | run | status | S_final | S at rest | speed term to rest | median of instantaneous S |",
+         "|---|---|---|---|---|---|---|"]
     for t in ("table5", "table6", "table7"):
         for rid, m in R[t]["runs"].items():
-            L.append(f"| {t} | {rid} | {m['status']} | {f(m['S_final'])} | {f(m.get('S_rest'))} | {f(m.get('S_inst_median'))} |")
+            L.append(f"| {t} | {rid} | {m['status']} | {f(m['S_final'])} | {f(m.get('S_rest'))} | "
+                     f"{f(m.get('S_speed_rest'))} | {f(m.get('S_inst_median'))} |")
     L.append("")
     return L
 
@@ -334,13 +681,13 @@ def interpretation_section(I: dict) -> list[str]:
              "alternative was run on the listed tables (`python -m experiments.interpretations`, variants in "
              "`conf/interpretations.yaml`). Columns: status, time to goal (s), path (m), closest approach to the "
              "physical rectangle (m), max abs(omega) (rad/s), time with abs(omega) > 0.5 (s), S, total variation of "
-             "omega (rad/s), MPC solves replaced by the fallback.", ""]
+             "omega (rad/s), total variation of the heading error e_psiG (rad), MPC solves replaced by the fallback.", ""]
     order = [c["key"] for c in load_choices()]
     for key in sorted(I, key=lambda k: order.index(k) if k in order else len(order)):
         ch = I[key]
         lines += [f"### {ch['question']}", "", f"Default: **{ch['default']}**. Why: {ch['why']}", "",
-                  "| variant | table / run | status | t_goal | path | rect clr | max abs w | t(abs w>0.5) | S | TV(w) | fallbacks |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "| variant | table / run | status | t_goal | path | rect clr | max abs w | t(abs w>0.5) | S | TV(w) | TV(e) | fallbacks |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for name, var in ch["variants"].items():
             tag = f"**{name}**" if str(name) == str(ch["default"]) else str(name)
             for table, runs in var["tables"].items():
@@ -348,29 +695,39 @@ def interpretation_section(I: dict) -> list[str]:
                     lines.append(f"| {tag} | {table} / {rid} | {m['status']} | {f(m.get('time_to_goal'), '.2f')} | "
                                  f"{f(m.get('path_length'), '.2f')} | {f(m.get('clearance_rect_m'), '.2f')} | "
                                  f"{f(m.get('max_abs_omega'), '.2f')} | {f(m.get('time_outside_omega'), '.2f')} | "
-                                 f"{f(m.get('S_final'), '.3f')} | {f(m.get('tv_omega'), '.1f')} | {f(m.get('mpc_fallbacks'), 'd')} |")
+                                 f"{f(m.get('S_final'), '.3f')} | {f(m.get('tv_omega'), '.1f')} | {f(m.get('tv_e_psiG'), '.2f')} | "
+                                 f"{f(m.get('mpc_fallbacks'), 'd')} |")
         lines.append("")
     return lines
 
 
-def render(R: dict, I: dict) -> str:
-    cl = claims(R, I)
-    counts = {v: sum(c["verdict"] == v for c in cl) for v in ("reproduced", "partly", "not reproduced", "not checkable")}
+def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None) -> str:
+    """REPLICATION.md from the table metrics ``R``, the interpretation metrics ``I``, the Table 5
+    search (read from results/ when None) and the claims (conf/claims.yaml when None)."""
+    C = load_claims() if C is None else C
+    search = _load("table5_search") if search is None else search
+    th = C["thresholds"]
+    rows = evaluate_claims(C, R, I)
+    n = counts(rows)
     L = ["# Replication report: Zhang, Ding, Du (2024), elliptical Gaussian BLF + MPC heading control", "",
-         "<!-- Generated by `python -m experiments.report` (the `report` stage of dvc.yaml) from results/*/metrics.json. Do not edit by hand. -->",
+         "<!-- Generated by `python -m experiments.report` (the `report` stage of dvc.yaml) from conf/claims.yaml and "
+         "results/*/metrics.json. Do not edit by hand. -->",
          "",
-         f"Claims checked: {len(cl)}; reproduced {counts['reproduced']}, partly {counts['partly']}, not reproduced "
-         f"{counts['not reproduced']}, not checkable {counts['not checkable']}. "
-         "Our numbers come from the committed metrics; the paper's are quoted from its text (it gives few). "
-         "Unless a row says otherwise: Eq. (11) exact, forward Euler at 0.01 s, MPC solved at every step, goal tolerance 0.05 m.",
-         "",
+         f"Claims checked: {len(rows)}; under our default readings reproduced {n['reproduced']}, partly {n['partly']}, "
+         f"not reproduced {n['not reproduced']}, not checkable {n['not checkable']}. "
+         "Our numbers come from the committed metrics; the paper's are paraphrased from its text (it gives few). "
+         "Unless a row says otherwise: Eq. (11) exact, forward Euler at 0.01 s, MPC solved at every step, goal "
+         f"tolerance 0.05 m. A run *arrives* if it reaches P_T or rests at the field's rest point next to it no farther "
+         f"than {th['arrive_distance']} m from P_T. Where a claim depends on a reading, every reading's verdict is "
+         "given, the default first (in bold).",
+         "", "## Summary", "", summary(rows, search, th), "",
          "| # | Claim (our words) | Paper | Ours | Verdict | Figure |", "|---|---|---|---|---|---|"]
-    for c in cl:
-        figlink = f"[fig{int(c['fig']):02d}](paper_figures/fig{int(c['fig']):02d}.png)" if c["fig"].isdigit() else "-"
-        cells = [_cell(c[k]) for k in ("claim", "paper", "ours")]
-        L.append(f"| {c['fig']} | {' | '.join(cells)} | **{c['verdict']}** | {figlink} |")
-    L += ["", "### Verdict rules", ""]
-    L += [f"- {c['fig']}: {c['rule']}." for c in cl]
+    for r in rows:
+        figlink = f"[{r['figure']}](paper_figures/{r['figure']}.png)" if r["figure"] else "-"
+        L.append(f"| {r['label']} | {_cell(r['claim'])} | {_cell(r['paper'])} | {_cell(_ours_cell(r))} | "
+                 f"{_cell(_verdict_cell(r))} | {figlink} |")
+    L += ["", "### Verdict rules (conf/claims.yaml)", ""]
+    L += [f"- {r['label']} ({r['short']}): {r['rule']}." for r in rows]
     L += ["", "## All runs of the paper tables", "",
           "| table | run | status | t_goal (s) | final dist (m) | path (m) | min d_e - R_o | clearance (m) | max abs e (rad) | max abs w (rad/s) | S | MPC fallbacks |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -384,11 +741,28 @@ def render(R: dict, I: dict) -> str:
     L.append("")
     L += ["Clearances (min d_e - R_o and the metric distance) are measured against each run's own obstacles: "
           "the ellipses for the proposed method, the equivalent circles for [11]; the physical rectangles are "
-          "common to both (see the Figure 10 row).", ""]
-    L += findings(R, I)
+          "common to both (see the Figure 10 row). Trajectories are DVC outputs (results/tableN/runs/, cached, "
+          "not committed): `dvc repro` rebuilds them.", ""]
+    L += findings(R, I, th, search)
+    L += search_section(search, th)
     L += s_section(R)
     L += interpretation_section(I)
     return "\n".join(L) + "\n"
+
+
+def readme_with_summary(readme: str, text: str) -> str:
+    """``readme`` with the paragraph between the summary markers replaced by ``text``."""
+    block = f"{SUMMARY_START}\n{text}\n{SUMMARY_END}"
+    pat = re.compile(re.escape(SUMMARY_START) + r".*?" + re.escape(SUMMARY_END), re.S)
+    if not pat.search(readme):
+        raise ValueError("README.md has no summary markers")
+    return pat.sub(lambda _: block, readme)
+
+
+def readme_summary(R: dict, I: dict, search: dict | None = None, C: dict | None = None) -> str:
+    C = load_claims() if C is None else C
+    search = _load("table5_search") if search is None else search
+    return summary(evaluate_claims(C, R, I), search, C["thresholds"])
 
 
 def main(argv=None) -> int:
@@ -397,11 +771,14 @@ def main(argv=None) -> int:
     try:
         R = {t: _load(t) for t in TABLES}
         I = _load("interpretations")
+        S = _load("table5_search")
     except FileNotFoundError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    atomic_write_text(ROOT / "REPLICATION.md", render(R, I))
-    print("wrote REPLICATION.md")
+    C = load_claims()
+    atomic_write_text(ROOT / "REPLICATION.md", render(R, I, S, C))
+    atomic_write_text(README, readme_with_summary(README.read_text(), readme_summary(R, I, S, C)))
+    print("wrote REPLICATION.md and README.md's summary")
     return 0
 
 

@@ -1,0 +1,241 @@
+"""The report's verdict rules on small synthetic metrics (each rule of conf/claims.yaml, with the
+cases of issue 11: a run 1 m off P_T, 0 s vs 0 s, the corrected Theorem 1 premise), and the
+agreement of conf/claims.yaml, REPLICATION.md and README's summary with the committed metrics."""
+
+from __future__ import annotations
+
+import json
+import re
+import string
+from pathlib import Path
+
+import pytest
+
+from experiments import report as rp
+
+ROOT = Path(__file__).resolve().parent.parent
+TH = rp.load_claims()["thresholds"]
+
+
+def run(**kw) -> dict:
+    """A synthetic run that reached P_T cleanly at the 0.01 s step; keywords change it."""
+    m = {"status": "reached", "reached": True, "final_distance": 0.05, "final_to_target_equilibrium": 0.04,
+         "target_equilibrium_offset": 0.0, "final_x": 0.0, "final_y": 0.0, "time_to_goal": 30.0, "duration": 30.0,
+         "steps": 3001, "settle_time_e": 8.0, "final_abs_e_psiG": 0.0, "tv_e_psiG": 1.0, "tv_omega": 5.0,
+         "max_abs_omega": 3.0, "max_abs_e_psiG": 0.8, "time_outside_eps": 0.0, "time_outside_eps_mpc": 0.0,
+         "time_outside_omega": 0.0, "time_outside_omega_mpc": 0.0, "clearance_de": 1.0, "clearance_m": 0.5,
+         "clearance_rect_m": 0.5, "path_length": 12.0, "S_final": 1.0, "S_rest": 1.0, "S_speed_rest": 0.5,
+         "theorem1_condition": True, "theorem1_condition_half": True, "max_dV": 0.0, "reading": "exact",
+         "mpc_fallbacks": 0, "final_d_G": 0.0}
+    m.update(kw)
+    return m
+
+
+def rest(distance: float, **kw) -> dict:
+    """Stalled at the field's rest point next to P_T, ``distance`` m from P_T."""
+    return run(status="stalled", reached=False, final_distance=distance, final_to_target_equilibrium=0.001,
+               time_to_goal=None, **kw)
+
+
+TRAPPED = run(status="stalled", reached=False, final_distance=8.5, final_to_target_equilibrium=8.6, time_to_goal=None)
+
+
+# --- arrival -------------------------------------------------------------------------------
+def test_a_run_resting_1_m_off_the_target_has_not_arrived():
+    m = rest(1.01)
+    assert rp.at_rest(m, TH) and not rp.arrived(m, TH)
+    assert rp.v_fig9({"run": m}, TH) == "partly"
+
+
+def test_arrival_needs_both_the_rest_point_and_the_distance():
+    assert rp.arrived(run(), TH)
+    assert rp.arrived(rest(TH["arrive_distance"] * 0.5), TH)
+    assert rp.v_fig9({"run": rest(TH["arrive_distance"] * 0.5)}, TH) == "reproduced"
+    far_from_rest_point = run(status="stalled", reached=False, final_distance=0.05, final_to_target_equilibrium=0.5)
+    assert not rp.at_rest(far_from_rest_point, TH) and not rp.arrived(far_from_rest_point, TH)
+    assert rp.v_fig9({"run": TRAPPED}, TH) == "not reproduced"
+    timeout = run(status="timeout", reached=False, final_distance=0.05, final_to_target_equilibrium=0.0)
+    assert not rp.at_rest(timeout, TH)
+
+
+# --- Table 8, state constraints --------------------------------------------------------------
+def test_zero_vs_zero_seconds_outside_the_band_is_not_checkable():
+    assert rp.v_t8_state([("s", run(), run())], TH) == "not checkable"
+    assert rp.v_t8_state([], TH) == "not checkable"
+    assert rp.v_t8_state([("s", run(), run()), ("t", run(), run(time_outside_eps=0.5))], TH) == "reproduced"
+    assert rp.v_t8_state([("t", run(time_outside_eps=0.5), run())], TH) == "not reproduced"
+    assert rp.v_t8_state([("a", run(), run(time_outside_eps=0.5)), ("b", run(time_outside_eps=0.5), run())], TH) == "partly"
+
+
+# --- Theorem 1 -------------------------------------------------------------------------------
+def test_theorem1_uses_the_corrected_premise_and_needs_a_check_that_can_fail():
+    # a collision of a run meeting only the printed premise V(0) < min K_o is not a counterexample
+    printed_only = run(status="collision", reached=False, theorem1_condition=True, theorem1_condition_half=False)
+    safe = run()
+    assert rp.v_thm1([("a", printed_only), ("b", safe)], TH) == "reproduced"
+    assert rp.v_thm1([("a", printed_only)], TH) == "not checkable"
+    # a collision under the corrected premise V(0) < min K_o / 2 is
+    assert rp.v_thm1([("a", run(status="collision", reached=False))], TH) == "not reproduced"
+    # no run collides anywhere: the no-collision half cannot fail
+    assert rp.v_thm1([("b", safe)], TH) == "partly"
+    # V rising under the exact reading at the 0.01 s step fails it; at a 1 s step or printed it does not count
+    assert rp.v_thm1([("b", run(max_dV=1e-3))], TH) == "not reproduced"
+    assert rp.v_thm1([("b", run(max_dV=1e-3, reading="printed"))], TH) == "partly"
+    assert rp.v_thm1([("b", run(max_dV=1e-3, duration=200.0, steps=201))], TH) == "partly"
+
+
+def test_theorem3_needs_every_fine_step_run_at_the_target_and_a_field_zero_there():
+    assert rp.v_thm3([("a", run()), ("b", run(duration=200.0, steps=201, reached=False, status="timeout"))], TH) == "reproduced"
+    assert rp.v_thm3([("a", run()), ("b", TRAPPED)], TH) == "not reproduced"
+    assert rp.v_thm3([("a", run(target_equilibrium_offset=0.1))], TH) == "not reproduced"
+    assert rp.v_thm3([("a", run(target_equilibrium_offset=0.1, reading="printed"))], TH) == "reproduced"
+
+
+# --- S (Figures 13, 14; Table 8) -------------------------------------------------------------
+def test_fig13_magnitude_and_comparability():
+    p, b = TH["paper_S_fig13_proposed"], TH["paper_S_fig13_baseline"]
+    good = {"proposed": run(S_rest=p, S_speed_rest=p - 0.5), "baseline": run(S_rest=b, S_speed_rest=b - 0.5)}
+    assert rp.v_fig13(good, TH) == "reproduced"
+    # both at rest, S comparable, direction as Table 8 but magnitude out (the printed Table 5 runs)
+    assert rp.v_fig13({"proposed": rest(0.26, S_rest=1.91, S_speed_rest=1.47),
+                       "baseline": rest(1.01, S_rest=2.48, S_speed_rest=1.34)}, TH) == "not reproduced (magnitude)"
+    # the speed term alone out of reach is enough
+    assert rp.v_fig13({"proposed": run(S_rest=p, S_speed_rest=p + TH["S_tol"] + 0.01),
+                       "baseline": TRAPPED}, TH) == "not reproduced (magnitude)"
+    # a trapped run and nothing to compare
+    assert rp.v_fig13({"proposed": TRAPPED, "baseline": dict(TRAPPED)}, TH) == "not checkable"
+    assert rp.v_fig13({"proposed": TRAPPED, "baseline": run(S_rest=b)}, TH) == "not checkable"
+
+
+def test_fig14_rule():
+    r = lambda a, b: {"case1 proposed": run(S_final=a), "case1 baseline": run(S_final=b),  # noqa: E731
+                      "case2 proposed": run(S_final=a), "case2 baseline": run(S_final=b)}
+    assert rp.v_fig14(r(1.1, 3.5), TH) == "reproduced"
+    assert rp.v_fig14(r(1.5, 2.5), TH) == "partly"
+    assert rp.v_fig14(r(8.0, 8.0), TH) == "not reproduced"
+
+
+def test_t8_S_and_input_rules():
+    assert rp.v_t8_S([("a", run(S_rest=1.0), run(S_rest=2.0))], TH) == "reproduced"
+    assert rp.v_t8_S([("a", run(S_rest=1.0), run(S_rest=2.0)), ("b", run(S_rest=2.0), run(S_rest=1.0))], TH) == "partly"
+    assert rp.v_t8_S([("a", run(S_rest=2.0), run(S_rest=1.0))], TH) == "not reproduced"
+    assert rp.v_t8_S([], TH) == "not checkable"
+    assert rp.v_t8_input([("a", run(), run(time_outside_omega=0.7))], TH) == "reproduced"
+    assert rp.v_t8_input([("a", run(time_outside_omega=0.01), run(time_outside_omega=0.7))], TH) == "partly"
+    assert rp.v_t8_input([("a", run(time_outside_omega=0.01, time_outside_omega_mpc=0.01), run(time_outside_omega=0.7))],
+                         TH) == "not reproduced"
+    assert rp.v_t8_input([("a", run(), run())], TH) == "not reproduced"
+
+
+def test_pair_selection_takes_every_scenario_where_both_reach():
+    R = {t: {"runs": {}} for t in rp.TABLES}
+    R["table6"]["runs"] = {"case1__proposed__exact": run(), "case1__baseline__exact": run()}
+    R["table5"]["runs"] = {"case1__proposed__exact": TRAPPED, "case1__baseline__exact": run(),
+                           "case1__proposed__printed": rest(0.26), "case1__baseline__printed": rest(1.01)}
+    I = {"v": {"variants": {"x": {"tables": {"table7": {"case2__proposed__exact": run(), "case2__baseline__exact": run(),
+                                                        "case2__proposed_unconstrained__exact": run()}}}}}}
+    reached = rp.select("both_reached", ["paper", "v=x"], R, I, TH)
+    assert sorted(n for n, _, _ in reached) == ["table6 case1 (exact)", "v=x: table7 case2 (exact)"]
+    at_rest = rp.select("both_at_rest", ["paper"], R, I, TH)
+    assert sorted(n for n, _, _ in at_rest) == ["table5 case1 (printed)", "table6 case1 (exact)"]
+    prop = rp.select("proposed", ["paper"], R, I, TH)
+    assert sorted(n for n, _ in prop) == ["table5/case1__proposed__exact", "table5/case1__proposed__printed",
+                                          "table6/case1__proposed__exact"]
+
+
+# --- the other figure rules --------------------------------------------------------------------
+def test_figure_rules_5_to_12():
+    assert rp.v_fig5({"a": run(), "b": run()}, TH) == "reproduced"
+    assert rp.v_fig5({"a": run(), "b": run(settle_time_e=None)}, TH) == "not reproduced"
+    u = run(tv_e_psiG=50.0, time_outside_omega=1.0, time_outside_omega_mpc=1.0)
+    assert rp.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0)}, TH) == "reproduced"
+    assert rp.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0, time_outside_eps=0.04)}, TH) == "partly"
+    assert rp.v_fig6({"unconstrained": run(tv_e_psiG=0.96), "constrained": run(tv_e_psiG=2.45)}, TH) == "not reproduced"
+    assert rp.v_fig7({"unconstrained": u, "constrained": run()}, TH) == "reproduced"
+    assert rp.v_fig7({"unconstrained": u, "constrained": run(time_outside_omega=0.04)}, TH) == "partly"
+    assert rp.v_fig7({"unconstrained": run(), "constrained": run()}, TH) == "not reproduced"
+    assert rp.v_fig8({"run": run()}, TH) == "reproduced"
+    assert rp.v_fig8({"run": run(clearance_de=-0.1)}, TH) == "not reproduced"
+    e, c = run(path_length=12.7, clearance_rect_m=0.55), run(path_length=13.1, clearance_rect_m=0.82)
+    assert rp.v_fig10({"ellipse": e, "circle": c, "circle x": c}, TH) == "reproduced"
+    assert rp.v_fig10({"ellipse": e, "circle": c, "circle x": run(path_length=12.6, clearance_rect_m=0.45)}, TH) == "partly"
+    assert rp.v_fig10({"ellipse": e, "circle": e}, TH) == "not reproduced"
+    assert rp.v_fig11({"proposed": run(tv_e_psiG=1.0, settle_time_e=12.0), "baseline": run(tv_e_psiG=2.0, settle_time_e=7.0)}, TH) == "reproduced"
+    assert rp.v_fig11({"proposed": run(tv_e_psiG=1.0, settle_time_e=5.0), "baseline": run(tv_e_psiG=2.0, settle_time_e=7.0)}, TH) == "partly"
+    assert rp.v_fig11({"proposed": run(tv_e_psiG=2.3), "baseline": run(tv_e_psiG=1.1)}, TH) == "not reproduced"
+    assert rp.v_fig12({"proposed": run(), "baseline": run(tv_omega=30.0, max_abs_omega=15.0)}, TH) == "reproduced"
+    assert rp.v_fig12({"proposed": run(), "baseline": run(tv_omega=30.0)}, TH) == "not reproduced"
+
+
+def test_counts_put_magnitude_with_not_reproduced():
+    rows = [{"verdict": v} for v in ("reproduced", "partly", "not reproduced (magnitude)", "not reproduced", "not checkable")]
+    assert rp.counts(rows) == {"reproduced": 1, "partly": 1, "not reproduced": 2, "not checkable": 1}
+
+
+def test_intervals_text():
+    assert rp._intervals([60, 61, 62, 63], [True, True, False, False]) == "60-61 escapes, 62-63 trapped"
+    assert rp._intervals([1], [False]) == "1 trapped"
+
+
+# --- the claims file and the committed outputs -----------------------------------------------
+def _committed():
+    R = {t: json.loads((ROOT / "results" / t / "metrics.json").read_text()) for t in rp.TABLES}
+    I = json.loads((ROOT / "results" / "interpretations" / "metrics.json").read_text())
+    S = json.loads((ROOT / "results" / "table5_search" / "metrics.json").read_text())
+    return R, I, S
+
+
+def test_every_claim_names_a_rule_and_its_runs_exist():
+    C = rp.load_claims()
+    R, I, _ = _committed()
+    for c in C["claims"]:
+        assert c["verdict"] in rp.VERDICTS, c["id"]
+        assert c["id"] in rp.OURS or c["verdict"] in rp.OURS, c["id"]
+        names = {f for _, f, _, _ in string.Formatter().parse(c["rule"]) if f}
+        assert names <= set(C["thresholds"]), (c["id"], names)
+        for case in c.get("cases", []):
+            for ref in case["runs"].values():
+                rp.resolve(ref, R, I)   # KeyError if a run is missing
+    rows = rp.evaluate_claims(C, R, I)
+    assert all(any(r["verdict"].startswith(v) for v in rp.VERDICT_WORDS) for r in rows)
+
+
+def test_readme_summary_matches_the_report():
+    R, I, S = _committed()
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(re.escape(rp.SUMMARY_START) + r"\n(.*?)\n" + re.escape(rp.SUMMARY_END), readme, re.S).group(1)
+    assert block == rp.readme_summary(R, I, S)
+    assert block in (ROOT / "REPLICATION.md").read_text()
+
+
+def test_replication_md_is_rendered_from_the_committed_metrics():
+    R, I, S = _committed()
+    assert (ROOT / "REPLICATION.md").read_text() == rp.render(R, I, S)
+
+
+# --- the metric the Figure 13 rule needs -------------------------------------------------------
+def test_speed_term_of_S_is_a_lower_bound_computed_from_the_speed_profile():
+    """S_speed_rest = ln(sum_j v_j^2 / 2 dt) over the rows before rest, and never above S_rest."""
+    import math
+
+    import numpy as np
+
+    from blfmpc.controllers import ProposedController
+    from blfmpc.metrics import run_metrics
+    from blfmpc.simulate import Scenario, simulate
+    from paper import P, paper_ellipse
+
+    scen = Scenario(start=(0.0, 0.0, 0.0), target=(5.0, 6.0), obstacles=(paper_ellipse((3.0, 3.0), 2.0, 1.0),))
+    res = simulate(scen, ProposedController(scen.target, scen.obstacles, P["field"], P["speed"], P["proposed"], P["mpc"]),
+                   P["sim"])
+    m = run_metrics(res, settle_tol=P["settle_tol"])
+    v, dt = res.data["v"], res.settings.dt
+    k = int(round(res.reached_at / dt))
+    assert m["S_speed_rest"] == pytest.approx(math.log(float(np.sum(v[:k] ** 2) * dt / 2)), rel=1e-9)
+    assert m["S_speed_rest"] < m["S_rest"]
+    # with v about v_max over the path, the bound is about ln(v_max / 2 x path length)
+    assert m["S_speed_rest"] == pytest.approx(math.log(P["speed"].v_max / 2 * m["path_length"]), abs=0.3)
+    for t in rp.TABLES:
+        for rm in json.loads((ROOT / "results" / t / "metrics.json").read_text())["runs"].values():
+            if rm["S_rest"] is not None:
+                assert rm["S_speed_rest"] <= rm["S_rest"] + 1e-12
