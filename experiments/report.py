@@ -493,13 +493,33 @@ def _brief_flow(fl: dict, th: dict) -> str:
     if fl["status"] == "target":
         return "reaches P_T"
     near = fl.get("end_to_target_equilibrium")
-    word = "rests" if fl["status"] == "rest" and near is not None and near < th["rest_tol"] else fl["status"]
+    word = "rests" if flow_escapes(fl, th) else {"rest": "stalled"}.get(fl["status"], fl["status"])
     return f"{word} {fl['end_distance']:.2f} m off"
 
 
 def escapes(entry: dict, th: dict) -> bool:
     """A closed-loop run that is not trapped: it reaches P_T or rests at the field's rest point next to it."""
     return at_rest(entry["closed"], th)
+
+
+def flow_escapes(fl: dict, th: dict) -> bool:
+    """The flow line reaches P_T or ends at the field's rest point next to it."""
+    near = fl.get("end_to_target_equilibrium")
+    return fl["status"] == "target" or (fl["status"] == "rest" and near is not None and near < th["rest_tol"])
+
+
+def agreement(S: dict, th: dict) -> dict:
+    """Per reading: (variants, those where the closed loop and the flow line disagree on escaping)."""
+    entries = [(f"K_o,1 = {k}", e) for k, v in S["K_o1"].items() for e in v.items()]
+    entries += [(f"sigma_{j} x {fac}", e) for j, sw in S["sigma"].items() for fac, x in sw.items() for e in x["readings"].items()]
+    entries += [(a["name"], e) for _, a in S["alternatives"].items() for e in a["readings"].items()]
+    out: dict = {}
+    for name, (rd, e) in entries:
+        n, dis = out.setdefault(rd, [0, []])
+        out[rd][0] += 1
+        if escapes(e, th) != flow_escapes(e["flow"], th):
+            dis.append(name)
+    return out
 
 
 def _intervals(values: list[float], flags: list[bool]) -> str:
@@ -541,8 +561,11 @@ def search_summary(S: dict, th: dict) -> str:
     one = [a["name"] + (" (contradicts the text)" if a["contradicts_text"] else "") + " under "
            + " and ".join(rd for rd, v in a["readings"].items() if escapes(v, th)) for a in alts
            if 0 < sum(escapes(v, th) for v in a["readings"].values()) < len(a["readings"])]
+    agree = "; ".join(f"{rd}: {n - len(dis)} of {n}" for rd, (n, dis) in agreement(S, th).items())
     return ("Table 5's trap is a property of the field, not of the controller (a closed-loop run escapes if it reaches "
             "P_T or rests at the field's rest point next to it): " + "; ".join(parts) +
+            f". Over every variant of the search the closed loop escapes exactly when the field's flow line does in "
+            f"({agree}); the printed field is not a gradient of V, and there the closed loop's heading dynamics can change the outcome" +
             ". Of the other readings a reader may suspect, the closed loop escapes under both readings of Eq. 11 with "
             + ("; ".join(both) if both else "none") + "; under one only with " + ("; ".join(one) if one else "none") + ".")
 
@@ -556,11 +579,16 @@ def search_section(S: dict, th: dict) -> list[str]:
          f"scipy solve_ivp, ended at |g| < {S['flow_settings']['g_tol']:g} or within "
          f"{S['flow_settings']['goal_tol']:g} m of P_T): where it ends is a property of the field. A closed-loop run "
          f"escapes if it reaches P_T or rests at the field's rest point next to P_T (within {th['rest_tol']} m of it).",
-         "", "### Where the field itself leads", "",
+         "", "![Flow lines and closed loops per reading](paper_figures/table5_search_flow.png)", "",
+         "![Final distance to P_T over the sweeps](paper_figures/table5_search_sweep.png)", "",
+         "### Where the field itself leads", "",
          "| reading | flow line from P | length (m) | closed loop |", "|---|---|---|---|"]
     for rd, v in S["alternatives"]["as_printed"]["readings"].items():
         L.append(f"| {rd} | {_flow_outcome(v['flow'], th)} | {v['flow']['length']:.2f} | {_outcome(v['closed'], th)} |")
-    L += ["", "### Other readings a reader may suspect", "",
+    L += ["", "Closed loop and flow line agree on escaping in " + "; ".join(
+        f"{n - len(dis)} of {n} variants under the {rd} reading" + (f" (not in: {', '.join(dis)})" if dis else "")
+        for rd, (n, dis) in agreement(S, th).items()) + ".", "",
+          "### Other readings a reader may suspect", "",
           "| reading | why (not) defensible | contradicts the text | Eq. 11 | flow line | closed loop |",
           "|---|---|---|---|---|---|"]
     for key, a in _alternatives(S):

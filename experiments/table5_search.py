@@ -59,8 +59,24 @@ TRANSFORMS = {"none": lambda obs, d: obs, "sigma_std": lambda obs, d: _sigma_std
 
 
 def load_search(path: Path = CONFIG) -> dict:
+    """conf/table5_search.yaml, checked: raises ConfigError naming the key of a bad value."""
+    from blfmpc.errors import ConfigError
+
     with open(path) as fh:
-        return yaml.safe_load(fh)
+        spec = yaml.safe_load(fh)
+    for i, alt in enumerate(spec["alternatives"]):
+        if alt.get("transform") not in TRANSFORMS:
+            raise ConfigError(f"alternatives[{i}].transform", alt.get("transform"), f"must be one of {', '.join(TRANSFORMS)}")
+    sw = spec["sweeps"]["K_o1"]
+    if not (isinstance(sw["start"], int) and isinstance(sw["stop"], int) and 0 < sw["start"] <= sw["stop"]):
+        raise ConfigError("sweeps.K_o1", f"{sw['start']}..{sw['stop']}", "must be integers with 0 < start <= stop")
+    if not all(isinstance(x, (int, float)) and x > 0 for x in spec["sweeps"]["sigma"]["factors"]):
+        raise ConfigError("sweeps.sigma.factors", spec["sweeps"]["sigma"]["factors"], "must be positive numbers")
+    for key in ("goal_tol", "g_tol", "s_max", "max_step"):
+        v = spec["flow"].get(key)
+        if not (isinstance(v, (int, float)) and v > 0):
+            raise ConfigError(f"flow.{key}", v, "must be a positive number")
+    return spec
 
 
 def _base_cfg(spec: dict, overrides=()) -> dict:
@@ -228,7 +244,7 @@ def main(argv=None) -> int:
 
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     try:
-        spec = load_search()
+        spec = load_search(Path(argv[0]) if argv else CONFIG)
         doc, lines = run_search(spec, log=log, keep_lines=True)
     except (CompositionError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -248,4 +264,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))

@@ -239,3 +239,15 @@ def test_speed_term_of_S_is_a_lower_bound_computed_from_the_speed_profile():
         for rm in json.loads((ROOT / "results" / t / "metrics.json").read_text())["runs"].values():
             if rm["S_rest"] is not None:
                 assert rm["S_speed_rest"] <= rm["S_rest"] + 1e-12
+
+
+def test_search_agreement_counts_closed_loop_vs_flow_line():
+    flow_rest = {"status": "rest", "end_to_target_equilibrium": 0.001, "end_distance": 0.26}
+    flow_trap = {"status": "rest", "end_to_target_equilibrium": 8.6, "end_distance": 8.5}
+    assert rp.flow_escapes(flow_rest, TH) and not rp.flow_escapes(flow_trap, TH)
+    assert rp.flow_escapes({"status": "target", "end_to_target_equilibrium": None}, TH)
+    S = {"K_o1": {"81": {"exact": {"closed": rest(0.11), "flow": flow_rest}},
+                  "82": {"exact": {"closed": TRAPPED, "flow": flow_rest}}},
+         "sigma": {"1": {"1": {"readings": {"exact": {"closed": TRAPPED, "flow": flow_trap}}}}},
+         "alternatives": {"x": {"name": "x", "readings": {"exact": {"closed": run(), "flow": flow_trap}}}}}
+    assert rp.agreement(S, TH) == {"exact": [4, ["K_o,1 = 82", "x"]]}

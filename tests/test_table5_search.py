@@ -47,3 +47,22 @@ def test_committed_K_o1_sweep_points_recompute(K):
     new = ts.evaluate_variant(ts._with_obstacles(base, obs), spec["flow"])
     committed = json.loads((ROOT / "results" / "table5_search" / "metrics.json").read_text())["K_o1"][str(K)]
     assert compare(new, committed) == []
+
+
+def test_bad_search_config_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys):
+    import yaml
+
+    spec = ts.load_search()
+    spec["alternatives"][1]["transform"] = "upside_down"
+    bad = tmp_path / "search.yaml"
+    bad.write_text(yaml.safe_dump(spec))
+    before = (ROOT / "results" / "table5_search" / "metrics.json").stat().st_mtime_ns
+    assert ts.main([str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: alternatives[1].transform = 'upside_down': must be one of {', '.join(ts.TRANSFORMS)}"]
+    assert (ROOT / "results" / "table5_search" / "metrics.json").stat().st_mtime_ns == before
+    spec = ts.load_search()
+    spec["sweeps"]["K_o1"]["start"] = 0
+    bad.write_text(yaml.safe_dump(spec))
+    assert ts.main([str(bad)]) == 2
+    assert capsys.readouterr().err.startswith("error: sweeps.K_o1 = '0..110'")
