@@ -435,7 +435,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
                 _scoped(path, check_outside, pt, models, key)
             mset = ObstacleSet.of(models)
             for reading in readings:
-                fparams = FieldParams(lib["field"].r_o, reading)
+                fparams = dataclasses.replace(lib["field"], reading=reading)
                 runs.append(_make_run(cname, method, reading, world, mset, fparams, lib, cons,
                                       paper=all(e is not None for _, e in items)))
     return runs, notes

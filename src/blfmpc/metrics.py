@@ -97,7 +97,9 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     shapes for every method; 0 = touching), when the world has any.
     clearance_de, clearance_m and the Theorem 1 keys are measured against the obstacle models
     the run steered with (``models``, else ``res.models``: circles for the baseline);
-    clearance_rect_m against the world's rectangles."""
+    clearance_rect_m against the world's rectangles.
+    S_speed_rest / S_speed_final: the speed term of S alone, ln of the integral of v^2 / 2 dt
+    (to rest, as S_rest, / over the run): a lower bound on S from the run's own speed profile."""
     d = res.data
     dt = res.settings.dt
     t = d["t"]
@@ -131,6 +133,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
             out["clearance_world_m"] = float(np.min(world.distance(x, y)))
         return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}
     S = s_index(t, d["e_psiG"], v, omega)
+    S_v = s_index(t, np.zeros(n), v, np.zeros(n))   # speed term of S alone
     out.update({
         "final_d_G": float(d["d_G"][-1]),
         "max_abs_e_psiG": float(np.nanmax(np.abs(d["e_psiG"]))),
@@ -139,6 +142,8 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         "tv_e_psiG": total_variation(d["e_psiG"]),
         "S_final": float(S[-1]) if n > 1 else None,
         "S_rest": _s_at_rest(res, S),
+        "S_speed_rest": _s_at_rest(res, S_v),
+        "S_speed_final": float(S_v[-1]) if n > 1 and np.isfinite(S_v[-1]) else None,
         "S_inst_median": float(np.median(s_instant(d["e_psiG"][:-1], v[:-1], omega[:-1]))) if n > 1 else None,
         "total_slack": float(np.nansum(d["slack"])),
         "max_slack": float(np.nanmax(d["slack"])),
