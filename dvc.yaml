@@ -1,6 +1,18 @@
-# The paper pipeline: one stage per table, the interpretation variants, then the report.
-# `dvc repro` rebuilds only the stages whose sources, configs or inputs changed.
-# Metrics and figures are committed (cache: false); trajectories are cached outputs.
+# The paper pipeline: Table 1's parameters, one templated stage for the scenario tables, the
+# interpretation variants, then the report. `dvc repro` rebuilds only the stages whose sources,
+# parameter values or inputs changed. Parameters are the sections of conf/config.yaml (Table 1)
+# and the `experiment` section of each conf/exp/<table>.yaml, so `dvc params diff` and
+# `dvc exp show` list their values and `dvc exp run -S 'conf/config.yaml:mpc.p=20'` works (the
+# stage commands compose the same files through Hydra). Metrics, figures and report are committed
+# (cache: false); trajectories (results/<table>/runs) are cached outputs. README: "Experiments
+# with DVC".
+#
+# Adding a stage: a new scenario table is one more item under `table.foreach` (and its
+# conf/exp/<table>.yaml). A stage of another kind is a new entry under `stages:` that lists the
+# parameter sections it reads under `params:` (conf/config.yaml: [...]), its compact rows under
+# `metrics:` (a directory of small JSON files, one per row; experiments/summary.py), its PNG
+# figures under `plots:` and the rest under `outs:`, all with `cache: false` unless the output is
+# a large regenerable file.
 stages:
   table1:
     cmd: python -m experiments.run +exp=table1 output.progress=false
@@ -8,142 +20,95 @@ stages:
       - src/blfmpc
       - experiments/_cli.py
       - experiments/run.py
-      - conf/config.yaml
-      - conf/exp/table1.yaml
+    params:
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, experiment,
+          output]
+      - conf/exp/table1.yaml: [experiment]
     outs:
       - results/table1/params.json:
           cache: false
-  table2:
-    cmd: python -m experiments.run +exp=table2 output.progress=false
-    deps:
-      - src/blfmpc
-      - experiments/_cli.py
-      - experiments/run.py
-      - conf/config.yaml
-      - conf/exp/table2.yaml
-    outs:
-      - results/table2/runs
-      - paper_figures/fig05.png:
-          cache: false
-      - paper_figures/fig05.pdf:
-          cache: false
-    metrics:
-      - results/table2/metrics.json:
-          cache: false
-  table3:
-    cmd: python -m experiments.run +exp=table3 output.progress=false
-    deps:
-      - src/blfmpc
-      - experiments/_cli.py
-      - experiments/run.py
-      - conf/config.yaml
-      - conf/exp/table3.yaml
-    outs:
-      - results/table3/runs
-      - paper_figures/fig06.png:
-          cache: false
-      - paper_figures/fig06.pdf:
-          cache: false
-      - paper_figures/fig07.png:
-          cache: false
-      - paper_figures/fig07.pdf:
-          cache: false
-    metrics:
-      - results/table3/metrics.json:
-          cache: false
-  table4:
-    cmd: python -m experiments.run +exp=table4 output.progress=false
-    deps:
-      - src/blfmpc
-      - experiments/_cli.py
-      - experiments/run.py
-      - conf/config.yaml
-      - conf/exp/table4.yaml
-    outs:
-      - results/table4/runs
-      - paper_figures/fig08.png:
-          cache: false
-      - paper_figures/fig08.pdf:
-          cache: false
-    metrics:
-      - results/table4/metrics.json:
-          cache: false
-  table5:
-    cmd: python -m experiments.run +exp=table5 output.progress=false
-    deps:
-      - src/blfmpc
-      - experiments/_cli.py
-      - experiments/run.py
-      - conf/config.yaml
-      - conf/exp/table5.yaml
-    outs:
-      - results/table5/runs
-      - paper_figures/fig09.png:
-          cache: false
-      - paper_figures/fig09.pdf:
-          cache: false
-      - paper_figures/fig13.png:
-          cache: false
-      - paper_figures/fig13.pdf:
-          cache: false
-    metrics:
-      - results/table5/metrics.json:
-          cache: false
-  table6:
-    cmd: python -m experiments.run +exp=table6 output.progress=false
-    deps:
-      - src/blfmpc
-      - experiments/_cli.py
-      - experiments/run.py
-      - conf/config.yaml
-      - conf/exp/table6.yaml
-    outs:
-      - results/table6/runs
-      - paper_figures/fig10.png:
-          cache: false
-      - paper_figures/fig10.pdf:
-          cache: false
-      - paper_figures/fig11.png:
-          cache: false
-      - paper_figures/fig11.pdf:
-          cache: false
-      - paper_figures/fig12.png:
-          cache: false
-      - paper_figures/fig12.pdf:
-          cache: false
-    metrics:
-      - results/table6/metrics.json:
-          cache: false
-  table7:
-    cmd: python -m experiments.run +exp=table7 output.progress=false
-    deps:
-      - src/blfmpc
-      - experiments/_cli.py
-      - experiments/run.py
-      - conf/config.yaml
-      - conf/exp/table7.yaml
-    outs:
-      - results/table7/runs
-      - paper_figures/fig14.png:
-          cache: false
-      - paper_figures/fig14.pdf:
-          cache: false
-    metrics:
-      - results/table7/metrics.json:
-          cache: false
+
+  # One stage per scenario table (table@table2 ... table@table7). DVC 3 interpolates only
+  # scalars into deps/outs/params (a list item is "Cannot interpolate data of type 'list'"), so
+  # each item names its figures in three slots, repeating the last one when a table draws fewer
+  # (DVC keeps a repeated output once), and `reads` is the one parameter section that only some
+  # tables read (baseline: the tables that run reference [11]'s method; else a section already
+  # listed). The figure names must match `experiment.figures` in conf/exp/<table>.yaml
+  # (tests/test_dvc.py checks it).
+  table:
+    foreach:
+      table2: {fig_a: fig05, fig_b: fig05, fig_c: fig05, reads: mpc}
+      table3: {fig_a: fig06, fig_b: fig07, fig_c: fig07, reads: mpc}
+      table4: {fig_a: fig08, fig_b: fig08, fig_c: fig08, reads: mpc}
+      table5: {fig_a: fig09, fig_b: fig13, fig_c: fig13, reads: baseline}
+      table6: {fig_a: fig10, fig_b: fig11, fig_c: fig12, reads: baseline}
+      table7: {fig_a: fig14, fig_b: fig14, fig_c: fig14, reads: baseline}
+    do:
+      cmd: python -m experiments.run +exp=${key} output.progress=false
+      deps:
+        - src/blfmpc
+        - experiments/_cli.py
+        - experiments/run.py
+        - experiments/summary.py
+      params:
+        - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, experiment, output,
+            '${item.reads}']
+        - conf/exp/${key}.yaml: [experiment]
+      outs:
+        - results/${key}/runs
+        - results/${key}/metrics.json:
+            cache: false
+        - paper_figures/${item.fig_a}.pdf:
+            cache: false
+        - paper_figures/${item.fig_b}.pdf:
+            cache: false
+        - paper_figures/${item.fig_c}.pdf:
+            cache: false
+      metrics:
+        - results/${key}/summary:
+            cache: false
+      plots:
+        - paper_figures/${item.fig_a}.png:
+            cache: false
+        - paper_figures/${item.fig_b}.png:
+            cache: false
+        - paper_figures/${item.fig_c}.png:
+            cache: false
+
   interpretations:
     cmd: python -m experiments.interpretations
     deps:
       - src/blfmpc
       - experiments/_cli.py
       - experiments/run.py
-      - conf/config.yaml
+      - experiments/summary.py
+      - experiments/interpretations.py
       - conf/exp
       - conf/interpretations.yaml
-      - experiments/interpretations.py
-    metrics:
+    params:
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, experiment,
+          output]
+    outs:
       - results/interpretations/metrics.json:
           cache: false
+    metrics:
+      - results/interpretations/summary:
+          cache: false
+
+  plot_data:
+    cmd: python -m experiments.plot_data table2 table3 table4 table5 table6 table7
+    deps:
+      - experiments/plot_data.py
+      - results/table2/runs
+      - results/table3/runs
+      - results/table4/runs
+      - results/table5/runs
+      - results/table6/runs
+      - results/table7/runs
+    outs:
+      - results/plots:
+          cache: false
+
   report:
     cmd: python -m experiments.report
     deps:
@@ -159,3 +124,121 @@ stages:
     outs:
       - REPLICATION.md:
           cache: false
+
+# Data plots: thinned trajectories (experiments/plot_data.py), committed so that they show in a
+# fresh clone. The paper figures are the image plots declared by the table stages above.
+plots:
+  - table2_paths:
+      template: scatter
+      title: "Table 2: paths"
+      x: x
+      y:
+        results/plots/table2/case1__proposed__exact.csv: y
+        results/plots/table2/case2__proposed__exact.csv: y
+      x_label: x (m)
+      y_label: y (m)
+  - table2_omega:
+      template: linear
+      title: "Table 2: angular velocity"
+      x: t
+      y:
+        results/plots/table2/case1__proposed__exact.csv: omega
+        results/plots/table2/case2__proposed__exact.csv: omega
+      x_label: t (s)
+      y_label: omega (rad/s)
+  - table3_paths:
+      template: scatter
+      title: "Table 3: paths"
+      x: x
+      y:
+        results/plots/table3/case1__proposed__exact.csv: y
+        results/plots/table3/case1__proposed_unconstrained__exact.csv: y
+      x_label: x (m)
+      y_label: y (m)
+  - table3_omega:
+      template: linear
+      title: "Table 3: angular velocity"
+      x: t
+      y:
+        results/plots/table3/case1__proposed__exact.csv: omega
+        results/plots/table3/case1__proposed_unconstrained__exact.csv: omega
+      x_label: t (s)
+      y_label: omega (rad/s)
+  - table4_paths:
+      template: scatter
+      title: "Table 4: paths"
+      x: x
+      y:
+        results/plots/table4/case1__proposed__exact.csv: y
+      x_label: x (m)
+      y_label: y (m)
+  - table4_omega:
+      template: linear
+      title: "Table 4: angular velocity"
+      x: t
+      y:
+        results/plots/table4/case1__proposed__exact.csv: omega
+      x_label: t (s)
+      y_label: omega (rad/s)
+  - table5_paths:
+      template: scatter
+      title: "Table 5: paths"
+      x: x
+      y:
+        results/plots/table5/case1__baseline__exact.csv: y
+        results/plots/table5/case1__baseline__printed.csv: y
+        results/plots/table5/case1__proposed__exact.csv: y
+        results/plots/table5/case1__proposed__printed.csv: y
+      x_label: x (m)
+      y_label: y (m)
+  - table5_omega:
+      template: linear
+      title: "Table 5: angular velocity"
+      x: t
+      y:
+        results/plots/table5/case1__baseline__exact.csv: omega
+        results/plots/table5/case1__baseline__printed.csv: omega
+        results/plots/table5/case1__proposed__exact.csv: omega
+        results/plots/table5/case1__proposed__printed.csv: omega
+      x_label: t (s)
+      y_label: omega (rad/s)
+  - table6_paths:
+      template: scatter
+      title: "Table 6: paths"
+      x: x
+      y:
+        results/plots/table6/case1__baseline__exact.csv: y
+        results/plots/table6/case1__proposed__exact.csv: y
+      x_label: x (m)
+      y_label: y (m)
+  - table6_omega:
+      template: linear
+      title: "Table 6: angular velocity"
+      x: t
+      y:
+        results/plots/table6/case1__baseline__exact.csv: omega
+        results/plots/table6/case1__proposed__exact.csv: omega
+      x_label: t (s)
+      y_label: omega (rad/s)
+  - table7_paths:
+      template: scatter
+      title: "Table 7: paths"
+      x: x
+      y:
+        results/plots/table7/case1__baseline__exact.csv: y
+        results/plots/table7/case1__proposed__exact.csv: y
+        results/plots/table7/case2__baseline__exact.csv: y
+        results/plots/table7/case2__proposed__exact.csv: y
+      x_label: x (m)
+      y_label: y (m)
+  - table7_omega:
+      template: linear
+      title: "Table 7: angular velocity"
+      x: t
+      y:
+        results/plots/table7/case1__baseline__exact.csv: omega
+        results/plots/table7/case1__proposed__exact.csv: omega
+        results/plots/table7/case2__baseline__exact.csv: omega
+        results/plots/table7/case2__proposed__exact.csv: omega
+      x_label: t (s)
+      y_label: omega (rad/s)

@@ -17,6 +17,7 @@ from blfmpc.config import compose
 from blfmpc.errors import CompositionError
 from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED
 from experiments.run import ROOT, execute
+from experiments.summary import write_interpretations_summary
 
 KEEP = ("status", "reached", "final_distance", "time_to_goal", "path_length", "clearance_de", "clearance_m",
         "clearance_rect_m", "max_abs_e_psiG", "max_abs_omega", "S_final", "tv_omega", "tv_e_psiG",
@@ -62,6 +63,7 @@ def main(argv=None) -> int:
         print("interrupted: previous results/interpretations left intact", file=sys.stderr)
         return EXIT_INTERRUPTED
     atomic_write_json(ROOT / "results" / "interpretations" / "metrics.json", doc)
+    write_interpretations_summary(ROOT / "results" / "interpretations", doc)  # rows for `dvc metrics show`
     print("wrote results/interpretations/metrics.json")
     return 0
 

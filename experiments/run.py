@@ -84,6 +84,7 @@ def execute(cfg: dict, log=None) -> dict:
 def _write(cfg: dict, out: dict, results_dir: Path, figures_dir: Path, log) -> None:
     from blfmpc.io import atomic_write_json, atomic_write_text, save_figure
     from blfmpc.plotting import FIGURES
+    from experiments.summary import write_table_summary
 
     exp, opt = cfg["experiment"], cfg["output"]
     runs_dir = results_dir / "runs"
@@ -106,6 +107,7 @@ def _write(cfg: dict, out: dict, results_dir: Path, figures_dir: Path, log) -> N
             log(f"figure {figures_dir / name}.png")
     doc = {"experiment": exp["name"], "title": exp["title"], "runs": out["metrics"], "notes": out["notes"]}
     atomic_write_json(results_dir / "metrics.json", doc)
+    write_table_summary(results_dir, out["metrics"])  # one row per run for `dvc metrics show`
 
 
 def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:

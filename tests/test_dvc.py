@@ -1,0 +1,205 @@
+"""The DVC interface (README "Experiments with DVC"): the templated table stages name exactly the
+figures their configs draw, the compact metrics rows match the full metrics and print as a table
+of a few columns, params are tracked, the thinned plot data keep the rows they say, the plots
+page shows every figure in a browser, and `dvc exp run -S` in a fresh clone changes the metrics
+exactly as the same Hydra override on the command line does."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from experiments.interpretations import load_choices
+from experiments.plot_data import thin
+from experiments.summary import COLUMNS, table_row
+
+ROOT = Path(__file__).resolve().parent.parent
+DVC = shutil.which("dvc")
+needs_dvc = pytest.mark.skipif(DVC is None, reason="dvc is not on PATH")
+PIPELINE = yaml.safe_load((ROOT / "dvc.yaml").read_text())
+ITEMS = PIPELINE["stages"]["table"]["foreach"]
+
+
+def _exp(table: str) -> dict:
+    return yaml.safe_load((ROOT / "conf" / "exp" / f"{table}.yaml").read_text())["experiment"]
+
+
+def _metrics(table: str) -> dict:
+    return json.loads((ROOT / "results" / table / "metrics.json").read_text())["runs"]
+
+
+def _dvc(*args, cwd=ROOT, env=None) -> str:
+    out = subprocess.run([DVC, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, f"dvc {' '.join(args)} failed:\n{out.stdout}\n{out.stderr}"
+    return out.stdout
+
+
+# -- pipeline structure -------------------------------------------------------------------------
+
+def test_every_scenario_table_is_an_item_of_the_table_template():
+    tables = sorted(p.stem for p in (ROOT / "conf" / "exp").glob("table*.yaml") if _exp(p.stem).get("cases"))
+    assert sorted(ITEMS) == tables
+    assert "table1" in PIPELINE["stages"] and not _exp("table1").get("cases")
+
+
+@pytest.mark.parametrize("table", sorted(ITEMS))
+def test_template_item_names_exactly_the_tables_figures_and_sections(table):
+    item = ITEMS[table]
+    assert {item["fig_a"], item["fig_b"], item["fig_c"]} == set(_exp(table)["figures"])
+    runs_baseline = "baseline" in _exp(table).get("methods", ["proposed"])
+    assert (item["reads"] == "baseline") == runs_baseline
+
+
+def test_plot_data_stage_reads_every_table_it_plots():
+    stage = PIPELINE["stages"]["plot_data"]
+    assert stage["cmd"].split()[3:] == sorted(ITEMS)
+    assert {f"results/{t}/runs" for t in ITEMS} <= set(stage["deps"])
+    plotted = {f for p in PIPELINE["plots"] for spec in p.values() for f in spec["y"]}
+    expected = {f"results/plots/{t}/{rid}.csv" for t in ITEMS for rid in _metrics(t)}
+    assert plotted == expected
+
+
+# -- compact metrics ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("table", sorted(ITEMS))
+def test_summary_rows_repeat_the_committed_metrics(table):
+    runs = _metrics(table)
+    rows = {p.stem: json.loads(p.read_text()) for p in (ROOT / "results" / table / "summary").glob("*.json")}
+    assert set(rows) == set(runs)
+    for rid, m in runs.items():
+        row = rows[rid]
+        assert set(row) <= set(COLUMNS)
+        assert row["status"] == m["status"]
+        assert row.get("t_goal_s") == m["time_to_goal"]
+        assert row["path_m"] == m["path_length"]
+        assert row["clear_m"] == m.get("clearance_world_m", m.get("clearance_rect_m"))
+        assert row["max_omega"] == m["max_abs_omega"] and row["fallbacks"] == m["mpc_fallbacks"]
+        assert row.get("S_rest") == m["S_rest"]
+
+
+def test_interpretation_rows_cover_every_variant_and_table():
+    expected = {f"{c['key']}/{re.sub(r'[^A-Za-z0-9_.=-]+', '-', str(v))}/{t}"
+                for c in load_choices() for v in c["variants"] for t in c["tables"]}
+    base = ROOT / "results" / "interpretations" / "summary"
+    found = {str(p.relative_to(base).with_suffix("")) for p in base.rglob("*.json")}
+    assert found == expected
+
+
+def test_variant_row_is_the_worst_case_over_its_runs():
+    def m(status, t, path, clr, w, s, fb):
+        return {"status": status, "time_to_goal": t, "path_length": path, "clearance_rect_m": clr,
+                "max_abs_omega": w, "S_rest": s, "mpc_fallbacks": fb}
+    runs = {"a": m("reached", 30.0, 10.0, 0.5, 3.0, 1.2, 2),
+            "b": m("stalled", None, 12.0, 0.4, 2.0, None, 1),
+            "c": m("reached", 31.5, 9.0, 0.6, 4.5, 1.1, 0)}
+    assert table_row(runs) == {"status": "reached 2/3, stalled 1/3", "t_goal_s": 31.5, "path_m": 12.0,
+                               "clear_m": 0.4, "max_omega": 4.5, "S_rest": 1.2, "fallbacks": 3}
+
+
+@needs_dvc
+def test_dvc_metrics_show_is_a_table_of_a_few_columns():
+    (shown,) = (rev["data"] for rev in json.loads(_dvc("metrics", "show", "--json")).values())
+    files = set(shown)
+    assert {f"results/{t}/summary/{rid}.json" for t in ITEMS for rid in _metrics(t)} <= files
+    assert not any(f.endswith("metrics.json") for f in files)
+    columns = set().union(*(f["data"] for f in shown.values()))
+    assert columns == set(COLUMNS)  # one row per file, these columns: fits a terminal
+    header = _dvc("metrics", "show").splitlines()[0].split()
+    assert header == ["Path", *sorted(COLUMNS)]
+
+
+@needs_dvc
+def test_params_are_table1_values_from_conf():
+    params = json.loads(_dvc("params", "diff", "--all", "--json"))
+    cfg = yaml.safe_load((ROOT / "conf" / "config.yaml").read_text())
+    base = params["conf/config.yaml"]
+    assert base["mpc.p"]["new"] == cfg["mpc"]["p"] == 10
+    assert base["obstacle.K_o"]["new"] == cfg["obstacle"]["K_o"]
+    assert params["conf/exp/table5.yaml"]["experiment.methods"]["new"] == str(_exp("table5")["methods"])
+
+
+# -- plot data ----------------------------------------------------------------------------------
+
+def test_thin_keeps_the_first_row_of_every_step_and_the_last():
+    t = np.round(np.arange(0.0, 0.23, 0.01), 10)
+    frame = pd.DataFrame({"t": t, "x": t, "y": -t, "omega": 2 * t, "v": t})
+    kept = thin(frame)
+    assert list(kept.columns) == ["t", "x", "y", "omega"]
+    np.testing.assert_allclose(kept["t"], [0.0, 0.05, 0.10, 0.15, 0.20, 0.22])
+    coarse = pd.DataFrame({"t": [0.0, 1.0, 2.0], "x": 0.0, "y": 0.0, "omega": 0.0})
+    assert len(thin(coarse)) == 3  # a 1 s step keeps every row
+
+
+# -- slow: a browser, and an experiment in a fresh clone --------------------------------------
+
+_IMG_CHECK = """<script>
+window.addEventListener("load", function () {
+  var pre = document.createElement("pre"); pre.id = "imgcheck";
+  pre.textContent = Array.from(document.images).map(function (i) {
+    return (i.complete && i.naturalWidth > 0 ? "ok " : "broken ") + i.getAttribute("src"); }).join("\\n");
+  document.body.appendChild(pre);
+});
+</script><img src="static/not-there.png"></body>"""
+
+
+@pytest.mark.slow
+@needs_dvc
+def test_plots_page_shows_every_figure_in_headless_chromium(tmp_path):
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser is None:
+        pytest.skip("chromium is not installed (Debian: apt-get install -y chromium)")
+    _dvc("plots", "show", "-o", str(tmp_path / "page"))
+    page = tmp_path / "page" / "index.html"
+    html = page.read_text()
+    check = page.with_name("check.html")  # same folder, so the page's relative image paths hold
+    check.write_text(html.replace("</body>", _IMG_CHECK, 1))
+    out = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=10000",
+                          "--dump-dom", check.as_uri()], capture_output=True, text=True, timeout=120)
+    found = re.search(r'<pre id="imgcheck">(.*?)</pre>', out.stdout, re.S)
+    assert found, f"no result from chromium:\n{out.stderr[-2000:]}"
+    lines = found.group(1).strip().splitlines()
+    assert lines[-1] == "broken static/not-there.png"  # the check can see a broken image
+    figures = sorted(lines[:-1])
+    declared = {f"paper_figures/{ITEMS[t][k]}.png" for t in ITEMS for k in ("fig_a", "fig_b", "fig_c")}
+    assert len(figures) == len(declared) == 10
+    assert all(line.startswith("ok ") for line in figures), figures
+    assert not re.search(r'<img[^>]+src="(?!static/)', html)  # images are local files, no network
+
+
+@pytest.mark.slow
+@needs_dvc
+def test_dvc_exp_run_in_a_fresh_clone_changes_metrics_like_the_hydra_override(tmp_path):
+    clone = tmp_path / "clone"
+    subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True, timeout=120)
+    env = {**os.environ, "PYTHONPATH": str(clone / "src"), "GIT_AUTHOR_NAME": "test", "GIT_AUTHOR_EMAIL": "t@t",
+           "GIT_COMMITTER_NAME": "test", "GIT_COMMITTER_EMAIL": "t@t"}
+    _dvc("exp", "run", "--name", "p20", "table@table2", "-S", "conf/config.yaml:mpc.p=20", cwd=clone, env=env)
+    params = json.loads(_dvc("params", "diff", "--json", cwd=clone, env=env))
+    assert params["conf/config.yaml"]["mpc.p"] == {"old": 10, "new": 20}
+    diff = json.loads(_dvc("metrics", "diff", "--json", cwd=clone, env=env))
+    changed = {path for path, d in diff.items() if any(v.get("diff") for v in d.values())}
+    assert changed == {f"results/table2/summary/{rid}.json" for rid in _metrics("table2")}
+    shown = _dvc("exp", "show", "--csv", "--only-changed", cwd=clone, env=env)
+    assert "p20" in shown and "mpc.p" in shown
+    # the same experiment through Hydra's command-line override gives the same metrics
+    got = json.loads((clone / "results" / "table2" / "metrics.json").read_text())["runs"]
+    cli = subprocess.run([sys.executable, "-c",
+                          "import json, sys; from blfmpc.config import compose; from experiments.run import execute; "
+                          "print(json.dumps(execute(compose(['+exp=table2', 'mpc.p=20']))['metrics']))"],
+                         cwd=ROOT, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+                         timeout=300, check=True)
+    want = json.loads(cli.stdout)
+    assert set(got) == set(want)
+    for rid in want:
+        for key in ("status", "time_to_goal", "path_length", "S_rest", "max_abs_omega"):
+            assert got[rid][key] == pytest.approx(want[rid][key], rel=1e-9), (rid, key)
