@@ -4,8 +4,9 @@
 # and the `experiment` section of each conf/exp/<table>.yaml, so `dvc params diff` and
 # `dvc exp show` list their values and `dvc exp run -S 'conf/config.yaml:mpc.p=20'` works (the
 # stage commands compose the same files through Hydra). Metrics, figures and report are committed
-# (cache: false); trajectories (results/<table>/runs) are cached outputs. README: "Experiments
-# with DVC".
+# (cache: false); trajectories (results/<table>/runs) are cached outputs. Commands set
+# PYTHONPATH=src so that DVC runs the src/ it tracks (an editable install may point elsewhere,
+# and `dvc exp run --temp` runs in a copy). README: "Experiments with DVC".
 #
 # Adding a stage: a new scenario table is one more item under `table.foreach` (and its
 # conf/exp/<table>.yaml). A stage of another kind is a new entry under `stages:` that lists the
@@ -15,7 +16,7 @@
 # a large regenerable file.
 stages:
   table1:
-    cmd: python -m experiments.run +exp=table1 output.progress=false
+    cmd: PYTHONPATH=src python -m experiments.run +exp=table1 output.progress=false
     deps:
       - src/blfmpc
       - experiments/_cli.py
@@ -44,7 +45,7 @@ stages:
       table6: {fig_a: fig10, fig_b: fig11, fig_c: fig12, reads: baseline}
       table7: {fig_a: fig14, fig_b: fig14, fig_c: fig14, reads: baseline}
     do:
-      cmd: python -m experiments.run +exp=${key} output.progress=false
+      cmd: PYTHONPATH=src python -m experiments.run +exp=${key} output.progress=false
       deps:
         - src/blfmpc
         - experiments/_cli.py
@@ -76,7 +77,7 @@ stages:
             cache: false
 
   interpretations:
-    cmd: python -m experiments.interpretations
+    cmd: PYTHONPATH=src python -m experiments.interpretations
     deps:
       - src/blfmpc
       - experiments/_cli.py
@@ -96,7 +97,7 @@ stages:
           cache: false
 
   plot_data:
-    cmd: python -m experiments.plot_data table2 table3 table4 table5 table6 table7
+    cmd: PYTHONPATH=src python -m experiments.plot_data table2 table3 table4 table5 table6 table7
     deps:
       - experiments/plot_data.py
       - results/table2/runs
@@ -110,7 +111,7 @@ stages:
           cache: false
 
   report:
-    cmd: python -m experiments.report
+    cmd: PYTHONPATH=src python -m experiments.report
     deps:
       - experiments/report.py
       - conf/interpretations.yaml

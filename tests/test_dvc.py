@@ -21,13 +21,14 @@ import yaml
 
 from experiments.interpretations import load_choices
 from experiments.plot_data import thin
-from experiments.summary import COLUMNS, table_row
+from experiments.summary import COLUMNS, run_row, table_row
 
 ROOT = Path(__file__).resolve().parent.parent
 DVC = shutil.which("dvc")
 needs_dvc = pytest.mark.skipif(DVC is None, reason="dvc is not on PATH")
 PIPELINE = yaml.safe_load((ROOT / "dvc.yaml").read_text())
 ITEMS = PIPELINE["stages"]["table"]["foreach"]
+README = (ROOT / "README.md").read_text()
 
 
 def _exp(table: str) -> dict:
@@ -62,7 +63,7 @@ def test_template_item_names_exactly_the_tables_figures_and_sections(table):
 
 def test_plot_data_stage_reads_every_table_it_plots():
     stage = PIPELINE["stages"]["plot_data"]
-    assert stage["cmd"].split()[3:] == sorted(ITEMS)
+    assert stage["cmd"].split()[4:] == sorted(ITEMS)
     assert {f"results/{t}/runs" for t in ITEMS} <= set(stage["deps"])
     plotted = {f for p in PIPELINE["plots"] for spec in p.values() for f in spec["y"]}
     expected = {f"results/plots/{t}/{rid}.csv" for t in ITEMS for rid in _metrics(t)}
@@ -128,6 +129,23 @@ def test_params_are_table1_values_from_conf():
     assert params["conf/exp/table5.yaml"]["experiment.methods"]["new"] == str(_exp("table5")["methods"])
 
 
+def test_readme_metrics_excerpt_is_what_dvc_prints():
+    section = README.split("## Experiments with DVC", 1)[1].split("\n## ", 1)[0]
+    for cmd in ("$ dvc metrics show", "$ dvc params diff", "$ dvc plots show", "$ dvc exp show", "$ dvc exp diff",
+                "-S 'conf/config.yaml:mpc.p=20'"):
+        assert cmd in section, cmd
+    block = re.search(r"```text\n(.*?)```", section, re.S).group(1)
+    rows = {line.split()[0]: line.split() for line in block.splitlines() if line.startswith("results/")}
+    assert len(rows) >= 6
+    if DVC is None:
+        pytest.skip("dvc is not on PATH")
+    shown = _dvc("metrics", "show", "results/table2/summary", "results/table5/summary",
+                 "results/interpretations/summary/eq11_reading")
+    actual = {line.split()[0]: line.split() for line in shown.splitlines() if line.startswith("results/")}
+    for path, tokens in rows.items():
+        assert actual[path] == tokens, path
+
+
 # -- plot data ----------------------------------------------------------------------------------
 
 def test_thin_keeps_the_first_row_of_every_step_and_the_last():
@@ -181,25 +199,42 @@ def test_plots_page_shows_every_figure_in_headless_chromium(tmp_path):
 def test_dvc_exp_run_in_a_fresh_clone_changes_metrics_like_the_hydra_override(tmp_path):
     clone = tmp_path / "clone"
     subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True, timeout=120)
-    env = {**os.environ, "PYTHONPATH": str(clone / "src"), "GIT_AUTHOR_NAME": "test", "GIT_AUTHOR_EMAIL": "t@t",
-           "GIT_COMMITTER_NAME": "test", "GIT_COMMITTER_EMAIL": "t@t"}
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the stage commands set it
+    env.update(GIT_AUTHOR_NAME="test", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="test", GIT_COMMITTER_EMAIL="t@t")
+    table2 = {f"results/table2/summary/{rid}.json" for rid in _metrics("table2")}
+
+    # in a temporary copy: the workspace stays as committed, the copy's conf/ and src/ are used
+    _dvc("exp", "run", "--temp", "--name", "p20tmp", "table@table2", "-S", "conf/config.yaml:mpc.p=20",
+         cwd=clone, env=env)
+    status = subprocess.run(["git", "status", "--porcelain"], cwd=clone, capture_output=True, text=True)
+    assert status.stdout == ""
+    diff = json.loads(_dvc("exp", "diff", "HEAD", "p20tmp", "--all", "--json", cwd=clone, env=env))
+    assert diff["params"]["conf/config.yaml"]["mpc.p"] == {"old": 10, "new": 20, "diff": 10}
+    rows = {path: {k: v["new"] for k, v in d.items()} for path, d in diff["metrics"].items() if path in table2}
+    assert set(rows) == table2
+    assert all(any(v.get("diff") for v in diff["metrics"][path].values()) for path in table2)
+    assert not any(v.get("diff") for path, d in diff["metrics"].items() if path not in table2 for v in d.values())
+
+    # in the workspace (the README's form): params diff and metrics diff against HEAD
     _dvc("exp", "run", "--name", "p20", "table@table2", "-S", "conf/config.yaml:mpc.p=20", cwd=clone, env=env)
     params = json.loads(_dvc("params", "diff", "--json", cwd=clone, env=env))
-    assert params["conf/config.yaml"]["mpc.p"] == {"old": 10, "new": 20}
-    diff = json.loads(_dvc("metrics", "diff", "--json", cwd=clone, env=env))
-    changed = {path for path, d in diff.items() if any(v.get("diff") for v in d.values())}
-    assert changed == {f"results/table2/summary/{rid}.json" for rid in _metrics("table2")}
+    assert params == {"conf/config.yaml": {"mpc.p": {"old": 10, "new": 20, "diff": 10}}}
+    mdiff = json.loads(_dvc("metrics", "diff", "--json", cwd=clone, env=env))
+    assert {path for path, d in mdiff.items() if any(v.get("diff") for v in d.values())} == table2
+    assert {path: {k: v["new"] for k, v in d.items()} for path, d in mdiff.items()} == {
+        path: {k: v for k, v in r.items() if k in mdiff[path]} for path, r in rows.items() if path in mdiff}
     shown = _dvc("exp", "show", "--csv", "--only-changed", cwd=clone, env=env)
-    assert "p20" in shown and "mpc.p" in shown
-    # the same experiment through Hydra's command-line override gives the same metrics
-    got = json.loads((clone / "results" / "table2" / "metrics.json").read_text())["runs"]
+    assert "p20tmp" in shown and "mpc.p" in shown
+
+    # the same experiment through Hydra's command-line override gives the same rows
     cli = subprocess.run([sys.executable, "-c",
-                          "import json, sys; from blfmpc.config import compose; from experiments.run import execute; "
+                          "import json; from blfmpc.config import compose; from experiments.run import execute; "
                           "print(json.dumps(execute(compose(['+exp=table2', 'mpc.p=20']))['metrics']))"],
                          cwd=ROOT, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
                          timeout=300, check=True)
-    want = json.loads(cli.stdout)
-    assert set(got) == set(want)
-    for rid in want:
-        for key in ("status", "time_to_goal", "path_length", "S_rest", "max_abs_omega"):
-            assert got[rid][key] == pytest.approx(want[rid][key], rel=1e-9), (rid, key)
+    want = {f"results/table2/summary/{rid}.json": run_row(m) for rid, m in json.loads(cli.stdout).items()}
+    assert set(want) == set(rows)
+    for path, row in rows.items():
+        assert set(row) == {k for k, v in want[path].items() if v is not None}
+        for key, value in row.items():
+            assert value == (pytest.approx(want[path][key], rel=1e-9) if key != "status" else want[path][key]), (path, key)
