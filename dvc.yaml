@@ -9,7 +9,8 @@
 # and `dvc exp run --temp` runs in a copy). README: "Experiments with DVC".
 #
 # Adding a stage: a new scenario table is one more item under `table.foreach` (and its
-# conf/exp/<table>.yaml). A stage of another kind is a new entry under `stages:` that lists the
+# conf/exp/<table>.yaml), its runs in plot_data's cmd and deps, its data plots under `plots:`
+# at the end (tests/test_dvc.py checks all three agree). A stage of another kind is a new entry under `stages:` that lists the
 # parameter sections it reads under `params:` (conf/config.yaml: [...]), its compact rows under
 # `metrics:` (a directory of small JSON files, one per row; experiments/summary.py), its PNG
 # figures under `plots:` and the rest under `outs:`, all with `cache: false` unless the output is

@@ -107,26 +107,39 @@ def test_variant_row_is_the_worst_case_over_its_runs():
                                "clear_m": 0.4, "max_omega": 4.5, "S_rest": 1.2, "fallbacks": 3}
 
 
-@needs_dvc
+def _metrics_table(*targets):
+    """The table `dvc metrics show [targets]` prints, as rows of cells (DVC's Python API, in process:
+    dvc.compare.metrics_table is what the command renders)."""
+    pytest.importorskip("dvc")
+    from dvc.compare import metrics_table
+    from dvc.repo import Repo
+    from dvc.repo.metrics.show import to_relpath
+
+    with Repo(str(ROOT)) as repo:
+        shown = repo.metrics.show(list(targets) or None)
+        shown = {k: to_relpath(repo.fs, repo.root_dir, v) for k, v in shown.items()}
+    table = metrics_table(shown, precision=5, round_digits=True)
+    return table.keys(), {row[0]: row for row in table}
+
+
 def test_dvc_metrics_show_is_a_table_of_a_few_columns():
-    (shown,) = (rev["data"] for rev in json.loads(_dvc("metrics", "show", "--json")).values())
-    files = set(shown)
-    assert {f"results/{t}/summary/{rid}.json" for t in ITEMS for rid in _metrics(t)} <= files
-    assert not any(f.endswith("metrics.json") for f in files)
-    columns = set().union(*(f["data"] for f in shown.values()))
-    assert columns == set(COLUMNS)  # one row per file, these columns: fits a terminal
-    header = _dvc("metrics", "show").splitlines()[0].split()
-    assert header == ["Path", *sorted(COLUMNS)]
+    header, rows = _metrics_table()
+    assert {f"results/{t}/summary/{rid}.json" for t in ITEMS for rid in _metrics(t)} <= set(rows)
+    assert not any(path.endswith("metrics.json") for path in rows)
+    assert header == ["Path", *sorted(COLUMNS)]  # one row per file, seven columns: fits a terminal
 
 
-@needs_dvc
 def test_params_are_table1_values_from_conf():
-    params = json.loads(_dvc("params", "diff", "--all", "--json"))
+    pytest.importorskip("dvc")
+    from dvc.repo import Repo
+
+    with Repo(str(ROOT)) as repo:
+        (params,) = (rev["data"] for rev in repo.params.show().values())
     cfg = yaml.safe_load((ROOT / "conf" / "config.yaml").read_text())
-    base = params["conf/config.yaml"]
-    assert base["mpc.p"]["new"] == cfg["mpc"]["p"] == 10
-    assert base["obstacle.K_o"]["new"] == cfg["obstacle"]["K_o"]
-    assert params["conf/exp/table5.yaml"]["experiment.methods"]["new"] == str(_exp("table5")["methods"])
+    base = params["conf/config.yaml"]["data"]
+    assert base["mpc"]["p"] == cfg["mpc"]["p"] == 10
+    assert base["obstacle"] == cfg["obstacle"] and base["baseline"] == cfg["baseline"]
+    assert params["conf/exp/table5.yaml"]["data"]["experiment"]["methods"] == _exp("table5")["methods"]
 
 
 def test_readme_metrics_excerpt_is_what_dvc_prints():
@@ -135,15 +148,12 @@ def test_readme_metrics_excerpt_is_what_dvc_prints():
                 "-S 'conf/config.yaml:mpc.p=20'"):
         assert cmd in section, cmd
     block = re.search(r"```text\n(.*?)```", section, re.S).group(1)
-    rows = {line.split()[0]: line.split() for line in block.splitlines() if line.startswith("results/")}
-    assert len(rows) >= 6
-    if DVC is None:
-        pytest.skip("dvc is not on PATH")
-    shown = _dvc("metrics", "show", "results/table2/summary", "results/table5/summary",
-                 "results/interpretations/summary/eq11_reading")
-    actual = {line.split()[0]: line.split() for line in shown.splitlines() if line.startswith("results/")}
-    for path, tokens in rows.items():
-        assert actual[path] == tokens, path
+    quoted = {line.split()[0]: line.split() for line in block.splitlines() if line.startswith("results/")}
+    assert len(quoted) >= 6
+    _, rows = _metrics_table("results/table2/summary", "results/table5/summary",
+                             "results/interpretations/summary/eq11_reading")
+    for path, tokens in quoted.items():
+        assert " ".join(rows[path]).split() == tokens, path
 
 
 # -- plot data ----------------------------------------------------------------------------------
@@ -197,6 +207,9 @@ def test_plots_page_shows_every_figure_in_headless_chromium(tmp_path):
 @pytest.mark.slow
 @needs_dvc
 def test_dvc_exp_run_in_a_fresh_clone_changes_metrics_like_the_hydra_override(tmp_path):
+    """Clones the committed HEAD (not the working tree), as a new user would."""
+    if subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True).returncode != 0:
+        pytest.skip("the checkout is not a git repository")
     clone = tmp_path / "clone"
     subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True, timeout=120)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the stage commands set it
