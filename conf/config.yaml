@@ -80,3 +80,4 @@ output:
   write_figures: true
   write_trajectories: true
   progress: true
+  max_rows: 2000000    # refuse before simulating when (sim.t_max / sim.dt + 1) x runs exceeds this (~0.7 GiB)

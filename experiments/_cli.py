@@ -1,26 +1,116 @@
-"""Shared command-line plumbing: compose the config (``blfmpc.config.compose``, Hydra's Compose
-API), turn every configuration problem into one line on stderr and exit code 2, and expand
-``-m`` sweeps with Hydra's own override parser and basic sweeper."""
+"""Shared command-line plumbing of the entry points.
+
+- :func:`main_with` parses ``[-m] overrides...`` (``--help``; unknown options rejected), checks
+  each override with Hydra's own parser (a parse error, a ``+`` that would add a key, names the
+  key), composes each job's config (``blfmpc.config.compose``) and calls the job.
+- Every failure is one line on stderr: ``error: <config key path> = <value>: <rule>`` (values
+  cut to 80 characters, library names mapped to config names by :data:`CONFIG_NAMES`) and exit 2;
+  I/O problems ``error: <file>: <what>`` and exit 1; an interruption exit 130 (the line is
+  printed by ``blfmpc.guard.run_main``).
+- Heavy modules (Hydra, the library) are imported inside the functions, so an entry point can
+  install ``blfmpc.guard`` before any of them is loaded.
+"""
 
 from __future__ import annotations
 
-import signal
+import re
 import sys
 from typing import Callable, Sequence
 
-from blfmpc.config import compose
-from blfmpc.errors import CompositionError
-
+EXIT_OK = 0
+EXIT_IO = 1
 EXIT_CONFIG = 2
 EXIT_INTERRUPTED = 130
+VALUE_CHARS = 80
+
+# Library argument names -> config key names, for the last segment of an error's key path
+# under an obstacle (the lead may move this table into blfmpc.config at merge time).
+CONFIG_NAMES = {"R": "R_o", "K": "K_o"}
+
+# Overrides that may add a key with "+": only the experiment group.
+ADDABLE = ("exp",)
 
 
-class Interrupted(Exception):
-    """Raised when SIGINT/SIGTERM arrives outside a simulation loop."""
+def short(value, limit: int = VALUE_CHARS) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters."""
+    from blfmpc.errors import short_repr
+
+    return short_repr(value, limit)
 
 
-def _raise_interrupt(signum, frame):  # noqa: ARG001
-    raise Interrupted(signal.Signals(signum).name)
+def one_line(text: str, limit: int = 200) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def config_key(key: str) -> str:
+    """Map a library name in ``key``'s last segment to its config name (``...obstacles[0].R``
+    -> ``...obstacles[0].R_o``)."""
+    head, dot, leaf = key.rpartition(".")
+    if dot and "obstacle" in head and leaf in CONFIG_NAMES:
+        return f"{head}.{CONFIG_NAMES[leaf]}"
+    return key
+
+
+def format_error(key: str, value, rule: str) -> str:
+    return f"error: {config_key(key)} = {short(value)}: {one_line(rule)}"
+
+
+class Override:
+    """One command-line override as text: key (without ``+``/``~``), value text, prefix."""
+
+    def __init__(self, text: str):
+        self.text = text
+        prefix = re.match(r"^(\+\+|\+|~)?", text).group(0)
+        key, eq, value = text[len(prefix):].partition("=")
+        self.prefix, self.key, self.value = prefix, key, (value if eq else None)
+
+
+def check_overrides(overrides: Sequence[str]) -> None:
+    """Parse each override with Hydra's parser; raise ConfigError naming the key for a parse
+    error, a missing ``=``, a non-identifier key, or a ``+``/``++`` that would add a key."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from blfmpc.errors import ConfigError
+
+    parser = OverridesParser.create()
+    for text in overrides:
+        ov = Override(text)
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*(@[A-Za-z0-9_.]+)?", ov.key or ""):
+            raise ConfigError(ov.key or "<override>", text, "not a config key path (expected key.sub=value)")
+        if ov.value is None and ov.prefix != "~":
+            raise ConfigError(ov.key, None, f"override {short(text)} has no '=value'")
+        if ov.prefix in ("+", "++") and ov.key not in ADDABLE:
+            raise ConfigError(ov.key, ov.value, f"unknown key: '{ov.prefix}' would add it, and only "
+                                                f"+{'/+'.join(ADDABLE)}=... may be added (set existing keys as key=value)")
+        try:
+            parser.parse_override(text)
+        except Exception as exc:  # noqa: BLE001 -- Hydra's parser raises HydraException and friends
+            raise ConfigError(ov.key, ov.value, f"cannot parse the value ({one_line(str(exc).splitlines()[0])})") from None
+
+
+def composition_error(message: str, overrides: Sequence[str]) -> str:
+    """Turn ``blfmpc.config.compose``'s one-line message (``key: text`` or free text) into
+    ``error: key = value: rule``, the value taken from the override that set the key."""
+    if re.match(r"^[\w.\[\]]+ = ", message):
+        key, _, rest = message.partition(" = ")
+        return f"error: {config_key(key)} = {one_line(rest)}"[: 80 + 200]
+    m = re.match(r"^([\w.\[\]]+): (.*)$", message)
+    if m:
+        key, rule = m.group(1), m.group(2)
+        value = None
+        for text in overrides:
+            ov = Override(text)
+            if ov.key == key or key.startswith(ov.key + ".") or ov.key.endswith("." + key) or ov.key == key.split(".")[-1]:
+                value = ov.value
+        for text in overrides:  # the override that names the key's last segment
+            ov = Override(text)
+            if value is None and ov.key.split(".")[-1] == key.split(".")[-1]:
+                value, key = ov.value, ov.key
+        rule = re.sub(r"\s*full_key:.*$", "", rule)
+        return format_error(key, value, rule)
+    joined = " ".join(overrides)
+    return format_error("overrides", joined, message)
 
 
 def sweep(overrides: Sequence[str]) -> list[list[str]]:
@@ -28,40 +118,102 @@ def sweep(overrides: Sequence[str]) -> list[list[str]]:
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
+    from blfmpc.errors import CompositionError
+
     try:
         parsed = OverridesParser.create().parse_overrides(list(overrides))
         batches = BasicSweeper.split_arguments(parsed, None)
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001
         raise CompositionError(f"cannot parse the overrides: {str(exc).strip().splitlines()[0]}") from None
     return [job for batch in batches for job in batch]
 
 
-def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], int]) -> int:
+def quiet_warnings() -> None:
+    """Hydra's deprecation notes would add lines to stderr; the entry points print none."""
+    import warnings
+
+    warnings.filterwarnings("ignore", message=".*version_base.*")
+    warnings.filterwarnings("ignore", category=DeprecationWarning)
+    warnings.filterwarnings("ignore", module="hydra")
+
+
+def report(exc: BaseException, overrides: Sequence[str] = ()) -> int:
+    """Print the one line for ``exc`` and return its exit code."""
+    from blfmpc.errors import CompositionError, ConfigError
+    from blfmpc.io import OutputError
+
+    if isinstance(exc, ConfigError):
+        print(format_error(exc.key, exc.value, exc.rule), file=sys.stderr)
+        return EXIT_CONFIG
+    if isinstance(exc, CompositionError):
+        print(composition_error(str(exc).strip().splitlines()[0] if str(exc).strip() else "cannot compose",
+                                overrides), file=sys.stderr)
+        return EXIT_CONFIG
+    if isinstance(exc, OutputError):
+        print(f"error: {one_line(str(exc), 400)}", file=sys.stderr)
+        return EXIT_CONFIG
+    if isinstance(exc, MemoryError):
+        print("error: out of memory (lower sim.t_max, raise sim.dt or shorten mpc.p; output.max_rows bounds "
+              "the size)", file=sys.stderr)
+        return EXIT_CONFIG
+    if isinstance(exc, OSError):
+        where = exc.filename if getattr(exc, "filename", None) else "output"
+        print(f"error: {where}: cannot write or read ({exc.strerror or type(exc).__name__})", file=sys.stderr)
+        return EXIT_IO
+    raise exc
+
+
+def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], int], usage: str = "",
+              prepare: Callable[[dict, list[str], int | None], None] | None = None) -> int:
     """Parse ``[-m] overrides...``, compose each job's config and call ``job(cfg, overrides,
-    index)``. Config problems print ``error: <one line>`` and give exit code 2."""
-    from blfmpc.errors import ConfigError
+    index)``; every failure is one line on stderr (see the module doc). In a sweep every job is
+    composed and ``prepare``d (validated) before the first one runs."""
+    from blfmpc import guard
+    from blfmpc.errors import CompositionError, ConfigError
+    from blfmpc.io import LockBusy, OutputError
 
     argv = list(argv)
+    if any(a in ("-h", "--help") for a in argv):
+        print(usage or __doc__)
+        return EXIT_OK
     multirun = any(a in ("-m", "--multirun") for a in argv)
     overrides = [a for a in argv if a not in ("-m", "--multirun")]
     bad = [a for a in overrides if a.startswith("-")]
     if bad:
-        print(f"error: unknown option {bad[0]!r} (usage: python -m experiments.run [-m] +exp=tableN key=value ...)",
-              file=sys.stderr)
+        print(f"error: {short(bad[0])}: unknown option (usage: python -m experiments.run [-m] +exp=tableN "
+              f"key=value ...; --help)", file=sys.stderr)
         return EXIT_CONFIG
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    quiet_warnings()
+    ov_now: list[str] = overrides
     try:
+        check_overrides(overrides)
+        guard.checkpoint("parsed")
+        from blfmpc.config import compose
+
         jobs = sweep(overrides) if multirun else [overrides]
-        code = 0
+        if multirun and len(jobs) > 1:
+            for i, ov in enumerate(jobs):  # every job is checked before any runs: one line for a bad sweep
+                ov_now = ov
+                cfg = compose(ov)
+                if prepare is not None:
+                    prepare(cfg, ov, i)
+        code = EXIT_OK
         for i, ov in enumerate(jobs):
+            ov_now = ov
             cfg = compose(ov)
+            guard.checkpoint("composed")
             if multirun:
                 print(f"[multirun {i + 1}/{len(jobs)}] {' '.join(ov)}", file=sys.stderr)
             code = max(code, job(cfg, ov, i if multirun else None))
+            if code == EXIT_INTERRUPTED:
+                break
         return code
-    except (CompositionError, ConfigError) as exc:
-        print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
-        return EXIT_CONFIG
-    except (KeyboardInterrupt, Interrupted):
-        print("interrupted: previous results were left intact", file=sys.stderr)
+    except LockBusy as exc:
+        print(f"error: {one_line(str(exc), 400)}", file=sys.stderr)
+        return EXIT_IO
+    except (CompositionError, ConfigError, OutputError, OSError, MemoryError) as exc:
+        if guard.interrupted():
+            return EXIT_INTERRUPTED
+        return report(exc, ov_now)
+    except KeyboardInterrupt:
         return EXIT_INTERRUPTED

@@ -9,6 +9,12 @@ Exit codes: 0 done (whatever the runs' statuses), 2 configuration error, 130 int
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # the signal guard first, before any heavy import or Hydra
+    from blfmpc import guard as _guard
+
+    _guard.install()
+    _guard.checkpoint("start")
+
 import re
 import sys
 import time
@@ -17,6 +23,24 @@ from pathlib import Path
 from experiments._cli import EXIT_INTERRUPTED, main_with
 
 ROOT = Path(__file__).resolve().parent.parent
+NAME = re.compile(r"[A-Za-z0-9_-]+")
+USAGE = """usage: python -m experiments.run [-m] +exp=tableN [key=value ...]
+
+Run one paper table (conf/exp/tableN.yaml over conf/config.yaml) and write results/<table>/
+(metrics.json, runs/*.csv, manifest.json) and its figures, all committed together.
+  -m, --multirun   sweep comma-separated values (mpc.p=10,20) through Hydra's launcher;
+                   each job writes results/sweeps/<table>/<job>/
+  -h, --help       this text
+Exit codes: 0 done, 1 I/O error or the table is locked by another run, 2 configuration
+error (one line: error: <key> = <value>: <rule>), 130 interrupted."""
+
+
+def work_tree() -> Path:
+    """Where relative output paths resolve: the repository when run from a checkout (the
+    editable install), else the current directory (a wheel install)."""
+    if (ROOT / "conf" / "config.yaml").exists() and (ROOT / "pyproject.toml").exists():
+        return ROOT
+    return Path.cwd()
 
 
 def _rel(path: Path) -> str:
@@ -81,65 +105,208 @@ def execute(cfg: dict, log=None) -> dict:
     return {"records": records, "metrics": metrics, "notes": notes, "interrupted": None}
 
 
-def _write(cfg: dict, out: dict, results_dir: Path, figures_dir: Path, log) -> None:
-    from blfmpc.io import atomic_write_json, atomic_write_text, save_figure
+def _stage(cfg: dict, out: dict, writer, figures_dir: Path, log) -> None:
+    """Stage every output of ``out`` in ``writer`` (nothing outside its staging directory is
+    touched until ``writer.commit()``)."""
     from blfmpc.plotting import FIGURES
 
     exp, opt = cfg["experiment"], cfg["output"]
-    runs_dir = results_dir / "runs"
     if opt["write_trajectories"]:
-        keep = set()
         for rec in out["records"]:
-            path = runs_dir / f"{rec.run_id}.csv"
-            atomic_write_text(path, rec.result.frame().to_csv(index=False, float_format="%.10g"))
-            keep.add(path.name)
-        for stale in runs_dir.glob("*.csv") if runs_dir.exists() else []:
-            if stale.name not in keep:
-                stale.unlink()
+            writer.add_text(writer.table_dir / "runs" / f"{rec.run_id}.csv",
+                            rec.result.frame().to_csv(index=False, float_format="%.10g"))
     if opt["write_figures"]:
         import matplotlib.pyplot as plt
 
         for name in exp["figures"]:
             fig = FIGURES[name](out["records"])
-            save_figure(fig, figures_dir / name)
+            writer.add_figure(fig, figures_dir / name)
             plt.close(fig)
             log(f"figure {figures_dir / name}.png")
     doc = {"experiment": exp["name"], "title": exp["title"], "runs": out["metrics"], "notes": out["notes"]}
-    atomic_write_json(results_dir / "metrics.json", doc)
+    writer.add_json(writer.table_dir / "metrics.json", doc)
+
+
+def exp_choice(overrides) -> str | None:
+    """The ``exp=`` group chosen on the command line (``+exp=table4`` -> ``table4``)."""
+    for ov in overrides:
+        key, _, value = ov.lstrip("+~").partition("=")
+        if key == "exp":
+            return value
+    return None
+
+
+def figure_owners() -> dict[str, str]:
+    """figure name -> the experiment whose conf/exp file lists it."""
+    import yaml
+
+    from blfmpc.config import conf_dir
+
+    owners = {}
+    for path in sorted((conf_dir() / "exp").glob("*.yaml")):
+        exp = (yaml.safe_load(path.read_text()) or {}).get("experiment", {}) or {}
+        for fig in exp.get("figures") or []:
+            owners.setdefault(str(fig), str(exp.get("name", path.stem)))
+    return owners
+
+
+def _inside(base: Path, key: str, value) -> Path:
+    """``value`` as a directory: absolute as given, relative resolved under ``base`` and required
+    to stay inside it."""
+    from blfmpc.errors import ConfigError
+
+    if not isinstance(value, str) or not value.strip() or "\0" in value:
+        raise ConfigError(key, value, "must be a non-empty directory path")
+    path = Path(value)
+    if path.is_absolute():
+        return path
+    full = (base / path).resolve()
+    if full != base.resolve() and base.resolve() not in full.parents:
+        raise ConfigError(key, value, f"a relative path must stay inside {base} (use an absolute path to write elsewhere)")
+    return base / path
+
+
+def output_dirs(cfg: dict, sweep_index=None, overrides=()) -> tuple[Path, Path, Path]:
+    """(results root, this table's directory, figures directory) after the containment rules."""
+    exp, opt = cfg["experiment"], cfg["output"]
+    base = work_tree()
+    results_root = _inside(base, "output.results_dir", opt["results_dir"])
+    figures_dir = _inside(base, "output.figures_dir", opt["figures_dir"])
+    table_dir = results_root / exp["name"]
+    if sweep_index is not None:
+        varied = [o for o in overrides if not o.lstrip("+~").startswith(("exp=", "output."))]
+        slug = re.sub(r"[^A-Za-z0-9_.=-]+", "_", "_".join(varied))[:80]
+        table_dir = results_root / "sweeps" / exp["name"] / f"{sweep_index:03d}_{slug or 'base'}"
+        figures_dir = table_dir / "figures"
+    return results_root, table_dir, figures_dir
+
+
+def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
+    """Every check that needs no simulation, in order: names are identifiers, the selection is
+    not empty, figures exist and belong to this experiment, output paths are contained, the size
+    is within ``output.max_rows``; then ``blfmpc.config.build``. Returns build's runs and notes;
+    raises ConfigError (nothing is written)."""
+    from blfmpc.config import available_experiments, build
+    from blfmpc.errors import ConfigError
+    from blfmpc.plotting import FIGURES
+
+    exp, opt = cfg["experiment"], cfg["output"]
+    if not isinstance(exp.get("name"), str) or not NAME.fullmatch(exp["name"]):
+        raise ConfigError("experiment.name", exp.get("name"), "must be a name of letters, digits, '_' or '-'")
+    chosen = exp_choice(overrides) or "table1"
+    if exp["name"] in available_experiments() and exp["name"] != chosen:
+        raise ConfigError("experiment.name", exp["name"], f"is the name of conf/exp/{exp['name']}.yaml's table; "
+                                                          f"a variant of {chosen} needs a name of its own")
+    for i, case in enumerate(exp.get("cases") or []):
+        name = case.get("name") if isinstance(case, dict) else None
+        if not isinstance(name, str) or not NAME.fullmatch(name):
+            raise ConfigError(f"experiment.cases[{i}].name", name, "must be a name of letters, digits, '_' or '-'")
+    if exp.get("cases"):
+        if not exp.get("methods"):
+            raise ConfigError("experiment.methods", exp.get("methods"), "must name at least one method")
+        if exp.get("readings") is not None and not exp["readings"]:
+            raise ConfigError("experiment.readings", exp["readings"], "must name at least one reading (or be null)")
+    owners = figure_owners()
+    for i, name in enumerate(exp["figures"]):
+        if name not in FIGURES:
+            raise ConfigError(f"experiment.figures[{i}]", name, f"must be one of {', '.join(FIGURES)}")
+        owner = owners.get(name)
+        if (opt["write_figures"] and sweep_index is None and owner not in (None, exp["name"])
+                and opt["figures_dir"] == _default_figures_dir()):
+            raise ConfigError(f"experiment.figures[{i}]", name,
+                              f"{opt['figures_dir']}/{name} belongs to {owner}; set output.figures_dir to a "
+                              f"directory of this experiment's own or output.write_figures=false")
+    output_dirs(cfg, sweep_index, overrides)
+    runs, notes = build(cfg)
+    check_size(cfg, runs)
+    return runs, notes
+
+
+def _default_figures_dir() -> str:
+    import yaml
+
+    from blfmpc.config import conf_dir
+
+    return str((yaml.safe_load((conf_dir() / "config.yaml").read_text()) or {}).get("output", {}).get("figures_dir"))
+
+
+ROW_BYTES = 8 * 48  # an upper estimate of a trajectory row (states, inputs, diagnostics) in bytes
+
+
+def check_size(cfg: dict, runs: list) -> None:
+    """Refuse, before allocating, a run set whose trajectories exceed ``output.max_rows`` rows
+    (rows = (sim.t_max / sim.dt + 1) x runs) or whose MPC matrices exceed the same memory
+    (about (8 mpc.p + 3 mpc.c) x mpc.c numbers per controller)."""
+    import math
+
+    from blfmpc.errors import ConfigError
+
+    limit = cfg["output"].get("max_rows")
+    if not isinstance(limit, int) or isinstance(limit, bool) or limit <= 0:
+        raise ConfigError("output.max_rows", limit, "must be a positive integer")
+    if not runs:
+        return
+    sim = runs[0].settings
+    per_run = math.ceil(sim.t_max / sim.dt) + 1
+    rows = per_run * len(runs)
+    if rows > limit:
+        raise ConfigError("sim.t_max / sim.dt", f"{sim.t_max:g} / {sim.dt:g}",
+                          f"{rows:,} trajectory rows ({per_run:,} per run x {len(runs)} runs, about "
+                          f"{rows * ROW_BYTES / 2**30:.1f} GiB) exceed output.max_rows = {limit:,}")
+    p, c = cfg["mpc"]["p"], cfg["mpc"]["c"]
+    numbers = (8 * p + 3 * c) * c + p * p
+    if numbers * 8 > limit * ROW_BYTES:
+        raise ConfigError("mpc.p, mpc.c", (p, c), f"MPC matrices of about {numbers * 8 / 2**30:.1f} GiB exceed the "
+                                                  f"memory that output.max_rows = {limit:,} allows")
+
+
+def _note(msg: str) -> None:
+    print(f"note: {msg}", file=sys.stderr, flush=True)
 
 
 def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     """Run ``cfg``'s experiment and write its outputs; returns the metrics document.
-    Raises ConfigError on invalid input; returns ``{"interrupted": msg}`` when stopped."""
+    Raises ConfigError on invalid input; returns ``{"interrupted": msg}`` when stopped.
+    The table's files are staged and committed together under a lock (see blfmpc.io)."""
+    from blfmpc import guard
     from blfmpc.config import library_params
-    from blfmpc.errors import ConfigError
-    from blfmpc.io import atomic_write_json, dumps_json
-    from blfmpc.plotting import FIGURES
+    from blfmpc.io import TableWriter, dumps_json, table_lock, verify_outputs
 
     exp, opt = cfg["experiment"], cfg["output"]
-    for i, name in enumerate(exp["figures"]):
-        if name not in FIGURES:
-            raise ConfigError(f"experiment.figures[{i}]", name, f"must be one of {', '.join(FIGURES)}")
-    results_dir = ROOT / opt["results_dir"] / exp["name"]
-    figures_dir = ROOT / opt["figures_dir"]
-    if sweep_index is not None:
-        varied = [o for o in overrides if not o.lstrip("+~").startswith(("exp=", "output."))]
-        slug = re.sub(r"[^A-Za-z0-9_.=-]+", "_", "_".join(varied))[:80]
-        results_dir = ROOT / opt["results_dir"] / "sweeps" / exp["name"] / f"{sweep_index:03d}_{slug or 'base'}"
-        figures_dir = results_dir / "figures"
+    check(cfg, sweep_index, overrides)
+    guard.checkpoint("checked")
+    _, results_dir, figures_dir = output_dirs(cfg, sweep_index, overrides)
     log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if opt["progress"] else (lambda *_: None)
-    if not exp["cases"]:
-        library_params(cfg)  # validate
-        params = _params_view(cfg)
-        print(dumps_json(params), end="")
-        atomic_write_json(results_dir / "params.json", params)
-        return {"experiment": exp["name"], "runs": {}}
-    out = execute(cfg, log=log)
-    if out["interrupted"]:
-        print(f"interrupted at {out['interrupted']}; nothing was written, previous results in "
-              f"{results_dir} are intact", file=sys.stderr)
-        return {"interrupted": out["interrupted"]}
-    _write(cfg, out, results_dir, figures_dir, log)
+    meta = {"experiment": exp["name"], "exp": exp_choice(overrides)}
+    with table_lock(results_dir):
+        problem = verify_outputs(results_dir)
+        if problem:
+            _note(f"{problem}; this run replaces the table's outputs")
+        if not exp["cases"]:
+            library_params(cfg)  # validate
+            params = _params_view(cfg)
+            with TableWriter(results_dir, meta) as w:
+                w.add_json(results_dir / "params.json", params)
+                guard.checkpoint("staged")
+                w.commit()
+            guard.mark_committed(_rel(results_dir))
+            print(dumps_json(params), end="")
+            return {"experiment": exp["name"], "runs": {}}
+
+        def progress(msg):
+            log(msg)
+            guard.checkpoint("simulated")
+
+        out = execute(cfg, log=progress)
+        if out["interrupted"]:
+            guard.note_interrupted(out["interrupted"])
+            return {"interrupted": out["interrupted"]}
+        with TableWriter(results_dir, meta) as w:
+            _stage(cfg, out, w, figures_dir, log)
+            guard.checkpoint("staged")
+            w.commit()
+        guard.mark_committed(_rel(results_dir))
+        guard.checkpoint("committed")
     print(summary_table(exp["name"], exp["title"], out["metrics"]))
     if out["notes"].get("overlaps"):
         print(f"  note: overlapping obstacle safety sets: {out['notes']['overlaps']}")
@@ -153,9 +320,13 @@ def _job(cfg: dict, overrides, index) -> int:
     return EXIT_INTERRUPTED if "interrupted" in res else 0
 
 
+def _prepare(cfg: dict, overrides, index) -> None:
+    check(cfg, index, overrides)
+
+
 def main(argv=None) -> int:
-    return main_with(sys.argv[1:] if argv is None else argv, _job)
+    return main_with(sys.argv[1:] if argv is None else argv, _job, USAGE, prepare=_prepare)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _guard.entry(main)

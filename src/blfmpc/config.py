@@ -101,6 +101,7 @@ class OutputConf:
     write_figures: bool = MISSING
     write_trajectories: bool = MISSING
     progress: bool = MISSING
+    max_rows: int = MISSING
 
 
 @dataclass

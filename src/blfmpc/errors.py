@@ -17,7 +17,13 @@ class ConfigError(ValueError):
         self.key = key
         self.value = value
         self.rule = rule
-        super().__init__(f"{key} = {value!r}: {rule}")
+        super().__init__(f"{key} = {short_repr(value)}: {' '.join(str(rule).split())}")
+
+
+def short_repr(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters (long values are not echoed in full)."""
+    text = repr(value).replace("\n", "\\n")
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class CompositionError(ValueError):

@@ -1,5 +1,7 @@
 """Atomic output: every file is written to a temporary sibling and renamed into place, so an
-interrupted run never leaves a half-written file where a good one was."""
+interrupted run never leaves a half-written file where a good one was; a table's files are
+staged and committed together with a manifest (:class:`TableWriter`, :func:`verify_outputs`),
+and :func:`load_metrics` reads a metrics file back with one-line errors."""
 
 from __future__ import annotations
 
@@ -67,16 +69,284 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
 
 def save_figure(fig, path_without_suffix: str | os.PathLike, formats=("png", "pdf"), dpi: int = 150) -> list[str]:
     """Save a matplotlib figure atomically in each format with reproducible metadata."""
-    import io
-
     base = Path(path_without_suffix)
     written = []
+    for fmt, data in _figure_bytes(fig, formats, dpi):
+        out = base.with_suffix(f".{fmt}")
+        atomic_write_bytes(out, data)
+        written.append(str(out))
+    return written
+
+# ----------------------------------------------------------------------------------------
+# Transactional table outputs: stage every file, commit in one step that SIGINT/SIGTERM cannot
+# split, write a manifest (sha256 of every file) last; verify_outputs detects a mix that only
+# SIGKILL (or a power cut) can leave.
+# ----------------------------------------------------------------------------------------
+MANIFEST = "manifest.json"
+PENDING = ".commit-pending"
+STAGING = ".staging"
+LOCK = ".lock"
+
+
+class OutputError(RuntimeError):
+    """A table's outputs are inconsistent, corrupt or cannot be written; one-line message."""
+
+
+class LockBusy(OutputError):
+    """Another run holds the table's lock."""
+
+
+def sha256_file(path: str | os.PathLike) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _rel_to(path: Path, base: Path) -> str:
+    return os.path.relpath(Path(path).absolute(), Path(base).absolute())
+
+
+class TableWriter:
+    """Collect a table's files (``add_bytes``/``add_text``/``add_json``) in
+    ``<table_dir>/.staging/`` and move them into place with :meth:`commit`.
+
+    The commit, with SIGINT and SIGTERM blocked: (1) the new manifest is written to
+    ``.commit-pending``; (2) every staged file is renamed onto its destination; (3) files of the
+    table directory that the previous manifest listed (and trajectory CSVs) that this run did not
+    write are removed; (4) ``manifest.json`` is written; (5) ``.commit-pending`` is removed.
+    SIGKILL between (1) and (5) leaves ``.commit-pending`` and files that disagree with
+    ``manifest.json``: :func:`verify_outputs` reports it. Nothing outside the staging
+    directory is touched before the commit; :meth:`discard` (or leaving the ``with`` block by an
+    exception) removes the staging directory."""
+
+    def __init__(self, table_dir: str | os.PathLike, meta: dict | None = None, stale_globs=("runs/*.csv",)):
+        self.table_dir = Path(table_dir)
+        self.staging = self.table_dir / STAGING
+        self.meta = dict(meta or {})
+        self.stale_globs = tuple(stale_globs)
+        self._files: dict[Path, tuple[Path, str]] = {}  # destination -> (staged file, sha256)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            self.discard()
+        return False
+
+    def add_bytes(self, dest: str | os.PathLike, data: bytes) -> None:
+        import hashlib
+
+        dest = Path(dest).absolute()
+        if dest in self._files:
+            raise OutputError(f"{dest}: written twice in one table")
+        if dest.name in (MANIFEST, PENDING) and dest.parent == self.table_dir.absolute():
+            raise OutputError(f"{dest}: reserved name")
+        self.staging.mkdir(parents=True, exist_ok=True)
+        staged = self.staging / f"{len(self._files):05d}-{dest.name}"
+        with open(staged, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(staged, 0o666 & ~_umask())
+        self._files[dest] = (staged, hashlib.sha256(data).hexdigest())
+
+    def add_text(self, dest, text: str) -> None:
+        self.add_bytes(dest, text.encode("utf-8"))
+
+    def add_json(self, dest, obj: Any) -> None:
+        self.add_text(dest, dumps_json(obj))
+
+    def add_figure(self, fig, path_without_suffix, formats=("png", "pdf"), dpi: int = 150) -> list[Path]:
+        """Stage a matplotlib figure in each format (reproducible metadata, as save_figure)."""
+        base = Path(path_without_suffix)
+        out = []
+        for fmt, data in _figure_bytes(fig, formats, dpi):
+            self.add_bytes(base.with_suffix(f".{fmt}"), data)
+            out.append(base.with_suffix(f".{fmt}"))
+        return out
+
+    def manifest(self) -> dict:
+        files = {_rel_to(dest, self.table_dir): digest for dest, (_, digest) in self._files.items()}
+        return {**self.meta, "files": dict(sorted(files.items()))}
+
+    def _stale(self, previous: dict | None) -> list[Path]:
+        new = set(self._files)
+        old = []
+        if previous:
+            for rel in previous.get("files", {}):
+                p = (self.table_dir / rel).absolute()
+                if self.table_dir.absolute() in p.parents:  # only inside the table's own directory
+                    old.append(p)
+        for pattern in self.stale_globs:
+            old += [p.absolute() for p in self.table_dir.glob(pattern)]
+        return sorted({p for p in old if p not in new and p.exists()})
+
+    def commit(self) -> dict:
+        """Move every staged file into place (see the class doc); returns the manifest."""
+        from . import guard
+
+        doc = self.manifest()
+        previous = read_manifest(self.table_dir, missing_ok=True, corrupt_ok=True)
+        self.table_dir.mkdir(parents=True, exist_ok=True)
+        with guard.signals_blocked():
+            atomic_write_json(self.table_dir / PENDING, doc)
+            for i, (dest, (staged, _)) in enumerate(self._files.items()):
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                try:
+                    os.replace(staged, dest)
+                except OSError as exc:
+                    if exc.errno != 18:  # EXDEV: another file system; copy to a sibling, rename
+                        raise
+                    atomic_write_bytes(dest, staged.read_bytes())
+                if i == 0:
+                    guard.checkpoint("commit")
+            for stale in self._stale(previous):
+                stale.unlink()
+            atomic_write_json(self.table_dir / MANIFEST, doc)
+            (self.table_dir / PENDING).unlink()
+            self.discard()
+        return doc
+
+    def discard(self) -> None:
+        import shutil
+
+        shutil.rmtree(self.staging, ignore_errors=True)
+
+
+def _figure_bytes(fig, formats, dpi):
+    import io
+
     for fmt in formats:
         buf = io.BytesIO()
         meta = {"png": {"Software": None}, "pdf": {"CreationDate": None, "ModDate": None, "Producer": None},
                 "svg": {"Date": None}}.get(fmt, {})
         fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta, bbox_inches="tight")
-        out = base.with_suffix(f".{fmt}")
-        atomic_write_bytes(out, buf.getvalue())
-        written.append(str(out))
-    return written
+        yield fmt, buf.getvalue()
+
+
+def _show(path: Path) -> str:
+    try:
+        return str(Path(path).absolute().relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
+def load_json(path: str | os.PathLike, kind: str = "JSON") -> Any:
+    """Read a JSON file; a missing, unreadable, truncated or corrupt file raises OutputError with
+    one line naming it."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise OutputError(f"{_show(path)}: missing") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise OutputError(f"{_show(path)}: cannot read ({type(exc).__name__}: {exc})") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise OutputError(f"{_show(path)}: corrupt or truncated {kind} (line {exc.lineno}, column {exc.colno}: "
+                          f"{exc.msg})") from None
+
+
+def read_manifest(table_dir, missing_ok=False, corrupt_ok=False) -> dict | None:
+    path = Path(table_dir) / MANIFEST
+    if not path.exists():
+        if missing_ok:
+            return None
+        raise OutputError(f"{_show(path)}: missing")
+    try:
+        doc = load_json(path, "manifest")
+        if not isinstance(doc, dict) or not isinstance(doc.get("files"), dict):
+            raise OutputError(f"{_show(path)}: not a manifest (no 'files' mapping)")
+        return doc
+    except OutputError:
+        if corrupt_ok:
+            return None
+        raise
+
+
+def verify_outputs(table_dir: str | os.PathLike, tolerate_missing=("runs/",)) -> str | None:
+    """None when ``table_dir``'s files agree with its manifest (or it has no manifest: outputs
+    written before manifests existed); else one line naming the first file that does not.
+    Missing files under ``tolerate_missing`` (DVC-cached trajectories not pulled) are allowed,
+    unless a commit was killed midway."""
+    table_dir = Path(table_dir)
+    pending = table_dir / PENDING
+    if pending.exists():
+        try:
+            doc = read_manifest(table_dir, missing_ok=True)
+            new = load_json(pending, "manifest")
+        except OutputError as exc:
+            return f"{_show(pending)}: a commit was killed midway ({exc})"
+        for rel in sorted(new.get("files", {})):
+            p = table_dir / rel
+            if not p.exists() or sha256_file(p) != new["files"][rel]:
+                return (f"{_show(p)}: left from the previous run by a commit that was killed midway "
+                        f"({_show(pending)} exists); rerun the table")
+        return f"{_show(table_dir / MANIFEST)}: left from the previous run by a commit that was killed midway; rerun the table"
+    try:
+        doc = read_manifest(table_dir, missing_ok=True)
+    except OutputError as exc:
+        return str(exc)
+    if doc is None:
+        return None
+    for rel, digest in sorted(doc["files"].items()):
+        p = table_dir / rel
+        if not p.exists():
+            if rel.startswith(tuple(tolerate_missing)):
+                continue
+            return f"{_show(p)}: listed in {_show(table_dir / MANIFEST)} but missing"
+        if sha256_file(p) != digest:
+            return f"{_show(p)}: does not match {_show(table_dir / MANIFEST)} (sha256); the outputs mix two runs"
+    listed = {(table_dir / rel).absolute() for rel in doc["files"]}
+    for p in sorted(table_dir.glob("runs/*.csv")):
+        if p.absolute() not in listed:
+            return f"{_show(p)}: not listed in {_show(table_dir / MANIFEST)}; the outputs mix two runs"
+    return None
+
+
+def load_metrics(path: str | os.PathLike) -> dict:
+    """A table's ``metrics.json`` after checking it: readable, valid JSON, a mapping with a
+    ``runs`` mapping, and its directory consistent with its manifest. Raises OutputError."""
+    path = Path(path)
+    problem = verify_outputs(path.parent)
+    if problem:
+        raise OutputError(problem)
+    doc = load_json(path, "metrics file")
+    if not isinstance(doc, dict) or not isinstance(doc.get("runs", {}), dict):
+        raise OutputError(f"{_show(path)}: not a metrics file (expected a mapping with a 'runs' mapping)")
+    return doc
+
+
+class table_lock:
+    """``with table_lock(table_dir):`` holds ``fcntl.flock`` on ``<table_dir>/.lock``; a second
+    run of the same table fails fast with :class:`LockBusy`."""
+
+    def __init__(self, table_dir: str | os.PathLike):
+        self.path = Path(table_dir) / LOCK
+        self.fd = None
+
+    def __enter__(self):
+        import fcntl
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(self.fd)
+            self.fd = None
+            raise LockBusy(f"{_show(self.path)}: another run of this table is writing it; wait for it "
+                           f"to finish or set another experiment.name") from None
+        return self
+
+    def __exit__(self, *exc):
+        if self.fd is not None:
+            os.close(self.fd)  # closing releases the flock
+            self.fd = None
+        return False

@@ -1,0 +1,118 @@
+"""Signal guard of the entry points (standard library only, so it can be installed before any
+heavy import or Hydra): SIGINT and SIGTERM raise :class:`Interrupted` (a ``KeyboardInterrupt``,
+so a broad ``except Exception`` in a library cannot turn it into a bogus error), the flag stays
+set so the entry point reports exit 130 even if some code swallowed the exception, and
+:func:`signals_blocked` defers both signals over a commit that must not be split.
+
+Test hook (readiness handshake, no fixed sleeps): with ``BLFMPC_PAUSE_AT=<point>`` and
+``BLFMPC_PAUSE_FILE=<path>`` in the environment, :func:`checkpoint` at that named point writes
+``<path>`` and waits there (up to 120 s) so a test can deliver a signal at a known moment.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import time
+
+EXIT_INTERRUPTED = 130
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+_state = {"installed": False, "signal": None, "committed": None, "detail": None}
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived; ``args[0]`` is the signal's name."""
+
+
+def _handler(signum, frame):  # noqa: ARG001
+    name = signal.Signals(signum).name
+    _state["signal"] = name
+    raise Interrupted(name)
+
+
+def install() -> None:
+    """Make SIGINT and SIGTERM raise :class:`Interrupted` from now on (main thread only)."""
+    for sig in SIGNALS:
+        signal.signal(sig, _handler)
+    _state["installed"] = True
+
+
+def interrupted() -> str | None:
+    """The name of the signal received since :func:`install`, else None."""
+    return _state["signal"]
+
+
+def mark_committed(where: str | None) -> None:
+    """Record that outputs were committed to ``where`` (changes the interruption message)."""
+    _state["committed"] = where
+
+
+def note_interrupted(detail: str) -> None:
+    """Record where a run was stopped (a simulation that caught the signal itself)."""
+    _state["detail"] = detail
+
+
+def interrupt_message() -> str:
+    """The one line printed on exit 130."""
+    sig = _state["signal"] or "signal"
+    where = f" at {_state['detail']}" if _state["detail"] else ""
+    if _state["committed"]:
+        return f"interrupted ({sig}) after the outputs were committed: {_state['committed']} is complete"
+    return f"interrupted ({sig}){where}: nothing was written, previous results were left intact"
+
+
+@contextlib.contextmanager
+def signals_blocked():
+    """Block SIGINT and SIGTERM (``pthread_sigmask``) inside the block; a signal that arrives
+    meanwhile is delivered when the block ends."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def checkpoint(point: str) -> None:
+    """Test hook: pause at ``point`` when ``BLFMPC_PAUSE_AT`` names it (see the module doc)."""
+    if os.environ.get("BLFMPC_PAUSE_AT") != point:
+        return
+    marker = os.environ.get("BLFMPC_PAUSE_FILE")
+    if marker:
+        with open(marker, "w") as fh:
+            fh.write(f"{os.getpid()} {point}\n")
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline:
+        if set(SIGNALS) & signal.sigpending():
+            return  # blocked (inside a commit): go on, the signal is delivered when the block ends
+        time.sleep(0.01)  # unblocked signals interrupt the sleep through the handler
+
+
+def run_main(main, argv=None) -> int:
+    """Call ``main(argv)`` and map an interruption (however it surfaced) to exit 130 and one
+    line on stderr."""
+    try:
+        code = main(argv)
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+    except SystemExit as exc:  # argparse and friends
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    if _state["signal"] is not None or code == EXIT_INTERRUPTED:
+        try:
+            with signals_blocked():
+                print(interrupt_message(), file=sys.stderr, flush=True)
+        except Exception:  # noqa: BLE001 -- stderr closed: nothing more to say
+            pass
+        return EXIT_INTERRUPTED
+    return code
+
+
+def entry(main) -> None:
+    """``if __name__ == "__main__": guard.entry(main)``: exit with :func:`run_main`'s code."""
+    try:
+        code = run_main(main)
+    except KeyboardInterrupt:  # a second signal while reporting the first
+        code = EXIT_INTERRUPTED
+    sys.exit(code)
