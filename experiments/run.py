@@ -279,6 +279,7 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if opt["progress"] else (lambda *_: None)
     meta = {"experiment": exp["name"], "exp": exp_choice(overrides)}
     with table_lock(results_dir):
+        guard.checkpoint("locked")
         problem = verify_outputs(results_dir)
         if problem:
             _note(f"{problem}; this run replaces the table's outputs")
@@ -289,7 +290,6 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
                 w.add_json(results_dir / "params.json", params)
                 guard.checkpoint("staged")
                 w.commit()
-            guard.mark_committed(_rel(results_dir))
             print(dumps_json(params), end="")
             return {"experiment": exp["name"], "runs": {}}
 
@@ -305,7 +305,6 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
             _stage(cfg, out, w, figures_dir, log)
             guard.checkpoint("staged")
             w.commit()
-        guard.mark_committed(_rel(results_dir))
         guard.checkpoint("committed")
     print(summary_table(exp["name"], exp["title"], out["metrics"]))
     if out["notes"].get("overlaps"):

@@ -20,7 +20,7 @@ import time
 EXIT_INTERRUPTED = 130
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-_state = {"installed": False, "signal": None, "committed": None, "detail": None}
+_state = {"installed": False, "signal": None, "committed": None, "detail": None, "defer": 0, "pending": None}
 
 
 class Interrupted(KeyboardInterrupt):
@@ -30,13 +30,34 @@ class Interrupted(KeyboardInterrupt):
 def _handler(signum, frame):  # noqa: ARG001
     name = signal.Signals(signum).name
     _state["signal"] = name
+    if _state["defer"]:  # inside signals_blocked: delivered to another thread (BLAS workers) -- defer
+        _state["pending"] = name
+        return
     raise Interrupted(name)
 
 
+def _excepthook(exc_type, exc, tb):
+    """An interruption that escapes the module's top level (a signal during its imports): one
+    line, exit 130; anything else goes to the previous hook."""
+    if issubclass(exc_type, KeyboardInterrupt):
+        try:
+            signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+            sys.stderr.write(interrupt_message() + "\n")
+            sys.stderr.flush()
+        finally:
+            os._exit(EXIT_INTERRUPTED)
+    _previous_hook(exc_type, exc, tb)
+
+
+_previous_hook = sys.excepthook
+
+
 def install() -> None:
-    """Make SIGINT and SIGTERM raise :class:`Interrupted` from now on (main thread only)."""
+    """Make SIGINT and SIGTERM raise :class:`Interrupted` from now on (main thread only), and
+    make an interruption that escapes the entry module exit 130 with one line."""
     for sig in SIGNALS:
         signal.signal(sig, _handler)
+    sys.excepthook = _excepthook
     _state["installed"] = True
 
 
@@ -66,13 +87,20 @@ def interrupt_message() -> str:
 
 @contextlib.contextmanager
 def signals_blocked():
-    """Block SIGINT and SIGTERM (``pthread_sigmask``) inside the block; a signal that arrives
-    meanwhile is delivered when the block ends."""
+    """Defer SIGINT and SIGTERM inside the block: blocked in this thread (``pthread_sigmask``)
+    and, since the kernel may hand a process-directed signal to another thread (BLAS workers)
+    whose Python-level handler then runs here anyway, recorded by the handler instead of raised.
+    A signal that arrived meanwhile is raised when the block ends."""
     old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+    _state["defer"] += 1
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        _state["defer"] -= 1
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a signal pending on this thread runs the handler now
+        if not _state["defer"] and _state["pending"] and _state["installed"]:
+            name, _state["pending"] = _state["pending"], None
+            raise Interrupted(name)
 
 
 def checkpoint(point: str) -> None:
@@ -85,7 +113,7 @@ def checkpoint(point: str) -> None:
             fh.write(f"{os.getpid()} {point}\n")
     deadline = time.monotonic() + 120.0
     while time.monotonic() < deadline:
-        if set(SIGNALS) & signal.sigpending():
+        if _state["defer"] and (_state["pending"] or set(SIGNALS) & signal.sigpending()):
             return  # blocked (inside a commit): go on, the signal is delivered when the block ends
         time.sleep(0.01)  # unblocked signals interrupt the sleep through the handler
 

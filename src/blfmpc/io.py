@@ -106,6 +106,11 @@ def sha256_file(path: str | os.PathLike) -> str:
     return h.hexdigest()
 
 
+def _norm(path) -> Path:
+    """Absolute and without ``..`` segments (symbolic links are not followed)."""
+    return Path(os.path.normpath(Path(path).absolute()))
+
+
 def _rel_to(path: Path, base: Path) -> str:
     return os.path.relpath(Path(path).absolute(), Path(base).absolute())
 
@@ -141,7 +146,7 @@ class TableWriter:
     def add_bytes(self, dest: str | os.PathLike, data: bytes) -> None:
         import hashlib
 
-        dest = Path(dest).absolute()
+        dest = _norm(dest)
         if dest in self._files:
             raise OutputError(f"{dest}: written twice in one table")
         if dest.name in (MANIFEST, PENDING) and dest.parent == self.table_dir.absolute():
@@ -179,11 +184,11 @@ class TableWriter:
         old = []
         if previous:
             for rel in previous.get("files", {}):
-                p = (self.table_dir / rel).absolute()
-                if self.table_dir.absolute() in p.parents:  # only inside the table's own directory
+                p = _norm(self.table_dir / rel)
+                if _norm(self.table_dir) in p.parents:  # only inside the table's own directory
                     old.append(p)
         for pattern in self.stale_globs:
-            old += [p.absolute() for p in self.table_dir.glob(pattern)]
+            old += [_norm(p) for p in self.table_dir.glob(pattern)]
         return sorted({p for p in old if p not in new and p.exists()})
 
     def commit(self) -> dict:
@@ -210,6 +215,7 @@ class TableWriter:
             atomic_write_json(self.table_dir / MANIFEST, doc)
             (self.table_dir / PENDING).unlink()
             self.discard()
+            guard.mark_committed(_show(self.table_dir))  # before a blocked signal is delivered
         return doc
 
     def discard(self) -> None:
@@ -303,9 +309,9 @@ def verify_outputs(table_dir: str | os.PathLike, tolerate_missing=("runs/",)) ->
             return f"{_show(p)}: listed in {_show(table_dir / MANIFEST)} but missing"
         if sha256_file(p) != digest:
             return f"{_show(p)}: does not match {_show(table_dir / MANIFEST)} (sha256); the outputs mix two runs"
-    listed = {(table_dir / rel).absolute() for rel in doc["files"]}
+    listed = {_norm(table_dir / rel) for rel in doc["files"]}
     for p in sorted(table_dir.glob("runs/*.csv")):
-        if p.absolute() not in listed:
+        if _norm(p) not in listed:
             return f"{_show(p)}: not listed in {_show(table_dir / MANIFEST)}; the outputs mix two runs"
     return None
 

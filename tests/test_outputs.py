@@ -1,0 +1,222 @@
+"""Transactional table outputs under SIGINT, SIGTERM and SIGKILL at named moments (a readiness
+handshake: ``BLFMPC_PAUSE_AT`` makes the run write a marker file and wait at that point), the
+manifest check of the next run and of the report, the per-table lock, and blfmpc.io's helpers."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from blfmpc.io import (LockBusy, OutputError, TableWriter, load_metrics, read_manifest, sha256_file, table_lock,
+                       verify_outputs)
+
+ROOT = Path(__file__).resolve().parent.parent
+QUICK = ["+exp=table4", "output.progress=false"]
+BEFORE_COMMIT = ["start", "parsed", "composed", "checked", "locked", "simulated", "staged"]
+
+
+def _env(**extra):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
+    env.update(extra)
+    return env
+
+
+def _args(tmp: Path, t_max: float) -> list[str]:
+    return [*QUICK, f"sim.t_max={t_max}", f"output.results_dir={tmp / 'results'}", f"output.figures_dir={tmp / 'figs'}"]
+
+
+def _run(args, **kw):
+    return subprocess.run([sys.executable, "-m", "experiments.run", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300, env=_env(), **kw)
+
+
+def _snapshot(d: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file() and p.name != ".lock"}
+
+
+def _paused(args, point: str, marker: Path) -> subprocess.Popen:
+    """Start a run that pauses at ``point``; return once it has written its marker."""
+    proc = subprocess.Popen([sys.executable, "-m", "experiments.run", *args], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            env=_env(BLFMPC_PAUSE_AT=point, BLFMPC_PAUSE_FILE=str(marker)))
+    deadline = time.monotonic() + 120
+    while not marker.exists():
+        if proc.poll() is not None:
+            raise AssertionError(f"the run ended before reaching {point}: {proc.communicate()}")
+        assert time.monotonic() < deadline, f"no marker from {point}"
+        time.sleep(0.02)
+    return proc
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An old table (t_max = 3 s) and the new one (t_max = 4 s) written without interruption."""
+    base = tmp_path_factory.mktemp("ref")
+    out = {}
+    for t_max in (3.0, 4.0):
+        d = base / f"t{t_max:g}"
+        res = _run(_args(d, t_max))
+        assert res.returncode == 0, res.stderr
+        out[t_max] = _snapshot(d)
+    assert out[3.0].keys() == out[4.0].keys() and out[3.0] != out[4.0]
+    return out
+
+
+def _prepare_old(tmp: Path, reference) -> None:
+    res = _run(_args(tmp, 3.0))
+    assert res.returncode == 0, res.stderr
+    assert _snapshot(tmp) == reference[3.0]
+
+
+def _one_line(err: str) -> str:
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def _signal_case(tmp_path, reference, sig, point):
+    _prepare_old(tmp_path, reference)
+    proc = _paused(_args(tmp_path, 4.0), point, tmp_path / "marker")
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, (out, err)
+    line = _one_line(err)
+    assert line.startswith("interrupted") and signal.Signals(sig).name in line, line
+    snap = _snapshot(tmp_path)
+    snap.pop("marker", None)
+    if point in BEFORE_COMMIT:
+        assert "intact" in line
+        assert snap == reference[3.0], "an interrupted run changed or added files"
+    else:  # the commit had begun (signals blocked) or ended: the new outputs, complete
+        assert "committed" in line
+        assert snap == reference[4.0], "the commit was split by a signal"
+    assert verify_outputs(tmp_path / "results" / "table4") is None
+    assert not (tmp_path / "results" / "table4" / ".staging").exists()
+
+
+@pytest.mark.parametrize("sig, point", [(signal.SIGTERM, "start"), (signal.SIGINT, "commit")])
+def test_signal_at_a_named_moment(tmp_path, reference, sig, point):
+    """Before the commit: exit 130, one line, previous files byte-identical. During the commit
+    (SIGINT/SIGTERM blocked) or after it: exit 130, the new files complete and verified."""
+    _signal_case(tmp_path, reference, sig, point)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("point", [*BEFORE_COMMIT, "commit", "committed"])
+def test_every_signal_at_every_moment(tmp_path, reference, sig, point):
+    _signal_case(tmp_path, reference, sig, point)
+
+
+def test_sigkill_during_commit_is_detected_and_repaired(tmp_path, reference):
+    """SIGKILL after the first file of the commit: the mix is reported, naming a file, by
+    verify_outputs, by load_metrics (what experiments.report reads) and by the next run, which
+    replaces it with a complete, verified table."""
+    _prepare_old(tmp_path, reference)
+    proc = _paused(_args(tmp_path, 4.0), "commit", tmp_path / "marker")
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    (tmp_path / "marker").unlink()
+    table = tmp_path / "results" / "table4"
+    snap = _snapshot(tmp_path)
+    assert snap != reference[3.0] and snap.keys() >= reference[3.0].keys()  # a mix: some new, some old
+    problem = verify_outputs(table)
+    assert problem and "killed" in problem and str(tmp_path.name) in problem or "table4" in problem
+    with pytest.raises(OutputError, match="killed"):
+        load_metrics(table / "metrics.json")
+    res = _run(_args(tmp_path, 4.0))
+    assert res.returncode == 0, res.stderr
+    assert "note:" in res.stderr and "killed" in res.stderr
+    assert _snapshot(tmp_path) == reference[4.0]
+    assert verify_outputs(table) is None
+
+
+def test_report_loader_rejects_a_mix_and_a_corrupt_file(tmp_path):
+    """A file changed after the commit, a truncated metrics.json, and a non-metrics JSON are
+    one-line OutputErrors naming the file."""
+    table = tmp_path / "t"
+    with TableWriter(table, {"experiment": "t"}) as w:
+        w.add_json(table / "metrics.json", {"runs": {"a": {"x": 1.0}}})
+        w.add_text(table / "runs" / "a.csv", "t,x\n0,1\n")
+        w.commit()
+    assert load_metrics(table / "metrics.json") == {"runs": {"a": {"x": 1.0}}}
+    (table / "runs" / "a.csv").write_text("t,x\n0,2\n")
+    with pytest.raises(OutputError, match=r"a\.csv.*does not match"):
+        load_metrics(table / "metrics.json")
+    (table / "runs" / "a.csv").unlink()  # a trajectory not pulled from the DVC cache is allowed
+    assert verify_outputs(table) is None
+    (table / "runs" / "b.csv").write_text("t\n")
+    assert "b.csv" in verify_outputs(table) and "not listed" in verify_outputs(table)
+    (table / "runs" / "b.csv").unlink()
+    text = (table / "metrics.json").read_text()
+    (table / "metrics.json").write_text(text[: len(text) // 2])
+    with pytest.raises(OutputError, match="metrics.json"):
+        load_metrics(table / "metrics.json")
+    (table / "manifest.json").unlink()  # outputs written before manifests: only the JSON is checked
+    with pytest.raises(OutputError, match="corrupt or truncated"):
+        load_metrics(table / "metrics.json")
+    (table / "metrics.json").write_text("[1, 2]")
+    with pytest.raises(OutputError, match="not a metrics file"):
+        load_metrics(table / "metrics.json")
+    with pytest.raises(OutputError, match="missing"):
+        load_metrics(tmp_path / "nowhere" / "metrics.json")
+
+
+def test_table_writer_commit_replaces_stale_files_and_hashes_every_file(tmp_path):
+    table = tmp_path / "t"
+    for names in (("a", "b"), ("b", "c")):
+        with TableWriter(table, {"experiment": "t"}) as w:
+            for n in names:
+                w.add_text(table / "runs" / f"{n}.csv", n)
+            w.add_text(tmp_path / "figs" / "f.png", "".join(names))
+            w.commit()
+    assert sorted(p.name for p in (table / "runs").iterdir()) == ["b.csv", "c.csv"]
+    files = read_manifest(table)["files"]
+    assert sorted(files) == ["../figs/f.png", "runs/b.csv", "runs/c.csv"]
+    for rel, digest in files.items():
+        assert sha256_file(table / rel) == digest
+    assert not (table / ".staging").exists() and not (table / ".commit-pending").exists()
+
+
+def test_table_writer_discards_on_error(tmp_path):
+    table = tmp_path / "t"
+    with pytest.raises(RuntimeError):
+        with TableWriter(table, {}) as w:
+            w.add_text(table / "metrics.json", "{}")
+            raise RuntimeError("boom")
+    assert not (table / "metrics.json").exists() and not (table / ".staging").exists()
+
+
+def test_lock_is_exclusive_and_released(tmp_path):
+    with table_lock(tmp_path):
+        with pytest.raises(LockBusy, match=r"\.lock.*another run"):
+            with table_lock(tmp_path):
+                pass
+    with table_lock(tmp_path):  # released on exit
+        pass
+
+
+def test_concurrent_run_of_a_locked_table_fails_fast(tmp_path):
+    """A second run of a table whose first run holds the lock exits 1 with one line; the first
+    completes and its outputs verify."""
+    args = ["+exp=table1", f"output.results_dir={tmp_path}"]  # no simulation: quick
+    first = _paused(args, "locked", tmp_path / "marker")
+    try:
+        second = _run(args)
+        assert second.returncode == 1, second.stderr
+        assert "another run" in _one_line(second.stderr) and ".lock" in second.stderr
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=60)
+    assert first.returncode == 130
+    res = _run(args)
+    assert res.returncode == 0 and verify_outputs(tmp_path / "table1") is None
