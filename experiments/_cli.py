@@ -140,8 +140,11 @@ def quiet_warnings() -> None:
 def report(exc: BaseException, overrides: Sequence[str] = ()) -> int:
     """Print the one line for ``exc`` and return its exit code."""
     from blfmpc.errors import CompositionError, ConfigError
-    from blfmpc.io import OutputError
+    from blfmpc.io import LockBusy, OutputError
 
+    if isinstance(exc, LockBusy):
+        print(f"error: {one_line(str(exc), 400)}", file=sys.stderr)
+        return EXIT_IO
     if isinstance(exc, ConfigError):
         print(format_error(exc.key, exc.value, exc.rule), file=sys.stderr)
         return EXIT_CONFIG
@@ -217,3 +220,56 @@ def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], 
         return report(exc, ov_now)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
+
+
+def parse_no_args(prog: str, doc: str, argv=None, extra: Callable | None = None):
+    """argparse for an entry point with ``--help`` and (unless ``extra`` adds some) no
+    arguments: returns None to go on, or the exit code (0 after --help, 2 for an unknown
+    argument, printed as one line)."""
+    import argparse
+
+    class Parser(argparse.ArgumentParser):
+        def error(self, message):
+            raise _ArgError(message)
+
+    ap = Parser(prog=f"python -m {prog}", description=" ".join(doc.strip().split("\n\n")[0].split()),
+                epilog="Exit codes: 0 done, 1 I/O error, 2 bad input (one line naming the key or file), "
+                       "130 interrupted.")
+    if extra is not None:
+        extra(ap)
+    try:
+        ns = ap.parse_args(sys.argv[1:] if argv is None else list(argv))
+    except _ArgError as exc:
+        print(f"error: {one_line(str(exc))} (see --help)", file=sys.stderr)
+        return EXIT_CONFIG
+    except SystemExit as exc:  # --help
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    if extra is not None:
+        parse_no_args.namespace = ns
+    return None
+
+
+class _ArgError(Exception):
+    pass
+
+
+def load_table_metrics(results_root, name: str) -> dict:
+    """``<results_root>/<name>/metrics.json`` read by ``blfmpc.io.load_metrics`` (manifest
+    verified, corrupt or truncated JSON as one line); OutputError names the file and the fix."""
+    from pathlib import Path
+
+    from blfmpc.io import OutputError, load_metrics
+
+    path = Path(results_root) / name / "metrics.json"
+    if not path.exists():
+        raise OutputError(f"{_show(path)} is missing: run `dvc repro` (or python -m experiments.run +exp={name})")
+    return load_metrics(path)
+
+
+def _show(path) -> str:
+    from pathlib import Path
+
+    try:
+        return str(Path(path).absolute().relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)

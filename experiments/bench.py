@@ -13,6 +13,11 @@ figures. Timing lives here, never in a test.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # the signal guard first, before any heavy import
+    from blfmpc import guard as _guard
+
+    _guard.install()
+
 import argparse
 import os
 import platform
@@ -231,11 +236,16 @@ def update_readme(doc: dict, path: Path = ROOT / "README.md") -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="fewer repetitions")
-    ap.add_argument("--dvc", action="store_true", help="also time `dvc repro --force` (rewrites the pipeline outputs)")
-    ap.add_argument("--readme", action="store_true", help="rewrite the README's benchmark block from the results")
-    args = ap.parse_args(argv)
+    from experiments._cli import parse_no_args
+
+    def options(ap: argparse.ArgumentParser) -> None:
+        ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+        ap.add_argument("--dvc", action="store_true", help="also time `dvc repro --force` (rewrites the pipeline outputs)")
+        ap.add_argument("--readme", action="store_true", help="rewrite the README's benchmark block from the results")
+
+    if (code := parse_no_args("experiments.bench", __doc__, argv, extra=options)) is not None:
+        return code
+    args = parse_no_args.namespace
     reps = 1 if args.quick else 3
     from blfmpc.io import atomic_write_json
 
@@ -258,4 +268,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _guard.entry(main)

@@ -7,16 +7,17 @@ per-run metrics that the replication report compares.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # the signal guard first, before any heavy import or Hydra
+    from blfmpc import guard as _guard
+
+    _guard.install()
+
 import sys
 import time
 from pathlib import Path
 
-import yaml
-
-from blfmpc.config import compose
-from blfmpc.errors import CompositionError
-from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED
-from experiments.run import ROOT, execute
+from experiments._cli import EXIT_INTERRUPTED, parse_no_args, report
+from experiments.run import execute, work_tree
 
 KEEP = ("status", "reached", "final_distance", "time_to_goal", "path_length", "clearance_de", "clearance_m",
         "clearance_rect_m", "max_abs_e_psiG", "max_abs_omega", "S_final", "tv_omega", "tv_e_psiG",
@@ -24,12 +25,27 @@ KEEP = ("status", "reached", "final_distance", "time_to_goal", "path_length", "c
         "S_rest", "final_to_target_equilibrium", "target_equilibrium_offset", "time_outside_eps", "duration")
 
 
-def load_choices(path: Path = ROOT / "conf" / "interpretations.yaml") -> list[dict]:
+def load_choices(path: Path | None = None) -> list[dict]:
+    """The choices of ``conf/interpretations.yaml`` (in the config directory, blfmpc.config.conf_dir)."""
+    import yaml
+
+    from blfmpc.config import conf_dir
+    from blfmpc.errors import ConfigError
+
+    path = conf_dir() / "interpretations.yaml" if path is None else Path(path)
     with open(path) as fh:
-        return yaml.safe_load(fh)["choices"]
+        try:
+            doc = yaml.safe_load(fh)
+        except yaml.YAMLError as exc:
+            raise ConfigError(str(path), "...", f"not valid YAML ({' '.join(str(exc).split())[:120]})") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("choices"), list):
+        raise ConfigError(f"{path.name}.choices", None, "must be a list of choices")
+    return doc["choices"]
 
 
 def run_all(choices: list[dict], log=print) -> dict:
+    from blfmpc.config import compose
+
     out: dict = {}
     for ch in choices:
         entry = {k: ch[k] for k in ("question", "default", "why", "tables")}
@@ -50,21 +66,31 @@ def run_all(choices: list[dict], log=print) -> dict:
 
 
 def main(argv=None) -> int:
-    from blfmpc.errors import ConfigError
-    from blfmpc.io import atomic_write_json
+    from blfmpc.errors import CompositionError, ConfigError
+    from blfmpc.io import OutputError, TableWriter, table_lock
+    from experiments._cli import quiet_warnings
 
+    if (code := parse_no_args("experiments.interpretations", __doc__, argv)) is not None:
+        return code
+    quiet_warnings()
+    table = work_tree() / "results" / "interpretations"
     try:
-        doc = run_all(load_choices(), log=lambda m: print(m, file=sys.stderr, flush=True))
-    except (CompositionError, ConfigError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_CONFIG
+        choices = load_choices()
+        with table_lock(table):
+            doc = run_all(choices, log=lambda m: print(m, file=sys.stderr, flush=True))
+            with TableWriter(table, {"experiment": "interpretations"}) as w:
+                w.add_json(table / "metrics.json", doc)
+                w.commit()
+    except KeyError as exc:
+        print(f"error: interpretations.yaml: a choice lacks the key {exc}", file=sys.stderr)
+        return 2
+    except (CompositionError, ConfigError, OutputError, OSError) as exc:
+        return report(exc)
     except KeyboardInterrupt:
-        print("interrupted: previous results/interpretations left intact", file=sys.stderr)
         return EXIT_INTERRUPTED
-    atomic_write_json(ROOT / "results" / "interpretations" / "metrics.json", doc)
     print("wrote results/interpretations/metrics.json")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _guard.entry(main)

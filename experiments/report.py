@@ -7,7 +7,11 @@ Verdict rules are stated next to each claim and applied in code here, never by h
 
 from __future__ import annotations
 
-import json
+if __name__ == "__main__":  # the signal guard first, before any heavy import
+    from blfmpc import guard as _guard
+
+    _guard.install()
+
 import sys
 
 from experiments.interpretations import load_choices
@@ -17,11 +21,9 @@ TABLES = ("table2", "table3", "table4", "table5", "table6", "table7")
 
 
 def _load(name: str) -> dict:
-    path = ROOT / "results" / name / "metrics.json"
-    if not path.exists():
-        raise FileNotFoundError(f"{path.relative_to(ROOT)} is missing: run `dvc repro` (or python -m experiments.run +exp={name})")
-    with open(path) as fh:
-        return json.load(fh)
+    from experiments._cli import load_table_metrics
+
+    return load_table_metrics(ROOT / "results", name)
 
 
 def f(v, spec=".3f") -> str:
@@ -393,17 +395,31 @@ def render(R: dict, I: dict) -> str:
 
 def main(argv=None) -> int:
     from blfmpc.io import atomic_write_text
+    from experiments._cli import EXIT_CONFIG, parse_no_args, report
+
+    if (code := parse_no_args("experiments.report", __doc__, argv)) is not None:
+        return code
+    from blfmpc.io import OutputError
 
     try:
         R = {t: _load(t) for t in TABLES}
         I = _load("interpretations")
-    except FileNotFoundError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    atomic_write_text(ROOT / "REPLICATION.md", render(R, I))
+        text = render(R, I)
+    except OutputError as exc:
+        return report(exc)
+    except (KeyError, TypeError, ValueError) as exc:  # a metrics file that loads but lacks what the report reads
+        print(f"error: results/*/metrics.json: missing or malformed entry ({type(exc).__name__}: {exc}); "
+              f"rerun `dvc repro`", file=sys.stderr)
+        return EXIT_CONFIG
+    except OSError as exc:
+        return report(exc)
+    try:
+        atomic_write_text(ROOT / "REPLICATION.md", text)
+    except OSError as exc:
+        return report(exc)
     print("wrote REPLICATION.md")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _guard.entry(main)

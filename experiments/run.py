@@ -193,8 +193,8 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
     exp, opt = cfg["experiment"], cfg["output"]
     if not isinstance(exp.get("name"), str) or not NAME.fullmatch(exp["name"]):
         raise ConfigError("experiment.name", exp.get("name"), "must be a name of letters, digits, '_' or '-'")
-    chosen = exp_choice(overrides) or "table1"
-    if exp["name"] in available_experiments() and exp["name"] != chosen:
+    chosen = exp_choice(overrides) or "table1"  # conf/config.yaml's own experiment is table1
+    if overrides and exp["name"] in available_experiments() and exp["name"] != chosen:
         raise ConfigError("experiment.name", exp["name"], f"is the name of conf/exp/{exp['name']}.yaml's table; "
                                                           f"a variant of {chosen} needs a name of its own")
     for i, case in enumerate(exp.get("cases") or []):
