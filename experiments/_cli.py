@@ -76,7 +76,7 @@ def check_overrides(overrides: Sequence[str]) -> None:
     parser = OverridesParser.create()
     for text in overrides:
         ov = Override(text)
-        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*(@[A-Za-z0-9_.]+)?", ov.key or ""):
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*([./][A-Za-z0-9_]+)*(@[A-Za-z0-9_.]+)?", ov.key or ""):
             raise ConfigError(ov.key or "<override>", text, "not a config key path (expected key.sub=value)")
         if ov.value is None and ov.prefix != "~":
             raise ConfigError(ov.key, None, f"override {short(text)} has no '=value'")
@@ -128,11 +128,78 @@ def sweep(overrides: Sequence[str]) -> list[list[str]]:
     return [job for batch in batches for job in batch]
 
 
+HYDRA_QUIET = ["hydra/job_logging=disabled", "hydra/hydra_logging=disabled", "hydra.output_subdir=null"]
+
+
+class _Task:
+    """The task function Hydra's launcher calls for each job (picklable, so joblib and submitit
+    launchers can ship it): the job's plain config, its overrides and number go to ``job``;
+    every failure becomes a printed line and an exit code, never an exception."""
+
+    def __init__(self, job, total: int):
+        self.job, self.total = job, total
+
+    def __call__(self, cfg) -> int:
+        from hydra.core.hydra_config import HydraConfig
+        from omegaconf import OmegaConf
+
+        hc = HydraConfig.get()
+        overrides = [o for o in hc.overrides.task if not o.startswith("hydra")]
+        index = int(hc.job.num)
+        plain = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+        print(f"[multirun {index + 1}/{self.total}] {' '.join(overrides)}", file=sys.stderr, flush=True)
+        try:
+            return self.job(plain, overrides, index)
+        except KeyboardInterrupt:
+            return EXIT_INTERRUPTED
+        except Exception as exc:  # noqa: BLE001 -- one line per failed job, the sweep goes on
+            try:
+                return report(exc, overrides)
+            except Exception:  # noqa: BLE001
+                print(f"error: job {index}: {type(exc).__name__}: {one_line(str(exc))}", file=sys.stderr)
+                return EXIT_CONFIG
+
+
+def launch(overrides: Sequence[str], job, total: int) -> int:
+    """Run a sweep through Hydra's own sweeper and launcher (``hydra/launcher=joblib`` runs the
+    jobs in parallel, ``submitit_local``/``submitit_slurm`` as batch jobs); Hydra's own output
+    directory is a temporary one (each job writes results/sweeps/<table>/<job>/ itself).
+    Returns the largest exit code of the jobs."""
+    import shutil
+    import tempfile
+
+    from hydra._internal.hydra import Hydra
+    from hydra._internal.utils import create_config_search_path
+    from hydra.core.config_store import ConfigStore
+    from hydra.core.global_hydra import GlobalHydra
+
+    from blfmpc.config import Config, conf_dir
+
+    ConfigStore.instance().store(name="base_schema", node=Config)
+    GlobalHydra.instance().clear()
+    scratch = tempfile.mkdtemp(prefix="blfmpc-hydra-")
+    try:
+        hydra = Hydra.create_main_hydra2("blfmpc", create_config_search_path(str(conf_dir())))
+        returns = hydra.multirun("config", _Task(job, total),
+                                 [*overrides, *HYDRA_QUIET, f"hydra.sweep.dir={scratch}"],
+                                 with_log_configuration=False)
+    finally:
+        GlobalHydra.instance().clear()
+        shutil.rmtree(scratch, ignore_errors=True)
+    codes = []
+    for batch in returns or []:
+        for ret in batch:
+            value = getattr(ret, "_return_value", None)
+            codes.append(value if isinstance(value, int) else EXIT_CONFIG)
+    return max(codes, default=EXIT_OK)
+
+
 def quiet_warnings() -> None:
     """Hydra's deprecation notes would add lines to stderr; the entry points print none."""
     import warnings
 
     warnings.filterwarnings("ignore", message=".*version_base.*")
+    warnings.filterwarnings("ignore", message=".*already registered.*")
     warnings.filterwarnings("ignore", category=DeprecationWarning)
     warnings.filterwarnings("ignore", module="hydra")
 
@@ -179,6 +246,14 @@ def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], 
     if any(a in ("-h", "--help") for a in argv):
         print(usage or __doc__)
         return EXIT_OK
+    show_cfg = None
+    if "--cfg" in argv or "-c" in argv:  # Hydra's --cfg job: print the composed job config, run nothing
+        i = argv.index("--cfg") if "--cfg" in argv else argv.index("-c")
+        show_cfg = argv[i + 1] if i + 1 < len(argv) else None
+        if show_cfg != "job":
+            print(f"error: --cfg = {short(show_cfg)}: must be job (the composed job config)", file=sys.stderr)
+            return EXIT_CONFIG
+        del argv[i:i + 2]
     multirun = any(a in ("-m", "--multirun") for a in argv)
     overrides = [a for a in argv if a not in ("-m", "--multirun")]
     bad = [a for a in overrides if a.startswith("-")]
@@ -187,12 +262,23 @@ def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], 
               f"key=value ...; --help)", file=sys.stderr)
         return EXIT_CONFIG
     quiet_warnings()
+    hydra_ovs = [a for a in overrides if Override(a).key.split("/")[0].split(".")[0] == "hydra"]
+    overrides = [a for a in overrides if a not in hydra_ovs]
     ov_now: list[str] = overrides
     try:
+        if hydra_ovs and not multirun:
+            raise ConfigError(Override(hydra_ovs[0]).key, Override(hydra_ovs[0]).value,
+                              "Hydra's own settings (launcher, sweeper) apply to -m sweeps only")
         check_overrides(overrides)
         guard.checkpoint("parsed")
         from blfmpc.config import compose
 
+        if show_cfg:
+            import yaml
+
+            for ov in (sweep(overrides) if multirun else [overrides]):
+                print(yaml.safe_dump(compose(ov), sort_keys=False), end="")
+            return EXIT_OK
         jobs = sweep(overrides) if multirun else [overrides]
         if multirun and len(jobs) > 1:
             for i, ov in enumerate(jobs):  # every job is checked before any runs: one line for a bad sweep
@@ -200,17 +286,11 @@ def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], 
                 cfg = compose(ov)
                 if prepare is not None:
                     prepare(cfg, ov, i)
-        code = EXIT_OK
-        for i, ov in enumerate(jobs):
-            ov_now = ov
-            cfg = compose(ov)
-            guard.checkpoint("composed")
-            if multirun:
-                print(f"[multirun {i + 1}/{len(jobs)}] {' '.join(ov)}", file=sys.stderr)
-            code = max(code, job(cfg, ov, i if multirun else None))
-            if code == EXIT_INTERRUPTED:
-                break
-        return code
+        if multirun:
+            return launch([*overrides, *hydra_ovs], job, len(jobs))
+        cfg = compose(overrides)
+        guard.checkpoint("composed")
+        return job(cfg, overrides, None)
     except LockBusy as exc:
         print(f"error: {one_line(str(exc), 400)}", file=sys.stderr)
         return EXIT_IO

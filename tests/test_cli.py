@@ -124,3 +124,119 @@ def test_invalid_p_below_c_is_rejected(capsys, tmp_path):
     """p = 5 < c = 10 is invalid (c <= p); the message names c and the rule."""
     code, _, err = _main(["+exp=table4", "mpc.p=5", f"output.results_dir={tmp_path}"], capsys)
     assert code == 2 and "mpc.c" in err and "<=" in err
+
+
+# ---- messages: key = value: rule, one line, config names, truncation --------------------------
+@pytest.mark.parametrize("argv, start", [
+    (["+exp=table4", "mpc.p=[1,"], "error: mpc.p = '[1,': cannot parse"),
+    (["+exp=table4", "foo"], "error: foo = None:"),
+    (["+exp=table4", "+foo=1"], "error: foo = '1': unknown key"),
+    (["+exp=table4", "+output.extra=1"], "error: output.extra = '1': unknown key"),
+    (["+exp=table4", "++mpc.p=12"], "error: mpc.p = '12': unknown key"),
+    (["+exp=table4", "mpc.nonsense=1"], "error: mpc.nonsense = '1':"),
+    (["+exp=table4", "mpc.p=abc"], "error: mpc.p = 'abc':"),
+    (["+exp=table4", "experiment.cases.0.obstacles.0.R_o=-1"], "error: experiment.cases[0].obstacles[0].R_o = -1.0: must be > 0"),
+    (["+exp=table4", "experiment.cases.0.obstacles.0.K_o=-1"], "error: experiment.cases[0].obstacles[0].K_o = -1.0:"),
+    (["+exp=table4", "experiment.name=../outside"], "error: experiment.name = '../outside': must be a name"),
+    (["+exp=table4", "experiment.name="], "error: experiment.name = "),
+    (["+exp=table4", "experiment.name=table5"], "error: experiment.name = 'table5': is the name of"),
+    (["+exp=table4", "experiment.cases.0.name=a/b"], "error: experiment.cases[0].name = 'a/b': must be a name"),
+    (["+exp=table4", "experiment.methods=[]"], "error: experiment.methods = []: must name at least one method"),
+    (["+exp=table4", "experiment.readings=[]"], "error: experiment.readings = []: must name at least one reading"),
+    (["+exp=table4", "experiment.figures=[fig05]"], "error: experiment.figures[0] = 'fig05': paper_figures/fig05 belongs to table2"),
+    (["+exp=table4", "output.results_dir=../../elsewhere"], "error: output.results_dir = '../../elsewhere': a relative path must stay inside"),
+    (["+exp=table4", "sim.t_max=1e7"], "error: sim.t_max / sim.dt = '1e+07 / 0.01':"),
+    (["+exp=table4", "mpc.p=100000000"], "error: mpc.p, mpc.c = (100000000, 10):"),
+    (["+exp=table4", "output.max_rows=0"], "error: output.max_rows = 0: must be a positive integer"),
+    (["+exp=table4", "hydra/launcher=joblib"], "error: hydra/launcher = 'joblib': Hydra's own settings"),
+    (["-m", "+exp=table4", "mpc.p=10,5"], "error: mpc.c = 10:"),
+])
+def test_messages_are_key_value_rule(argv, start, capsys, tmp_path):
+    """Every failure is one line ``error: <config key path> = <value>: <rule>`` (config names
+    R_o/K_o, not the library's R/K), exit 2, nothing written, also for a sweep with a bad job."""
+    extra = [] if any(a.startswith("output.results_dir") for a in argv) else [f"output.results_dir={tmp_path}"]
+    code, out, err = _main([*argv, *extra], capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1, err
+    assert lines[0].startswith(start), lines[0]
+    assert not any(tmp_path.iterdir())
+
+
+def test_long_values_are_cut_to_80_characters(capsys, tmp_path):
+    code, _, err = _main(["+exp=table4", f"experiment.name={'x' * 500}/", f"output.results_dir={tmp_path}"], capsys)
+    line = err.strip()
+    assert code == 2 and "\n" not in line
+    value = line.split(" = ", 1)[1].split(": must", 1)[0]
+    assert len(value) == 80 and value.endswith("...")
+
+
+def test_help_and_unknown_options(capsys):
+    code, out, err = _main(["--help"], capsys)
+    assert code == 0 and "usage: python -m experiments.run" in out and "Exit codes" in out
+    code, out, err = _main(["+exp=table4", "--bogus"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "unknown option" in err
+    code, out, err = _main(["+exp=table4", "mpc.p=12", "--cfg", "job"], capsys)  # Hydra's --cfg job
+    import yaml
+
+    assert code == 0 and yaml.safe_load(out)["mpc"]["p"] == 12 and yaml.safe_load(out)["experiment"]["name"] == "table4"
+
+
+@pytest.mark.parametrize("module", ["experiments.report", "experiments.interpretations", "experiments.bench"])
+def test_other_entry_points_parse_their_arguments(module):
+    """--help exits 0 with a usage; an unknown argument is one line, exit 2, nothing run."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parent.parent
+    ok = subprocess.run([sys.executable, "-m", module, "--help"], cwd=root, capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0 and "usage:" in ok.stdout, ok.stderr
+    bad = subprocess.run([sys.executable, "-m", module, "--bogus", "x"], cwd=root, capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--bogus" in bad.stderr, bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_report_names_a_corrupt_metrics_file(tmp_path, monkeypatch, capsys):
+    """A truncated metrics.json read by experiments.report: one line naming the file, exit 2."""
+    import shutil
+
+    from experiments import report
+
+    root = Path(__file__).resolve().parent.parent
+    shutil.copytree(root / "results", tmp_path / "results", ignore=shutil.ignore_patterns("runs"))
+    path = tmp_path / "results" / "table5" / "metrics.json"
+    path.write_text(path.read_text()[:100])
+    monkeypatch.setattr(report, "ROOT", tmp_path)
+    code = report.main([])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "table5/metrics.json" in err and "corrupt or truncated" in err
+    assert not (tmp_path / "REPLICATION.md").exists()
+
+
+@pytest.mark.slow
+def test_multirun_uses_hydras_launcher_joblib_in_parallel(tmp_path):
+    """hydra/launcher=joblib: both jobs are inside their run at the same time (each waits at a
+    checkpoint until released), each writes its own sweep directory."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    root = Path(__file__).resolve().parent.parent
+    env = {**os.environ, "PYTHONPATH": str(root / "src"), "BLFMPC_PAUSE_AT": "locked",
+           "BLFMPC_PAUSE_FILE": str(tmp_path / "marker-{pid}"), "BLFMPC_PAUSE_RELEASE": str(tmp_path / "go")}
+    proc = subprocess.Popen([sys.executable, "-m", "experiments.run", "-m", "+exp=table4", "mpc.p=10,12", *FAST,
+                             f"output.results_dir={tmp_path / 'r'}", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
+                            cwd=root, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 180
+    while len(list(tmp_path.glob("marker-*"))) < 2:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the two jobs never ran at the same time"
+        time.sleep(0.05)
+    pids = {p.read_text().split()[0] for p in tmp_path.glob("marker-*")}
+    assert len(pids) == 2 and str(proc.pid) not in pids  # two worker processes, not the launcher's
+    (tmp_path / "go").touch()
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 0, err
+    jobs = sorted(p.name for p in (tmp_path / "r" / "sweeps" / "table4").iterdir())
+    assert jobs == ["000_mpc.p=10_sim.t_max=3.0", "001_mpc.p=12_sim.t_max=3.0"]

@@ -6,7 +6,8 @@ set so the entry point reports exit 130 even if some code swallowed the exceptio
 
 Test hook (readiness handshake, no fixed sleeps): with ``BLFMPC_PAUSE_AT=<point>`` and
 ``BLFMPC_PAUSE_FILE=<path>`` in the environment, :func:`checkpoint` at that named point writes
-``<path>`` and waits there (up to 120 s) so a test can deliver a signal at a known moment.
+``<path>`` (``{pid}`` in it is replaced by the process id) and waits there (up to 120 s, or until
+the file ``BLFMPC_PAUSE_RELEASE`` exists) so a test can act at a known moment.
 """
 
 from __future__ import annotations
@@ -107,12 +108,15 @@ def checkpoint(point: str) -> None:
     """Test hook: pause at ``point`` when ``BLFMPC_PAUSE_AT`` names it (see the module doc)."""
     if os.environ.get("BLFMPC_PAUSE_AT") != point:
         return
-    marker = os.environ.get("BLFMPC_PAUSE_FILE")
+    marker = os.environ.get("BLFMPC_PAUSE_FILE", "").replace("{pid}", str(os.getpid()))
+    release = os.environ.get("BLFMPC_PAUSE_RELEASE")
     if marker:
         with open(marker, "w") as fh:
             fh.write(f"{os.getpid()} {point}\n")
     deadline = time.monotonic() + 120.0
     while time.monotonic() < deadline:
+        if release and os.path.exists(release):
+            return
         if _state["defer"] and (_state["pending"] or set(SIGNALS) & signal.sigpending()):
             return  # blocked (inside a commit): go on, the signal is delivered when the block ends
         time.sleep(0.01)  # unblocked signals interrupt the sleep through the handler
