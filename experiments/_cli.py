@@ -147,7 +147,8 @@ class _Task:
         overrides = [o for o in hc.overrides.task if not o.startswith("hydra")]
         index = int(hc.job.num)
         plain = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
-        print(f"[multirun {index + 1}/{self.total}] {' '.join(overrides)}", file=sys.stderr, flush=True)
+        if plain.get("output", {}).get("progress"):
+            print(f"[multirun {index + 1}/{self.total}] {' '.join(overrides)}", file=sys.stderr, flush=True)
         try:
             return self.job(plain, overrides, index)
         except KeyboardInterrupt:
@@ -280,7 +281,7 @@ def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], 
                 print(yaml.safe_dump(compose(ov), sort_keys=False), end="")
             return EXIT_OK
         jobs = sweep(overrides) if multirun else [overrides]
-        if multirun and len(jobs) > 1:
+        if multirun:
             for i, ov in enumerate(jobs):  # every job is checked before any runs: one line for a bad sweep
                 ov_now = ov
                 cfg = compose(ov)

@@ -240,3 +240,41 @@ def test_multirun_uses_hydras_launcher_joblib_in_parallel(tmp_path):
     assert proc.returncode == 0, err
     jobs = sorted(p.name for p in (tmp_path / "r" / "sweeps" / "table4").iterdir())
     assert jobs == ["000_mpc.p=10_sim.t_max=3.0", "001_mpc.p=12_sim.t_max=3.0"]
+
+
+# ---- hostile command lines ------------------------------------------------------------------
+HOSTILE = st.sampled_from([
+    "experiment.name=../../escape", "experiment.name=", "experiment.name=table5", "experiment.name=a/b",
+    "experiment.name=ok_name-2", "experiment.cases.0.name=..", "experiment.methods=[]", "experiment.readings=[]",
+    "experiment.figures=[fig05]", "experiment.figures=[nope]", "+foo=1", "+output.extra=1", "++mpc.p=3", "~mpc.p",
+    "mpc.p=[1,", "mpc.p=", "mpc.p=1e400", "mpc.p=100000000", "sim.t_max=1e12", "sim.dt=1e-12", "sim.dt=nan",
+    "output.max_rows=-1", "output.max_rows=true", "output.results_dir=../../..", "output.figures_dir=..",
+    "hydra/launcher=joblib", "mpc.q=${oc.env:NOPE}", "sim.goal_tol=1e9", "vehicle.psi0=inf", "obstacle.R_o=0",
+    "experiment.cases.0.obstacles.0.K_o=-1", "experiment.cases.0.start=[1e308,1e308]", "field.reading=Ω",
+    "mpc.backend=" + "x" * 300, "=1", "a..b=1", "--bogus", "-x", "speed.v_max=0.3", "mpc.p=12",
+    "output.write_trajectories=false", "output.write_figures=maybe",
+])
+
+
+@pytest.mark.slow
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(extra=st.lists(HOSTILE, max_size=3), multirun=st.booleans())
+def test_hostile_command_lines(extra, multirun, capsys, tmp_path_factory):
+    """Exit 0, 2 or 130; a non-zero exit prints at most one line and never a traceback; the
+    results directory (holding a committed table) is untouched or fully replaced per manifest."""
+    from blfmpc.io import verify_outputs
+
+    tmp = tmp_path_factory.mktemp("hostile")
+    fixed = [*FAST, "sim.t_max=1.0", f"output.results_dir={tmp / 'r'}", f"output.figures_dir={tmp / 'f'}"]
+    assert _main(["+exp=table4", *fixed], capsys)[0] == 0
+    before = {p: p.read_bytes() for p in sorted((tmp / "r").rglob("*")) if p.is_file()}
+    code, out, err = _main([*(["-m"] if multirun else []), "+exp=table4", *extra, *fixed], capsys)
+    assert code in (0, 2, 130), (extra, code, err)
+    assert "Traceback" not in err
+    if code != 0:
+        assert len([ln for ln in err.splitlines() if ln.strip()]) <= 1, (extra, err)
+        after = {p: p.read_bytes() for p in sorted((tmp / "r").rglob("*")) if p.is_file()}
+        assert after == before, (extra, "a failed run changed the results")
+    for table in [p.parent for p in (tmp / "r").rglob("metrics.json")]:
+        assert verify_outputs(table) is None, (extra, table)
+    assert not list((tmp / "r").rglob(".staging"))

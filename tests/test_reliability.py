@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -29,3 +31,38 @@ def test_same_config_gives_identical_bytes(tmp_path):
     assert "table3/metrics.json" in outs[0] and "figs/fig06.png" in outs[0] and "figs/fig07.pdf" in outs[0]
     for key in outs[0]:
         assert outs[0][key] == outs[1][key], f"{key} differs between two identical runs"
+
+
+@pytest.mark.slow
+def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
+    """Build the wheel, install it into a fresh venv (system site-packages for the dependencies,
+    no download of them) and run one table from an empty directory: the config ships as package
+    data, the outputs land under that directory with a verified manifest."""
+    import os
+    import shutil
+
+    wheels = tmp_path / "wheels"
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(wheels)],
+                           capture_output=True, text=True, timeout=600)
+    assert build.returncode == 0, build.stderr
+    shutil.rmtree(ROOT / "build", ignore_errors=True)
+    (wheel,) = wheels.glob("blfmpc-*.whl")
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+    py = venv / "bin" / "python"
+    inst = subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--force-reinstall", str(wheel)], capture_output=True,
+                          text=True, timeout=600)
+    assert inst.returncode == 0, inst.stderr
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "BLFMPC_CONF")}
+    where = subprocess.run([str(py), "-c", "import blfmpc.config as c; print(c.conf_dir())"], cwd=work, env=env,
+                           capture_output=True, text=True, timeout=120)
+    assert where.returncode == 0 and where.stdout.strip().startswith(str(venv)), (where.stdout, where.stderr)
+    res = subprocess.run([str(py), "-m", "experiments.run", "+exp=table4", "sim.t_max=3", "output.progress=false"],
+                         cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    from blfmpc.io import load_metrics
+
+    doc = load_metrics(work / "results" / "table4" / "metrics.json")  # manifest verified
+    assert doc["experiment"] == "table4" and (work / "paper_figures" / "fig08.png").exists()

@@ -123,8 +123,12 @@ class Config:
 # compose: conf/ -> a plain, validated mapping
 # ----------------------------------------------------------------------------------------
 def conf_dir() -> Path:
-    """The Hydra config directory: $BLFMPC_CONF, else the repository's conf/."""
-    return Path(os.environ.get("BLFMPC_CONF", Path(__file__).resolve().parents[2] / "conf"))
+    """The Hydra config directory: $BLFMPC_CONF, else the repository's conf/, else the copy a
+    wheel ships as package data (blfmpc/conf)."""
+    if "BLFMPC_CONF" in os.environ:
+        return Path(os.environ["BLFMPC_CONF"])
+    repo = Path(__file__).resolve().parents[2] / "conf"
+    return repo if (repo / "config.yaml").exists() else Path(__file__).resolve().parent / "conf"
 
 
 def available_experiments() -> list[str]:
