@@ -59,7 +59,11 @@ def test_table1_prints_resolved_parameters(capsys, tmp_path):
     code, out, err = _main(["+exp=table1", f"output.results_dir={tmp_path}"], capsys)
     assert code == 0
     params = json.loads(out)
-    assert params["mpc"]["p"] == 10 and params["speed"]["v_max"] == 0.5 and params["sim"]["dt"] == 0.01
+    import yaml
+
+    table1 = yaml.safe_load((Path(__file__).resolve().parent.parent / "conf" / "config.yaml").read_text())
+    for section in ("vehicle", "speed", "heading", "field", "obstacle", "mpc", "sim", "baseline", "metrics"):
+        assert params[section] == table1[section], section  # the printed values are conf/config.yaml's
     assert json.loads((tmp_path / "table1" / "params.json").read_text()) == params
 
 
