@@ -24,6 +24,7 @@ from experiments._cli import EXIT_INTERRUPTED, main_with
 
 ROOT = Path(__file__).resolve().parent.parent
 NAME = re.compile(r"[A-Za-z0-9_-]+")
+RESERVED = ("sweeps", "interpretations")  # results/sweeps/ (multirun jobs), results/interpretations/
 USAGE = """usage: python -m experiments.run [-m] +exp=tableN [key=value ...]
 
 Run one paper table (conf/exp/tableN.yaml over conf/config.yaml) and write results/<table>/
@@ -193,6 +194,8 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
     exp, opt = cfg["experiment"], cfg["output"]
     if not isinstance(exp.get("name"), str) or not NAME.fullmatch(exp["name"]):
         raise ConfigError("experiment.name", exp.get("name"), "must be a name of letters, digits, '_' or '-'")
+    if exp["name"] in RESERVED:
+        raise ConfigError("experiment.name", exp["name"], f"is reserved (results/{exp['name']}/ holds other outputs)")
     chosen = exp_choice(overrides) or "table1"  # conf/config.yaml's own experiment is table1
     if overrides and exp["name"] in available_experiments() and exp["name"] != chosen:
         raise ConfigError("experiment.name", exp["name"], f"is the name of conf/exp/{exp['name']}.yaml's table; "

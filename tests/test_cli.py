@@ -144,6 +144,7 @@ def test_invalid_p_below_c_is_rejected(capsys, tmp_path):
     (["+exp=table4", "experiment.name=../outside"], "error: experiment.name = '../outside': must be a name"),
     (["+exp=table4", "experiment.name="], "error: experiment.name = "),
     (["+exp=table4", "experiment.name=table5"], "error: experiment.name = 'table5': is the name of"),
+    (["+exp=table4", "experiment.name=interpretations"], "error: experiment.name = 'interpretations': is reserved"),
     (["+exp=table4", "experiment.cases.0.name=a/b"], "error: experiment.cases[0].name = 'a/b': must be a name"),
     (["+exp=table4", "experiment.methods=[]"], "error: experiment.methods = []: must name at least one method"),
     (["+exp=table4", "experiment.readings=[]"], "error: experiment.readings = []: must name at least one reading"),

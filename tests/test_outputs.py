@@ -220,3 +220,43 @@ def test_concurrent_run_of_a_locked_table_fails_fast(tmp_path):
     assert first.returncode == 130
     res = _run(args)
     assert res.returncode == 0 and verify_outputs(tmp_path / "table1") is None
+
+
+@pytest.fixture
+def installed_guard():
+    from blfmpc import guard
+
+    old = {s: signal.getsignal(s) for s in guard.SIGNALS}
+    hook, state = sys.excepthook, dict(guard._state)
+    guard.install()
+    yield guard
+    for s, h in old.items():
+        signal.signal(s, h)
+    sys.excepthook = hook
+    guard._state.clear()
+    guard._state.update(state)
+
+
+@pytest.mark.parametrize("ctx", ["signals_blocked", "deferred"])
+def test_guard_defers_a_signal_to_the_end_of_the_block(installed_guard, ctx):
+    """Inside the block a SIGTERM neither raises nor is lost: the block finishes, then
+    Interrupted is raised; stop_requested() sees it meanwhile (what a polling loop reads)."""
+    guard = installed_guard
+    done = []
+    with pytest.raises(guard.Interrupted, match="SIGTERM"):
+        with getattr(guard, ctx)():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # let the interpreter run the handler (it may have landed on another thread)
+                if guard.stop_requested() or ctx == "signals_blocked":
+                    break
+                time.sleep(0.001)
+            done.append("rest of the block")
+    assert done == ["rest of the block"]
+    assert guard.interrupted() == "SIGTERM" and "SIGTERM" in guard.interrupt_message()
+
+
+def test_guard_raises_outside_a_block(installed_guard):
+    with pytest.raises(installed_guard.Interrupted):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(1000):
+            time.sleep(0.001)

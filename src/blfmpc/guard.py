@@ -104,6 +104,27 @@ def signals_blocked():
             raise Interrupted(name)
 
 
+def stop_requested() -> str | None:
+    """For a loop's ``should_stop`` poll inside :func:`signals_blocked`/:func:`deferred`: the
+    name of a signal that arrived and is waiting, else None."""
+    return _state["pending"]
+
+
+@contextlib.contextmanager
+def deferred():
+    """Like :func:`signals_blocked` but without the thread mask: SIGINT/SIGTERM are recorded
+    (see :func:`stop_requested`) and raised as :class:`Interrupted` when the block ends; for a
+    simulation loop that polls ``should_stop``."""
+    _state["defer"] += 1
+    try:
+        yield
+    finally:
+        _state["defer"] -= 1
+        if not _state["defer"] and _state["pending"] and _state["installed"]:
+            name, _state["pending"] = _state["pending"], None
+            raise Interrupted(name)
+
+
 def checkpoint(point: str) -> None:
     """Test hook: pause at ``point`` when ``BLFMPC_PAUSE_AT`` names it (see the module doc)."""
     if os.environ.get("BLFMPC_PAUSE_AT") != point:
