@@ -283,3 +283,18 @@ def test_hostile_command_lines(extra, multirun, capsys, tmp_path_factory):
     for table in [p.parent for p in (tmp / "r").rglob("metrics.json")]:
         assert verify_outputs(table) is None, (extra, table)
     assert not list((tmp / "r").rglob(".staging"))
+
+
+def test_unwritable_output_is_one_line_exit_1_and_changes_nothing(capsys, tmp_path):
+    """A figures directory that cannot be created (under /proc) fails before the commit: one
+    line naming it, exit 1, the previous table byte-identical, no staging or pending file left."""
+    from blfmpc.io import verify_outputs
+
+    args = ["+exp=table4", *FAST, "sim.t_max=1.0", f"output.results_dir={tmp_path}", f"output.figures_dir={tmp_path / 'f'}"]
+    assert _main(args, capsys)[0] == 0
+    before = {p: p.read_bytes() for p in sorted(tmp_path.rglob("*")) if p.is_file()}
+    code, out, err = _main([*args[:-1], "output.figures_dir=/proc/blfmpc-cannot-exist/figs", "output.write_figures=true"],
+                           capsys)
+    assert code == 1 and len(err.strip().splitlines()) == 1 and "/proc/blfmpc-cannot-exist" in err, err
+    assert {p: p.read_bytes() for p in sorted(tmp_path.rglob("*")) if p.is_file()} == before
+    assert verify_outputs(tmp_path / "table4") is None

@@ -197,11 +197,10 @@ class TableWriter:
 
         doc = self.manifest()
         previous = read_manifest(self.table_dir, missing_ok=True, corrupt_ok=True)
-        self.table_dir.mkdir(parents=True, exist_ok=True)
+        self._make_dirs()  # an unwritable destination fails here, before anything is replaced
         with guard.signals_blocked():
             atomic_write_json(self.table_dir / PENDING, doc)
             for i, (dest, (staged, _)) in enumerate(self._files.items()):
-                dest.parent.mkdir(parents=True, exist_ok=True)
                 try:
                     os.replace(staged, dest)
                 except OSError as exc:
@@ -217,6 +216,25 @@ class TableWriter:
             self.discard()
             guard.mark_committed(_show(self.table_dir))  # before a blocked signal is delivered
         return doc
+
+    def _make_dirs(self) -> None:
+        """Create every destination directory; on failure remove the ones created and re-raise."""
+        created: list[Path] = []
+        try:
+            for parent in sorted({dest.parent for dest in self._files} | {_norm(self.table_dir)}):
+                missing = [d for d in (parent, *parent.parents) if not d.exists()]
+                for d in reversed(missing):
+                    d.mkdir()
+                    created.append(d)
+                if not os.access(parent, os.W_OK):
+                    raise PermissionError(13, "Permission denied", str(parent))
+        except OSError:
+            for d in reversed(created):
+                try:
+                    d.rmdir()
+                except OSError:
+                    pass
+            raise
 
     def discard(self) -> None:
         import shutil
@@ -288,13 +306,14 @@ def verify_outputs(table_dir: str | os.PathLike, tolerate_missing=("runs/",)) ->
             doc = read_manifest(table_dir, missing_ok=True)
             new = load_json(pending, "manifest")
         except OutputError as exc:
-            return f"{_show(pending)}: a commit was killed midway ({exc})"
+            return f"{_show(pending)}: a commit was killed or failed midway ({exc})"
         for rel in sorted(new.get("files", {})):
             p = table_dir / rel
             if not p.exists() or sha256_file(p) != new["files"][rel]:
-                return (f"{_show(p)}: left from the previous run by a commit that was killed midway "
+                return (f"{_show(p)}: left from the previous run by a commit that was killed or failed midway "
                         f"({_show(pending)} exists); rerun the table")
-        return f"{_show(table_dir / MANIFEST)}: left from the previous run by a commit that was killed midway; rerun the table"
+        return (f"{_show(table_dir / MANIFEST)}: left from the previous run by a commit that was killed or failed "
+                f"midway; rerun the table")
     try:
         doc = read_manifest(table_dir, missing_ok=True)
     except OutputError as exc:
