@@ -185,6 +185,8 @@ def test_table_writer_commit_replaces_stale_files_and_hashes_every_file(tmp_path
     for rel, digest in files.items():
         assert sha256_file(table / rel) == digest
     assert not (table / ".staging").exists() and not (table / ".commit-pending").exists()
+    (tmp_path / "figs" / "f.png").unlink()  # removed by a tool (dvc removes a stage's outputs first): not a mix
+    assert verify_outputs(table) is None
 
 
 def test_table_writer_discards_on_error(tmp_path):

@@ -294,11 +294,12 @@ def read_manifest(table_dir, missing_ok=False, corrupt_ok=False) -> dict | None:
         raise
 
 
-def verify_outputs(table_dir: str | os.PathLike, tolerate_missing=("runs/",)) -> str | None:
+def verify_outputs(table_dir: str | os.PathLike, tolerate_missing=("",)) -> str | None:
     """None when ``table_dir``'s files agree with its manifest (or it has no manifest: outputs
     written before manifests existed); else one line naming the first file that does not.
-    Missing files under ``tolerate_missing`` (DVC-cached trajectories not pulled) are allowed,
-    unless a commit was killed midway."""
+    A listed file that is missing (under a prefix of ``tolerate_missing``; by default any) is not
+    a mix -- DVC removes a stage's outputs before it reruns, trajectories may not be pulled --
+    unless a commit was killed midway (``.commit-pending``), which is always reported."""
     table_dir = Path(table_dir)
     pending = table_dir / PENDING
     if pending.exists():
