@@ -220,9 +220,29 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
                               f"{opt['figures_dir']}/{name} belongs to {owner}; set output.figures_dir to a "
                               f"directory of this experiment's own or output.write_figures=false")
     output_dirs(cfg, sweep_index, overrides)
-    runs, notes = build(cfg)
+    try:
+        runs, notes = build(cfg)
+    except ConfigError as exc:
+        raise _which_model(cfg, exc) from None
     check_size(cfg, runs)
     return runs, notes
+
+
+def _which_model(cfg: dict, exc):
+    """A start/target inside an obstacle's safety set: say when it is only the baseline's
+    equivalent circle (not the ellipse) that contains it."""
+    from blfmpc.config import build
+    from blfmpc.errors import ConfigError
+
+    methods = cfg["experiment"].get("methods") or []
+    if "safety set of obstacle" not in str(exc.rule) or "baseline" not in methods or methods == ["baseline"]:
+        return exc
+    try:
+        build({**cfg, "experiment": {**cfg["experiment"], "methods": [m for m in methods if m != "baseline"]}})
+    except ConfigError:
+        return exc
+    return ConfigError(exc.key, exc.value, f"{exc.rule}, the equivalent circle of the baseline method [11] "
+                                           f"(baseline.circle_source, baseline.circle_form), not the ellipse")
 
 
 def _default_figures_dir() -> str:

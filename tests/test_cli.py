@@ -152,6 +152,8 @@ def test_invalid_p_below_c_is_rejected(capsys, tmp_path):
     (["+exp=table4", "output.results_dir=../../elsewhere"], "error: output.results_dir = '../../elsewhere': a relative path must stay inside"),
     (["+exp=table4", "sim.t_max=1e7"], "error: sim.t_max / sim.dt = '1e+07 / 0.01':"),
     (["+exp=table4", "mpc.p=100000000"], "error: mpc.p, mpc.c = (100000000, 10):"),
+    (["+exp=table5", "experiment.cases.0.start=[3.0,4.3]"],  # outside ellipse 1, inside its circle
+     "error: experiment.cases[0].start = (3.0, 4.3): lies inside the safety set of obstacle 1"),
     (["+exp=table4", "output.max_rows=0"], "error: output.max_rows = 0: must be a positive integer"),
     (["+exp=table4", "hydra/launcher=joblib"], "error: hydra/launcher = 'joblib': Hydra's own settings"),
     (["-m", "+exp=table4", "mpc.p=10,5"], "error: mpc.c = 10:"),
@@ -165,6 +167,13 @@ def test_messages_are_key_value_rule(argv, start, capsys, tmp_path):
     assert code == 2 and len(lines) == 1, err
     assert lines[0].startswith(start), lines[0]
     assert not any(tmp_path.iterdir())
+
+
+def test_a_start_inside_only_the_baselines_circle_says_so(capsys, tmp_path):
+    code, _, err = _main(["+exp=table5", "experiment.cases.0.start=[3.0,4.3]", f"output.results_dir={tmp_path}"], capsys)
+    assert code == 2 and "equivalent circle of the baseline" in err
+    code, _, err = _main(["+exp=table5", "experiment.cases.0.start=[3.0,3.3]", f"output.results_dir={tmp_path}"], capsys)
+    assert code == 2 and "obstacle 1" in err and "circle" not in err  # inside the ellipse itself
 
 
 def test_long_values_are_cut_to_80_characters(capsys, tmp_path):
