@@ -11,7 +11,11 @@ each on small synthetic metrics.
 
 from __future__ import annotations
 
-import json
+if __name__ == "__main__":  # the signal guard first, before any heavy import
+    from blfmpc import guard as _guard
+
+    _guard.install()
+
 import re
 import sys
 from pathlib import Path
@@ -29,11 +33,9 @@ VERDICT_WORDS = ("reproduced", "partly", "not reproduced", "not checkable")
 
 
 def _load(name: str) -> dict:
-    path = ROOT / "results" / name / "metrics.json"
-    if not path.exists():
-        raise FileNotFoundError(f"{path.relative_to(ROOT)} is missing: run `dvc repro` (or python -m experiments.run +exp={name})")
-    with open(path) as fh:
-        return json.load(fh)
+    from experiments._cli import load_table_metrics
+
+    return load_table_metrics(ROOT / "results", name)
 
 
 def load_claims(path: Path = CLAIMS) -> dict:
@@ -795,20 +797,35 @@ def readme_summary(R: dict, I: dict, search: dict | None = None, C: dict | None 
 
 def main(argv=None) -> int:
     from blfmpc.io import atomic_write_text
+    from experiments._cli import EXIT_CONFIG, parse_no_args, report
+
+    if (code := parse_no_args("experiments.report", __doc__, argv)) is not None:
+        return code
+    from blfmpc.io import OutputError
 
     try:
         R = {t: _load(t) for t in TABLES}
         I = _load("interpretations")
         S = _load("table5_search")
-    except FileNotFoundError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    C = load_claims()
-    atomic_write_text(ROOT / "REPLICATION.md", render(R, I, S, C))
-    atomic_write_text(README, readme_with_summary(README.read_text(), readme_summary(R, I, S, C)))
+        C = load_claims()
+        text = render(R, I, S, C)
+        readme = readme_with_summary(README.read_text(), readme_summary(R, I, S, C))
+    except OutputError as exc:
+        return report(exc)
+    except (KeyError, TypeError, ValueError) as exc:  # a metrics file that loads but lacks what the report reads
+        print(f"error: results/*/metrics.json: missing or malformed entry ({type(exc).__name__}: {exc}); "
+              f"rerun `dvc repro`", file=sys.stderr)
+        return EXIT_CONFIG
+    except OSError as exc:
+        return report(exc)
+    try:
+        atomic_write_text(ROOT / "REPLICATION.md", text)
+        atomic_write_text(README, readme)
+    except OSError as exc:
+        return report(exc)
     print("wrote REPLICATION.md and README.md's summary")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _guard.entry(main)

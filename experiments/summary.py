@@ -72,37 +72,27 @@ def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=-]+", "-", str(name)).strip("-") or "_"
 
 
-def _write_rows(directory: Path, rows: dict[str, dict]) -> list[Path]:
-    """Write ``rows`` (relative path without suffix -> row) under ``directory`` and delete every
-    other ``*.json`` there, so a run that is gone leaves no stale row."""
-    from blfmpc.io import atomic_write_json
-
-    written = []
-    for rel, row in rows.items():
-        path = directory / f"{rel}.json"
-        atomic_write_json(path, row)
-        written.append(path)
-    keep = set(written)
-    if directory.exists():
-        for stale in sorted(directory.rglob("*.json")):
-            if stale not in keep:
-                stale.unlink()
-        for sub in sorted((p for p in directory.rglob("*") if p.is_dir()), reverse=True):
-            if not any(sub.iterdir()):
-                sub.rmdir()
-    return written
+def table_rows(metrics: dict) -> dict[str, dict]:
+    """``<run_id>`` -> its row, for ``results/<table>/summary/<run_id>.json`` (run_id -> metrics)."""
+    return {_slug(rid): run_row(m) for rid, m in metrics.items()}
 
 
-def write_table_summary(results_dir: Path, metrics: dict) -> list[Path]:
-    """``results_dir/summary/<run_id>.json`` for every run of ``metrics`` (run_id -> metrics)."""
-    return _write_rows(Path(results_dir) / "summary", {_slug(rid): run_row(m) for rid, m in metrics.items()})
-
-
-def write_interpretations_summary(results_dir: Path, doc: dict) -> list[Path]:
-    """``results_dir/summary/<choice>/<variant>/<table>.json`` for the interpretations document."""
+def interpretation_rows(doc: dict) -> dict[str, dict]:
+    """``<choice>/<variant>/<table>`` -> its row, for ``results/interpretations/summary/``."""
     rows = {}
     for key, entry in doc.items():
         for variant, v in entry["variants"].items():
             for table, runs in v["tables"].items():
                 rows[f"{_slug(key)}/{_slug(variant)}/{_slug(table)}"] = table_row(runs)
-    return _write_rows(Path(results_dir) / "summary", rows)
+    return rows
+
+
+def stage_rows(writer, rows: dict[str, dict]) -> None:
+    """Stage every row as ``<table dir>/summary/<rel>.json`` in a :class:`blfmpc.io.TableWriter`
+    (committed with the table's other outputs; rows of runs that are gone are removed by the
+    commit, see ``STALE``)."""
+    for rel, row in rows.items():
+        writer.add_json(writer.table_dir / "summary" / f"{rel}.json", row)
+
+
+STALE = ("runs/*.csv", "summary/**/*.json")   # TableWriter stale_globs of a table with rows

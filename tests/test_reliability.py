@@ -1,11 +1,9 @@
-"""Atomic outputs under interruption, and determinism of the outputs."""
+"""Determinism of the outputs (interruption: tests/test_outputs.py)."""
 
 from __future__ import annotations
 
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -35,23 +33,36 @@ def test_same_config_gives_identical_bytes(tmp_path):
         assert outs[0][key] == outs[1][key], f"{key} differs between two identical runs"
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_interrupted_run_leaves_previous_results_intact(tmp_path, sig):
-    res_dir, fig_dir = tmp_path / "results", tmp_path / "figs"
-    base = [f"output.results_dir={res_dir}", f"output.figures_dir={fig_dir}"]
-    good = _run(["+exp=table4", *base])
-    assert good.returncode == 0, good.stderr
-    before = _snapshot(tmp_path)
-    # a long run of the same table (slow back-end, long horizon) that we stop midway
-    proc = subprocess.Popen([sys.executable, "-m", "experiments.run", "+exp=table4", "mpc.backend=cvxpy",
-                             "sim.t_max=400", "experiment.cases.0.target=[40.0,60.0]", *base],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)  # composing and building takes ~1.5 s; the simulation then runs for minutes
-    assert proc.poll() is None, proc.communicate()
-    proc.send_signal(sig)
-    out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, (out, err)
-    assert "interrupted" in err and "intact" in err
-    assert "Traceback" not in err
-    assert _snapshot(tmp_path) == before, "an interrupted run changed or added files"
-    assert not list(tmp_path.rglob("*.tmp"))
+@pytest.mark.slow
+def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
+    """Build the wheel, install it into a fresh venv (system site-packages for the dependencies,
+    no download of them) and run one table from an empty directory: the config ships as package
+    data, the outputs land under that directory with a verified manifest."""
+    import os
+    import shutil
+
+    wheels = tmp_path / "wheels"
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(wheels)],
+                           capture_output=True, text=True, timeout=600)
+    assert build.returncode == 0, build.stderr
+    shutil.rmtree(ROOT / "build", ignore_errors=True)
+    (wheel,) = wheels.glob("blfmpc-*.whl")
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+    py = venv / "bin" / "python"
+    inst = subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--force-reinstall", str(wheel)], capture_output=True,
+                          text=True, timeout=600)
+    assert inst.returncode == 0, inst.stderr
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "BLFMPC_CONF")}
+    where = subprocess.run([str(py), "-c", "import blfmpc.config as c; print(c.conf_dir())"], cwd=work, env=env,
+                           capture_output=True, text=True, timeout=120)
+    assert where.returncode == 0 and where.stdout.strip().startswith(str(venv)), (where.stdout, where.stderr)
+    res = subprocess.run([str(py), "-m", "experiments.run", "+exp=table4", "sim.t_max=3", "output.progress=false"],
+                         cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    from blfmpc.io import load_metrics
+
+    doc = load_metrics(work / "results" / "table4" / "metrics.json")  # manifest verified
+    assert doc["experiment"] == "table4" and (work / "paper_figures" / "fig08.png").exists()
