@@ -1,0 +1,130 @@
+"""Statistics of the benchmark (issue 9): outcome rates with Wilson intervals and paired
+comparisons of two arms on the same scenarios.
+
+The input is a per-run table (pandas DataFrame) with at least the columns ``scenario``,
+``arm``, ``level`` and ``status``, plus the metric columns compared. Everything here is a pure
+function of that table (and a seed for the bootstrap), so the result does not depend on how the
+runs were chunked or ordered: rows are sorted by (scenario, arm) first.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+
+def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion k / n (scipy.stats.binomtest
+    ``proportion_ci(method="wilson")``); (nan, nan) when n = 0."""
+    from scipy.stats import binomtest
+
+    if n == 0:
+        return (math.nan, math.nan)
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
+
+
+def _sorted(df: pd.DataFrame) -> pd.DataFrame:
+    return df.sort_values(["scenario", "arm"], kind="mergesort").reset_index(drop=True)
+
+
+def rates(df: pd.DataFrame, statuses: Sequence[str], by: Sequence[str] = ("arm", "level"),
+          confidence: float = 0.95) -> list[dict]:
+    """Per group of ``by`` (default arm x density level, plus every arm over all levels with
+    level ``"all"``): n and, for each status, its count, rate and Wilson interval."""
+    df = _sorted(df)
+    out = []
+    groups = [(keys if isinstance(keys, tuple) else (keys,), g) for keys, g in df.groupby(list(by), sort=True)]
+    if "level" in by:
+        others = [b for b in by if b != "level"]
+        for keys, g in df.groupby(others, sort=True):
+            keys = keys if isinstance(keys, tuple) else (keys,)
+            d = dict(zip(others, keys))
+            groups.append((tuple(d.get(b, "all") for b in by), g))
+    for keys, g in groups:
+        n = len(g)
+        row: dict = dict(zip(by, keys))
+        row["n"] = n
+        counts = g["status"].value_counts()
+        for s in statuses:
+            k = int(counts.get(s, 0))
+            lo, hi = wilson_interval(k, n, confidence)
+            row[s] = {"count": k, "rate": k / n if n else math.nan, "ci": [lo, hi]}
+        out.append(row)
+    return out
+
+
+def _wins(d: np.ndarray, better: str) -> tuple[float, float, float]:
+    """Shares of pairs where the first arm is better, the second is, and ties."""
+    if better not in ("lower", "higher"):
+        raise ValueError(f"better = {better!r}: must be lower or higher")
+    a_better = (d < 0) if better == "lower" else (d > 0)
+    b_better = (d > 0) if better == "lower" else (d < 0)
+    n = len(d)
+    return (float(a_better.sum() / n), float(b_better.sum() / n), float((d == 0).sum() / n))
+
+
+def paired(df: pd.DataFrame, arm_a: str, arm_b: str, metric: str, better: str, *, seed: int,
+           n_resamples: int = 2000, confidence: float = 0.95) -> dict:
+    """Paired comparison of ``metric`` between two arms on the scenarios where both have a
+    finite value: differences d = a - b; median of d with a bootstrap interval
+    (scipy.stats.bootstrap, percentile method, seeded; the percentile method because BCa fails
+    on the many tied differences a median has); Wilcoxon signed-rank p (scipy.stats.wilcoxon,
+    zero differences dropped -- ``zero_method="wilcox"``; 1.0 when every difference is 0); the
+    share of scenarios each arm wins (``better``: lower or higher is better) and ties."""
+    from scipy.stats import bootstrap, wilcoxon
+
+    df = _sorted(df)
+    a = df[df["arm"] == arm_a].set_index("scenario")[metric]
+    b = df[df["arm"] == arm_b].set_index("scenario")[metric]
+    both = pd.concat([a.rename("a"), b.rename("b")], axis=1, join="inner").astype(float).dropna()
+    both = both[np.isfinite(both["a"]) & np.isfinite(both["b"])].sort_index()
+    d = (both["a"] - both["b"]).to_numpy()
+    out: dict = {"a": arm_a, "b": arm_b, "metric": metric, "better": better, "n": int(len(d))}
+    if len(d) == 0:
+        out.update(median_diff=None, ci=[None, None], wilcoxon_p=None, a_wins=None, b_wins=None, ties=None)
+        return out
+    med = float(np.median(d))
+    if len(d) >= 2 and np.ptp(d) > 0:
+        res = bootstrap((d,), np.median, confidence_level=confidence, n_resamples=n_resamples,
+                        method="percentile", rng=np.random.default_rng(seed), vectorized=True, axis=-1)
+        ci = [float(res.confidence_interval.low), float(res.confidence_interval.high)]
+    else:
+        ci = [med, med]
+    nz = d[d != 0]
+    p = float(wilcoxon(nz, zero_method="wilcox").pvalue) if len(nz) else 1.0
+    aw, bw, ties = _wins(d, better)
+    out.update(median_diff=med, ci=ci, wilcoxon_p=p, a_wins=aw, b_wins=bw, ties=ties)
+    return out
+
+
+def factor_pairs(arms: Sequence[Mapping]) -> list[tuple[str, str, str]]:
+    """The paired comparisons of a factorial set of arms: every two arms that differ in exactly
+    one of (construction, controller), as (arm_a, arm_b, factor); arm_a is the earlier one in
+    the list (so list the ellipse before the circle, MPC before tanh)."""
+    out = []
+    for i, a in enumerate(arms):
+        for b in arms[i + 1:]:
+            diff = [f for f in ("construction", "controller") if a[f] != b[f]]
+            if len(diff) == 1:
+                out.append((a["name"], b["name"], diff[0]))
+    return out
+
+
+def comparisons(df: pd.DataFrame, arms: Sequence[Mapping], metrics: Mapping[str, str], *, seed: int,
+                n_resamples: int = 2000) -> list[dict]:
+    """:func:`paired` for every factor pair of ``arms`` and every ``metric -> better``; the
+    bootstrap of comparison j uses seed (seed, j) so each is reproducible on its own."""
+    out = []
+    j = 0
+    for a, b, factor in factor_pairs(arms):
+        for metric, better in metrics.items():
+            ss = int(np.random.SeedSequence([seed, j]).generate_state(1)[0])
+            r = paired(df, a, b, metric, better, seed=ss, n_resamples=n_resamples)
+            r["factor"] = factor
+            out.append(r)
+            j += 1
+    return out
