@@ -172,27 +172,47 @@ def run_metrics_world(res, scenario: Mapping, params: BenchParams) -> dict:
 
     status: ``collision`` when the path touches a physical obstacle, else the loop's status
     (``collision`` from the pre-i8 loop without contact becomes ``safety_breach``);
-    path_ratio: path length / L* for a reached run whose scenario has a path;
-    clearance_world_m: :func:`world_clearance`; time_outside_omega: seconds with
-    |omega| > mpc.omega_max; S_final, S_rest, tv_omega, mpc_fallbacks as in blfmpc.metrics."""
-    from .metrics import run_metrics
+    time_to_goal (s) of a reached run; path_length (m); path_ratio: path length / L* for a
+    reached run whose scenario has a path; clearance_world_m: :func:`world_clearance`;
+    max_abs_omega (rad/s), tv_omega (total variation of omega, rad/s), time_outside_omega: seconds
+    with |omega| > mpc.omega_max (any branch); S_final, S_rest: the index S of Section 4.2.2 over
+    the run and at rest; mpc_solves, mpc_fallbacks. The same definitions as
+    ``blfmpc.metrics.run_metrics`` (its functions are called), without the model-based
+    clearances the benchmark does not use (they cost a bisection per sample and obstacle)."""
+    from .controllers import SOLVE_FALLBACK, SOLVE_OK
+    from .metrics import _s_at_rest, _time_outside, s_index, total_variation
 
     L = params.lib
-    m = run_metrics(res, settle_tol=L["settle_tol"], eps_max=L["mpc"].eps_max, omega_max=L["mpc"].omega_max)
     d = res.data
-    clear = world_clearance(scenario, d["x"], d["y"])
+    x, y, n = d["x"], d["y"], len(d["t"])
+    S = s_index(d["t"], d["e_psiG"], d["v"], d["omega"])
+    clear = world_clearance(scenario, x, y)
     status = res.status
     if clear <= 0.0:
         status = "collision"
     elif status == "collision":
         status = "safety_breach"
-    if status == "collision" and res.reached_at is not None:
-        m["time_to_goal"] = None
+    length = float(np.hypot(np.diff(x), np.diff(y)).sum())
     lstar = scenario.get("meta", {}).get("L_star")
-    ratio = m["path_length"] / lstar if status == "reached" and lstar else None
-    out = {k: m.get(k) for k in METRIC_KEYS}
-    out.update(status=status, path_ratio=ratio, clearance_world_m=clear if math.isfinite(clear) else None)
-    return out
+    wmax = L["mpc"].omega_max
+    out = {
+        "status": status,
+        "time_to_goal": res.reached_at if status == "reached" else None,
+        "path_length": length,
+        "path_ratio": length / lstar if status == "reached" and lstar else None,
+        "clearance_world_m": clear if math.isfinite(clear) else None,
+        "max_abs_omega": float(np.nanmax(np.abs(d["omega"]))),
+        "tv_omega": total_variation(d["omega"]),
+        "time_outside_omega": _time_outside(np.abs(d["omega"]) > wmax + 1e-12, res.settings.dt),
+        "S_final": float(S[-1]) if n > 1 else None,
+        "S_rest": _s_at_rest(res, S),
+        "mpc_fallbacks": int(np.count_nonzero(d["solve"] == SOLVE_FALLBACK)),
+        "mpc_solves": int(np.count_nonzero((d["solve"] == SOLVE_OK) | (d["solve"] == SOLVE_FALLBACK))),
+        "steps": int(n),
+        "duration": float(d["t"][-1]),
+        "final_distance": float(d["d"][-1]),
+    }
+    return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}
 
 
 def run_one(scenario: Mapping, arm: Mapping, params: BenchParams) -> dict:

@@ -1,0 +1,155 @@
+"""The benchmark command (issue 9): bad input exits 2 with one line and writes nothing; the
+same seed gives the same aggregates whatever the workers or chunks; a run killed midway resumes
+to the same aggregates; the submitit path (local executor); a given JSON set runs."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from experiments import benchmark as bm
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).parent / "data"
+
+# a tiny, fast set: 8 x 8 m, 0-2 obstacles, 4 s runs
+TINY = ["benchmark.n_scenarios=6", "benchmark.generator.field=[8.0,8.0]", "benchmark.generator.level_kind=count",
+        "benchmark.generator.levels=[0,1,2]", "sim.t_max=4.0", "benchmark.figures=false", "output.progress=false",
+        "benchmark.bootstrap_resamples=200", "benchmark.workers=1"]
+
+
+def run_in(tmp, *extra):
+    cfg = bm.compose_benchmark([*TINY, f"benchmark.out_dir={tmp}", *extra])
+    return bm.run(cfg)
+
+
+def aggregates(d: Path) -> dict:
+    return json.loads((d / "aggregates.json").read_text())
+
+
+def test_configs_compose():
+    for name in bm.available_benchmarks():
+        cfg = bm.compose_benchmark([f"benchmark={name}"])
+        spec = bm.BenchSpec.from_config(cfg["benchmark"])
+        spec.generator_spec()
+        assert len(spec.arms) == 4
+    full = bm.BenchSpec.from_config(bm.compose_benchmark(["benchmark=full"])["benchmark"])
+    ci = bm.BenchSpec.from_config(bm.compose_benchmark([])["benchmark"])
+    assert (ci.n_scenarios, full.n_scenarios) == (200, 10000) and full.generator["levels"] == ci.generator["levels"]
+
+
+def _bad_set(tmp, obstacles=None, start=(0.0, 0.0, 0.0), text=None):
+    p = tmp / "set.json"
+    if text is not None:
+        p.write_text(text)
+    else:
+        p.write_text(json.dumps({"scenarios": [
+            {"id": "good", "start": [0, 0, 0], "target": [6, 0], "obstacles": []},
+            {"id": "foo", "start": list(start), "target": [6, 0], "obstacles": obstacles or []}]}))
+    return p
+
+
+@pytest.mark.parametrize("make, key", [
+    (lambda t: [f"benchmark.scenarios={_bad_set(t, text='[{oops')}"], "benchmark.scenarios"),
+    (lambda t: [f"benchmark.scenarios={_bad_set(t, [{'type': 'polygon', 'vertices': [[2, -1], [4, -1], [3, 0], [4, 1], [2, 1]]}])}"],
+     "scenarios[1](id=foo).obstacles[0].vertices"),
+    (lambda t: [f"benchmark.scenarios={_bad_set(t, [{'type': 'polygon', 'vertices': [[2, -1], [4, 1], [4, -1], [2, 1]]}])}"],
+     "scenarios[1](id=foo).obstacles[0].vertices"),
+    (lambda t: [f"benchmark.scenarios={_bad_set(t, [{'type': 'circle', 'center': [3, 0], 'radius': 1}], start=(3.2, 0.1, 0))}"],
+     "scenarios[1](id=foo).start"),
+    # outside the physical circle but inside the min-circle model's safety set of a long rectangle
+    (lambda t: [f"benchmark.scenarios={_bad_set(t, [{'type': 'polygon', 'vertices': [[1, 0.5], [5, 0.5], [5, 0.9], [1, 0.9]]}], start=(3.0, 0.3, 0))}"],
+     "scenarios[1](id=foo).start"),
+    (lambda t: ["benchmark.arms=[{name:a,construction:paper_ellipse,controller:proposed}]"], "benchmark.arms[0].construction"),
+    (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:escape}]"], "benchmark.arms[0].controller"),
+    (lambda t: ["benchmark.seed=abc"], "benchmark.seed"),
+    (lambda t: ["benchmark.seed=1.5"], "benchmark.seed"),
+    (lambda t: ["benchmark=huge"], "benchmark"),
+    (lambda t: ["benchmark.executor=cloud"], "benchmark.executor"),
+    (lambda t: ["benchmark.bogus=1"], "bogus"),
+    (lambda t: ["benchmark.generator.level_kind=coverage", "benchmark.generator.levels=[0.05,0.9]"], "benchmark.generator.levels[1]"),
+])
+def test_bad_input_exits_2_one_line_nothing_written(make, key, tmp_path, capsys):
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    out = tmp_path / "out"
+    code = bm.main([*TINY, *make(inputs), f"benchmark.out_dir={out}"])
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2, err
+    assert len(lines) == 1 and lines[0].startswith("error: ") and key in lines[0], err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_same_seed_same_aggregates_whatever_workers_or_chunks(tmp_path):
+    a = run_in(tmp_path / "a", "benchmark.chunk_size=2")
+    b = run_in(tmp_path / "b", "benchmark.chunk_size=4", "benchmark.workers=2")
+    assert a["ran"] == 3 and b["ran"] == 2
+    assert aggregates(tmp_path / "a") == aggregates(tmp_path / "b")
+    doc = aggregates(tmp_path / "a")
+    assert doc["n_scenarios"] == 6 and doc["n_runs"] == 24 and doc["levels"] == ["0", "1", "2"]
+    assert len(doc["comparisons"]) == 4 * 4
+    # rerun: every chunk skipped, same document; another seed: another set
+    again = run_in(tmp_path / "a", "benchmark.chunk_size=2")
+    assert again["skipped"] == 3 and again["ran"] == 0 and aggregates(tmp_path / "a") == doc
+    written = json.loads((tmp_path / "a" / "scenarios.json").read_text())
+    assert [s["id"] for s in written["scenarios"]] == [f"s{i:05d}" for i in range(6)]
+    other = run_in(tmp_path / "c", "benchmark.chunk_size=2", "benchmark.seed=1")
+    assert other["results_id"] != doc["results_id"]
+
+
+def test_changed_config_reruns_every_chunk(tmp_path):
+    run_in(tmp_path, "benchmark.chunk_size=3")
+    res = run_in(tmp_path, "benchmark.chunk_size=3", "sim.t_max=3.0")
+    assert res["ran"] == 2 and res["skipped"] == 0
+
+
+def test_killed_run_resumes_to_the_same_aggregates(tmp_path):
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": f"{ROOT / 'src'}{os.pathsep}{ROOT}"}
+    cmd = [sys.executable, "-m", "experiments.benchmark", *TINY, "benchmark.chunk_size=1", f"benchmark.out_dir={out}"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 300
+        while not list((out / "chunks").glob("chunk-*.parquet")):   # readiness: the first chunk is on disk
+            assert proc.poll() is None, "the run ended before writing a chunk"
+            assert time.monotonic() < deadline, "no chunk written in 300 s"
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    done = list((out / "chunks").glob("chunk-*.parquet"))
+    assert 1 <= len(done) < 6, "the kill must land midway"
+    assert not (out / "aggregates.json").exists()
+    res = run_in(out, "benchmark.chunk_size=1")
+    assert res["skipped"] == len(done) and res["ran"] == 6 - len(done)
+    run_in(tmp_path / "fresh", "benchmark.chunk_size=1")
+    assert aggregates(out) == aggregates(tmp_path / "fresh")
+
+
+def test_submitit_local_executor_path(tmp_path):
+    res = run_in(tmp_path / "s", "benchmark.executor=slurm", "benchmark.slurm.cluster=local", "benchmark.chunk_size=3")
+    assert res["ran"] == 2
+    assert list((tmp_path / "s" / "submitit").iterdir())
+    run_in(tmp_path / "l", "benchmark.chunk_size=3")
+    assert aggregates(tmp_path / "s") == aggregates(tmp_path / "l")
+
+
+def test_given_json_set_runs_with_figures(tmp_path):
+    res = run_in(tmp_path, f"benchmark.scenarios={DATA / 'example.json'}", "benchmark.figures=true",
+                 "benchmark.gallery.per_arm=1", "benchmark.gallery.frames=5")
+    assert res["n_scenarios"] == 3 and res["levels"] == ["set"]
+    for f in ("aggregates.json", "summary.md", "rates_vs_density.png", "paired_differences.png"):
+        assert (tmp_path / f).exists()
+    gifs = list((tmp_path / "gallery").glob("*.gif"))
+    assert len(gifs) == 4 and all(g.stat().st_size < 200_000 for g in gifs)
+    assert not (tmp_path / "scenarios.json").exists()   # a given set is not rewritten
