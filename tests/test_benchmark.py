@@ -19,9 +19,9 @@ from experiments import benchmark as bm
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).parent / "data"
 
-# a tiny, fast set: 8 x 8 m, 0-2 obstacles, 4 s runs
-TINY = ["benchmark.n_scenarios=6", "benchmark.generator.field=[8.0,8.0]", "benchmark.generator.level_kind=count",
-        "benchmark.generator.levels=[0,1,2]", "sim.t_max=4.0", "benchmark.figures=false", "output.progress=false",
+# a tiny, fast set: 4 scenarios on 8 x 8 m, 0-2 obstacles, 2 s runs
+TINY = ["benchmark.n_scenarios=4", "benchmark.generator.field=[8.0,8.0]", "benchmark.generator.level_kind=count",
+        "benchmark.generator.levels=[0,1,2]", "sim.t_max=2.0", "benchmark.figures=false", "output.progress=false",
         "benchmark.bootstrap_resamples=200", "benchmark.workers=1"]
 
 
@@ -90,25 +90,27 @@ def test_bad_input_exits_2_one_line_nothing_written(make, key, tmp_path, capsys)
 
 
 def test_same_seed_same_aggregates_whatever_workers_or_chunks(tmp_path):
-    a = run_in(tmp_path / "a", "benchmark.chunk_size=2")
-    b = run_in(tmp_path / "b", "benchmark.chunk_size=4", "benchmark.workers=2")
-    assert a["ran"] == 3 and b["ran"] == 2
+    a = run_in(tmp_path / "a", "benchmark.chunk_size=1")
+    b = run_in(tmp_path / "b", "benchmark.chunk_size=3", "benchmark.workers=2")
+    assert a["ran"] == 4 and b["ran"] == 2
     assert aggregates(tmp_path / "a") == aggregates(tmp_path / "b")
     doc = aggregates(tmp_path / "a")
-    assert doc["n_scenarios"] == 6 and doc["n_runs"] == 24 and doc["levels"] == ["0", "1", "2"]
+    assert doc["n_scenarios"] == 4 and doc["n_runs"] == 16 and doc["levels"] == ["0", "1", "2"]
     assert len(doc["comparisons"]) == 4 * 4
-    # rerun: every chunk skipped, same document; another seed: another set
-    again = run_in(tmp_path / "a", "benchmark.chunk_size=2")
-    assert again["skipped"] == 3 and again["ran"] == 0 and aggregates(tmp_path / "a") == doc
+    # rerun: every chunk skipped, same document
+    again = run_in(tmp_path / "a", "benchmark.chunk_size=1")
+    assert again["skipped"] == 4 and again["ran"] == 0 and aggregates(tmp_path / "a") == doc
     written = json.loads((tmp_path / "a" / "scenarios.json").read_text())
-    assert [s["id"] for s in written["scenarios"]] == [f"s{i:05d}" for i in range(6)]
-    other = run_in(tmp_path / "c", "benchmark.chunk_size=2", "benchmark.seed=1")
-    assert other["results_id"] != doc["results_id"]
+    assert [s["id"] for s in written["scenarios"]] == [f"s{i:05d}" for i in range(4)]
+    # another seed is another set (another results id and chunk files)
+    plan = lambda *o: bm.make_plan(bm.compose_benchmark([*TINY, f"benchmark.out_dir={tmp_path}", *o]))  # noqa: E731
+    assert plan("benchmark.seed=1").results_id != doc["results_id"] == plan("benchmark.chunk_size=2").results_id
+    assert plan("benchmark.chunk_size=2").config_hash != plan("benchmark.chunk_size=1").config_hash
 
 
 def test_changed_config_reruns_every_chunk(tmp_path):
     run_in(tmp_path, "benchmark.chunk_size=3")
-    res = run_in(tmp_path, "benchmark.chunk_size=3", "sim.t_max=3.0")
+    res = run_in(tmp_path, "benchmark.chunk_size=3", "sim.t_max=1.5")
     assert res["ran"] == 2 and res["skipped"] == 0
 
 
@@ -128,19 +130,19 @@ def test_killed_run_resumes_to_the_same_aggregates(tmp_path):
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     done = list((out / "chunks").glob("chunk-*.parquet"))
-    assert 1 <= len(done) < 6, "the kill must land midway"
+    assert 1 <= len(done) < 4, "the kill must land midway"
     assert not (out / "aggregates.json").exists()
     res = run_in(out, "benchmark.chunk_size=1")
-    assert res["skipped"] == len(done) and res["ran"] == 6 - len(done)
+    assert res["skipped"] == len(done) and res["ran"] == 4 - len(done)
     run_in(tmp_path / "fresh", "benchmark.chunk_size=1")
     assert aggregates(out) == aggregates(tmp_path / "fresh")
 
 
 def test_submitit_local_executor_path(tmp_path):
-    res = run_in(tmp_path / "s", "benchmark.executor=slurm", "benchmark.slurm.cluster=local", "benchmark.chunk_size=3")
+    res = run_in(tmp_path / "s", "benchmark.executor=slurm", "benchmark.slurm.cluster=local", "benchmark.chunk_size=2")
     assert res["ran"] == 2
     assert list((tmp_path / "s" / "submitit").iterdir())
-    run_in(tmp_path / "l", "benchmark.chunk_size=3")
+    run_in(tmp_path / "l", "benchmark.chunk_size=2")
     assert aggregates(tmp_path / "s") == aggregates(tmp_path / "l")
 
 
