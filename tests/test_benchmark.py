@@ -155,3 +155,44 @@ def test_given_json_set_runs_with_figures(tmp_path):
     gifs = list((tmp_path / "gallery").glob("*.gif"))
     assert len(gifs) == 4 and all(g.stat().st_size < 200_000 for g in gifs)
     assert not (tmp_path / "scenarios.json").exists()   # a given set is not rewritten
+
+
+def test_generated_set_passes_the_loaders_rules(tmp_path):
+    """A generated set written out loads back as a given set: convex polygons, starts and
+    targets outside every arm's model safety set (the generator rejects with the same rule)."""
+    from blfmpc.scenarios import write_set
+
+    cfg = bm.compose_benchmark([*TINY, "benchmark.generator.level_kind=coverage", "benchmark.generator.levels=[0.2]",
+                                "benchmark.n_scenarios=3", f"benchmark.out_dir={tmp_path}"])
+    plan = bm.make_plan(cfg)
+    scen = [s for j in bm.jobs_of(plan) for s in bm.chunk_scenarios(j)]
+    assert all(len(s["obstacles"]) >= 3 for s in scen)
+    write_set(tmp_path / "gen.json", plan.defaults, scen)
+    again = bm.make_plan(bm.compose_benchmark([*TINY, f"benchmark.scenarios={tmp_path / 'gen.json'}", f"benchmark.out_dir={tmp_path}"]))
+    assert [s["id"] for s in again.loaded] == [s["id"] for s in scen]
+
+
+def test_claim_verdicts_on_hand_made_comparisons():
+    from experiments.benchmark_report import classify, claim_rows, section, verdict
+
+    c = lambda a, b, factor, metric, lo, hi, n=10: {"a": a, "b": b, "factor": factor, "metric": metric, "n": n,  # noqa: E731
+                                                    "median_diff": (lo + hi) / 2, "ci": [lo, hi], "wilcoxon_p": 0.01}
+    assert classify(c("e", "c", "construction", "clearance_world_m", -0.3, -0.1), -1) == "supports"
+    assert classify(c("e", "c", "construction", "clearance_world_m", 0.1, 0.3), -1) == "contradicts"
+    assert classify(c("e", "c", "construction", "clearance_world_m", -0.1, 0.3), -1) == "inconclusive"
+    assert classify({"n": 0, "ci": [None, None]}, -1) == "no data"
+    assert verdict(["supports", "supports"]) == "holds"
+    assert verdict(["supports", "inconclusive"]) == "partly"
+    assert verdict(["supports", "contradicts"]) == "mixed"
+    assert verdict(["contradicts", "inconclusive"]) == "does not hold"
+    assert verdict(["inconclusive"]) == "inconclusive" and verdict(["no data"]) == "not checkable"
+    doc = {"n_scenarios": 10, "set": "generated, seed 1", "scenarios_with_path": 9, "constructions": {"mvee": "x"},
+           "rates": [], "comparisons": [
+               c("ellipse_mpc", "circle_mpc", "construction", "clearance_world_m", -0.3, -0.1),
+               c("ellipse_tanh", "circle_tanh", "construction", "clearance_world_m", -0.2, 0.1),
+               c("ellipse_mpc", "ellipse_tanh", "controller", "tv_omega", -9.0, -2.0),
+               c("circle_mpc", "circle_tanh", "controller", "tv_omega", -8.0, -1.0)]}
+    v = {r["id"]: r["verdict"] for r in claim_rows(doc)}
+    assert v == {"conservatism": "partly", "path": "not checkable", "smooth_omega": "holds", "S": "not checkable",
+                 "omega_bound": "not checkable"}
+    assert "## Beyond the paper's scenarios" in section(doc) and "**holds**" in section(doc)

@@ -32,6 +32,7 @@ compare:                  # metrics of the paired comparisons and which directio
   clearance_world_m: lower   # the ellipse-vs-circle claim is about conservatism: closer is less conservative
   S_rest: lower
   tv_omega: lower
+  time_outside_omega: lower
 bootstrap_resamples: 2000
 chunk_size: 10            # scenarios per job (one Parquet file each)
 executor: local           # local: joblib process pool | slurm: submitit job array

@@ -1,0 +1,114 @@
+"""The "Beyond the paper's scenarios" section of REPLICATION.md (issue 9), generated from the
+benchmark's ``aggregates.json``: each Table 8 claim that the benchmark can test, the paired
+comparisons that bear on it, and a verdict in general.
+
+Claims are data (``CLAIMS``); :func:`verdict` is a pure function of the comparisons. A
+comparison *supports* a claim when its bootstrap 95 % interval of the median difference lies
+entirely on the claimed side of 0, *contradicts* it when the interval lies entirely on the
+other side, and is *inconclusive* otherwise (or when no scenario has both values). Verdict:
+``holds`` if every comparison supports the claim, ``partly`` if some do and none contradict,
+``does not hold`` if some contradict and none support, ``mixed`` if both happen, ``inconclusive``
+if none is decided, ``not checkable`` without data.
+
+    python -m experiments.benchmark_report [results/benchmark/aggregates.json]   # prints the section
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+CLAIMS = (
+    {"id": "conservatism", "claim": "Table 8: the ellipse is less conservative than the circle (closer approach).",
+     "factor": "construction", "metric": "clearance_world_m", "sign": -1},
+    {"id": "path", "claim": "Consequence of weaker conservatism: the ellipse gives shorter paths (path length / L*).",
+     "factor": "construction", "metric": "path_ratio", "sign": -1},
+    {"id": "smooth_omega", "claim": "Section 4 / Figs. 11-12: the MPC heading makes omega fluctuate less (total variation).",
+     "factor": "controller", "metric": "tv_omega", "sign": -1},
+    {"id": "S", "claim": "Table 8: the potential-energy index S is smaller for the MPC heading (S at rest).",
+     "factor": "controller", "metric": "S_rest", "sign": -1},
+    {"id": "omega_bound", "claim": "Table 8: the MPC heading keeps |omega| within its bound (time outside it).",
+     "factor": "controller", "metric": "time_outside_omega", "sign": -1},
+)
+
+
+def classify(comp: dict, sign: int) -> str:
+    """supports / contradicts / inconclusive for one comparison (a - b, claimed sign of a - b)."""
+    if not comp.get("n") or comp.get("ci") is None or comp["ci"][0] is None:
+        return "no data"
+    lo, hi = comp["ci"]
+    if (sign < 0 and hi < 0) or (sign > 0 and lo > 0):
+        return "supports"
+    if (sign < 0 and lo > 0) or (sign > 0 and hi < 0):
+        return "contradicts"
+    return "inconclusive"
+
+
+def verdict(classes: list[str]) -> str:
+    decided = [c for c in classes if c != "no data"]
+    if not decided:
+        return "not checkable"
+    sup, con = decided.count("supports"), decided.count("contradicts")
+    if sup == len(decided):
+        return "holds"
+    if sup and con:
+        return "mixed"
+    if sup:
+        return "partly"
+    if con:
+        return "does not hold"
+    return "inconclusive"
+
+
+def claim_rows(doc: dict) -> list[dict]:
+    """One row per claim: the comparisons it rests on, their classes and the verdict."""
+    rows = []
+    for c in CLAIMS:
+        comps = [x for x in doc["comparisons"] if x.get("factor") == c["factor"] and x["metric"] == c["metric"]]
+        classes = [classify(x, c["sign"]) for x in comps]
+        rows.append({**c, "comparisons": comps, "classes": classes, "verdict": verdict(classes)})
+    return rows
+
+
+def _cmp_text(x: dict, cls: str) -> str:
+    if not x["n"]:
+        return f"{x['a']} vs {x['b']}: no scenario with both values"
+    return (f"{x['a']} - {x['b']}: median {x['median_diff']:.3g} [{x['ci'][0]:.3g}, {x['ci'][1]:.3g}], "
+            f"n = {x['n']}, p = {x['wilcoxon_p']:.2g} ({cls})")
+
+
+def section(doc: dict) -> str:
+    """The Markdown section (rates per arm, then the claims table)."""
+    lines = ["## Beyond the paper's scenarios", "",
+             f"{doc['n_scenarios']} scenarios ({doc['set']}; {doc['scenarios_with_path']} with a collision-free path "
+             f"for a point vehicle), every arm on each, judged against the physical obstacles. Obstacle models: "
+             + "; ".join(f"`{k}`: {v}" for k, v in doc["constructions"].items()) + ".", "",
+             "| arm | reached | collision | stalled | timeout |", "|---|---|---|---|---|"]
+    for r in doc["rates"]:
+        if r["level"] == "all":
+            cell = lambda s: f"{100 * r[s]['rate']:.1f} % [{100 * r[s]['ci'][0]:.1f}, {100 * r[s]['ci'][1]:.1f}]"  # noqa: E731
+            lines.append(f"| {r['arm']} | " + " | ".join(cell(s) for s in ("reached", "collision", "stalled", "timeout")) + " |")
+    lines += ["", "| claim | paired comparisons (median of a - b, bootstrap 95 % CI) | verdict in general |", "|---|---|---|"]
+    for row in claim_rows(doc):
+        body = "; ".join(_cmp_text(x, k) for x, k in zip(row["comparisons"], row["classes"])) or "not in the benchmark's comparisons"
+        lines.append(f"| {row['claim']} | {body} | **{row['verdict']}** |")
+    lines += ["", "A comparison supports a claim when its interval lies entirely on the claimed side of 0; "
+              "'holds' needs every comparison (each level of the other factor) to support it."]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    path = Path(argv[0] if argv else Path(__file__).resolve().parent.parent / "results" / "benchmark" / "aggregates.json")
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        print(f"error: aggregates = {str(path)!r}: cannot be read as JSON ({exc})", file=sys.stderr)
+        return 2
+    print(section(doc), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
