@@ -30,6 +30,7 @@ import math
 import signal
 import sys
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
@@ -73,11 +74,16 @@ def compose_benchmark(overrides: Sequence[str] = ()) -> dict:
     name = group[-1].split("=", 1)[1] if group else "ci"
     if name not in available_benchmarks():
         raise CompositionError(f"benchmark = {name!r}: unknown benchmark (available: {', '.join(available_benchmarks())})")
-    ConfigStore.instance().store(name="base_schema", node=BenchRoot)
     GlobalHydra.instance().clear()
     try:
-        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-            cfg = hydra_compose(config_name="config", overrides=[f"+benchmark={name}", *rest])
+        with warnings.catch_warnings():
+            # Hydra >= 1.4 warns about version_base and about re-registering the schema; the CLI's
+            # stderr must stay one line on bad input
+            warnings.filterwarnings("ignore", message=r"The version_base parameter is deprecated")
+            warnings.filterwarnings("ignore", message=r"ConfigStore config 'base_schema.yaml' is already registered")
+            ConfigStore.instance().store(name="base_schema", node=BenchRoot)
+            with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+                cfg = hydra_compose(config_name="config", overrides=[f"+benchmark={name}", *rest])
         return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
     except Exception as exc:  # Hydra and OmegaConf raise many types; all are config errors here
         raise CompositionError(_first_line(exc)) from None
@@ -237,13 +243,14 @@ def make_plan(cfg: dict) -> Plan:
     if spec.scenarios is not None:
         path = Path(spec.scenarios)
         sset = load_set(path, fallback)
-        preds = [safety_predicate(c, sset.defaults) for c in constructions]
+        preds = {c: safety_predicate(c, sset.defaults) for c in constructions}
         for i, s in enumerate(sset.scenarios):
-            why = admissible(s, preds)
-            if why:
-                which = why.split()[0]
-                raise ConfigError(f"scenarios[{i}](id={s['id']}).{which}", s[which],
-                                  why.replace("predicate", "construction") + f" ({', '.join(constructions)})")
+            for c, pred in preds.items():
+                why = admissible(s, [pred])
+                if why:
+                    which = why.split()[0]
+                    raise ConfigError(f"scenarios[{i}](id={s['id']}).{which}", s[which],
+                                      why.replace("under predicate 0", f"as modelled by {c}"))
         if not sset.scenarios:
             raise ConfigError("benchmark.scenarios", str(path), "the set has no scenarios")
         set_key = {"file_sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "defaults": sset.defaults}
@@ -293,7 +300,7 @@ def chunk_scenarios(job: ChunkJob) -> list[dict]:
         for i, s in zip(job.indices, job.scenarios):
             s = json.loads(json.dumps(s))
             meta = s.setdefault("meta", {})
-            meta.setdefault("index", i)
+            meta["index"] = i          # the position in the set (a generated set's own index may differ)
             if "L_star" not in meta or "path_exists" not in meta:
                 ok, length, _ = shortest_path(s["start"][:2], s["target"], s["obstacles"])
                 meta["path_exists"], meta["L_star"] = bool(ok), (round(length, 6) if ok else None)

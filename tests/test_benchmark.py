@@ -196,3 +196,11 @@ def test_claim_verdicts_on_hand_made_comparisons():
     assert v == {"conservatism": "partly", "path": "not checkable", "smooth_omega": "holds", "S": "not checkable",
                  "omega_bound": "not checkable"}
     assert "## Beyond the paper's scenarios" in section(doc) and "**holds**" in section(doc)
+
+
+def test_command_line_stderr_is_one_line_on_bad_input(tmp_path):
+    env = {**os.environ, "PYTHONPATH": f"{ROOT / 'src'}{os.pathsep}{ROOT}"}
+    p = subprocess.run([sys.executable, "-m", "experiments.benchmark", "benchmark.seed=abc", f"benchmark.out_dir={tmp_path / 'o'}"],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and p.stderr == "error: benchmark.seed = 'abc': must be an integer\n", p.stderr
+    assert not (tmp_path / "o").exists()
