@@ -12,11 +12,18 @@ with the library as it is before i8. Two stand-ins are to be replaced:
    axis-aligned equivalent ellipse of the polygon's bounding box (Section 3.1's sqrt(2)
    construction, ``obstacles.equivalent_ellipse``), which encloses the polygon but is not the
    minimum-volume ellipse of a rotated or irregular one.
-2. ``_simulate`` -> ``blfmpc.simulate.simulate(world, plant, controller, settings)`` with a
-   ``blfmpc.world.World`` built by ``world_of``; today the loop stops when the vehicle enters a
-   *model's* safety set (d_e <= R_o), so a run that does so without touching the physical shape
-   gets the status ``safety_breach`` (it cannot go on); after i8 the loop stops on contact
-   with the world and this status disappears.
+   The physical obstacle i8's constructions take is a ``blfmpc.world`` shape: a JSON obstacle
+   maps 1:1 (``{"type": "polygon", "vertices": v, "K_o": k, ...}`` ->
+   ``ConvexPolygon(vertices=tuple(map(tuple, v)), K=k, sigma=..., R=...)``, a circle ->
+   ``Circle(center=tuple(c), radius=r, ...)``). ``safety_predicate`` then evaluates the
+   model's own d_e = (p - c)' A (p - c) <= R_o.
+2. ``simulate_one`` -> ``blfmpc.simulate.simulate(world, plant, controller, settings)`` with
+   ``World(start, target, obstacles, name=id)`` from the scenario and the controller from the
+   ``CONTROLLERS`` registry; today the loop stops when the vehicle enters a *model's* safety set
+   (d_e <= R_o), so a run that does so without touching the physical shape gets the status
+   ``safety_breach`` (it cannot go on); after i8 the loop stops on contact with the world and
+   this status disappears. ``world_clearance`` may then use ``World.distance`` (it samples the
+   points; this one measures the polyline between them).
 Everything else (metrics against the physical shapes, statuses, the arm registry) stays.
 """
 
