@@ -96,7 +96,7 @@ def test_same_seed_same_aggregates_whatever_workers_or_chunks(tmp_path):
     assert aggregates(tmp_path / "a") == aggregates(tmp_path / "b")
     doc = aggregates(tmp_path / "a")
     assert doc["n_scenarios"] == 4 and doc["n_runs"] == 16 and doc["levels"] == ["0", "1", "2"]
-    assert len(doc["comparisons"]) == 4 * 4
+    assert len(doc["comparisons"]) == 4 * 5   # 4 factor pairs x 5 compared metrics
     # rerun: every chunk skipped, same document
     again = run_in(tmp_path / "a", "benchmark.chunk_size=1")
     assert again["skipped"] == 4 and again["ran"] == 0 and aggregates(tmp_path / "a") == doc
