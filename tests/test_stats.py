@@ -63,6 +63,12 @@ def test_rates_per_arm_and_level_and_overall():
     assert r[("B", "all")]["collision"]["count"] == 0 and r[("B", "all")]["collision"]["ci"][0] == 0.0
 
 
+def test_rates_rows_in_numeric_level_order():
+    df = pd.DataFrame([{"scenario": f"s{i}", "arm": "A", "level": str(lv), "status": "reached"}
+                       for i, lv in enumerate([10, 2, 1, 10])])
+    assert [r["level"] for r in rates(df, STATUSES)] == ["1", "2", "10", "all"]
+
+
 def exact_wilcoxon_p(d):
     """Two-sided exact signed-rank p by enumerating all 2^n sign patterns (no zeros, no ties)."""
     ranks = np.argsort(np.argsort(np.abs(d))) + 1

@@ -54,7 +54,17 @@ def rates(df: pd.DataFrame, statuses: Sequence[str], by: Sequence[str] = ("arm",
             lo, hi = wilson_interval(k, n, confidence)
             row[s] = {"count": k, "rate": k / n if n else math.nan, "ci": [lo, hi]}
         out.append(row)
-    return out
+    return sorted(out, key=lambda r: tuple(_level_key(r[b]) if b == "level" else (0, 0.0, str(r[b])) for b in by))
+
+
+def _level_key(v) -> tuple:
+    """Numeric levels in numeric order ("2" before "10"), then other labels, "all" last."""
+    if v == "all":
+        return (2, 0.0, "")
+    try:
+        return (0, float(v), "")
+    except (TypeError, ValueError):
+        return (1, 0.0, str(v))
 
 
 def _wins(d: np.ndarray, better: str) -> tuple[float, float, float]:
