@@ -567,7 +567,7 @@ def fig_paired(df, doc: dict):
             d = (x - y).dropna()
             data.append(d[np.isfinite(d)].to_numpy())
             labels.append(f"{a} - {b}")
-        ax.boxplot([d if len(d) else [np.nan] for d in data], vert=False, tick_labels=labels, showfliers=False,
+        ax.boxplot([d if len(d) else [np.nan] for d in data], orientation="horizontal", tick_labels=labels, showfliers=False,
                    whis=(5, 95))
         for i, d in enumerate(data):
             ax.plot(np.median(d) if len(d) else np.nan, i + 1, "k|", ms=10)

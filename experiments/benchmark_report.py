@@ -28,7 +28,7 @@ CLAIMS = (
      "factor": "controller", "metric": "tv_omega", "sign": -1},
     {"id": "S", "claim": "Table 8: the potential-energy index S is smaller for the MPC heading (S at rest).",
      "factor": "controller", "metric": "S_rest", "sign": -1},
-    {"id": "omega_bound", "claim": "Table 8: the MPC heading keeps |omega| within its bound (time outside it).",
+    {"id": "omega_bound", "claim": "Table 8: the MPC heading keeps \\|omega\\| within its bound (time outside it).",
      "factor": "controller", "metric": "time_outside_omega", "sign": -1},
 )
 
