@@ -66,6 +66,68 @@ baseline:              # reference [11] as the paper describes it (not reproduce
   circle_source: rectangle  # smallest circle around the rectangle the ellipse stands for (Figure 2) | ellipse
   circle_form: scaled  # scaled: a = b = r (Remark 2) | classic: d_o^2 - R_o with R_o = r^2 ([11])
 
+marine:                # issue 12: 3-DOF Otter USV (blfmpc.marine). Sources: T. I. Fossen (2021), Handbook of Marine Craft
+                       # Hydrodynamics and Motion Control, 2nd ed., Wiley; Fossen's Python Vehicle Simulator, vehicles/otter.py
+                       # (version with T_n = 0.1 s, T_sway = 1 s; "otter.py" below). Reduction 6-DOF -> 3-DOF: blfmpc/marine.py docstring.
+                       # Not used by Tables 1-7 (the unicycle); read by blfmpc.marine.marine_params.
+  hull:
+    length: 2.0        # otter.py: L (m)
+    beam: 1.08         # otter.py: B (m)
+    mass: 80.0         # otter.py: m = 55 kg hull + mp = 25 kg payload (kg)
+    x_g: 0.153125      # otter.py: x of the CG with payload, (55*0.2 + 25*0.05)/80 (m)
+    I_z: 16.97788      # otter.py: M_RB[5,5] = Ig_zz + m x_g^2 = 15.10210 + 80*0.153125^2, Ig from R66 = L/4 (kg m^2)
+    X_udot: -5.5       # otter.py: -0.1 * 55 (kg)
+    Y_vdot: -82.5      # otter.py: -1.5 * 55 (kg)
+    N_rdot: -25.67357  # otter.py: -1.7 * Ig_zz (kg m^2)
+    X_u: -77.55443     # otter.py: -24.4 g / U_max, U_max = 6 kn (kg/s)
+    Y_v: -162.5        # otter.py: -M[1,1] / T_sway, T_sway = 1 s (kg/s)
+    N_r: -42.65145     # otter.py: -M[5,5] / T_yaw, T_yaw = 1 s (kg m^2/s)
+    X_uu: 0.0          # none in otter.py (kg/m)
+    Y_vv: 0.0          # none in otter.py: sway's quadratic damping is the cross-flow drag (kg/m)
+    N_rr: -426.5145    # otter.py: nonlinear yaw damping -10 D[5,5] |r| r, i.e. 10 N_r (kg m^2)
+  crossflow:           # otter.py: crossFlowDrag(L, B_pont, T, nu_r) of gnc.py (strip theory)
+    rho: 1026.0        # gnc.py crossFlowDrag: water density (kg/m^3)
+    draft: 0.195122    # otter.py: T = (80/1025) / (2 Cb B_pont L), Cb = 0.4 (m)
+    beam: 0.25         # otter.py: B_pont, beam of one pontoon (m)
+    cd_2d: 1.00418     # gnc.py Hoerner(B_pont, T): linear interpolation of Hoerner's curve at B/(2T) = 0.6406 (-)
+    strips: 20         # gnc.py crossFlowDrag: n = 20 strips (21 sections)
+  propeller:
+    y: 0.395           # otter.py: y_pont, lever arm of each propeller (m); port at +y, starboard at -y
+    k_forward: 0.01108   # otter.py: k_pos = 0.02216/2, positive bollard pull, one propeller (N s^2/rad^2)
+    k_reverse: 0.006445  # otter.py: k_neg = 0.01289/2, negative bollard pull, one propeller (N s^2/rad^2)
+    n_min: -101.7367   # otter.py: -sqrt(0.5 * 13.6 g / k_neg) (rad/s)
+    n_max: 103.9309    # otter.py: sqrt(0.5 * 24.4 g / k_pos) (rad/s)
+    time_constant: 0.1 # otter.py: T_n, first-order shaft-speed lag (s)
+  deadzone:            # piecewise-linear dead zone on each shaft-speed command (Tao & Kokotovic 1994); 0/0/1/1 = none
+    b_left: 0.0        # left break point (rad/s, <= 0)
+    b_right: 0.0       # right break point (rad/s, >= 0)
+    m_left: 1.0        # slope left of the dead zone (-)
+    m_right: 1.0       # slope right of the dead zone (-)
+  current:             # uniform current; V_c(t) = speed + speed_amplitude sin(2 pi t/period + phase), same for direction
+    speed: 0.0         # V_c (m/s)
+    direction: 0.0     # beta_c: direction the water flows towards, CCW from x (rad)
+    speed_amplitude: 0.0      # m/s; 0 = constant
+    direction_amplitude: 0.0  # rad; 0 = constant
+    period: 120.0      # s; not from a source (a slow variation relative to a 20-60 s run)
+    seed: 0            # phases drawn from numpy default_rng(seed)
+  wind:                # Fossen (2021) Ch. 10 trigonometric wind coefficients; off by default (speed 0)
+    speed: 0.0         # V_w (m/s)
+    direction: 0.0     # where the wind blows towards, CCW from x (rad)
+    rho_air: 1.225     # kg/m^3, standard air at 15 C
+    area_frontal: 0.3  # A_F (m^2): ASSUMED (no published value for the Otter): beam 1.08 m x ~0.28 m above water
+    area_lateral: 0.6  # A_L (m^2): ASSUMED: length 2.0 m x ~0.3 m above water
+    length_oa: 2.0     # L_oa (m): otter.py L
+    c_x: 0.5           # Fossen (2021): c_x in 0.5-0.9 for ships; lower end ASSUMED
+    c_y: 0.7           # Fossen (2021): c_y in 0.7-0.95; lower end ASSUMED
+    c_n: 0.05          # Fossen (2021): c_n in 0.05-0.2; lower end ASSUMED
+  inner_loop:          # PI + model feed-forward on surge speed and yaw rate: e'' + 2 zeta omega e' + omega^2 e = 0 (blfmpc.marine.MarineInnerLoop)
+    omega_u: 2.0       # rad/s: ~2x the open-loop surge pole m11/|X_u| = 1.1 s, 5x below the shaft lag 1/T_n = 10 rad/s
+    zeta_u: 1.0        # critically damped: no speed overshoot
+    omega_r: 3.0       # rad/s: faster than surge (the heading MPC turns through omega), still 3.3x below 1/T_n
+    zeta_r: 1.0        # critically damped
+    anti_windup: true  # hold the integrators while a shaft-speed command is clipped
+  footprint_radius: null  # m: collision radius; null = half the L x B diagonal, 0.5 hypot(2.0, 1.08) = 1.137 m
+
 experiment:
   name: table1
   title: "Table 1: base parameters (no scenario; prints the resolved parameters)"

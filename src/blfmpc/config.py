@@ -116,6 +116,7 @@ class Config:
     metrics: MetricsConf = dc_field(default_factory=MetricsConf)
     experiment: ExperimentConf = dc_field(default_factory=ExperimentConf)
     output: OutputConf = dc_field(default_factory=OutputConf)
+    marine: Any = None   # issue 12: validated by blfmpc.marine.marine_params (not used by Tables 1-7)
 
 
 # ----------------------------------------------------------------------------------------

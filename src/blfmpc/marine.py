@@ -1,0 +1,619 @@
+"""A 3-DOF (surge, sway, yaw) marine vehicle for the paper's future work (issue 12).
+
+The plant is Fossen's vectorial model in the relative-velocity form
+
+    M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau + tau_wind,     nu_r = nu - nu_c,
+    eta_dot = J(psi) nu,                                            eta = (x, y, psi),
+
+(Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed., Wiley,
+Ch. 6 for M and C, Ch. 10 (environmental forces) for the current and the wind), with M = M_RB + M_A, C = C_RB + C_A and
+D(nu_r) = linear + quadratic damping + strip-theory cross-flow drag, driven by two fixed
+propellers with thrust k n|n| and a first-order shaft-speed lag. The default parameter set in
+conf/config.yaml (section ``marine``) is the Maritime Robotics Otter USV as modelled in Fossen's
+Python Vehicle Simulator (``vehicles/otter.py``, the version with T_n = 0.1 s and T_sway = 1 s),
+reduced by hand from its 6-DOF matrices to 3 DOF (section "Reduction" below).
+
+Frames. The paper works in a plane with x, y and a heading psi measured counter-clockwise from
+the x axis, so the body frame here is x forward, y to **port** and z **up** (Fossen's books use
+NED with y to starboard). The equations above have the same form in both right-handed frames;
+the Otter data are port/starboard symmetric (y_g = 0), so the only visible change is that the
+port propeller sits at y = +l and the starboard one at y = -l, so the yaw moment is
+N = l (T_stbd - T_port) (more starboard thrust turns the bow to port, i.e. psi increases).
+
+Plant state (``MarinePlant.state_names``): x, y (m), psi (rad), surge u, sway v (m/s), yaw rate
+r (rad/s), shaft speeds n_port, n_stbd (rad/s). Inputs: the shaft-speed commands n_port_cmd,
+n_stbd_cmd (rad/s), passed through the dead zone, the saturation and the lag. The inner loop
+(:class:`MarineInnerLoop`) turns the guidance command (v, omega) into those two commands.
+
+Reduction of otter.py's 6-DOF model to 3 DOF (surge 1, sway 2, yaw 6 of Fossen's
+(u, v, w, p, q, r); the values are in conf/config.yaml, checked by tests/test_marine.py, which
+rebuilds the 6x6 matrices from otter.py's primitives with numpy and extracts rows/columns 1, 2, 6):
+
+* Mass: m = 55 kg hull + 25 kg payload = 80 kg. CG of the loaded hull
+  r_g = (55 (0.2, 0, -0.2) + 25 (0.05, 0, -0.35)) / 80 = (0.153125, 0, -0.246875) m; only x_g is
+  kept (z_g couples surge/sway to pitch/roll, which are dropped).
+* Inertia: otter.py's I_g = 55 diag(R44^2, R55^2, R66^2) - 55 S(r_g)^2 - 25 S(r_p)^2 with
+  R66 = L/4 gives I_g,zz = 15.10210 kg m^2; M_RB = H(r_g)' diag(80 I3, I_g) H(r_g) then has the
+  3-DOF entries m11 = m22 = 80, m26 = m x_g = 12.25 kg m, m66 = I_g,zz + m x_g^2 = 16.97788 kg m^2
+  (this is ``hull.I_z``, about CO). Dropped: the roll/pitch rows, I_g,xz and every z_g coupling.
+* Added mass (otter.py's "best practice" ratios): X_udot = -0.1 * 55 = -5.5 kg,
+  Y_vdot = -1.5 * 55 = -82.5 kg, N_rdot = -1.7 I_g,zz = -25.67357 kg m^2; Z_wdot, K_pdot, M_qdot
+  dropped. M = M_RB + M_A = [[85.5, 0, 0], [0, 162.5, 12.25], [0, 12.25, 42.65145]].
+* Linear damping: X_u = -24.4 g / U_max with U_max = 6 kn = 3.0864 m/s -> -77.55443 kg/s;
+  Y_v = -M22 / T_sway, T_sway = 1 s -> -162.5 kg/s; N_r = -M66 / T_yaw, T_yaw = 1 s ->
+  -42.65145 kg m^2/s; the heave/roll/pitch terms Z_w, K_p, M_q dropped. Quadratic yaw damping:
+  otter.py adds -10 N_r |r| r, i.e. N_rr = 10 N_r = -426.5145 kg m^2; X_uu = Y_vv = 0 (none in
+  otter.py; sway's nonlinear damping is the cross-flow drag).
+* Cross-flow drag: otter.py calls crossFlowDrag(L, B_pont = 0.25 m, T, nu_r) with draft
+  T = (80 / 1025) / (2 Cb B_pont L) = 0.19512 m (Cb = 0.4), rho = 1026 (the value inside
+  gnc.py), 20 strips, C_d from Hoerner's curve at B_pont / (2T) = 0.6406 -> 1.00418 (linear
+  interpolation in the simulator's table). Like otter.py it uses one pontoon's beam for C_d and
+  does not double the drag for the two pontoons.
+* Dropped with heave/roll/pitch: the restoring matrix G, the payload's gravity moment g_0 and
+  all hydrostatics; eta reduces to (x, y, psi) and J(psi) to the planar rotation.
+* Differences from otter.py, on purpose: the rigid-body Coriolis term is evaluated at nu_r
+  (Fossen 2021, Ch. 10: for a constant irrotational current M_RB nu_dot + C_RB(nu) nu =
+  M_RB nu_r_dot + C_RB(nu_r) nu_r; otter.py multiplies C_RB(nu) by nu_r), and the reverse thrust
+  coefficient is used when inverting reverse thrust in the allocation (otter.py's allocation
+  uses k_forward for both signs).
+
+Everything on the per-step path uses Python floats and ``math`` (no small numpy arrays), so that
+a closed-loop step costs tens of microseconds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import ConfigError, require_finite, require_nonnegative, require_positive
+
+SECTION = "marine"
+
+
+# ----------------------------------------------------------------------------------------
+# Parameters (frozen dataclasses, no defaults: every value comes from conf/config.yaml)
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Hull:
+    """Rigid body, added mass and damping in 3 DOF, about the body origin CO (midship).
+
+    M_RB = [[m, 0, 0], [0, m, m x_g], [0, m x_g, I_z]] (Fossen 2021, Ch. 6, 3-DOF rigid body),
+    M_A = -diag(X_udot, Y_vdot, N_rdot); linear damping -diag(X_u, Y_v, N_r) and quadratic
+    -diag(X_uu |u_r|, Y_vv |v_r|, N_rr |r|) in Fossen's sign convention (derivatives <= 0)."""
+
+    length: float   # m, L (also the strip-theory length of the cross-flow drag)
+    beam: float     # m, B
+    mass: float     # kg, m (hull + payload)
+    x_g: float      # m, longitudinal centre of gravity ahead of CO
+    I_z: float      # kg m^2, yaw moment of inertia about CO
+    X_udot: float   # kg, added mass in surge (<= 0)
+    Y_vdot: float   # kg, added mass in sway (<= 0)
+    N_rdot: float   # kg m^2, added inertia in yaw (<= 0)
+    X_u: float      # kg/s, linear surge damping (<= 0)
+    Y_v: float      # kg/s, linear sway damping (<= 0)
+    N_r: float      # kg m^2/s, linear yaw damping (<= 0)
+    X_uu: float     # kg/m, quadratic surge damping (<= 0)
+    Y_vv: float     # kg/m, quadratic sway damping (<= 0)
+    N_rr: float     # kg m^2, quadratic yaw damping (<= 0)
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.hull"
+        for name in ("length", "beam", "mass", "I_z"):
+            require_positive(f"{k}.{name}", getattr(self, name))
+        require_finite(f"{k}.x_g", self.x_g)
+        for name in ("X_udot", "Y_vdot", "N_rdot", "X_u", "Y_v", "N_r", "X_uu", "Y_vv", "N_rr"):
+            v = require_finite(f"{k}.{name}", getattr(self, name))
+            if v > 0.0:
+                raise ConfigError(f"{k}.{name}", getattr(self, name),
+                                  "must be <= 0 (Fossen's sign convention: added mass and damping derivatives are negative)")
+        m11, m22, m23, m33 = self.mass_entries
+        minors = (m11, m22, m22 * m33 - m23 * m23)
+        if not all(x > 0.0 for x in minors):
+            raise ConfigError(f"{k}.mass_matrix", [[m11, 0.0, 0.0], [0.0, m22, m23], [0.0, m23, m33]],
+                              "M = M_RB + M_A must be positive definite (leading minors m11, m22, "
+                              "m22 m33 - m23^2 > 0)")
+
+    @property
+    def mass_entries(self) -> tuple[float, float, float, float]:
+        """(m11, m22, m23, m33) of M = M_RB + M_A (M is symmetric, m12 = m13 = 0)."""
+        m = self.mass
+        return (m - self.X_udot, m - self.Y_vdot, m * self.x_g, self.I_z - self.N_rdot)
+
+    def mass_matrix(self) -> np.ndarray:
+        m11, m22, m23, m33 = self.mass_entries
+        return np.array([[m11, 0.0, 0.0], [0.0, m22, m23], [0.0, m23, m33]])
+
+
+@dataclass(frozen=True)
+class CrossFlow:
+    """Strip-theory cross-flow drag (Fossen 2021, Ch. 6; ``crossFlowDrag`` in the Python
+    Vehicle Simulator's gnc.py): sway force and yaw moment of 2-D drag on ``strips + 1`` sections
+    x_i = -L/2 + i L/strips, each of width L/strips."""
+
+    rho: float      # kg/m^3, water density used in the drag integral
+    draft: float    # m, T
+    beam: float     # m, the section beam entering the Hoerner coefficient (one pontoon)
+    cd_2d: float    # -, 2-D cross-flow drag coefficient (Hoerner's curve at B/(2T))
+    strips: int     # number of strips
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.crossflow"
+        require_nonnegative(f"{k}.rho", self.rho)
+        require_positive(f"{k}.draft", self.draft)
+        require_positive(f"{k}.beam", self.beam)
+        require_nonnegative(f"{k}.cd_2d", self.cd_2d)
+        if isinstance(self.strips, bool) or not isinstance(self.strips, int) or self.strips < 1:
+            raise ConfigError(f"{k}.strips", self.strips, "must be an integer >= 1")
+
+
+@dataclass(frozen=True)
+class Propellers:
+    """Two fixed propellers at y = +y (port) and y = -y (starboard), thrust k n|n| with k_forward
+    for n >= 0 and k_reverse for n < 0, shaft speed limited to [n_min, n_max] and lagging its
+    reference with a first-order time constant."""
+
+    y: float             # m, lateral lever arm of each propeller
+    k_forward: float     # N s^2 / rad^2
+    k_reverse: float     # N s^2 / rad^2
+    n_min: float         # rad/s (< 0)
+    n_max: float         # rad/s (> 0)
+    time_constant: float  # s, T_n
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.propeller"
+        for name in ("y", "k_forward", "k_reverse", "n_max", "time_constant"):
+            require_positive(f"{k}.{name}", getattr(self, name))
+        if require_finite(f"{k}.n_min", self.n_min) >= 0.0:
+            raise ConfigError(f"{k}.n_min", self.n_min, "must be < 0 (reverse shaft-speed limit)")
+
+
+@dataclass(frozen=True)
+class DeadZone:
+    """The standard piecewise-linear dead zone (e.g. Tao & Kokotovic 1994, *IEEE TAC* 39(1)):
+
+        DZ(n) = m_right (n - b_right)   n >= b_right
+                0                       b_left < n < b_right
+                m_left  (n - b_left)    n <= b_left,
+
+    with break points b_left <= 0 <= b_right (rad/s) and slopes m_left, m_right > 0."""
+
+    b_left: float    # rad/s
+    b_right: float   # rad/s
+    m_left: float    # -
+    m_right: float   # -
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.deadzone"
+        if require_finite(f"{k}.b_left", self.b_left) > 0.0:
+            raise ConfigError(f"{k}.b_left", self.b_left, "must be <= 0")
+        if require_finite(f"{k}.b_right", self.b_right) < 0.0:
+            raise ConfigError(f"{k}.b_right", self.b_right, "must be >= 0")
+        require_positive(f"{k}.m_left", self.m_left)
+        require_positive(f"{k}.m_right", self.m_right)
+
+
+@dataclass(frozen=True)
+class Current:
+    """Spatially uniform (hence irrotational) current in the inertial frame:
+
+        V_c(t)    = speed + speed_amplitude sin(2 pi t / period + phi_V)
+        beta_c(t) = direction + direction_amplitude sin(2 pi t / period + phi_beta),
+
+    beta_c = the direction the water flows *towards*, CCW from the x axis (rad). The phases are
+    drawn once from ``numpy.random.default_rng(seed)``, so a run is deterministic; with zero
+    amplitudes the current is constant."""
+
+    speed: float                # m/s
+    direction: float            # rad
+    speed_amplitude: float      # m/s (<= speed)
+    direction_amplitude: float  # rad
+    period: float               # s
+    seed: int
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.current"
+        require_nonnegative(f"{k}.speed", self.speed)
+        require_finite(f"{k}.direction", self.direction)
+        amp = require_nonnegative(f"{k}.speed_amplitude", self.speed_amplitude)
+        if amp > self.speed:
+            raise ConfigError(f"{k}.speed_amplitude", self.speed_amplitude,
+                              f"must be <= {k}.speed = {self.speed!r} (the current speed stays >= 0)")
+        require_nonnegative(f"{k}.direction_amplitude", self.direction_amplitude)
+        require_positive(f"{k}.period", self.period)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"{k}.seed", self.seed, "must be an integer >= 0")
+
+    def phases(self) -> tuple[float, float]:
+        rng = np.random.default_rng(self.seed)
+        a, b = rng.uniform(0.0, 2.0 * math.pi, size=2)
+        return float(a), float(b)
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Constant wind with Fossen's trigonometric coefficient approximation (Fossen 2021, Ch. 10,
+    wind forces and moments): with the hull's velocity relative to the air (u_rw, v_rw), V_rw its norm,
+    gamma_rw = -atan2(v_rw, u_rw) and q = rho_air V_rw^2 / 2,
+
+        X = -c_x cos(gamma_rw) q A_F,  Y = c_y sin(gamma_rw) q A_L,  N = c_n sin(2 gamma_rw) q A_L L_oa.
+
+    ``direction`` = where the wind blows towards, CCW from x (rad)."""
+
+    speed: float          # m/s
+    direction: float      # rad
+    rho_air: float        # kg/m^3
+    area_frontal: float   # m^2, A_F (projected, above water)
+    area_lateral: float   # m^2, A_L
+    length_oa: float      # m, L_oa
+    c_x: float            # -
+    c_y: float            # -
+    c_n: float            # -
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.wind"
+        require_nonnegative(f"{k}.speed", self.speed)
+        require_finite(f"{k}.direction", self.direction)
+        for name in ("rho_air", "area_frontal", "area_lateral", "length_oa", "c_x", "c_y"):
+            require_nonnegative(f"{k}.{name}", getattr(self, name))
+        require_finite(f"{k}.c_n", self.c_n)
+
+
+@dataclass(frozen=True)
+class InnerLoopGains:
+    """Closed-loop natural frequency and damping of the surge-speed and yaw-rate error dynamics
+    e_ddot + 2 zeta omega e_dot + omega^2 e = 0 (PI on the speed errors after the model-based
+    feed-forward; :class:`MarineInnerLoop`)."""
+
+    omega_u: float   # rad/s
+    zeta_u: float    # -
+    omega_r: float   # rad/s
+    zeta_r: float    # -
+    anti_windup: bool
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.inner_loop"
+        for name in ("omega_u", "zeta_u", "omega_r", "zeta_r"):
+            require_positive(f"{k}.{name}", getattr(self, name))
+        if not isinstance(self.anti_windup, bool):
+            raise ConfigError(f"{k}.anti_windup", self.anti_windup, "must be true or false")
+
+
+@dataclass(frozen=True)
+class MarineParams:
+    hull: Hull
+    crossflow: CrossFlow
+    propeller: Propellers
+    deadzone: DeadZone
+    current: Current
+    wind: Wind
+    inner_loop: InnerLoopGains
+    footprint_radius: float | None   # m; None = half the diagonal of the L x B rectangle
+
+    def __post_init__(self) -> None:
+        dz, pr = self.deadzone, self.propeller
+        if dz.b_left <= pr.n_min:
+            raise ConfigError(f"{SECTION}.deadzone.b_left", dz.b_left,
+                              f"must be > {SECTION}.propeller.n_min = {pr.n_min!r} (dead zone wider than the command range)")
+        if dz.b_right >= pr.n_max:
+            raise ConfigError(f"{SECTION}.deadzone.b_right", dz.b_right,
+                              f"must be < {SECTION}.propeller.n_max = {pr.n_max!r} (dead zone wider than the command range)")
+        if self.footprint_radius is not None:
+            require_positive(f"{SECTION}.footprint_radius", self.footprint_radius)
+
+    @property
+    def radius(self) -> float:
+        """Collision radius (m): the configured one, else half the L x B diagonal."""
+        if self.footprint_radius is not None:
+            return float(self.footprint_radius)
+        return 0.5 * math.hypot(self.hull.length, self.hull.beam)
+
+
+_GROUPS = {"hull": Hull, "crossflow": CrossFlow, "propeller": Propellers, "deadzone": DeadZone,
+           "current": Current, "wind": Wind, "inner_loop": InnerLoopGains}
+
+
+def _build(cls: type, section: Any, key: str):
+    if not isinstance(section, Mapping):
+        raise ConfigError(key, section, "must be a mapping")
+    names = [f.name for f in dataclasses.fields(cls)]
+    for name in section:
+        if name not in names:
+            raise ConfigError(f"{key}.{name}", section[name], f"unknown key (expected {', '.join(names)})")
+    for name in names:
+        if name not in section:
+            raise ConfigError(f"{key}.{name}", None, "missing")
+    return cls(**{n: section[n] for n in names})
+
+
+def marine_params(section: Mapping) -> MarineParams:
+    """Build and validate :class:`MarineParams` from the ``marine`` section of the config; every
+    bad value raises :class:`ConfigError` naming its key path (``marine.hull.mass = -1.0: must
+    be > 0``)."""
+    if not isinstance(section, Mapping):
+        raise ConfigError(SECTION, section, "must be a mapping")
+    expected = list(_GROUPS) + ["footprint_radius"]
+    for name in section:
+        if name not in expected:
+            raise ConfigError(f"{SECTION}.{name}", section[name], f"unknown key (expected {', '.join(expected)})")
+    for name in expected:
+        if name not in section:
+            raise ConfigError(f"{SECTION}.{name}", None, "missing")
+    parts = {g: _build(cls, section[g], f"{SECTION}.{g}") for g, cls in _GROUPS.items()}
+    return MarineParams(**parts, footprint_radius=section["footprint_radius"])
+
+
+# ----------------------------------------------------------------------------------------
+# Actuator maps (scalars; pure)
+# ----------------------------------------------------------------------------------------
+def dead_zone(n: float, dz: DeadZone) -> float:
+    """The piecewise-linear dead zone DZ(n) of :class:`DeadZone` (rad/s -> rad/s)."""
+    if n >= dz.b_right:
+        return dz.m_right * (n - dz.b_right)
+    if n <= dz.b_left:
+        return dz.m_left * (n - dz.b_left)
+    return 0.0
+
+
+def saturate(n: float, lo: float, hi: float) -> float:
+    """Clip n to [lo, hi]."""
+    return lo if n < lo else hi if n > hi else n
+
+
+def thrust(n: float, k_forward: float, k_reverse: float) -> float:
+    """Propeller thrust T = k n|n| (N), k = k_forward for n >= 0, k_reverse for n < 0
+    (otter.py: experimental bollard-pull fit)."""
+    return k_forward * n * n if n >= 0.0 else -k_reverse * n * n
+
+
+def thrust_inverse(T: float, k_forward: float, k_reverse: float) -> float:
+    """The shaft speed n with thrust(n) = T (rad/s)."""
+    return math.sqrt(T / k_forward) if T >= 0.0 else -math.sqrt(-T / k_reverse)
+
+
+def shaft_reference(n_cmd: float, dz: DeadZone, pr: Propellers) -> float:
+    """What the shaft-speed servo tracks: the command through the dead zone, then saturated."""
+    return saturate(dead_zone(n_cmd, dz), pr.n_min, pr.n_max)
+
+
+# ----------------------------------------------------------------------------------------
+# Forces (scalars; pure)
+# ----------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=16)
+def _strip_sums(length: float, strips: int) -> tuple[tuple[float, ...], ...]:
+    """Prefix sums P_p[j] = sum_{i<j} x_i^p, p = 0..3, over the sections x_i = -L/2 + i L/strips."""
+    dx = length / strips
+    xs = [-0.5 * length + i * dx for i in range(strips + 1)]
+    out = []
+    for p in range(4):
+        acc, pref = 0.0, [0.0]
+        for x in xs:
+            acc += x ** p
+            pref.append(acc)
+        out.append(tuple(pref))
+    return tuple(out)
+
+
+def crossflow_drag(v_r: float, r: float, length: float, cf: CrossFlow) -> tuple[float, float]:
+    """Cross-flow drag (Y, N) by strip theory: Y = -sum_i q_i dx, N = -sum_i x_i q_i dx with
+    q_i = rho T C_d |w_i| w_i / 2, w_i = v_r + x_i r, on x_i = -L/2 + i dx, i = 0..n, dx = L/n
+    (the Python Vehicle Simulator's ``crossFlowDrag``).
+
+    Evaluated without the loop: w_i is linear in i, so its sign changes once; on each side
+    sum w_i^2 and sum x_i w_i^2 are combinations of the power sums of x_i (prefix sums cached per
+    (L, n)). Equal to the strip loop up to rounding (tests/test_marine.py)."""
+    n = cf.strips
+    dx = length / n
+    c = 0.5 * cf.rho * cf.draft * cf.cd_2d * dx
+    P0, P1, P2, P3 = _strip_sums(length, n)
+    m = n + 1
+    # [a, b): the sections with w_i >= 0
+    if r > 0.0:
+        a, b = min(m, max(0, math.ceil((-v_r / r + 0.5 * length) / dx))), m
+    elif r < 0.0:
+        a, b = 0, min(m, max(0, math.floor((-v_r / r + 0.5 * length) / dx) + 1))
+    elif v_r >= 0.0:
+        a, b = 0, m
+    else:
+        a, b = 0, 0
+    vv, vr2, rr = v_r * v_r, 2.0 * v_r * r, r * r
+    S0, S1, S2, S3 = P0[b] - P0[a], P1[b] - P1[a], P2[b] - P2[a], P3[b] - P3[a]
+    pos_y = vv * S0 + vr2 * S1 + rr * S2
+    pos_n = vv * S1 + vr2 * S2 + rr * S3
+    tot_y = vv * P0[m] + vr2 * P1[m] + rr * P2[m]
+    tot_n = vv * P1[m] + vr2 * P2[m] + rr * P3[m]
+    # sum |w| w = sum_{w >= 0} w^2 - sum_{w < 0} w^2 = 2 pos - total
+    return -c * (2.0 * pos_y - tot_y), -c * (2.0 * pos_n - tot_n)
+
+
+def hydro_forces(hull: Hull, cf: CrossFlow, u_r: float, v_r: float, r: float) -> tuple[float, float, float]:
+    """n(nu_r) = C_RB(nu_r) nu_r + C_A(nu_r) nu_r + D(nu_r) nu_r as (X, Y, N), i.e. what the hull
+    must overcome (Fossen 2021, Ch. 6: the 3-DOF C_RB at CO with x_g; C_A from M_A by the
+    skew-symmetric parametrisation that the simulator's ``m2c`` implements, which keeps the Munk moment (Y_vdot - X_udot) u_r v_r; D
+    linear + quadratic + cross-flow). Both C terms are skew-symmetric, so nu_r' n = nu_r' D nu_r >= 0."""
+    m, xg = hull.mass, hull.x_g
+    a11, a22 = -hull.X_udot, -hull.Y_vdot
+    # Coriolis-centripetal (rigid body at CO, then added mass)
+    X = -m * (v_r + xg * r) * r - a22 * v_r * r
+    Y = m * u_r * r + a11 * u_r * r
+    N = m * xg * u_r * r + (a22 - a11) * u_r * v_r
+    # damping: linear + quadratic (Fossen's signs: derivatives <= 0) + cross-flow
+    X -= (hull.X_u + hull.X_uu * abs(u_r)) * u_r
+    Y -= (hull.Y_v + hull.Y_vv * abs(v_r)) * v_r
+    N -= (hull.N_r + hull.N_rr * abs(r)) * r
+    Yc, Nc = crossflow_drag(v_r, r, hull.length, cf)
+    return X, Y - Yc, N - Nc
+
+
+def wind_force(u: float, v: float, psi: float, wind: Wind) -> tuple[float, float, float]:
+    """(X, Y, N) of the wind, :class:`Wind`'s formula (zero when the wind speed is zero)."""
+    if wind.speed == 0.0:
+        return 0.0, 0.0, 0.0
+    a = wind.direction - psi
+    u_rw = u - wind.speed * math.cos(a)
+    v_rw = v - wind.speed * math.sin(a)
+    q = 0.5 * wind.rho_air * (u_rw * u_rw + v_rw * v_rw)
+    g = -math.atan2(v_rw, u_rw)
+    return (-wind.c_x * math.cos(g) * q * wind.area_frontal,
+            wind.c_y * math.sin(g) * q * wind.area_lateral,
+            wind.c_n * math.sin(2.0 * g) * q * wind.area_lateral * wind.length_oa)
+
+
+# ----------------------------------------------------------------------------------------
+# Plant
+# ----------------------------------------------------------------------------------------
+class MarinePlant:
+    """The 3-DOF Otter-type USV (module docstring) as a plant: ``rhs(t, x, u) -> dx/dt``."""
+
+    state_names = ("x", "y", "psi", "surge", "sway", "yaw_rate", "n_port", "n_stbd")
+    input_names = ("n_port_cmd", "n_stbd_cmd")
+
+    def __init__(self, params: MarineParams):
+        self.params = params
+        h = params.hull
+        m11, m22, m23, m33 = h.mass_entries
+        det = m22 * m33 - m23 * m23
+        # M^{-1}: surge decoupled; the sway-yaw block inverted once
+        self._i11 = 1.0 / m11
+        self._i22, self._i23, self._i33 = m33 / det, -m23 / det, m22 / det
+        self._a11, self._a22 = -h.X_udot, -h.Y_vdot
+        c = params.current
+        self._phase = c.phases()
+        self._w = 2.0 * math.pi / c.period
+        self.footprint_radius = params.radius
+
+    # -- environment ---------------------------------------------------------------------
+    def current(self, t: float) -> tuple[float, float, float, float]:
+        """(V_c, beta_c, dV_c/dt, dbeta_c/dt) at time t (m/s, rad, m/s^2, rad/s)."""
+        c = self.params.current
+        if c.speed_amplitude == 0.0 and c.direction_amplitude == 0.0:
+            return c.speed, c.direction, 0.0, 0.0
+        s1, s2 = self._w * t + self._phase[0], self._w * t + self._phase[1]
+        return (c.speed + c.speed_amplitude * math.sin(s1), c.direction + c.direction_amplitude * math.sin(s2),
+                c.speed_amplitude * self._w * math.cos(s1), c.direction_amplitude * self._w * math.cos(s2))
+
+    # -- Plant protocol -------------------------------------------------------------------
+    def initial_state(self, start: tuple[float, float, float]) -> np.ndarray:
+        """At rest at World.start = (x, y, psi), shafts stopped."""
+        x0, y0, psi0 = (float(v) for v in start)
+        return np.array([x0, y0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+    def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """dx/dt: eta_dot = J(psi) nu; nu_dot = nu_c_dot + M^{-1} (tau + tau_wind - n(nu_r));
+        n_dot = (sat(DZ(n_cmd)) - n) / T_n."""
+        _, _, psi, su, sv, r, n1, n2 = x.tolist()
+        c1, c2 = u.tolist()
+        p = self.params
+        pr = p.propeller
+        cp, sp = math.cos(psi), math.sin(psi)
+        # current in the body frame and its time derivative (beta' - r rotation + dV)
+        Vc, bc, dV, db = self.current(t)
+        if Vc == 0.0 and dV == 0.0:
+            uc = vc = duc = dvc = 0.0
+        else:
+            ca, sa = math.cos(bc - psi), math.sin(bc - psi)
+            uc, vc = Vc * ca, Vc * sa
+            duc = dV * ca - vc * (db - r)
+            dvc = dV * sa + uc * (db - r)
+        ur, vr = su - uc, sv - vc
+        # propulsion: thrust from the actual shaft speeds (kept inside the limits by the lag)
+        T1 = thrust(n1, pr.k_forward, pr.k_reverse)
+        T2 = thrust(n2, pr.k_forward, pr.k_reverse)
+        X, Y, N = hydro_forces(p.hull, p.crossflow, ur, vr, r)
+        Xw, Yw, Nw = wind_force(su, sv, psi, p.wind)
+        FX = T1 + T2 + Xw - X
+        FY = Yw - Y
+        FN = pr.y * (T2 - T1) + Nw - N
+        du = duc + self._i11 * FX
+        dv = dvc + self._i22 * FY + self._i23 * FN
+        dr = self._i23 * FY + self._i33 * FN
+        Tn = pr.time_constant
+        dn1 = (shaft_reference(c1, p.deadzone, pr) - n1) / Tn
+        dn2 = (shaft_reference(c2, p.deadzone, pr) - n2) / Tn
+        return np.array([su * cp - sv * sp, su * sp + sv * cp, r, du, dv, dr, dn1, dn2])
+
+    # -- diagnostics ------------------------------------------------------------------------
+    def kinetic_energy(self, x: np.ndarray) -> float:
+        """0.5 nu' M nu (J) of the hull (rigid body + added mass)."""
+        nu = np.asarray(x, float)[3:6]
+        return float(0.5 * nu @ self.params.hull.mass_matrix() @ nu)
+
+    def thrusts(self, x: np.ndarray) -> tuple[float, float]:
+        """(T_port, T_stbd) in N at state x."""
+        pr = self.params.propeller
+        return thrust(float(x[6]), pr.k_forward, pr.k_reverse), thrust(float(x[7]), pr.k_forward, pr.k_reverse)
+
+
+# ----------------------------------------------------------------------------------------
+# Inner loop: (v, omega) -> (n_port_cmd, n_stbd_cmd)
+# ----------------------------------------------------------------------------------------
+class MarineInnerLoop:
+    """Surge-speed and yaw-rate tracking with model-based feed-forward, PI feedback and control
+    allocation.
+
+    1. Desired accelerations from PI on the errors e_u = v_cmd - u, e_r = omega_cmd - r:
+       a_u = k_pu e_u + k_iu int e_u, a_r = k_pr e_r + k_ir int e_r, with k_p = 2 zeta omega,
+       k_i = omega^2 (:class:`InnerLoopGains`).
+    2. Feed-forward from the still-water model (the current is not measured): with
+       M nu_dot = (tau_X, 0, tau_N) - n(nu) and n of :func:`hydro_forces` at the measured nu,
+       tau_X = m11 a_u + n_X and tau_N = n_N + (a_r - i_rv (-n_Y)) / i_rr, where i_rv, i_rr are
+       the yaw row of M^{-1}. In still water without actuator limits this makes the surge and
+       yaw-rate errors obey exactly e_ddot + k_p e_dot + k_i e = 0 (integral state z: z_dot = e),
+       whatever the speed, i.e. pole placement holds at cruise (0.5 m/s) and everywhere else.
+       The integral terms absorb the current, the neglected shaft lag and the dead zone.
+    3. Allocation: tau_X = T_p + T_s, tau_N = l (T_s - T_p) -> T_s, T_p; n = k^{-1}(T) (forward or
+       reverse coefficient), clipped to [n_min, n_max]. With anti-windup the integrators hold
+       while either command is clipped.
+    """
+
+    def __init__(self, params: MarineParams):
+        self.params = params
+        g = params.inner_loop
+        self.k_pu, self.k_iu = 2.0 * g.zeta_u * g.omega_u, g.omega_u ** 2
+        self.k_pr, self.k_ir = 2.0 * g.zeta_r * g.omega_r, g.omega_r ** 2
+        m11, m22, m23, m33 = params.hull.mass_entries
+        det = m22 * m33 - m23 * m23
+        self._m11 = m11
+        self._i_rv, self._i_rr = -m23 / det, m22 / det
+        self.reset()
+
+    def reset(self) -> None:
+        self._z_u = 0.0
+        self._z_r = 0.0
+        self._t_prev: float | None = None
+
+    def inputs(self, t: float, x: np.ndarray, command: tuple[float, float]) -> np.ndarray:
+        """(n_port_cmd, n_stbd_cmd) in rad/s for the guidance command (v, omega)."""
+        _, _, _, su, sv, r, _, _ = x.tolist()
+        v_cmd, w_cmd = float(command[0]), float(command[1])
+        p = self.params
+        pr = p.propeller
+        dt = 0.0 if self._t_prev is None else max(0.0, t - self._t_prev)
+        self._t_prev = t
+        e_u, e_r = v_cmd - su, w_cmd - r
+        z_u, z_r = self._z_u + e_u * dt, self._z_r + e_r * dt
+        a_u = self.k_pu * e_u + self.k_iu * z_u
+        a_r = self.k_pr * e_r + self.k_ir * z_r
+        nX, nY, nN = hydro_forces(p.hull, p.crossflow, su, sv, r)
+        tau_X = self._m11 * a_u + nX
+        tau_N = nN + (a_r + self._i_rv * nY) / self._i_rr
+        T_s = 0.5 * (tau_X + tau_N / pr.y)
+        T_p = 0.5 * (tau_X - tau_N / pr.y)
+        n_p = thrust_inverse(T_p, pr.k_forward, pr.k_reverse)
+        n_s = thrust_inverse(T_s, pr.k_forward, pr.k_reverse)
+        cp, cs = saturate(n_p, pr.n_min, pr.n_max), saturate(n_s, pr.n_min, pr.n_max)
+        if not (p.inner_loop.anti_windup and (cp != n_p or cs != n_s)):
+            self._z_u, self._z_r = z_u, z_r
+        return np.array([cp, cs])
+
+
+def build_marine(section: Mapping) -> tuple[MarinePlant, MarineInnerLoop]:
+    """The plant and its inner loop from the config's ``marine`` section (the adapter the lead
+    registers in ``blfmpc.plants.PLANTS`` at merge)."""
+    params = marine_params(section)
+    return MarinePlant(params), MarineInnerLoop(params)
