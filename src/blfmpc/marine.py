@@ -412,15 +412,15 @@ def crossflow_drag(v_r: float, r: float, length: float, cf: CrossFlow) -> tuple[
     c = 0.5 * cf.rho * cf.draft * cf.cd_2d * dx
     P0, P1, P2, P3 = _strip_sums(length, n)
     m = n + 1
-    # [a, b): the sections with w_i >= 0
-    if r > 0.0:
-        a, b = min(m, max(0, math.ceil((-v_r / r + 0.5 * length) / dx))), m
-    elif r < 0.0:
-        a, b = 0, min(m, max(0, math.floor((-v_r / r + 0.5 * length) / dx) + 1))
-    elif v_r >= 0.0:
-        a, b = 0, m
+    # [a, b): the sections with w_i >= 0. When |v_r| >= |r| L/2 no section changes sign (and
+    # -v_r/r below is then never formed, so a tiny r cannot overflow).
+    half = 0.5 * length
+    if abs(v_r) >= abs(r) * half:
+        a, b = (0, m) if v_r >= 0.0 else (0, 0)
+    elif r > 0.0:
+        a, b = min(m, max(0, math.ceil((-v_r / r + half) / dx))), m
     else:
-        a, b = 0, 0
+        a, b = 0, min(m, max(0, math.floor((-v_r / r + half) / dx) + 1))
     vv, vr2, rr = v_r * v_r, 2.0 * v_r * r, r * r
     S0, S1, S2, S3 = P0[b] - P0[a], P1[b] - P1[a], P2[b] - P2[a], P3[b] - P3[a]
     pos_y = vv * S0 + vr2 * S1 + rr * S2
