@@ -125,7 +125,8 @@ marine:                # issue 12: 3-DOF Otter USV (blfmpc.marine). Sources: T. 
     zeta_u: 1.0        # critically damped: no speed overshoot
     omega_r: 3.0       # rad/s: faster than surge (the heading MPC turns through omega), still 3.3x below 1/T_n
     zeta_r: 1.0        # critically damped
-    anti_windup: true  # hold the integrators while a shaft-speed command is clipped
+    anti_windup: true  # hold the integrators while the allocation cuts the demand back
+    allocation: surge_priority  # surge_priority (keep speed/braking, cut the yaw moment) | yaw_priority | independent (clip each shaft, as otter.py)
   footprint_radius: null  # m: collision radius; null = half the L x B diagonal, 0.5 hypot(2.0, 1.08) = 1.137 m
 
 experiment:

@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 from blfmpc.config import compose
 from blfmpc.errors import ConfigError
-from blfmpc.marine import (CrossFlow, DeadZone, MarineInnerLoop, MarinePlant, build_marine,
+from blfmpc.marine import (CrossFlow, DeadZone, MarineInnerLoop, MarinePlant, allocate, build_marine,
                            crossflow_drag, dead_zone, marine_params, saturate,
                            shaft_reference, thrust, thrust_inverse)
 
@@ -376,6 +376,51 @@ def test_dead_zone_leaves_a_small_command_unanswered_but_integral_action_recover
     assert np.all(np.abs(U[-10:-1]) > 10.0)
 
 
+def _realised(n_p, n_s, pr):
+    T_p, T_s = thrust(n_p, pr.k_forward, pr.k_reverse), thrust(n_s, pr.k_forward, pr.k_reverse)
+    return T_p + T_s, pr.y * (T_s - T_p)
+
+
+@settings(deadline=None, max_examples=300, derandomize=True)
+@given(tau_X=st.floats(-400.0, 400.0), tau_N=st.floats(-150.0, 150.0))
+def test_allocation_reproduces_reachable_demands_and_keeps_the_priority(tau_X, tau_N):
+    """Two propellers: T_max = 119.68 N, T_min = -66.71 N each (the Otter's bollard pull).
+    A reachable (tau_X, tau_N) is produced exactly by every mode; an unreachable one keeps
+    clip(tau_X) with surge priority and clip(tau_N) with yaw priority, never flipping a sign."""
+    pr = marine_params(SECTION).propeller
+    l = pr.y
+    t_min, t_max = -pr.k_reverse * pr.n_min ** 2, pr.k_forward * pr.n_max ** 2   # ~ -66.71 N, 119.68 N
+    T_s, T_p = 0.5 * (tau_X + tau_N / l), 0.5 * (tau_X - tau_N / l)
+    reachable = t_min <= T_s <= t_max and t_min <= T_p <= t_max
+    for mode in ("surge_priority", "yaw_priority", "independent"):
+        n_p, n_s, limited = allocate(tau_X, tau_N, pr, mode)
+        assert pr.n_min <= n_p <= pr.n_max and pr.n_min <= n_s <= pr.n_max
+        X, N = _realised(n_p, n_s, pr)
+        if reachable:
+            assert (X, N) == pytest.approx((tau_X, tau_N), rel=1e-6, abs=1e-6)
+        elif mode == "surge_priority":
+            assert X == pytest.approx(min(max(tau_X, 2 * t_min), 2 * t_max), rel=1e-6, abs=1e-6)
+            assert N * tau_N >= -1e-9 and abs(N) <= abs(tau_N) + 1e-6
+        elif mode == "yaw_priority":
+            q = min(max(tau_N / l, -(t_max - t_min)), t_max - t_min)
+            assert N == pytest.approx(q * l, rel=1e-6, abs=1e-6)
+            # the surge force nearest to the demand that this yaw moment leaves
+            assert X == pytest.approx(min(max(tau_X, 2 * t_min + abs(q)), 2 * t_max - abs(q)), rel=1e-6, abs=1e-6)
+        if not reachable and mode != "independent":
+            assert limited
+
+
+def test_independent_clipping_pushes_forward_in_a_hard_turn_surge_priority_does_not():
+    """A pure yaw demand beyond the propellers' reach: clipping each shaft on its own leaves
+    T_max + T_min = 53 N of surge force (forward thrust is stronger than reverse)."""
+    pr = marine_params(SECTION).propeller
+    X_ind, _ = _realised(*allocate(0.0, 500.0, pr, "independent")[:2], pr)
+    X_sp, N_sp = _realised(*allocate(0.0, 500.0, pr, "surge_priority")[:2], pr)
+    assert X_ind == pytest.approx(0.5 * 24.4 * 9.81 - 0.5 * 13.6 * 9.81, rel=1e-5)
+    assert X_sp == pytest.approx(0.0, abs=1e-9)
+    assert N_sp == pytest.approx(pr.y * 2 * 0.5 * 13.6 * 9.81, rel=1e-5)   # both at |T_min|
+
+
 def test_reset_restarts_the_integrators():
     plant, loop = build_marine(SECTION)
     x = plant.initial_state((0.0, 0.0, 0.0))
@@ -412,6 +457,7 @@ BAD = [
     ({"propeller.time_constant": 0.0}, "marine.propeller.time_constant", "must be > 0"),
     ({"crossflow.strips": 0}, "marine.crossflow.strips", "integer >= 1"),
     ({"inner_loop.omega_r": -3.0}, "marine.inner_loop.omega_r", "must be > 0"),
+    ({"inner_loop.allocation": "greedy"}, "marine.inner_loop.allocation", "must be one of"),
     ({"footprint_radius": -1.0}, "marine.footprint_radius", "must be > 0"),
     ({"hull.typo": 1.0}, "marine.hull.typo", "unknown key"),
 ]

@@ -71,9 +71,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import ConfigError, require_finite, require_nonnegative, require_positive
+from .errors import ConfigError, require_choice, require_finite, require_nonnegative, require_positive
 
 SECTION = "marine"
+ALLOCATIONS = ("surge_priority", "yaw_priority", "independent")
 
 
 # ----------------------------------------------------------------------------------------
@@ -275,6 +276,7 @@ class InnerLoopGains:
     omega_r: float   # rad/s
     zeta_r: float    # -
     anti_windup: bool
+    allocation: str  # surge_priority | yaw_priority | independent (:func:`allocate`)
 
     def __post_init__(self) -> None:
         k = f"{SECTION}.inner_loop"
@@ -282,6 +284,7 @@ class InnerLoopGains:
             require_positive(f"{k}.{name}", getattr(self, name))
         if not isinstance(self.anti_windup, bool):
             raise ConfigError(f"{k}.anti_windup", self.anti_windup, "must be true or false")
+        require_choice(f"{k}.allocation", self.allocation, ALLOCATIONS)
 
 
 @dataclass(frozen=True)
@@ -549,6 +552,44 @@ class MarinePlant:
         return thrust(float(x[6]), pr.k_forward, pr.k_reverse), thrust(float(x[7]), pr.k_forward, pr.k_reverse)
 
 
+def allocate(tau_X: float, tau_N: float, pr: Propellers, priority: str) -> tuple[float, float, bool]:
+    """Control allocation for two fixed propellers at y = +-l: tau_X = T_p + T_s,
+    tau_N = l (T_s - T_p), so T_s = (tau_X + tau_N / l) / 2, T_p = (tau_X - tau_N / l) / 2, and
+    n = k^{-1}(T) per propeller. Returns (n_port, n_stbd, limited) in rad/s.
+
+    Each thrust is bounded, T in [T_min, T_max] = [-k_reverse n_min^2, k_forward n_max^2], so
+    not every (tau_X, tau_N) is reachable. ``priority`` says what gives way:
+    ``surge_priority``: tau_X is clipped to [2 T_min, 2 T_max], then tau_N to the range that
+    tau_X leaves (braking and speed are kept while turning hard);
+    ``yaw_priority``: |tau_N| is clipped to l (T_max - T_min), then tau_X to what tau_N leaves;
+    ``independent``: each shaft speed is clipped on its own (otter.py's way; with unequal forward
+    and reverse thrust a hard turn then also pushes the hull forward).
+    ``limited`` is True when the demand was changed."""
+    l = pr.y
+    t_min = -pr.k_reverse * pr.n_min * pr.n_min
+    t_max = pr.k_forward * pr.n_max * pr.n_max
+    X, N = tau_X, tau_N
+    if priority == "surge_priority":
+        X = saturate(X, 2.0 * t_min, 2.0 * t_max)
+        q = N / l
+        q_ok = saturate(q, max(2.0 * t_min - X, X - 2.0 * t_max), min(2.0 * t_max - X, X - 2.0 * t_min))
+        if q_ok != q:
+            N = q_ok * l
+    elif priority == "yaw_priority":
+        q = N / l
+        q_ok = saturate(q, -(t_max - t_min), t_max - t_min)
+        if q_ok != q:
+            N = q_ok * l
+        X = saturate(X, 2.0 * t_min + abs(q_ok), 2.0 * t_max - abs(q_ok))
+    T_s = 0.5 * (X + N / l)
+    T_p = 0.5 * (X - N / l)
+    n_p = thrust_inverse(T_p, pr.k_forward, pr.k_reverse)
+    n_s = thrust_inverse(T_s, pr.k_forward, pr.k_reverse)
+    cp, cs = saturate(n_p, pr.n_min, pr.n_max), saturate(n_s, pr.n_min, pr.n_max)
+    limited = X != tau_X or N != tau_N or cp != n_p or cs != n_s
+    return cp, cs, limited
+
+
 # ----------------------------------------------------------------------------------------
 # Inner loop: (v, omega) -> (n_port_cmd, n_stbd_cmd)
 # ----------------------------------------------------------------------------------------
@@ -566,9 +607,10 @@ class MarineInnerLoop:
        yaw-rate errors obey exactly e_ddot + k_p e_dot + k_i e = 0 (integral state z: z_dot = e),
        whatever the speed, i.e. pole placement holds at cruise (0.5 m/s) and everywhere else.
        The integral terms absorb the current, the neglected shaft lag and the dead zone.
-    3. Allocation: tau_X = T_p + T_s, tau_N = l (T_s - T_p) -> T_s, T_p; n = k^{-1}(T) (forward or
-       reverse coefficient), clipped to [n_min, n_max]. With anti-windup the integrators hold
-       while either command is clipped.
+    3. Allocation (:func:`allocate`): tau_X = T_p + T_s, tau_N = l (T_s - T_p) -> T_s, T_p;
+       n = k^{-1}(T) (forward or reverse coefficient); an unreachable demand is cut back with
+       surge or yaw priority (config). With anti-windup the integrators hold while the demand
+       is cut back.
     """
 
     def __init__(self, params: MarineParams):
@@ -602,12 +644,8 @@ class MarineInnerLoop:
         nX, nY, nN = hydro_forces(p.hull, p.crossflow, su, sv, r)
         tau_X = self._m11 * a_u + nX
         tau_N = nN + (a_r + self._i_rv * nY) / self._i_rr
-        T_s = 0.5 * (tau_X + tau_N / pr.y)
-        T_p = 0.5 * (tau_X - tau_N / pr.y)
-        n_p = thrust_inverse(T_p, pr.k_forward, pr.k_reverse)
-        n_s = thrust_inverse(T_s, pr.k_forward, pr.k_reverse)
-        cp, cs = saturate(n_p, pr.n_min, pr.n_max), saturate(n_s, pr.n_min, pr.n_max)
-        if not (p.inner_loop.anti_windup and (cp != n_p or cs != n_s)):
+        cp, cs, limited = allocate(tau_X, tau_N, pr, p.inner_loop.allocation)
+        if not (p.inner_loop.anti_windup and limited):
             self._z_u, self._z_r = z_u, z_r
         return np.array([cp, cs])
 
