@@ -323,7 +323,7 @@ def test_feed_forward_linearises_surge_and_yaw_exactly(u, v, r, v_cmd, w_cmd):
     x = np.array([0.0, 0.0, 0.3, u, v, r, 0.0, 0.0])
     n = loop.inputs(0.0, x, (v_cmd, w_cmd))
     pr = plant.params.propeller
-    assume(all(pr.n_min < c < pr.n_max for c in n))
+    assume(all(0.999 * pr.n_min < c < 0.999 * pr.n_max for c in n))   # demand not cut back
     x[6:8] = n
     d = plant.rhs(0.0, x, n)
     assert d[IDX["surge"]] == pytest.approx(loop.k_pu * (v_cmd - u), rel=1e-9, abs=1e-9)

@@ -5,9 +5,10 @@ The plant is Fossen's vectorial model in the relative-velocity form
     M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau + tau_wind,     nu_r = nu - nu_c,
     eta_dot = J(psi) nu,                                            eta = (x, y, psi),
 
-(Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed., Wiley,
-Ch. 6 for M and C, Ch. 10 (environmental forces) for the current and the wind), with M = M_RB + M_A, C = C_RB + C_A and
-D(nu_r) = linear + quadratic damping + strip-theory cross-flow drag, driven by two fixed
+(Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed., Wiley:
+Ch. 3 for the rigid body, Ch. 6 for added mass, Coriolis and damping -- the chapters otter.py's
+comments name -- and the chapter on environmental forces (Ch. 10) for current and wind), with
+M = M_RB + M_A, C = C_RB + C_A and D(nu_r) = linear + quadratic damping + strip-theory cross-flow drag, driven by two fixed
 propellers with thrust k n|n| and a first-order shaft-speed lag. The default parameter set in
 conf/config.yaml (section ``marine``) is the Maritime Robotics Otter USV as modelled in Fossen's
 Python Vehicle Simulator (``vehicles/otter.py``, the version with T_n = 0.1 s and T_sway = 1 s),
@@ -42,7 +43,7 @@ rebuilds the 6x6 matrices from otter.py's primitives with numpy and extracts row
 * Linear damping: X_u = -24.4 g / U_max with U_max = 6 kn = 3.0864 m/s -> -77.55443 kg/s;
   Y_v = -M22 / T_sway, T_sway = 1 s -> -162.5 kg/s; N_r = -M66 / T_yaw, T_yaw = 1 s ->
   -42.65145 kg m^2/s; the heave/roll/pitch terms Z_w, K_p, M_q dropped. Quadratic yaw damping:
-  otter.py adds -10 N_r |r| r, i.e. N_rr = 10 N_r = -426.5145 kg m^2; X_uu = Y_vv = 0 (none in
+  otter.py adds -10 D66 |r| r with D66 = -N_r, i.e. N_rr = 10 N_r = -426.5145 kg m^2; X_uu = Y_vv = 0 (none in
   otter.py; sway's nonlinear damping is the cross-flow drag).
 * Cross-flow drag: otter.py calls crossFlowDrag(L, B_pont = 0.25 m, T, nu_r) with draft
   T = (80 / 1025) / (2 Cb B_pont L) = 0.19512 m (Cb = 0.4), rho = 1026 (the value inside
@@ -84,7 +85,7 @@ ALLOCATIONS = ("surge_priority", "yaw_priority", "independent")
 class Hull:
     """Rigid body, added mass and damping in 3 DOF, about the body origin CO (midship).
 
-    M_RB = [[m, 0, 0], [0, m, m x_g], [0, m x_g, I_z]] (Fossen 2021, Ch. 6, 3-DOF rigid body),
+    M_RB = [[m, 0, 0], [0, m, m x_g], [0, m x_g, I_z]] (Fossen 2021, Ch. 3, in 3 DOF),
     M_A = -diag(X_udot, Y_vdot, N_rdot); linear damping -diag(X_u, Y_v, N_r) and quadratic
     -diag(X_uu |u_r|, Y_vv |v_r|, N_rr |r|) in Fossen's sign convention (derivatives <= 0)."""
 
