@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from blfmpc.config import compose
 from blfmpc.errors import ConfigError
 from blfmpc.marine import (CrossFlow, DeadZone, MarineInnerLoop, MarinePlant, allocate, build_marine,
-                           crossflow_drag, dead_zone, marine_params, saturate,
+                           crossflow_drag, dead_zone, marine_params, saturate, wind_force,
                            shaft_reference, thrust, thrust_inverse)
 
 SECTION = compose()["marine"]
@@ -270,6 +270,14 @@ def test_wind_pushes_a_hull_at_rest_downwind():
     # beam wind from starboard blowing to port (+y): sway acceleration towards +y, no surge force
     assert d[IDX["sway"]] > 0.0
     assert d[IDX["surge"]] == pytest.approx(0.0, abs=1e-12)
+    # hand-worked: q = 1.225 * 8^2 / 2 = 39.2 Pa, gamma_rw = 90 deg: Y = c_y q A_L = 0.7 * 39.2 * 0.6
+    w = plant.params.wind
+    assert (w.c_y, w.area_lateral, w.rho_air) == (0.7, 0.6, 1.225)
+    X, Y, N = wind_force(0.0, 0.0, 0.0, w)
+    assert (X, Y, N) == pytest.approx((0.0, 16.464, 0.0), abs=1e-9)
+    # the same wind from astern (hull heading +y): gamma_rw = 180 deg, X = +c_x q A_F = 0.5 * 39.2 * 0.3
+    X, Y, N = wind_force(0.0, 0.0, math.pi / 2, w)
+    assert (X, Y, N) == pytest.approx((0.5 * 39.2 * 0.3, 0.0, 0.0), abs=1e-9)
 
 
 # ----------------------------------------------------------------------------------------
@@ -431,7 +439,7 @@ def test_reset_restarts_the_integrators():
     assert not np.allclose(first[0], first[-1])   # the integrators did move
 
 
-def test_inner_loop_is_a_fresh_object_per_plant():
+def test_plant_and_loop_follow_the_seam_names():
     p = marine_params(SECTION)
     assert isinstance(MarineInnerLoop(p), MarineInnerLoop)
     assert MarinePlant.state_names[:3] == ("x", "y", "psi")
