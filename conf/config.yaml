@@ -121,9 +121,9 @@ marine:                # issue 12: 3-DOF Otter USV (blfmpc.marine). Sources: T. 
     c_y: 0.7           # Fossen (2021): c_y in 0.7-0.95; lower end ASSUMED
     c_n: 0.05          # Fossen (2021): c_n in 0.05-0.2; lower end ASSUMED
   inner_loop:          # PI + model feed-forward on surge speed and yaw rate: e'' + 2 zeta omega e' + omega^2 e = 0 (blfmpc.marine.MarineInnerLoop)
-    omega_u: 2.0       # rad/s: ~2x the open-loop surge pole m11/|X_u| = 1.1 s, 5x below the shaft lag 1/T_n = 10 rad/s
+    omega_u: 2.0       # rad/s: 2.2x the open-loop surge pole |X_u|/m11 = 0.91 rad/s, 5x below the shaft lag's 1/T_n = 10 rad/s
     zeta_u: 1.0        # critically damped: no speed overshoot
-    omega_r: 3.0       # rad/s: faster than surge (the heading MPC turns through omega), still 3.3x below 1/T_n
+    omega_r: 3.0       # rad/s: 3x the open-loop yaw pole |N_r|/m33 = 1.0 rad/s (the heading MPC acts through omega), 3.3x below 1/T_n
     zeta_r: 1.0        # critically damped
     anti_windup: true  # hold the integrators while the allocation cuts the demand back
     allocation: surge_priority  # surge_priority (keep speed/braking, cut the yaw moment) | yaw_priority | independent (clip each shaft, as otter.py)

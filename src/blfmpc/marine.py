@@ -612,6 +612,16 @@ class MarineInnerLoop:
        n = k^{-1}(T) (forward or reverse coefficient); an unreachable demand is cut back with
        surge or yaw priority (config). With anti-windup the integrators hold while the demand
        is cut back.
+
+    Gains (conf/config.yaml, ``marine.inner_loop``): omega_u = 2 rad/s, omega_r = 3 rad/s,
+    zeta = 1. Because step 2 cancels the modelled dynamics, the closed-loop poles are where they
+    are placed at every speed, including cruise (0.5 m/s); the choice is then bounded by what
+    the model leaves out and by the actuators: faster than the open-loop poles |X_u|/m11 =
+    0.91 rad/s and |N_r|/m33 = 1.0 rad/s, at least 3x slower than the neglected shaft lag
+    (1/T_n = 10 rad/s, ~11 and ~17 degrees of phase lost at omega_u and omega_r), critically
+    damped (no overshoot of the commanded speed), and small enough that a 0.2 rad/s yaw-rate
+    step (k_pr e = 1.2 rad/s^2, about 51 N m) stays near the 52.7 N m a pure turn can get
+    (both propellers at the reverse limit's thrust, 66.7 N, on 0.395 m).
     """
 
     def __init__(self, params: MarineParams):
