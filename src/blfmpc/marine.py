@@ -620,7 +620,7 @@ class MarineInnerLoop:
     0.91 rad/s and |N_r|/m33 = 1.0 rad/s, at least 3x slower than the neglected shaft lag
     (1/T_n = 10 rad/s, ~11 and ~17 degrees of phase lost at omega_u and omega_r), critically
     damped (no overshoot of the commanded speed), and small enough that a 0.2 rad/s yaw-rate
-    step (k_pr e = 1.2 rad/s^2, about 51 N m) stays near the 52.7 N m a pure turn can get
+    step (k_pr e = 1.2 rad/s^2, about 50 N m) stays near the 52.7 N m a pure turn can get
     (both propellers at the reverse limit's thrust, 66.7 N, on 0.395 m).
     """
 
