@@ -23,11 +23,15 @@ Exit codes: 0 done, 2 configuration error (one line on stderr, nothing written),
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # the signal guard first, before any heavy import
+    from blfmpc import guard as _guard
+
+    _guard.install()
+
 import hashlib
 import io
 import json
 import math
-import signal
 import sys
 import time
 import warnings
@@ -35,7 +39,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
-from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED, Interrupted, _raise_interrupt
+from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCH_VERSION = 1   # bump when the per-run metrics change meaning (changes the config hash)
@@ -761,14 +765,13 @@ def main(argv=None) -> int:
         print(f"error: unknown option {bad[0]!r} (usage: python -m experiments.benchmark [benchmark=ci] key=value ...)",
               file=sys.stderr)
         return EXIT_CONFIG
-    signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         run(compose_benchmark(argv))
         return 0
     except (CompositionError, ConfigError) as exc:
         print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return EXIT_CONFIG
-    except (KeyboardInterrupt, Interrupted):
+    except KeyboardInterrupt:  # blfmpc.guard.Interrupted is one
         print("interrupted: finished chunks are kept; rerun the same command to resume", file=sys.stderr)
         return EXIT_INTERRUPTED
 
