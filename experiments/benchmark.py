@@ -232,7 +232,7 @@ def _library_view(cfg: Mapping) -> dict:
 def make_plan(cfg: dict) -> Plan:
     """Validate everything (ConfigError / CompositionError on bad input) and fix the plan;
     writes nothing."""
-    from blfmpc.bench_run import safety_predicate
+    from blfmpc.bench_run import arm_config, safety_predicate
     from blfmpc.config import library_params
     from blfmpc.errors import ConfigError
     from blfmpc.io import dumps_json
@@ -240,6 +240,12 @@ def make_plan(cfg: dict) -> Plan:
 
     spec = BenchSpec.from_config(cfg.get("benchmark"))
     library_params(cfg)   # validate the Table 1 sections
+    for i, arm in enumerate(spec.arms):   # and each arm's overrides of them
+        acfg = arm_config(cfg, arm, "benchmark.arms")
+        try:
+            library_params(acfg)
+        except ConfigError as exc:
+            raise ConfigError(f"benchmark.arms[{i}]({arm['name']}): {exc.key}", exc.value, exc.rule) from None
     out_dir = Path(spec.out_dir)
     out_dir = out_dir if out_dir.is_absolute() else ROOT / out_dir
     fallback = dict(cfg["obstacle"])
@@ -271,13 +277,14 @@ def make_plan(cfg: dict) -> Plan:
     return plan
 
 
-def rejection_predicates(plan_or_defaults, constructions: Sequence[str], safety_margin: float):
+def rejection_predicates(defaults, constructions: Sequence[str], safety_margin: float, model_margin: float = 0.0):
     """The generator's rejection rule: the physical shape grown by the safety margin, the
-    smallest enclosing circle, and the safety set of every construction in use."""
+    smallest enclosing circle, and the safety set d_e <= R_o (1 + model_margin) of every
+    construction in use."""
     from blfmpc.bench_run import safety_predicate
     from blfmpc.scenarios import default_predicates
 
-    return default_predicates(safety_margin) + [safety_predicate(c, plan_or_defaults) for c in constructions]
+    return default_predicates(safety_margin) + [safety_predicate(c, defaults, model_margin) for c in constructions]
 
 
 # ----------------------------------------------------------------------------------------
@@ -311,7 +318,7 @@ def chunk_scenarios(job: ChunkJob) -> list[dict]:
             out.append(s)
         return out
     cons = sorted({a["construction"] for a in job.arms})
-    preds = rejection_predicates(job.defaults, cons, job.gen.safety_margin)
+    preds = rejection_predicates(job.defaults, cons, job.gen.safety_margin, job.gen.model_margin)
     return list(generate(job.gen, job.indices, preds))
 
 
@@ -321,10 +328,8 @@ def run_chunk(job: ChunkJob) -> str:
     import pandas as pd
 
     from blfmpc.bench_run import METRIC_KEYS, BenchParams, run_one
-    from blfmpc.config import library_params
 
-    lib = library_params(job.cfg)
-    params = BenchParams(lib, dict(job.defaults))
+    params = {a["name"]: BenchParams.for_arm(job.cfg, a, job.defaults) for a in job.arms}
     rows = []
     scen = chunk_scenarios(job)
     for s in scen:
@@ -334,7 +339,7 @@ def run_chunk(job: ChunkJob) -> str:
                 "path_exists": bool(meta.get("path_exists")), "L_star": meta.get("L_star")}
         for arm in job.arms:
             t0 = time.perf_counter()
-            m = run_one(s, arm, params)
+            m = run_one(s, arm, params[arm["name"]])
             rows.append({**base, "arm": arm["name"], "construction": arm["construction"], "controller": arm["controller"],
                          **{k: m[k] for k in METRIC_KEYS}, "wall_s": time.perf_counter() - t0})
     df = pd.DataFrame(rows)
@@ -586,7 +591,7 @@ def fig_paired(df, doc: dict):
     return fig
 
 
-SEVERITY = {"collision": 0, "safety_breach": 1, "diverged": 2, "stalled": 3, "timeout": 4, "reached": 5}
+SEVERITY = {"collision": 0, "diverged": 1, "stalled": 2, "timeout": 3, "reached": 4}
 
 
 def worst_cases(df, per_arm: int) -> list[tuple[str, str]]:
@@ -612,9 +617,11 @@ def draw_case(ax, scenario: Mapping, res, models, title: str):
             ax.add_patch(mp.Polygon(o["vertices"], closed=True, fc="0.6", ec="k", lw=0.6))
         else:
             ax.add_patch(mp.Circle(o["center"], o["radius"], fc="0.6", ec="k", lw=0.6))
-    for e in models:
-        A, B = e.semi_axes
-        ax.add_patch(mp.Ellipse(e.center, 2 * A, 2 * B, fill=False, ec="tab:red", lw=0.5, ls="--"))
+    for i in range(len(models)):   # the safety boundary d_e = R_o: semi-axes a sqrt(R_o), b sqrt(R_o) along theta
+        r = math.sqrt(models.R[i])
+        ax.add_patch(mp.Ellipse((models.cx[i], models.cy[i]), 2 * models.a[i] * r, 2 * models.b[i] * r,
+                                angle=math.degrees(models.theta[i]), fill=False, ec="tab:red", lw=0.5, ls="--",
+                                label="model safety boundary" if i == 0 else None))
     x, y = res.data["x"], res.data["y"]
     (line,) = ax.plot(x, y, color="tab:blue", lw=1.0, label="path")
     (dot,) = ax.plot(x[-1:], y[-1:], "o", color="tab:blue", ms=3)
@@ -658,19 +665,18 @@ def gallery(plan: Plan, df, out: Path, log) -> list[str]:
     from matplotlib.animation import FuncAnimation
 
     from blfmpc.bench_run import BenchParams, run_metrics_world, simulate_one
-    from blfmpc.config import library_params
     from blfmpc.io import atomic_write_bytes, save_figure
 
     spec = plan.spec
-    params = BenchParams(library_params(plan.cfg), dict(plan.defaults))
+    params = {a["name"]: BenchParams.for_arm(plan.cfg, a, plan.defaults) for a in spec.arms}
     arms = {a["name"]: a for a in spec.arms}
     by_id = {}
     written = []
     for arm_name, sid in worst_cases(df, spec.gallery["per_arm"]):
         row = df[(df["arm"] == arm_name) & (df["scenario"] == sid)].iloc[0]
         scen = by_id.setdefault(sid, scenario_of(plan, int(row["index"])))
-        res, models = simulate_one(scen, arms[arm_name], params)
-        m = run_metrics_world(res, scen, params)
+        res, models = simulate_one(scen, arms[arm_name], params[arm_name])
+        m = run_metrics_world(res, scen, params[arm_name])
         title = f"{arm_name} on {sid}: {m['status']}, final distance {m['final_distance']:.2f} m"
         fig, ax = plt.subplots(figsize=(4.2, 4.2))
         draw_case(ax, scen, res, models, title)

@@ -69,6 +69,12 @@ def _bad_set(tmp, obstacles=None, start=(0.0, 0.0, 0.0), text=None):
      "scenarios[1](id=foo).start"),
     (lambda t: ["benchmark.arms=[{name:a,construction:paper_ellipse,controller:proposed}]"], "benchmark.arms[0].construction"),
     (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:escape}]"], "benchmark.arms[0].controller"),
+    (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:proposed,overrides:['sim.tmax=1']}]"],
+     "benchmark.arms(a).overrides[0]"),
+    (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:proposed,overrides:['sim.t_max=-1']}]"],
+     "benchmark.arms[0](a): sim.t_max"),
+    (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:proposed,overrides:['obstacle.R_o=2']}]"],
+     "benchmark.arms[0].overrides[0]"),
     (lambda t: ["benchmark.seed=abc"], "benchmark.seed"),
     (lambda t: ["benchmark.seed=1.5"], "benchmark.seed"),
     (lambda t: ["benchmark=huge"], "benchmark"),
@@ -112,6 +118,24 @@ def test_changed_config_reruns_every_chunk(tmp_path):
     run_in(tmp_path, "benchmark.chunk_size=3")
     res = run_in(tmp_path, "benchmark.chunk_size=3", "sim.t_max=1.5")
     assert res["ran"] == 2 and res["skipped"] == 0
+
+
+def test_arm_list_and_per_arm_overrides_from_the_command_line(tmp_path):
+    """Arms are config: the list is overridable and an arm's overrides reach its runs only (an
+    escape remedy plugs in the same way, ``overrides: [field.escape=vortex]``)."""
+    arms = ("benchmark.arms=[{name:e,construction:mvee,controller:proposed},"
+            "{name:e_short,construction:mvee,controller:proposed,overrides:['sim.t_max=0.5']}]")
+    cfg = bm.compose_benchmark([*TINY, f"benchmark.out_dir={tmp_path}", arms, "benchmark.compare={path_ratio: lower}"])
+    doc = bm.run(cfg)
+    assert [a["name"] for a in doc["arms"]] == ["e", "e_short"] and doc["n_runs"] == 8
+    df = bm.read_results(bm.make_plan(cfg))
+    short, full = df[df["arm"] == "e_short"], df[df["arm"] == "e"]
+    assert (short["duration"] <= 0.5 + 1e-9).all() and (full["duration"] > 0.5).any()
+    assert set(short["status"]) <= {"timeout", "stalled", "collision", "reached"}
+    # the arms are part of the config hash: another override is another result set
+    other = bm.make_plan(bm.compose_benchmark([*TINY, f"benchmark.out_dir={tmp_path}", arms.replace("0.5", "0.6"),
+                                               "benchmark.compare={path_ratio: lower}"]))
+    assert other.results_id != bm.make_plan(cfg).results_id
 
 
 def test_killed_run_resumes_to_the_same_aggregates(tmp_path):

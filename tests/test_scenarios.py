@@ -21,7 +21,7 @@ DATA = Path(__file__).parent / "data"
 
 GEN = dict(seed=7, n_scenarios=8, field=[12.0, 12.0], level_kind="coverage", levels=[0.05, 0.10, 0.15, 0.20],
            size=[0.4, 1.0], p_rectangle=0.5, aspect=[1.0, 4.0], polygon_vertices=[5, 8], min_gap=0.4, margin=0.5,
-           start_strip=1.5, heading="uniform", heading_jitter=0.0, safety_margin=0.2, max_attempts=2000, max_redraws=5)
+           start_strip=1.5, heading="uniform", heading_jitter=0.0, safety_margin=0.2, model_margin=0.0, max_attempts=2000, max_redraws=5)
 
 
 def square(cx, cy, h):

@@ -120,10 +120,14 @@ def test_printed_reading_with_a_rotated_model_is_a_config_error():
 @pytest.mark.parametrize("deg", [0.0, 30.0, 60.0, 90.0, -45.0, 137.0])
 def test_mvee_equals_the_papers_sqrt2_ellipse_on_rectangles(deg):
     rect = rectangle((4.0, -1.0), 1.7, 0.6, math.radians(deg))
+    from blfmpc.obstacles import mvee
+
+    c, P = mvee(rect.array)   # the conic program (the construction itself uses the closed form on rectangles)
     m = CONSTRUCTIONS["mvee"](rect, R, K, SIG)
     p = CONSTRUCTIONS["paper"](rect, R, K, SIG)
-    np.testing.assert_allclose(np.asarray(m.A), np.asarray(p.A), rtol=1e-6, atol=1e-6)
-    np.testing.assert_allclose(m.center, p.center, atol=1e-6)
+    np.testing.assert_allclose(P / R, np.asarray(p.A), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(c, p.center, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(m.A), np.asarray(p.A), rtol=1e-12, atol=1e-12)
     # and the paper's construction is Section 3.1's: semi-axes sqrt(2) w, sqrt(2) h at d_e = R
     assert sorted(p.semi_axes) == pytest.approx(sorted((math.sqrt(2) * 1.7, math.sqrt(2) * 0.6)), rel=1e-12)
 

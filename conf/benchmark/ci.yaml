@@ -20,13 +20,19 @@ generator:                # blfmpc.scenarios.GeneratorSpec (not in the paper; ou
   heading: uniform        # psi0 uniform in (-pi, pi] | toward_target (+ uniform jitter)
   heading_jitter: 0.0     # rad, toward_target only
   safety_margin: 0.2      # m: start/target also kept this far from the physical shapes
+  model_margin: 1.0       # start/target also need d_e > R_o (1 + model_margin) for every arm's model (README, "Benchmark")
   max_attempts: 3000      # obstacle draws per scenario before it is redrawn
   max_redraws: 5
-arms:                     # obstacle model x heading law; more arms plug in here
-  - {name: ellipse_mpc, construction: mvee, controller: proposed}
-  - {name: circle_mpc, construction: min_circle, controller: proposed}
-  - {name: ellipse_tanh, construction: mvee, controller: baseline}
-  - {name: circle_tanh, construction: min_circle, controller: baseline}
+arms:                     # obstacle model x heading law; more arms plug in here (override the list on the command line:
+                          #   'benchmark.arms=[{name: e, construction: mvee, controller: proposed}]')
+  # construction: a name of blfmpc.obstacles.CONSTRUCTIONS; controller: of blfmpc.controllers.CONTROLLERS;
+  # overrides: Hydra-style key=value strings applied to conf/config.yaml for this arm only
+  - {name: ellipse_mpc, construction: mvee, controller: proposed, overrides: []}
+  - {name: circle_mpc, construction: min_circle, controller: proposed, overrides: []}
+  - {name: ellipse_tanh, construction: mvee, controller: baseline, overrides: []}
+  - {name: circle_tanh, construction: min_circle, controller: baseline, overrides: []}
+  # a local-minimum escape arm (issue 13's field.escape: none | vortex | random_walk):
+  # - {name: ellipse_mpc_vortex, construction: mvee, controller: proposed, overrides: [field.escape=vortex]}
 compare:                  # metrics of the paired comparisons and which direction is better
   path_ratio: lower
   clearance_world_m: lower   # the ellipse-vs-circle claim is about conservatism: closer is less conservative

@@ -443,11 +443,16 @@ def mvee(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def mvee_construction(shape, R: float, K: float, sigma: float):
     """The minimum-volume ellipse enclosing a convex polygon (:func:`mvee` of its vertices),
     scaled so that d_e = R is that ellipse: A = P / R. On a rectangle it is Section 3.1's
-    ellipse (the least-area ellipse through the corners). A circle is its own model."""
-    from .world import Circle
+    ellipse (the least-area ellipse through the corners, by symmetry: the MVEE of a centrally
+    symmetric body is centred and aligned with its symmetry axes), returned in that closed form
+    (:func:`paper_construction`; no conic program; test_world checks it against :func:`mvee`).
+    A circle is its own model."""
+    from .world import Circle, rectangle_params
 
     if isinstance(shape, Circle):
         return _circle_model(shape.center, shape.radius, R, K, sigma)
+    if rectangle_params(shape) is not None:
+        return paper_construction(shape, R, K, sigma)
     c, P = mvee(shape.array)
     return EllipseModel(tuple(c), tuple(map(tuple, P / R)), R=R, K=K, sigma=sigma)
 

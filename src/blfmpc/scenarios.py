@@ -362,6 +362,9 @@ class GeneratorSpec:
     the left (start) and right (target) edges where they are drawn; heading: ``uniform`` (psi0 in
     (-pi, pi]) or ``toward_target`` (plus a uniform jitter in [-heading_jitter, heading_jitter]
     rad); safety_margin: the physical shape grown by this much (m) is one safety predicate;
+    model_margin: start and target must also satisfy d_e > R_o (1 + model_margin) for every
+    model of every construction in use (experiments.benchmark passes those predicates; a start
+    just outside a safety boundary sits where the barrier's push is steepest);
     max_attempts: obstacle draws per scenario before it is redrawn; max_redraws.
     """
 
@@ -380,6 +383,7 @@ class GeneratorSpec:
     heading: str
     heading_jitter: float
     safety_margin: float
+    model_margin: float
     max_attempts: int
     max_redraws: int
 
@@ -456,8 +460,11 @@ class GeneratorSpec:
         sm = _num(f"{key}.safety_margin", g["safety_margin"])
         if sm < 0:
             raise ConfigError(f"{key}.safety_margin", sm, "must be >= 0")
+        mm = _num(f"{key}.model_margin", g["model_margin"])
+        if mm < 0:
+            raise ConfigError(f"{key}.model_margin", mm, "must be >= 0")
         return cls(seed, n, fld, g["level_kind"], tuple(lv), size, p_rect, aspect, tuple(pv), gap, margin, strip,
-                   g["heading"], jit, sm, integer("max_attempts", 1), integer("max_redraws", 0))
+                   g["heading"], jit, sm, mm, integer("max_attempts", 1), integer("max_redraws", 0))
 
 
 def scenario_rng(seed: int, index: int) -> np.random.Generator:
@@ -498,10 +505,9 @@ def random_convex_polygon(rng: np.random.Generator, center, area: float, n_range
 
 
 def default_predicates(safety_margin: float) -> list[SafetyPredicate]:
-    """Safety sets used for rejection until the models' own predicates are plugged in: the
-    physical shape grown by ``safety_margin`` and the smallest enclosing circle. NOTE (merge):
-    the real rule is 'inside any arm's model safety set'; experiments.benchmark passes one
-    predicate per construction in use (bench_run.safety_predicate)."""
+    """The model-free safety sets of the rejection rule: the physical shape grown by
+    ``safety_margin`` and the smallest enclosing circle. experiments.benchmark adds one
+    predicate per construction in use (the models' own d_e, bench_run.safety_predicate)."""
     return [inflated_physical(safety_margin), min_circle_safety()]
 
 
