@@ -148,6 +148,41 @@ stages:
       - paper_figures/table5_search_sweep.png:
           cache: false
 
+  # Beyond the paper (issue 9): the CI-sized Monte Carlo benchmark, 200 seeded scenarios x 4 arms
+  # (ellipse | circle model x MPC | tanh heading). The chunk files are a persistent cached output
+  # (a rerun with the same config hash resumes from them; DVC keeps them when the stage reruns);
+  # the aggregates, summary, rows per arm and figures are committed.
+  benchmark:
+    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci output.progress=false
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/benchmark.py
+      - experiments/summary.py
+    params:
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed, output]
+      - conf/benchmark/ci.yaml: [name, seed, n_scenarios, scenarios, generator, arms, compare, bootstrap_resamples,
+          chunk_size, out_dir, write_set, figures, gallery]
+    outs:
+      - results/benchmark/chunks:
+          persist: true
+      - results/benchmark/aggregates.json:
+          cache: false
+      - results/benchmark/summary.md:
+          cache: false
+      - results/benchmark/scenarios.json:
+          cache: false
+      - results/benchmark/gallery:
+          cache: false
+    metrics:
+      - results/benchmark/summary:
+          cache: false
+    plots:
+      - results/benchmark/rates_vs_density.png:
+          cache: false
+      - results/benchmark/paired_differences.png:
+          cache: false
+
   plot_data:
     cmd: PYTHONPATH=src python -m experiments.plot_data table2 table3 table4 table5 table6 table7
     deps:
@@ -180,6 +215,8 @@ stages:
       - results/table7/metrics.json
       - results/interpretations/metrics.json
       - results/table5_search/metrics.json
+      - results/benchmark/aggregates.json
+      - experiments/benchmark_report.py
     params:
       - conf/config.yaml: [speed, sim]
     outs:

@@ -3,6 +3,9 @@
     python -m experiments.bench            # about a minute
     python -m experiments.bench --quick    # fewer repetitions
     python -m experiments.bench --dvc      # also time `dvc repro --force` end to end
+    python -m experiments.bench --benchmark [--benchmark-scenarios N]
+                                           # only the Monte Carlo benchmark's entry (issue 9), merged
+                                           # into the existing results/bench.json
 
 Measures: microseconds per heading-MPC solve for each back-end on the states of a real
 Table 4 run (median, 95th percentile, ratio to the cvxpy reference, largest first-move
@@ -176,6 +179,59 @@ def bench_tables(with_dvc: bool) -> dict:
     return out
 
 
+def _benchmark_process(out: Path, overrides: list[str]) -> dict:
+    """Run ``python -m experiments.benchmark`` in a subprocess: wall time (s), the peak RSS (MB)
+    of the largest process it ran (RUSAGE_CHILDREN), and simulated steps per second per worker
+    (sum of steps over the sum of per-run wall times, from the chunk files)."""
+    import resource
+
+    import pandas as pd
+
+    env = {**os.environ, "PYTHONPATH": f"{ROOT / 'src'}{os.pathsep}{ROOT}"}
+    cmd = [sys.executable, "-m", "experiments.benchmark", "benchmark=ci", "output.progress=false",
+           f"benchmark.out_dir={out}", *overrides]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    df = pd.concat([pd.read_parquet(p) for p in sorted((out / "chunks").glob("*.parquet"))], ignore_index=True)
+    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+    return {"wall_s": wall, "runs": int(len(df)), "steps": int(df["steps"].sum()),
+            "steps_per_s_per_worker": float(df["steps"].sum() / df["wall_s"].sum()),
+            "steps_per_s_per_worker_by_arm": {a: float(g["steps"].sum() / g["wall_s"].sum())
+                                              for a, g in df.groupby("arm", sort=True)},
+            "peak_rss_mb_largest_process": rss}
+
+
+def bench_benchmark(n_scenarios: int, n_speedup: int) -> dict:
+    """The benchmark (issue 9): the CI configuration end to end on 2 workers with figures
+    (``n_scenarios`` of it: 200 is the CI set), and the same set of ``n_speedup`` scenarios
+    (chunk_size 2, no figures) on 1 and on 2 workers for the speed-up."""
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        ci = _benchmark_process(t / "ci", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"])
+        sub = [f"benchmark.n_scenarios={n_speedup}", "benchmark.chunk_size=2", "benchmark.figures=false",
+               "benchmark.write_set=false"]
+        one = _benchmark_process(t / "w1", [*sub, "benchmark.workers=1"])
+        two = _benchmark_process(t / "w2", [*sub, "benchmark.workers=2"])
+    return {"ci": {**ci, "n_scenarios": n_scenarios, "workers": 2, "figures": True},
+            "speedup": {"n_scenarios": n_speedup, "wall_s_1_worker": one["wall_s"], "wall_s_2_workers": two["wall_s"],
+                        "speedup_2_vs_1": one["wall_s"] / two["wall_s"],
+                        "peak_rss_mb_1_worker": one["peak_rss_mb_largest_process"]},
+            "targets": {"ci_wall_s": 60.0, "steps_per_s_per_core_proposed": 40_000.0, "speedup_2_vs_1": 1.8}}
+
+
+def render_benchmark(b: dict) -> str:
+    ci, sp = b["ci"], b["speedup"]
+    by = ", ".join(f"{a} {v:.0f}" for a, v in ci["steps_per_s_per_worker_by_arm"].items())
+    return "\n".join([
+        f"benchmark (issue 9), {ci['n_scenarios']} scenarios x arms on {ci['workers']} workers with figures: "
+        f"{ci['wall_s']:.1f} s wall (target <= {b['targets']['ci_wall_s']:.0f} s), {ci['runs']} runs, {ci['steps']} steps",
+        f"  steps/s per worker: {ci['steps_per_s_per_worker']:.0f} (by arm: {by})",
+        f"  peak RSS of the largest process: {ci['peak_rss_mb_largest_process']:.0f} MB",
+        f"  {sp['n_scenarios']} scenarios: 1 worker {sp['wall_s_1_worker']:.1f} s, 2 workers {sp['wall_s_2_workers']:.1f} s, "
+        f"speed-up {sp['speedup_2_vs_1']:.2f}x (target >= {b['targets']['speedup_2_vs_1']:.1f}x)"])
+
+
 def render(doc: dict) -> str:
     m, mpc, cl, ob, tb = doc["machine"], doc["mpc"], doc["closed_loop"], doc["obstacles"], doc["tables"]
     ok = lambda good: "ok" if good else "MISSED"  # noqa: E731
@@ -245,6 +301,11 @@ def main(argv=None) -> int:
         ap.add_argument("--quick", action="store_true", help="fewer repetitions")
         ap.add_argument("--dvc", action="store_true", help="also time `dvc repro --force` (rewrites the pipeline outputs)")
         ap.add_argument("--readme", action="store_true", help="rewrite the README's benchmark block from the results")
+        ap.add_argument("--benchmark", action="store_true",
+                        help="only the Monte Carlo benchmark's entry, merged into results/bench.json")
+        ap.add_argument("--benchmark-scenarios", type=int, default=200, help="scenarios of the end-to-end run (CI: 200)")
+        ap.add_argument("--benchmark-speedup-scenarios", type=int, default=16,
+                        help="scenarios of the 1- vs 2-worker comparison")
 
     if (code := parse_no_args("experiments.bench", __doc__, argv, extra=options)) is not None:
         return code
@@ -252,6 +313,18 @@ def main(argv=None) -> int:
     reps = 1 if args.quick else 3
     from blfmpc.io import atomic_write_json
 
+    if args.benchmark:
+        import json
+
+        path = ROOT / "results" / "bench.json"
+        doc = json.loads(path.read_text()) if path.exists() else {}
+        print("benchmarking the Monte Carlo benchmark ...", file=sys.stderr, flush=True)
+        doc["benchmark"] = {**bench_benchmark(args.benchmark_scenarios, args.benchmark_speedup_scenarios),
+                            "machine": machine()}
+        atomic_write_json(path, doc)
+        print(render_benchmark(doc["benchmark"]))
+        print("wrote the benchmark entry of results/bench.json")
+        return 0
     print("benchmarking ...", file=sys.stderr, flush=True)
     doc = {"machine": machine()}
     doc["mpc"] = bench_mpc(reps)

@@ -493,6 +493,14 @@ def aggregate(plan: Plan, df) -> dict:
         "comparisons": comparisons(df, spec.arms, spec.compare, seed=spec.seed, n_resamples=spec.bootstrap_resamples),
         "steps_total": int(df["steps"].sum()),
     }
+    if plan.gen is not None:
+        g = plan.gen
+        doc["rejection"] = (f"start and target at least {g.safety_margin:g} m from every physical shape, outside its "
+                            f"smallest enclosing circle and outside every arm's model with d_e > R_o (1 + {g.model_margin:g})")
+        doc["generator"] = {"field_m": list(g.field), "level_kind": g.level_kind, "levels": list(g.levels),
+                            "heading": g.heading, "min_gap_m": g.min_gap, "model_margin": g.model_margin}
+    else:
+        doc["rejection"] = "a given set: a start or target inside some arm's model safety set d_e <= R_o is an error"
     return doc
 
 
@@ -710,6 +718,21 @@ def gallery(plan: Plan, df, out: Path, log) -> list[str]:
 # ----------------------------------------------------------------------------------------
 # run
 # ----------------------------------------------------------------------------------------
+def write_rows(folder: Path, df) -> None:
+    """One compact row per arm (experiments.summary.benchmark_rows) for ``dvc metrics show``;
+    rows of arms that are gone are removed."""
+    from blfmpc.io import atomic_write_json
+    from experiments.summary import benchmark_rows
+
+    rows = benchmark_rows(df)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, row in rows.items():
+        atomic_write_json(folder / f"{name}.json", row)
+    for p in folder.glob("*.json"):
+        if p.stem not in rows:
+            p.unlink()
+
+
 def run(cfg: dict, log=None) -> dict:
     """Plan, run the pending chunks, aggregate and write. Returns the aggregates document
     (plus ``"skipped"``/``"ran"`` chunk counts). Raises ConfigError on bad input (before
@@ -736,6 +759,7 @@ def run(cfg: dict, log=None) -> dict:
     df = read_results(plan)
     doc = aggregate(plan, df)
     atomic_write_json(plan.out_dir / "aggregates.json", doc)
+    write_rows(plan.out_dir / "summary", df)
     atomic_write_text(plan.out_dir / "summary.md", summary_md(doc))
     if spec.write_set and plan.gen is not None:
         write_set(plan.out_dir / "scenarios.json", plan.defaults,

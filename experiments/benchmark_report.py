@@ -83,7 +83,12 @@ def section(doc: dict) -> str:
     lines = ["## Beyond the paper's scenarios", "",
              f"{doc['n_scenarios']} scenarios ({doc['set']}; {doc['scenarios_with_path']} with a collision-free path "
              f"for a point vehicle), every arm on each, judged against the physical obstacles. Obstacle models: "
-             + "; ".join(f"`{k}`: {v}" for k, v in doc["constructions"].items()) + ".", "",
+             + "; ".join(f"`{k}`: {v}" for k, v in doc["constructions"].items()) + "."
+             + (f" Admissible scenarios: {doc['rejection']}." if doc.get("rejection") else ""),
+             "", "Arms: " + "; ".join(f"`{a['name']}` = {a['construction']} model + {a['controller']} controller"
+                                       + (f" with {', '.join(a['overrides'])}" if a.get("overrides") else "")
+                                       for a in doc.get("arms", [])) + ". Rates over all density levels, Wilson 95 % intervals:",
+             "",
              "| arm | reached | collision | stalled | timeout |", "|---|---|---|---|---|"]
     for r in doc["rates"]:
         if r["level"] == "all":
@@ -93,8 +98,11 @@ def section(doc: dict) -> str:
     for row in claim_rows(doc):
         body = "; ".join(_cmp_text(x, k) for x, k in zip(row["comparisons"], row["classes"])) or "not in the benchmark's comparisons"
         lines.append(f"| {row['claim']} | {body} | **{row['verdict']}** |")
-    lines += ["", "A comparison supports a claim when its interval lies entirely on the claimed side of 0; "
-              "'holds' needs every comparison (each level of the other factor) to support it."]
+    lines += ["", "A comparison is paired on the scenarios where both arms have the metric (the path ratio: both reached); "
+              "p is the Wilcoxon signed-rank test. It supports a claim when its bootstrap interval lies entirely on the "
+              "claimed side of 0; 'holds' needs every comparison (each level of the other factor) to support it. "
+              "Rates by density level, the paired distributions and the worst cases per arm: results/benchmark/ "
+              "(summary.md, rates_vs_density.png, paired_differences.png, gallery/)."]
     return "\n".join(lines) + "\n"
 
 

@@ -16,6 +16,7 @@ if __name__ == "__main__":  # the signal guard first, before any heavy import
 
     _guard.install()
 
+import json
 import re
 import sys
 from pathlib import Path
@@ -731,9 +732,20 @@ def interpretation_section(I: dict) -> list[str]:
     return lines
 
 
-def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None) -> str:
+def load_benchmark() -> dict | None:
+    """The benchmark's aggregates (results/benchmark/aggregates.json), None when not run."""
+    p = ROOT / "results" / "benchmark" / "aggregates.json"
+    return json.loads(p.read_text()) if p.exists() else None
+
+
+def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, B: dict | None = None) -> str:
     """REPLICATION.md from the table metrics ``R``, the interpretation metrics ``I``, the Table 5
-    search (read from results/ when None) and the claims (conf/claims.yaml when None)."""
+    search (read from results/ when None), the claims (conf/claims.yaml when None) and the
+    benchmark's aggregates ``B`` (results/benchmark/aggregates.json when None; the section
+    "Beyond the paper's scenarios" is left out when the benchmark has not been run)."""
+    from experiments.benchmark_report import section as benchmark_section
+
+    B = load_benchmark() if B is None else B
     C = load_claims() if C is None else C
     search = _load("table5_search") if search is None else search
     th = C["thresholds"]
@@ -777,6 +789,8 @@ def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None) 
     L += search_section(search, th)
     L += s_section(R)
     L += interpretation_section(I)
+    if B:
+        L += ["", benchmark_section(B).rstrip("\n")]
     return "\n".join(L) + "\n"
 
 

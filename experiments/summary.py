@@ -8,6 +8,7 @@ keys, and DVC prints one row per run with seven columns:
 
     results/<table>/summary/<run_id>.json
     results/interpretations/summary/<choice>/<variant>/<table>.json
+    results/benchmark/summary/<arm>.json        (the Monte Carlo benchmark, one row per arm)
 
 The full per-run metrics stay in ``results/<table>/metrics.json`` (the report and the regression
 test read them); these files only repeat a few of their values.
@@ -24,7 +25,9 @@ Columns (units in the name):
 An interpretation variant's file summarises the runs of one table under that variant with the
 worst case over its runs (longest time to goal and path, smallest clearance, largest |omega|
 and S, all fallbacks), so a one-run table shows that run's values; its status counts the
-runs, e.g. ``reached 2/2`` or ``reached 3/4, stalled 1/4``.
+runs, e.g. ``reached 2/2`` or ``reached 3/4, stalled 1/4``. A benchmark arm's file counts the
+statuses over its runs the same way and gives the *median* over its runs of the other columns
+(time to goal and path over the reached runs), the fallbacks summed.
 """
 
 from __future__ import annotations
@@ -96,3 +99,26 @@ def stage_rows(writer, rows: dict[str, dict]) -> None:
 
 
 STALE = ("runs/*.csv", "summary/**/*.json")   # TableWriter stale_globs of a table with rows
+
+
+def _median(values):
+    import statistics
+
+    vals = [float(v) for v in values if v is not None and v == v]
+    return statistics.median(vals) if vals else None
+
+
+def benchmark_rows(runs) -> dict[str, dict]:
+    """``<arm>`` -> its row, for ``results/benchmark/summary/`` (``runs``: the benchmark's
+    per-run DataFrame, columns of ``blfmpc.bench_run.METRIC_KEYS`` and ``arm``)."""
+    rows = {}
+    for arm, g in runs.groupby("arm", sort=True):
+        n = len(g)
+        ok = g[g["status"] == "reached"]
+        status = ", ".join(f"{k} {v}/{n}" for k, v in sorted(Counter(g["status"]).items()))
+        nz = lambda v: None if v is None else round(v, 6)  # noqa: E731
+        rows[_slug(arm)] = {"status": status, "t_goal_s": nz(_median(ok["time_to_goal"])),
+                            "path_m": nz(_median(ok["path_length"])), "clear_m": nz(_median(g["clearance_world_m"])),
+                            "max_omega": nz(_median(g["max_abs_omega"])), "S_rest": nz(_median(g["S_rest"])),
+                            "fallbacks": int(g["mpc_fallbacks"].sum())}
+    return rows

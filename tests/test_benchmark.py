@@ -228,3 +228,20 @@ def test_command_line_stderr_is_one_line_on_bad_input(tmp_path):
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert p.returncode == 2 and p.stderr == "error: benchmark.seed = 'abc': must be an integer\n", p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_benchmark_rows_on_a_hand_made_table():
+    """One dvc-metrics row per arm with the same seven columns as the table rows: statuses
+    counted, medians of the others (time and path over the reached runs), fallbacks summed."""
+    import pandas as pd
+
+    from experiments.summary import COLUMNS, benchmark_rows
+
+    df = pd.DataFrame({"arm": ["a", "a", "a", "b"], "status": ["reached", "stalled", "reached", "collision"],
+                       "time_to_goal": [10.0, None, 20.0, None], "path_length": [5.0, 1.0, 7.0, 2.0],
+                       "clearance_world_m": [0.3, 0.1, 0.2, 0.0], "max_abs_omega": [1.0, 2.0, 4.0, 0.5],
+                       "S_rest": [1.0, None, 3.0, None], "mpc_fallbacks": [1, 0, 2, 0]})
+    rows = benchmark_rows(df)
+    assert rows["a"] == {"status": "reached 2/3, stalled 1/3", "t_goal_s": 15.0, "path_m": 6.0, "clear_m": 0.2,
+                         "max_omega": 2.0, "S_rest": 2.0, "fallbacks": 3}
+    assert rows["b"]["status"] == "collision 1/1" and rows["b"]["t_goal_s"] is None and set(rows["b"]) == set(COLUMNS)
