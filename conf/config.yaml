@@ -23,6 +23,7 @@ heading:               # Eq. (10), angular-velocity branches
 field:
   r_o: 1.0             # Table 1: r_o
   reading: exact       # Eq. (11): exact (-grad V, divided by a^2 sigma) | printed (divided by sigma only)
+  escape: none         # beyond the paper (issue 13, src/blfmpc/escape.py): none = the paper's method | vortex | random_walk
 
 obstacle:              # defaults for every obstacle that does not set its own
   K_o: 80.0            # Table 1: K_o
@@ -53,6 +54,25 @@ sim:
   stall_guidance: 0.01 # d_G below which, with speed below stall_speed ...
   stall_dwell: 2.0     # ... for this long (s), the run ends as "stalled"
   stop_at_goal: true   # end the run at goal_tol (false: run on to t_max)
+
+escape:                # beyond the paper (issue 13): local-minimum remedies, used only when field.escape != none
+  # Trigger: the simulation's stall test (sim.stall_*) with a shorter dwell, so it fires first.
+  stall_speed: 0.001   # m/s, as sim.stall_speed
+  stall_guidance: 0.01 # |g| of Eq. (11), as sim.stall_guidance
+  dwell: 0.5           # s; must stay below sim.stall_dwell (2 s) so the remedy acts before the run is ended as stalled
+  rest_radius: 0.1     # m; no trigger this close to the field's rest point next to P_T (the intended equilibrium)
+  max_activations: 5   # episodes per run: at most 2 x 5 switches (bounded switching)
+  max_episode: 20.0    # s; longest episode
+  # vortex: g' = g + s lambda Rot90(g_rep), De Luca & Oriolo (1994) "Local incremental planning for
+  # nonholonomic mobile robots" (IEEE ICRA); ends when release m closer to P_T than at the stall
+  # (the Bug leave rule, Lumelsky & Stepanov (1987), Algorithmica 2).
+  vortex_gain: 2.0     # lambda (dimensionless); 1.0 does not escape Table 5 (README, "Escaping local minima")
+  release: 1.0         # m
+  # random_walk: attractive part pointed at Q = p_stall + rho u, u uniform (seeded), Barraquand &
+  # Latombe (1991) "Robot motion planning: a distributed representation approach" (IJRR 10(6)).
+  walk_radius: 6.0     # rho (m), capped at 99 % of the no-collision certificate's bound (escape.py)
+  walk_reach: 0.2      # m; a walk ends this close to Q
+  seed: 0              # generator seed (numpy default_rng)
 
 metrics:
   settle_tol: 0.05     # rad: |e_psiG| band for the heading-error settle time (Figs. 5, 11)

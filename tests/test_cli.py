@@ -24,7 +24,8 @@ def _main(argv, capsys):
 
 
 def test_every_table_has_a_config_and_composes():
-    assert available_experiments() == [f"table{i}" for i in range(1, 8)]
+    assert [n for n in available_experiments() if n[5:].isdigit()] == [f"table{i}" for i in range(1, 8)]
+    assert "table5_escape" in available_experiments()   # beyond the paper (issue 13)
     for name in available_experiments():
         cfg = compose([f"+exp={name}"])
         assert cfg["experiment"]["name"] == name

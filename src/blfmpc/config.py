@@ -20,6 +20,7 @@ from omegaconf import MISSING
 
 from .controllers import (BaselineController, BaselineParams, ProposedController, ProposedParams,
                           SpeedParams)
+from .escape import EscapeParams, check_escape
 from .errors import CompositionError, ConfigError, require_point, require_positive
 from .field import READINGS, FieldParams
 from .mpc import HeadingMPC, MPCParams
@@ -46,6 +47,7 @@ HeadingConf = _mirror(ProposedParams, "HeadingConf")
 FieldConf = _mirror(FieldParams, "FieldConf")
 MPCConf = _mirror(MPCParams, "MPCConf")
 SimConf = _mirror(SimSettings, "SimConf")
+EscapeConf = _mirror(EscapeParams, "EscapeConf")  # issue 13
 BaselineConf = _mirror(BaselineParams, "BaselineConf", (("circle_source", str), ("circle_form", str)))
 
 
@@ -90,6 +92,8 @@ class ExperimentConf:
     title: str = MISSING
     methods: List[str] = MISSING
     readings: Optional[List[str]] = None   # None: the one reading field.reading
+    escapes: Optional[List[str]] = None    # issue 13: remedies to run as arms; None: just field.escape
+    escape_seeds: Optional[List[int]] = None  # issue 13: seeds of the random_walk arm; None: escape.seed
     cases: List[CaseConf] = dc_field(default_factory=list)
     figures: List[str] = dc_field(default_factory=list)
 
@@ -114,6 +118,7 @@ class Config:
     sim: Any = dc_field(default_factory=SimConf)
     baseline: Any = dc_field(default_factory=BaselineConf)
     metrics: MetricsConf = dc_field(default_factory=MetricsConf)
+    escape: Any = dc_field(default_factory=EscapeConf)  # issue 13
     experiment: ExperimentConf = dc_field(default_factory=ExperimentConf)
     output: OutputConf = dc_field(default_factory=OutputConf)
 
@@ -232,7 +237,7 @@ def library_params(cfg: Mapping) -> dict:
     Raises ConfigError naming the key."""
     sections = {"vehicle": VehicleConf, "speed": SpeedConf, "heading": HeadingConf, "field": FieldConf,
                 "obstacle": ObstacleDefaultsConf, "mpc": MPCConf, "sim": SimConf, "baseline": BaselineConf,
-                "metrics": MetricsConf}
+                "metrics": MetricsConf, "escape": EscapeConf}
     for name, schema in sections.items():
         _strict_keys(name, _section(cfg, name), schema)
     f, s, h, m, sim, bl = (_section(cfg, k) for k in ("field", "speed", "heading", "mpc", "sim", "baseline"))
@@ -246,7 +251,11 @@ def library_params(cfg: Mapping) -> dict:
         "proposed": _scoped("heading", ProposedParams, **h),
         "mpc": _scoped("mpc", MPCParams, **m),
         "sim": _scoped("sim", SimSettings, **sim),
+        "escape": _scoped("escape", EscapeParams, **_section(cfg, "escape")),  # issue 13
     }
+    if out["field"].escape != "none" and out["escape"].dwell >= out["sim"].stall_dwell:  # issue 13
+        raise ConfigError("escape.dwell", out["escape"].dwell,
+                          f"must be < sim.stall_dwell = {out['sim'].stall_dwell} so the remedy fires before the stall stop")
     bl = dict(bl)
     source, form = bl.pop("circle_source", None), bl.pop("circle_form", None)
     if source not in ("rectangle", "ellipse"):
@@ -317,12 +326,33 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
                 obs = ellipses
             scen = _scoped(path, Scenario, start, target, tuple(obs), rects, cname)
             for reading in readings:
-                fparams = FieldParams(lib["field"].r_o, reading)
-                runs.append(_make_run(cname, method, reading, scen, fparams, lib))
+                for esc, eparams, tag in _escape_arms(exp, lib):
+                    fparams = dataclasses.replace(lib["field"], reading=reading, escape=esc)
+                    runs.append(_make_run(cname, method, reading, scen, fparams, {**lib, "escape": eparams}, tag))
     return runs, notes
 
 
-def _make_run(case: str, method: str, reading: str, scen: Scenario, fparams: FieldParams, lib: dict) -> RunSpec:
+def _escape_arms(exp: Mapping, lib: dict) -> list:
+    """issue 13: (field.escape, EscapeParams, run-id suffix) for each remedy arm of the experiment;
+    one arm with no suffix (field.escape as configured) when ``experiment.escapes`` is null."""
+    escapes = exp.get("escapes")
+    if escapes is None:
+        return [(lib["field"].escape, lib["escape"], "")]
+    seeds = exp.get("escape_seeds")
+    arms = []
+    for i, esc in enumerate(escapes):
+        _scoped(f"experiment.escapes[{i}]", check_escape, esc)
+        if esc == "random_walk" and seeds is not None:
+            for seed in seeds:
+                arms.append((esc, _scoped("experiment.escape_seeds", dataclasses.replace, lib["escape"], seed=seed),
+                             f"__{esc}_s{seed}"))
+        else:
+            arms.append((esc, lib["escape"], f"__{esc}"))
+    return arms
+
+
+def _make_run(case: str, method: str, reading: str, scen: Scenario, fparams: FieldParams, lib: dict,
+              tag: str = "") -> RunSpec:
     mp: MPCParams = lib["mpc"]
     if method == "proposed_unconstrained":
         mp = MPCParams(**{**mp.__dict__, "constrained": False})
@@ -331,14 +361,17 @@ def _make_run(case: str, method: str, reading: str, scen: Scenario, fparams: Fie
         bp = lib["baseline"]
 
         def make():
-            return BaselineController(scen.target, scen.obstacles, fparams, speed, bp)
+            return BaselineController(scen.target, scen.obstacles, fparams, speed, bp, escape=lib["escape"])
         label = f"[11] circle BLF + {bp.law} heading"
     else:
         pp = lib["proposed"]
 
         def make(mp=mp):
-            return ProposedController(scen.target, scen.obstacles, fparams, speed, pp, mp, HeadingMPC(mp))
+            return ProposedController(scen.target, scen.obstacles, fparams, speed, pp, mp, HeadingMPC(mp),
+                                      escape=lib["escape"])
         label = "proposed, MPC " + ("with constraints" if mp.constrained else "without constraints")
-    run_id = f"{case}__{method}__{reading}"
+    run_id = f"{case}__{method}__{reading}{tag}"
     margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"], "field": fparams}
+    if fparams.escape != "none" or tag:  # issue 13
+        label += f", escape {tag.lstrip('_') or fparams.escape}"
     return RunSpec(run_id, case, method, reading, scen, make, sim, margs, f"{label} (Eq. 11 {reading})")

@@ -15,7 +15,8 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from .errors import require_choice, require_nonnegative, require_positive
-from .field import FieldParams, evaluate, guidance_heading, heading_rate
+from .escape import EscapeParams, EscapeState
+from .field import FieldParams, equilibrium_near, evaluate, guidance_heading, heading_rate, stable_jacobian
 from .mpc import HeadingMPC, MPCParams
 from .obstacles import Ellipse, ObstacleSet
 
@@ -90,24 +91,46 @@ class _GuidedController:
     """Shared part: guidance (Eq. 11), heading rate (Eqs. 12-13) and the speed law."""
 
     def __init__(self, target: Sequence[float], obstacles: Sequence[Ellipse], field: FieldParams,
-                 speed: SpeedParams):
+                 speed: SpeedParams, escape: EscapeParams | None = None):
         self.target = (float(target[0]), float(target[1]))
         self.obstacles = tuple(obstacles)
         self.obs = ObstacleSet.of(self.obstacles)
         self.field = field
         self.speed = speed
+        self.escape = _escape_state(self.target, self.obs, field, escape)  # issue 13
 
-    def _guide(self, state: np.ndarray):
+    def _guide(self, state: np.ndarray, t: float = 0.0):
         fs = evaluate(state[0], state[1], self.target, self.obs, self.field)
-        d_G, psi_G = guidance_heading(fs.g)
+        g, J = fs.g, fs.J
+        if self.escape is not None:  # issue 13: local-minimum remedy (blfmpc.escape)
+            g, J = self.escape.guide(t, state, g, J, fs.V, fs.d_e, self.obs.R, stable_jacobian(J))
+        d_G, psi_G = guidance_heading(g)
         e = _wrap(state[2] - psi_G)
         v = speed_law(e, d_G, self.speed)
-        omega_G = heading_rate(fs.g, fs.J, v, state[2])
+        if self.escape is not None:
+            self.escape.observe_speed(v)
+        omega_G = heading_rate(g, J, v, state[2])
         clear = float((fs.d_e - self.obs.R).min()) if len(self.obs) else math.inf
         return v, psi_G, e, omega_G, d_G, fs.V, clear
 
     def reset(self) -> None:
         """Clear any internal state before a new run."""
+        if self.escape is not None:
+            self.escape.reset()
+
+
+def _escape_state(target, obs: ObstacleSet, field: FieldParams, params: EscapeParams | None):
+    """issue 13: the controller's EscapeState for ``field.escape`` (None for ``"none"``); the
+    trigger ignores stalls at the field's rest point next to P_T (Newton from P_T)."""
+    if field.escape == "none":
+        return None
+    if params is None:
+        raise ValueError(f"field.escape = {field.escape!r} needs EscapeParams")
+    ex, ey, stable, ok = equilibrium_near(target[0], target[1], target, obs, field)
+    rest = (ex, ey) if ok and stable else None
+    centers = np.column_stack([obs.cx, obs.cy]) if len(obs) else np.empty((0, 2))
+    min_K = float(np.min(obs.K)) if len(obs) else math.inf
+    return EscapeState(field.escape, params, target, field.r_o, centers, min_K, rest)
 
 
 @dataclass(frozen=True)
@@ -145,14 +168,16 @@ class ProposedController(_GuidedController):
     """
 
     def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams,
-                 params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None):
-        super().__init__(target, obstacles, field, speed)
+                 params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None,
+                 escape: EscapeParams | None = None):
+        super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.mpc_params = mpc
         self.mpc = mpc_object if mpc_object is not None else HeadingMPC(mpc)
         self.reset()
 
     def reset(self) -> None:
+        super().reset()
         self._held_dw = 0.0
         self._held_omega = 0.0
         self._next_solve = -math.inf
@@ -161,7 +186,7 @@ class ProposedController(_GuidedController):
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state, t)
         P = self.params
         if abs(e) >= P.switch:
             self._last_branch = BRANCH_TURN
@@ -218,19 +243,21 @@ class BaselineController(_GuidedController):
     """The circular-BLF controller of [11] as the paper describes it: the same guidance and
     speed law, equivalent circles for obstacles, heading by :class:`BaselineParams`'s law."""
 
-    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams):
-        super().__init__(target, obstacles, field, speed)
+    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams,
+                 escape: EscapeParams | None = None):
+        super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.reset()
 
     def reset(self) -> None:
+        super().reset()
         self._integral = 0.0
         self._prev: tuple[float, float] | None = None
         self.fallbacks = 0
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state, t)
         P = self.params
         if P.law == "tanh":
             omega = turn_law(e, omega_G, P.K_w)

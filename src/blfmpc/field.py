@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import require_choice, require_positive
+from .escape import check_escape
 from .obstacles import ObstacleSet, measure_from_offsets
 
 READINGS = ("exact", "printed")
@@ -31,14 +32,17 @@ READINGS = ("exact", "printed")
 @dataclass(frozen=True)
 class FieldParams:
     """r_o: attractive gain of Eq. (4) (Table 1: r_o = 1); reading: which form of Eq. (11)
-    gives the guidance vector, ``"exact"`` or ``"printed"`` (module docstring)."""
+    gives the guidance vector, ``"exact"`` or ``"printed"`` (module docstring); escape: the
+    local-minimum remedy applied by the controller (``blfmpc.escape``; ``"none"``: the paper)."""
 
     r_o: float
     reading: str
+    escape: str  # issue 13
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "r_o", require_positive("r_o", self.r_o))
         require_choice("reading", self.reading, READINGS)
+        check_escape(self.escape)  # issue 13
 
 
 class FieldState(NamedTuple):

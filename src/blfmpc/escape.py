@@ -1,0 +1,314 @@
+"""Beyond the paper: remedies for the local minima of the Gaussian BLF guidance field (issue 13).
+
+The paper's guidance vector (Eq. 11) is g = g_att + g_rep with the attractive part
+g_att = r_o (P_T - p) (Jacobian -r_o I) and the repulsive part g_rep = g - g_att (for the exact
+reading, -grad of the barrier energy V_rep = sum_i (K_o,i / 2) E_i of Eq. 4). Where
+g_att + g_rep = 0 away from P_T at a stable point the vehicle stops (Table 5). A remedy replaces
+(g, J) by a modified vector and its Jacobian (for Eqs. 12-13) while an *episode* is active; an
+episode is switched on only by a stall test that fires before the simulation's own stall stop,
+so a run that never stalls is the paper's method bit for bit.
+
+Remedies (``field.escape``):
+
+* ``"vortex"``: g' = g + s lambda Rot(+90 deg) g_rep, a tangential (vortex) term built from the
+  repulsive term, after the vortex fields of De Luca & Oriolo (1994), "Local incremental planning
+  for nonholonomic mobile robots", Proc. IEEE ICRA; the sense s = +-1 is the shorter way around
+  the nearest obstacle towards P_T. The added term is orthogonal to g_rep, so it does no work on
+  the barrier energy: g_rep . g' = g_rep . g. An episode ends when the vehicle is ``release``
+  metres closer to P_T than where it stalled (the leave rule of the Bug algorithms, Lumelsky &
+  Stepanov (1987), "Path-planning strategies for a point mobile automaton moving amidst unknown
+  obstacles of arbitrary shape", Algorithmica 2) or after ``max_episode`` s.
+* ``"random_walk"``: the attractive part is pointed at a random sub-goal Q = p_stall + rho u,
+  u uniform on the circle from a seeded generator, g' = r_o (Q - p) + g_rep (same Jacobian),
+  after the random walks that the randomized path planner uses to leave local minima
+  (Barraquand & Latombe (1991), "Robot motion planning: a distributed representation
+  approach", Int. J. Robotics Research 10(6)). During a walk the field is the paper's field for
+  the target Q, so for the exact reading Theorem 1 holds for V_Q = (r_o/2)|Q - p|^2 + V_rep:
+  V_Q never increases, and V_Q(p_stall) < min_i K_o,i / 2 certifies no collision in the walk.
+
+Switching is bounded by construction: at most ``max_activations`` episodes, each at least one
+dwell apart, so at most 2 * max_activations switches per run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError, require_choice, require_nonnegative, require_positive
+
+ESCAPES = ("none", "vortex", "random_walk")
+
+WALK_CERT_FRACTION = 0.99  # a walk's radius stays below the no-collision certificate's bound by 1 %
+
+
+@dataclass(frozen=True)
+class EscapeParams:
+    """Parameters of the stall trigger and the remedies (conf/config.yaml, section ``escape``).
+
+    stall_speed (m/s), stall_guidance (|g| of Eq. 11), dwell (s): the trigger, the simulation's
+    stall test with a shorter dwell (must be < sim.stall_dwell to fire first); rest_radius (m):
+    no trigger within this distance of the field's rest point next to P_T (the intended
+    equilibrium); max_activations: episodes per run; max_episode (s): longest episode;
+    vortex_gain (lambda), release (m): the vortex term's gain and the progress towards P_T that
+    ends a vortex episode; walk_radius (rho, m), walk_reach (m): the random sub-goal's distance
+    and how close to it a walk ends; seed: the random walk's generator seed."""
+
+    stall_speed: float
+    stall_guidance: float
+    dwell: float
+    rest_radius: float
+    max_activations: int
+    max_episode: float
+    vortex_gain: float
+    release: float
+    walk_radius: float
+    walk_reach: float
+    seed: int
+
+    def __post_init__(self) -> None:
+        for key in ("stall_speed", "stall_guidance", "dwell", "max_episode", "vortex_gain", "release",
+                    "walk_radius", "walk_reach"):
+            object.__setattr__(self, key, require_positive(key, getattr(self, key)))
+        object.__setattr__(self, "rest_radius", require_nonnegative("rest_radius", self.rest_radius))
+        for key in ("max_activations", "seed"):
+            val = getattr(self, key)
+            if isinstance(val, bool) or not isinstance(val, int) or val < 0:
+                raise ConfigError(key, val, "must be an integer >= 0")
+
+
+def check_escape(name: str) -> str:
+    """``field.escape`` must name a remedy (or ``"none"``, the paper's method)."""
+    require_choice("escape", name, ESCAPES)
+    return name
+
+
+# ----------------------------------------------------------------------------------------
+# Pure functions: pieces of the field in, modified guidance vector and Jacobian out
+# ----------------------------------------------------------------------------------------
+def split(g: np.ndarray, J: np.ndarray, target, p, r_o: float):
+    """Eq. (11) split into its attractive part g_att = r_o (P_T - p), J_att = -r_o I, and the
+    repulsive rest g_rep = g - g_att, J_rep = J - J_att. Returns (g_att, J_att, g_rep, J_rep)."""
+    ax, ay = r_o * (float(target[0]) - float(p[0])), r_o * (float(target[1]) - float(p[1]))
+    (j00, j01), (j10, j11) = J.tolist()
+    gx, gy = g.tolist()
+    return (np.array([ax, ay]), np.array([[-r_o, 0.0], [0.0, -r_o]]),
+            np.array([gx - ax, gy - ay]), np.array([[j00 + r_o, j01], [j10, j11 + r_o]]))
+
+
+def vortex(g_att, J_att, g_rep, J_rep, sense: int, gain: float):
+    """The vortex remedy (De Luca & Oriolo 1994): g' = g_att + g_rep + s lambda Rot90 g_rep with
+    J' = J_att + J_rep + s lambda Rot90 J_rep (Rot90 = [[0, -1], [1, 0]] is constant).
+    Returns (g', J')."""
+    k = float(sense) * gain
+    (ax, ay), (rx, ry) = g_att.tolist(), g_rep.tolist()
+    (a00, a01), (a10, a11) = J_att.tolist()
+    (r00, r01), (r10, r11) = J_rep.tolist()
+    g2 = np.array([ax + rx - k * ry, ay + ry + k * rx])
+    J2 = np.array([[a00 + r00 - k * r10, a01 + r01 - k * r11], [a10 + r10 + k * r00, a11 + r11 + k * r01]])
+    return g2, J2
+
+
+def vortex_sense(p, target, center) -> int:
+    """+1 (counter-clockwise) when P_T lies counter-clockwise of p as seen from the obstacle
+    centre, -1 when clockwise: the shorter way round towards the target (+1 on a tie)."""
+    ux, uy = p[0] - center[0], p[1] - center[1]
+    wx, wy = target[0] - center[0], target[1] - center[1]
+    return -1 if ux * wy - uy * wx < 0.0 else 1
+
+
+def subgoal(g_att, J_att, g_rep, J_rep, target, goal, r_o: float):
+    """The random-walk remedy (Barraquand & Latombe 1991): the attractive part pointed at the
+    sub-goal Q, g' = r_o (Q - p) + g_rep = g_att + r_o (Q - P_T) + g_rep; the Jacobian is
+    unchanged (J_att = -r_o I for any target). Returns (g', J')."""
+    (ax, ay), (rx, ry) = g_att.tolist(), g_rep.tolist()
+    g2 = np.array([ax + rx + r_o * (float(goal[0]) - float(target[0])),
+                   ay + ry + r_o * (float(goal[1]) - float(target[1]))])
+    return g2, J_att + J_rep
+
+
+# ----------------------------------------------------------------------------------------
+# The controller-owned state: trigger with dwell, episodes, bounded switching, checks
+# ----------------------------------------------------------------------------------------
+class EscapeState:
+    """Switch-on/off logic and per-run checks for one remedy; the controller owns one and calls
+    :meth:`guide` after ``field.evaluate`` and :meth:`observe_speed` with its speed command.
+
+    ``kind`` in ESCAPES (not ``"none"``); ``rest_point``: the field's equilibrium next to P_T
+    (``field.equilibrium_near`` from P_T) or None; ``centers``: (N, 2) obstacle centres (for the
+    vortex sense); ``min_K``: min_i K_o,i (for the walk certificate)."""
+
+    def __init__(self, kind: str, params: EscapeParams, target, r_o: float, centers, min_K: float,
+                 rest_point=None):
+        if kind not in ESCAPES or kind == "none":
+            raise ConfigError("escape", kind, f"must be one of {', '.join(ESCAPES[1:])}")
+        self.kind = kind
+        self.params = params
+        self.target = (float(target[0]), float(target[1]))
+        self.r_o = float(r_o)
+        self.centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+        self.min_K = float(min_K)
+        self.rest_point = rest_point
+        self.reset()
+
+    def reset(self) -> None:
+        self.rng = np.random.default_rng(self.params.seed)
+        self.active = False
+        self.activations = 0
+        self.events: list[list[float]] = []     # [t, x, y, 1 on / 0 off]
+        self._t_stall = None                    # first time of the current stall candidate
+        self._v_prev = math.inf
+        self._t_on = 0.0
+        self._d_on = math.inf
+        self.sense = 1
+        self.goal = None
+        self.max_cos = 0.0                      # vortex: max |cos(added term, g_rep)| while active
+        self.walk_V0: list[float] = []          # walk: V_Q at each walk's start
+        self.walk_max_dVQ = -math.inf           # walk: largest step increase of V_Q within a walk
+        self._VQ_prev = None
+
+    def observe_speed(self, v: float) -> None:
+        """The speed command of this step (the trigger reads the previous step's)."""
+        self._v_prev = float(v)
+
+    def _stalled(self, t: float, p, d_G: float, stable: bool) -> bool:
+        P = self.params
+        near_rest = (self.rest_point is not None and
+                     math.hypot(p[0] - self.rest_point[0], p[1] - self.rest_point[1]) <= P.rest_radius)
+        if abs(self._v_prev) < P.stall_speed and d_G < P.stall_guidance and stable and not near_rest:
+            if self._t_stall is None:
+                self._t_stall = t
+            return t - self._t_stall >= P.dwell - 1e-9
+        self._t_stall = None
+        return False
+
+    def _switch(self, t, p, on: bool) -> None:
+        self.active = on
+        self.events.append([float(t), float(p[0]), float(p[1]), 1.0 if on else 0.0])
+        self._t_stall = None
+        self._VQ_prev = None
+
+    def _start(self, t, p, d_e, R, V: float) -> None:
+        self.activations += 1
+        self._t_on = t
+        self._d_on = math.hypot(self.target[0] - p[0], self.target[1] - p[1])
+        if self.kind == "vortex":
+            if len(self.centers):
+                i = int(np.argmin(np.asarray(d_e) - np.asarray(R)))
+                self.sense = vortex_sense(p, self.target, self.centers[i])
+        else:
+            theta = float(self.rng.uniform(0.0, 2.0 * math.pi))
+            V_rep = V - 0.5 * self.r_o * self._d_on ** 2
+            # the largest rho with V_Q(p) = r_o rho^2 / 2 + V_rep < min K_o / 2 (the certificate)
+            rho_cert = math.sqrt(max(self.min_K - 2.0 * V_rep, 0.0) / self.r_o)
+            rho = min(self.params.walk_radius, WALK_CERT_FRACTION * rho_cert)
+            self.goal = (p[0] + rho * math.cos(theta), p[1] + rho * math.sin(theta))
+            self.walk_V0.append(float(V_rep + 0.5 * self.r_o * rho * rho))
+        self._switch(t, p, True)
+
+    def guide(self, t: float, p, g: np.ndarray, J: np.ndarray, V: float, d_e, R, stable: bool):
+        """The guidance vector and Jacobian to steer with at time t and position p, given the
+        paper's field there (g, J, V of Eqs. 4 and 11, d_e of Eq. 3, the obstacles' R_o, and
+        whether J is a stable equilibrium's Jacobian). Returns (g, J) unchanged when inactive."""
+        P = self.params
+        out = None
+        if self.active:
+            out = self._apply(p, g, J)
+            d = math.hypot(self.target[0] - p[0], self.target[1] - p[1])
+            done = t - self._t_on >= P.max_episode
+            if self.kind == "vortex":
+                done = done or d <= self._d_on - P.release
+            else:
+                done = done or math.hypot(self.goal[0] - p[0], self.goal[1] - p[1]) <= P.walk_reach
+            if done:
+                self._switch(t, p, False)
+            elif self._stalled(t, p, math.hypot(float(out[0][0]), float(out[0][1])), True):
+                # the remedied field stalls too: the vortex turns the other way, a walk ends
+                # (the paper's field resumes; a new stall starts a new walk)
+                if self.kind == "vortex":
+                    self.sense = -self.sense
+                    self._t_stall = None
+                    out = self._apply(p, g, J)
+                else:
+                    self._switch(t, p, False)
+        if not self.active and self.activations < P.max_activations \
+                and self._stalled(t, p, math.hypot(float(g[0]), float(g[1])), stable):
+            self._start(t, p, d_e, R, V)
+            out = self._apply(p, g, J)
+        if not self.active:
+            return g, J
+        self._check(p, g, out[0], V)
+        return out
+
+    def _apply(self, p, g, J):
+        parts = split(g, J, self.target, p, self.r_o)
+        if self.kind == "vortex":
+            return vortex(*parts, self.sense, self.params.vortex_gain)
+        return subgoal(*parts, self.target, self.goal, self.r_o)
+
+    def _check(self, p, g, g2, V) -> None:
+        """Record the remedy's guarantee quantities at an active step."""
+        ex, ey = self.target[0] - p[0], self.target[1] - p[1]
+        if self.kind == "vortex":
+            rx, ry = float(g[0]) - self.r_o * ex, float(g[1]) - self.r_o * ey      # g_rep
+            ax, ay = float(g2[0]) - float(g[0]), float(g2[1]) - float(g[1])        # added term
+            na, nr = math.hypot(ax, ay), math.hypot(rx, ry)
+            if na > 0.0 and nr > 0.0:
+                self.max_cos = max(self.max_cos, abs(ax * rx + ay * ry) / (na * nr))
+        else:
+            qx, qy = self.goal[0] - p[0], self.goal[1] - p[1]
+            VQ = V - 0.5 * self.r_o * (ex * ex + ey * ey) + 0.5 * self.r_o * (qx * qx + qy * qy)
+            if self._VQ_prev is not None:
+                self.walk_max_dVQ = max(self.walk_max_dVQ, VQ - self._VQ_prev)
+            self._VQ_prev = VQ
+
+    def metrics(self, t: np.ndarray, clearance: np.ndarray) -> dict:
+        """Per-run checks (JSON-ready): activations, switches, active time (s), the events, the
+        minimum clearance min_i (d_e,i - R_o,i) while active, and the remedy's guarantee:
+        vortex -- max |cos| between the added term and g_rep (0 up to rounding); random walk --
+        whether every walk started with V_Q < min K_o / 2 (no-collision certificate, exact
+        reading) and the largest step increase of V_Q during a walk."""
+        t = np.asarray(t, dtype=float)
+        active = np.zeros(len(t), dtype=bool)
+        on = None
+        for ev in self.events + [[math.inf, 0.0, 0.0, 0.0]]:
+            if ev[3] == 1.0:
+                on = ev[0]
+            elif on is not None:
+                active |= (t >= on - 1e-9) & (t < ev[0] - 1e-9)
+                on = None
+        dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+        clr = np.asarray(clearance, dtype=float)[active]
+        out = {
+            "escape": self.kind,
+            "escape_activations": int(self.activations),
+            "escape_switches": int(len(self.events)),
+            "escape_switch_bound": int(2 * self.params.max_activations),
+            "escape_active_time": float(np.count_nonzero(active[:-1]) * dt),
+            "escape_clearance_active": float(clr.min()) if clr.size else None,
+            "escape_events": [[round(v, 12) for v in ev] for ev in self.events],
+        }
+        if self.kind == "vortex":
+            out["escape_vortex_max_cos"] = float(self.max_cos)
+        else:
+            out["escape_walk_V0_max"] = float(max(self.walk_V0)) if self.walk_V0 else None
+            out["escape_walk_certified"] = bool(all(v < 0.5 * self.min_K for v in self.walk_V0))
+            out["escape_walk_max_dVQ"] = float(self.walk_max_dVQ) if math.isfinite(self.walk_max_dVQ) else None
+        return out
+
+
+def arrival_metrics(t, x, y, target, obs, field, radius: float) -> dict:
+    """How a run arrives, the same for every arm of an escape experiment (with or without a
+    remedy): ``time_to_rest``, the first time (s) within ``radius`` m of the field's stable rest
+    point next to P_T (Newton on Eq. 11 from P_T; None if never there or there is none), and
+    ``final_to_rest``, the final distance (m) to it."""
+    from .field import equilibrium_near   # field imports this module
+
+    ex, ey, stable, ok = equilibrium_near(target[0], target[1], target, obs, field)
+    if not (ok and stable):
+        return {"time_to_rest": None, "final_to_rest": None}
+    dist = np.hypot(np.asarray(x) - ex, np.asarray(y) - ey)
+    near = np.flatnonzero(dist <= radius)
+    return {"time_to_rest": float(t[near[0]]) if near.size else None, "final_to_rest": float(dist[-1])}
