@@ -65,12 +65,19 @@ def execute(cfg: dict, log=None) -> dict:
     records, metrics = [], {}
     for i, spec in enumerate(runs):
         t0 = time.perf_counter()
-        res = simulate(spec.scenario, spec.make_controller(), spec.settings)
+        controller = spec.make_controller()
+        res = simulate(spec.scenario, controller, spec.settings)
         wall = time.perf_counter() - t0
         if res.status == "interrupted":
             return {"records": records, "metrics": metrics, "notes": notes,
                     "interrupted": f"run {i + 1}/{len(runs)} ({spec.run_id}): {res.message}"}
         m = run_metrics(res, **spec.metric_args)
+        if getattr(controller, "escape", None) is not None:  # issue 13: the remedy's checks
+            m.update(controller.escape.metrics(res.data["t"], res.data["clearance"]))
+        if cfg["experiment"].get("escapes") is not None:  # issue 13: arrival, alike for every arm
+            from blfmpc.escape import arrival_metrics
+            m.update(arrival_metrics(res.data["t"], res.data["x"], res.data["y"], spec.scenario.target, controller.obs,
+                                     controller.field, cfg["escape"]["rest_radius"]))
         m.update({"case": spec.case, "method": spec.method, "reading": spec.reading, "label": spec.label,
                   "message": res.message})
         metrics[spec.run_id] = m

@@ -308,3 +308,76 @@ FIGURES: dict[str, Callable[[Sequence[Record]], plt.Figure]] = {
     "fig05": fig05, "fig06": fig06, "fig07": fig07, "fig08": fig08, "fig09": fig09,
     "fig10": fig10, "fig11": fig11, "fig12": fig12, "fig13": fig13, "fig14": fig14,
 }
+
+
+# ----------------------------------------------------------------------------------------
+# Beyond the paper (issue 13): Table 5 trajectories with and without the local-minimum remedies
+# ----------------------------------------------------------------------------------------
+ESCAPE_STYLE = {"none": {"color": "k", "ls": "-", "lw": 2.0, "zorder": 4},
+                "vortex": {"color": "tab:red", "ls": "--", "lw": 1.6, "zorder": 5},
+                "random_walk": {"color": "tab:green", "ls": "-", "lw": 0.8, "alpha": 0.7, "zorder": 3}}
+
+
+def _escape_arm(rec: Record) -> str:
+    """The remedy arm of a run of the table5_escape experiment, from its run id's suffix."""
+    tail = rec.run_id.split("__")[3] if rec.run_id.count("__") >= 3 else "none"
+    return "random_walk" if tail.startswith("random_walk") else tail
+
+
+def _at_rest(m: dict) -> bool:
+    """Reached P_T, or ended within 1 cm of the field's rest point next to it."""
+    return bool(m["reached"] or (m.get("final_to_rest") is not None and m["final_to_rest"] < 0.01))
+
+
+def _escape_status(m: dict) -> str:
+    if m["reached"]:
+        return f"reached at {m['time_to_goal']:.1f} s"
+    if _at_rest(m):
+        return "at rest next to P_T" + (f" from {m['time_to_rest']:.1f} s" if m.get("time_to_rest") is not None else "")
+    return f"{m['status']} {m['final_distance']:.1f} m from P_T"
+
+
+def fig_escape(records):
+    """Table 5 (four obstacles) with and without each local-minimum remedy (blfmpc.escape):
+    one panel per method and Eq. (11) reading; black the paper's method, red dashed the vortex,
+    green the random walk (one line per seed); circles mark where an episode switched on."""
+    methods = [m for m in ("proposed", "baseline") if _pick(records, method=m)]
+    readings = [r for r in ("exact", "printed") if _pick(records, reading=r)]
+    fig, axes = plt.subplots(len(methods), len(readings), figsize=(5.4 * len(readings), 6.0 * len(methods)),
+                             squeeze=False)
+    for i, method in enumerate(methods):
+        for j, reading in enumerate(readings):
+            ax = axes[i][j]
+            recs = _pick(records, method=method, reading=reading)
+            if not recs:
+                continue
+            _draw_obstacles(ax, recs[0].result.scenario, color="tab:blue" if method == "baseline" else "tab:orange",
+                            label="safety boundary d_e = R_o")
+            _endpoints(ax, recs[0].result.scenario)
+            walks = [r for r in recs if _escape_arm(r) == "random_walk"]
+            seen = set()
+            for rec in recs:
+                arm = _escape_arm(rec)
+                d, m = rec.result.data, rec.metrics
+                st = ESCAPE_STYLE[arm]
+                if arm == "random_walk":
+                    lab = None if arm in seen else (f"random walk, {len(walks)} seeds: "
+                                                   f"{sum(_at_rest(r.metrics) for r in walks)} at rest next to P_T")
+                else:
+                    lab = f"{'paper (no remedy)' if arm == 'none' else arm}: {_escape_status(m)}"
+                seen.add(arm)
+                ax.plot(d["x"], d["y"], label=lab, **st)
+                ax.plot(d["x"][-1], d["y"][-1], "x", color=st["color"], ms=8, mew=2, zorder=6)
+                for ev in m.get("escape_events", []):
+                    if ev[3] == 1.0:
+                        ax.plot(ev[1], ev[2], "o", mfc="none", mec=st["color"], ms=9, zorder=6)
+            ax.plot([], [], "o", mfc="none", mec="gray", label="episode switched on")
+            ax.plot([], [], "x", color="gray", mew=2, label="end of run")
+            _trajectory_axes(ax, f"{'proposed' if method == 'proposed' else '[11] circles'}, Eq. 11 {reading}")
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=6.5)
+    fig.suptitle("Table 5 with local-minimum remedies (beyond the paper)")
+    fig.tight_layout()
+    return fig
+
+
+FIGURES["fig_escape"] = fig_escape
