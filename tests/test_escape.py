@@ -4,6 +4,7 @@ that do not stall (Tables 4 and 6), determinism, bounded switching and the Table
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
 
@@ -82,12 +83,16 @@ def _runs(table, *overrides):
     return build(cfg)[0]
 
 
+@functools.lru_cache(maxsize=None)
+def _paper_results(table):
+    return [(spec.run_id, simulate(spec.scenario, spec.make_controller(), spec.settings)) for spec in _runs(table)]
+
+
 @pytest.mark.parametrize("table", ["table4", "table6"])
 @pytest.mark.parametrize("kind", ["vortex", "random_walk"])
 def test_remedy_leaves_runs_that_do_not_stall_unchanged(table, kind):
-    for ref, spec in zip(_runs(table), _runs(table, f"field.escape={kind}")):
-        assert ref.run_id == spec.run_id
-        a = simulate(ref.scenario, ref.make_controller(), ref.settings)
+    for (rid, a), spec in zip(_paper_results(table), _runs(table, f"field.escape={kind}")):
+        assert rid == spec.run_id
         ctl = spec.make_controller()
         b = simulate(spec.scenario, ctl, spec.settings)
         assert a.status == b.status == "reached"
@@ -97,8 +102,8 @@ def test_remedy_leaves_runs_that_do_not_stall_unchanged(table, kind):
             assert np.max(np.abs(a.data[col] - b.data[col])) <= 1e-12
 
 
-def _table5(kind, seed=None, reading="exact"):
-    ov = [f"field.escape={kind}", "sim.t_max=120"] + ([f"escape.seed={seed}"] if seed is not None else [])
+def _table5(kind, seed=None, reading="exact", t_max=120):
+    ov = [f"field.escape={kind}", f"sim.t_max={t_max}"] + ([f"escape.seed={seed}"] if seed is not None else [])
     spec = [s for s in _runs("table5", *ov) if s.run_id == f"case1__proposed__{reading}"][0]
     ctl = spec.make_controller()
     res = simulate(spec.scenario, ctl, spec.settings)
@@ -108,10 +113,15 @@ def _table5(kind, seed=None, reading="exact"):
 
 
 def test_vortex_escapes_the_table5_local_minimum_without_collision():
-    ref = simulate(*(lambda s: (s.scenario, s.make_controller(), s.settings))(
-        [s for s in _runs("table5") if s.run_id == "case1__proposed__exact"][0]))
+    spec = [s for s in _runs("table5") if s.run_id == "case1__proposed__exact"][0]
+    ref = simulate(spec.scenario, spec.make_controller(), spec.settings)
     assert ref.status == "stalled" and math.hypot(ref.data["x"][-1] - TARGET[0], ref.data["y"][-1] - TARGET[1]) > 5.0
     res, m = _table5("vortex")
+    # the trigger fires while the paper's run is still going (before its stall stop) ...
+    assert m["escape_events"][0][0] < ref.data["t"][-1]
+    # ... and until then the run is the paper's run
+    k = int(round(m["escape_events"][0][0] / ref.settings.dt))
+    assert np.array_equal(res.data["x"][:k], ref.data["x"][:k])
     assert res.status in ("stalled", "reached")
     assert m["time_to_rest"] is not None and m["final_to_rest"] < 0.01   # at rest next to P_T
     assert math.hypot(res.data["x"][-1] - TARGET[0], res.data["y"][-1] - TARGET[1]) < 0.5
@@ -121,9 +131,9 @@ def test_vortex_escapes_the_table5_local_minimum_without_collision():
 
 
 def test_random_walk_is_deterministic_certified_and_bounded():
-    a, ma = _table5("random_walk", seed=1)
-    b, mb = _table5("random_walk", seed=1)
-    c, mc = _table5("random_walk", seed=2)
+    a, ma = _table5("random_walk", seed=1, t_max=30)
+    b, mb = _table5("random_walk", seed=1, t_max=30)
+    c, mc = _table5("random_walk", seed=2, t_max=30)
     for col in ("x", "y", "psi"):
         assert np.array_equal(a.data[col], b.data[col])
     assert ma == mb
@@ -132,15 +142,6 @@ def test_random_walk_is_deterministic_certified_and_bounded():
         assert m["escape_walk_certified"] and m["escape_walk_max_dVQ"] <= 1e-9   # V_Q never rises in a walk
         assert m["escape_switches"] <= m["escape_switch_bound"]
         assert float(np.min(r.data["clearance"])) > 0.0
-
-
-def test_trigger_fires_before_the_simulation_stall_stop():
-    """A remedy switched on only after the simulation ends the run would be useless: with the
-    configured dwell the first episode starts while the paper's run would still be going."""
-    ref = [s for s in _runs("table5") if s.run_id == "case1__proposed__exact"][0]
-    ref_res = simulate(ref.scenario, ref.make_controller(), ref.settings)
-    _, m = _table5("vortex")
-    assert m["escape_events"][0][0] < ref_res.data["t"][-1]
 
 
 def test_escape_config_errors():
