@@ -166,3 +166,10 @@ def test_escape_state_rejects_none_and_resets():
     first = s.rng.uniform()
     s.reset()
     assert s.rng.uniform() == first and s.activations == 0 and s.events == []
+
+
+def test_controller_with_a_remedy_needs_its_parameters():
+    from blfmpc.controllers import BaselineController
+
+    with pytest.raises(ConfigError, match="field.escape"):
+        BaselineController(TARGET, (), paper_field(escape="vortex"), P["speed"], P["baseline"])

@@ -14,7 +14,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .errors import require_choice, require_nonnegative, require_positive
+from .errors import ConfigError, require_choice, require_nonnegative, require_positive
 from .escape import EscapeParams, EscapeState
 from .field import FieldParams, equilibrium_near, evaluate, guidance_heading, heading_rate, stable_jacobian
 from .mpc import HeadingMPC, MPCParams
@@ -125,7 +125,7 @@ def _escape_state(target, obs: ObstacleSet, field: FieldParams, params: EscapePa
     if field.escape == "none":
         return None
     if params is None:
-        raise ValueError(f"field.escape = {field.escape!r} needs EscapeParams")
+        raise ConfigError("field.escape", field.escape, "needs the escape parameters (config section escape)")
     ex, ey, stable, ok = equilibrium_near(target[0], target[1], target, obs, field)
     rest = (ex, ey) if ok and stable else None
     centers = np.column_stack([obs.cx, obs.cy]) if len(obs) else np.empty((0, 2))
