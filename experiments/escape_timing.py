@@ -5,8 +5,9 @@ follows from the heading error it produces, so whole-run times of different arms
 comparable step for step. Measured instead, on Table 5 (proposed, exact reading):
 
 * ``call_us``: the whole controller call (guidance + MPC) of each arm fed the *paper's*
-  trajectory, where no episode is active -- identical branches, so the ratio to ``none`` is the
-  cost of the trigger bookkeeping that every step pays;
+  trajectory, on which an episode is active only over the last 1.5 s (the trigger fires before
+  the paper's stall stop) -- the same branches on ~90 % of the states, so the ratio to ``none``
+  is mostly the cost of the trigger bookkeeping that every step pays;
 * ``active_us``: the remedy's own work per step while an episode is active
   (``EscapeState.guide`` forced active, on the same states), and ``active_ratio`` =
   (call_us[none] + active_us) / call_us[none], the per-step cost with a remedy acting.

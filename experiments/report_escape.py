@@ -71,7 +71,7 @@ def _row(rid: str, m: dict) -> str:
                                       f"{m['escape_active_time']:.1f}")
     return (f"| {name} | {_f(arrives(m))} | {_f(m.get('time_to_rest'), '.1f')} | {m['status']} at {m['duration']:.1f} | "
             f"{m['path_length']:.2f} | {_f(m.get('S_rest'), '.3f')} | {_f(m.get('clearance_de'), '.3f')} | "
-            f"{_f(m.get('clearance_m'), '.3f')} | {m['max_abs_omega']:.2f} | {ep} |")
+            f"{_f(m.get('clearance_m'), '.3f')} | {m['max_abs_omega']:.2f} | {m.get('mpc_fallbacks', 0)} | {ep} |")
 
 
 _SAME = ("status", "duration", "path_length", "S_final", "clearance_de", "max_abs_omega", "final_x", "final_y")
@@ -110,7 +110,8 @@ def escape_section(metrics: dict, timing: dict | None = None) -> list[str]:
          "Columns: arrives (reaches P_T or ends within 1 cm of the rest point next to P_T); t_rest (s), "
          "first time within `escape.rest_radius` of that rest point; end status and time (s); path (m); "
          "S at rest; clearance d_e - R_o (min, dimensionless) and in metres to the safety boundary; max "
-         "|omega| (rad/s); episodes / switches (bound) / active time (s). t_max = 120 s in this experiment.", ""]
+         "|omega| (rad/s); MPC solves replaced by the documented fallback law; episodes / switches (bound) / "
+         "active time (s). t_max = 120 s in this experiment.", ""]
     groups: dict = {}
     for rid, m in runs.items():
         groups.setdefault((m["method"], m["reading"]), []).append((rid, m))
@@ -128,8 +129,8 @@ def escape_section(metrics: dict, timing: dict | None = None) -> list[str]:
                      f", path {ref['path_length']:.2f} m); every arm {'identical to' if same else 'DIFFERS from'} the paper's run.")
             continue
         L += ["", f"**{who}, Eq. 11 {reading}**", "",
-              "| arm | arrives | t_rest | end (s) | path | S_rest | clr d_e | clr m | max abs omega | episodes / switches / active s |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "| arm | arrives | t_rest | end (s) | path | S_rest | clr d_e | clr m | max abs omega | MPC fallbacks | episodes / switches / active s |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
         order = {arm: i for i, arm in enumerate(ARMS)}
         L += [_row(rid, m) for rid, m in sorted(items, key=lambda it: (order[_arm(it[0])[0]], _arm(it[0])[1]))]
         L.append("")
@@ -156,9 +157,10 @@ def escape_section(metrics: dict, timing: dict | None = None) -> list[str]:
     if timing:
         c, a, r = timing["call_us"], timing["active_us"], timing["active_ratio"]
         L += [f"Speed (proposed, Table 5, exact reading; {timing.get('note', '')}; rule: <= 1.2x per step). "
-              "Whole controller calls (guidance + MPC) on the paper's trajectory, where no episode is "
-              "active, so every arm takes the same branches; and the remedy's own work per step while an "
-              "episode is active, added to the paper's call:", ""]
+              "Whole controller calls (guidance + MPC) fed the paper's trajectory, on which an episode is "
+              "active only over its last 1.5 s (the trigger fires before the paper's stall stop), so the "
+              "arms take the same branches on about 90 % of the states; and the remedy's own work per step "
+              "while an episode is active, added to the paper's call:", ""]
         for arm in a:
             worst = max(c[arm] / c["none"], r[arm])
             L.append(f"- {ARM_NAME.get(arm, arm)}: inactive {c[arm]:.1f} us vs {c['none']:.1f} us "
