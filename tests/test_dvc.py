@@ -48,7 +48,8 @@ def _dvc(*args, cwd=ROOT, env=None) -> str:
 # -- pipeline structure -------------------------------------------------------------------------
 
 def test_every_scenario_table_is_an_item_of_the_table_template():
-    tables = sorted(p.stem for p in (ROOT / "conf" / "exp").glob("table*.yaml") if _exp(p.stem).get("cases"))
+    tables = sorted(p.stem for p in (ROOT / "conf" / "exp").glob("table*.yaml")
+                    if p.stem[5:].isdigit() and _exp(p.stem).get("cases"))   # the paper's tables
     assert sorted(ITEMS) == tables
     assert "table1" in PIPELINE["stages"] and not _exp("table1").get("cases")
 
