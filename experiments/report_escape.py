@@ -69,7 +69,7 @@ def _row(rid: str, m: dict) -> str:
     name = ARM_NAME[arm] + (f" seed {seed.lstrip('s')}" if seed else "")
     ep = "-" if "escape" not in m else (f"{m['escape_activations']} / {m['escape_switches']} (<= {m['escape_switch_bound']}) / "
                                       f"{m['escape_active_time']:.1f}")
-    return (f"| {name} | {_f(arrives(m))} | {_f(m.get('time_to_rest'), '.1f')} | {m['status']} at {m['duration']:.1f} | "
+    return (f"| {name} | {_f(arrives(m))} | {_f(m.get('final_distance'), '.3f')} | {_f(m.get('time_to_rest'), '.1f')} | {m['status']} at {m['duration']:.1f} | "
             f"{m['path_length']:.2f} | {_f(m.get('S_rest'), '.3f')} | {_f(m.get('clearance_de'), '.3f')} | "
             f"{_f(m.get('clearance_m'), '.3f')} | {m['max_abs_omega']:.2f} | {m.get('mpc_fallbacks', 0)} | {ep} |")
 
@@ -107,7 +107,10 @@ def escape_section(metrics: dict, timing: dict | None = None) -> list[str]:
          "during the walk (exact reading). Switching is bounded by construction (<= 2 max_activations). "
          "Each check is made on every run below; a run with no episode is the paper's run bit for bit "
          "(tested on Tables 4 and 6 to 1e-12).", "",
-         "Columns: arrives (reaches P_T or ends within 1 cm of the rest point next to P_T); t_rest (s), "
+         "Columns: arrives (reaches P_T or ends within 1 cm of the rest point next to P_T: the trap is left and the run "
+         "ends where the field lets any controller end; this is looser than the replication report's *arrives*, which "
+         "also asks for the arrival distance to P_T -- the rest point of Table 5's field sits about 0.1 m from P_T, "
+         "so the end distance is shown); end dist to P_T (m); t_rest (s), "
          "first time within `escape.rest_radius` of that rest point; end status and time (s); path (m); "
          "S at rest; clearance d_e - R_o (min, dimensionless) and in metres to the safety boundary; max "
          "|omega| (rad/s); MPC solves replaced by the documented fallback law; episodes / switches (bound) / "
@@ -129,8 +132,8 @@ def escape_section(metrics: dict, timing: dict | None = None) -> list[str]:
                      f", path {ref['path_length']:.2f} m); every arm {'identical to' if same else 'DIFFERS from'} the paper's run.")
             continue
         L += ["", f"**{who}, Eq. 11 {reading}**", "",
-              "| arm | arrives | t_rest | end (s) | path | S_rest | clr d_e | clr m | max abs omega | MPC fallbacks | episodes / switches / active s |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| arm | arrives | end dist to P_T (m) | t_rest | end (s) | path | S_rest | clr d_e | clr m | max abs omega | MPC fallbacks | episodes / switches / active s |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         order = {arm: i for i, arm in enumerate(ARMS)}
         L += [_row(rid, m) for rid, m in sorted(items, key=lambda it: (order[_arm(it[0])[0]], _arm(it[0])[1]))]
         L.append("")

@@ -398,7 +398,8 @@ def _escape_status(m: dict) -> str:
     if m["reached"]:
         return f"reached at {m['time_to_goal']:.1f} s"
     if _at_rest(m):
-        return "at rest next to P_T" + (f" from {m['time_to_rest']:.1f} s" if m.get("time_to_rest") is not None else "")
+        return (f"at the field's rest point, {m['final_distance']:.2f} m from P_T"
+                + (f", from {m['time_to_rest']:.1f} s" if m.get("time_to_rest") is not None else ""))
     return f"{m['status']} {m['final_distance']:.1f} m from P_T"
 
 
@@ -427,7 +428,7 @@ def fig_escape(records):
                 st = ESCAPE_STYLE[arm]
                 if arm == "random_walk":
                     lab = None if arm in seen else (f"random walk, {len(walks)} seeds: "
-                                                   f"{sum(_at_rest(r.metrics) for r in walks)} at rest next to P_T")
+                                                   f"{sum(_at_rest(r.metrics) for r in walks)} at the rest point next to P_T")
                 else:
                     lab = f"{'paper (no remedy)' if arm == 'none' else arm}: {_escape_status(m)}"
                 seen.add(arm)
