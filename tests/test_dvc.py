@@ -200,7 +200,11 @@ def test_plots_page_shows_every_figure_in_headless_chromium(tmp_path):
     assert lines[-1] == "broken static/not-there.png"  # the check can see a broken image
     figures = sorted(lines[:-1])
     declared = {f"paper_figures/{ITEMS[t][k]}.png" for t in ITEMS for k in ("fig_a", "fig_b", "fig_c")}
-    assert len(figures) == len(declared) == 10
+    assert len(declared) == 10   # the paper's Figures 5-14
+    for name, stage in PIPELINE["stages"].items():   # and the image plots of the other stages
+        if "foreach" not in stage:
+            declared |= {next(iter(p)) if isinstance(p, dict) else p for p in stage.get("plots", [])}
+    assert len(figures) == len(declared)
     assert all(line.startswith("ok ") for line in figures), figures
     assert not re.search(r'<img[^>]+src="(?!static/)', html)  # images are local files, no network
 
