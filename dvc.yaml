@@ -160,7 +160,7 @@ stages:
       - experiments/benchmark.py
       - experiments/summary.py
     params:
-      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed, output]
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed, escape, output]
       - conf/benchmark/ci.yaml: [name, seed, n_scenarios, scenarios, generator, arms, compare, bootstrap_resamples,
           chunk_size, out_dir, write_set, figures, gallery]
     outs:
@@ -181,6 +181,32 @@ stages:
       - results/benchmark/rates_vs_density.png:
           cache: false
       - results/benchmark/paired_differences.png:
+          cache: false
+
+  # Beyond the paper (issue 13): Table 5 with the local-minimum remedies of blfmpc.escape.
+  table5_escape:
+    cmd: PYTHONPATH=src python -m experiments.run +exp=table5_escape output.progress=false
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/run.py
+      - experiments/summary.py
+    params:
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, escape,
+          experiment, output]
+      - conf/exp/table5.yaml: [experiment]
+      - conf/exp/table5_escape.yaml: [experiment, sim]
+    outs:
+      - results/table5_escape/runs
+      - results/table5_escape/metrics.json:
+          cache: false
+      - paper_figures/fig_escape.pdf:
+          cache: false
+    metrics:
+      - results/table5_escape/summary:
+          cache: false
+    plots:
+      - paper_figures/fig_escape.png:
           cache: false
 
   plot_data:
@@ -217,6 +243,9 @@ stages:
       - results/table5_search/metrics.json
       - results/benchmark/aggregates.json
       - experiments/benchmark_report.py
+      - results/table5_escape/metrics.json
+      - results/table5_escape/timing.json
+      - experiments/report_escape.py
     params:
       - conf/config.yaml: [speed, sim]
     outs:

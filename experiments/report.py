@@ -789,9 +789,21 @@ def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, 
     L += search_section(search, th)
     L += s_section(R)
     L += interpretation_section(I)
+    L += beyond_sections()
     if B:
         L += ["", benchmark_section(B).rstrip("\n")]
     return "\n".join(L) + "\n"
+
+
+def beyond_sections() -> list[str]:
+    """The sections beyond the paper, each generated from its own experiment's committed results:
+    the local-minimum remedies (issue 13, experiments/report_escape.py)."""
+    from blfmpc.io import load_json
+    from experiments.report_escape import escape_section
+
+    timing = ROOT / "results" / "table5_escape" / "timing.json"
+    L = [""] + escape_section(_load("table5_escape"), load_json(timing, "timing") if timing.exists() else None)
+    return L
 
 
 def readme_with_summary(readme: str, text: str) -> str:
