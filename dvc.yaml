@@ -170,8 +170,7 @@ stages:
           cache: false
       - results/benchmark/summary.md:
           cache: false
-      - results/benchmark/scenarios.json:
-          cache: false
+      - results/benchmark/scenarios.json   # 1.3 MB, regenerable: cached, not committed
       - results/benchmark/gallery:
           cache: false
     metrics:

@@ -574,7 +574,8 @@ def fig_paired(df, doc: dict):
     comps = [c for c in doc["comparisons"] if c["n"] > 0]
     metrics = list(dict.fromkeys(c["metric"] for c in doc["comparisons"]))
     pairs = list(dict.fromkeys((c["a"], c["b"]) for c in doc["comparisons"]))
-    fig, axes = plt.subplots(1, len(metrics), figsize=(3.4 * len(metrics), 0.5 + 0.5 * len(pairs) + 1.5), squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(2.6 * len(metrics) + 1.6, 0.5 + 0.5 * len(pairs) + 1.5), squeeze=False,
+                             sharey=True)
     units = {"path_ratio": "-", "clearance_world_m": "m", "S_rest": "-", "tv_omega": "rad/s", "time_outside_omega": "s"}
     for ax, m in zip(axes[0], metrics):
         data, labels = [], []
@@ -584,16 +585,17 @@ def fig_paired(df, doc: dict):
             d = (x - y).dropna()
             data.append(d[np.isfinite(d)].to_numpy())
             labels.append(f"{a} - {b}")
+        labels = [f"{lab}" for lab in labels]
         ax.boxplot([d if len(d) else [np.nan] for d in data], orientation="horizontal", tick_labels=labels, showfliers=False,
                    whis=(5, 95))
         for i, d in enumerate(data):
-            ax.plot(np.median(d) if len(d) else np.nan, i + 1, "k|", ms=10)
-            ax.annotate(f"n = {len(d)}", (1.0, (i + 0.5) / len(data)), xycoords="axes fraction", fontsize=6,
-                        ha="right", va="center")
+            ax.annotate(f"n = {len(d)}", (0.02, i + 1 + 0.3), xycoords=("axes fraction", "data"), fontsize=6,
+                        ha="left", va="center")
         ax.axvline(0.0, color="k", lw=0.8)
-        ax.set_xlabel(f"difference of {m} ({units.get(m, '-')})")
-        ax.set_title("paired a - b: box IQR, whiskers 5-95 %", fontsize=7)
+        ax.set_xlabel(f"{m} ({units.get(m, '-')})")
+        ax.set_title(f"{m}: a - b", fontsize=8)
         ax.tick_params(axis="y", labelsize=7)
+    fig.suptitle("paired differences on the same scenarios (box: IQR and median, whiskers: 5-95 %)", fontsize=8)
     del comps
     fig.tight_layout()
     return fig
