@@ -6,6 +6,12 @@ in chunks, then one aggregate step.
     python -m experiments.benchmark benchmark.scenarios=set.json     # a set made elsewhere
     python -m experiments.benchmark benchmark.executor=slurm benchmark.slurm.partition=cpu
     python -m experiments.benchmark benchmark.workers=1 sim.t_max=30 # any Table 1 key too
+    python -m experiments.benchmark "benchmark.arms=[{name:e,construction:mvee,controller:proposed},
+        {name:e_vortex,construction:mvee,controller:proposed,overrides:['field.escape=vortex']}]"
+
+An arm is {name, construction (blfmpc.obstacles.CONSTRUCTIONS), controller
+(blfmpc.controllers.CONTROLLERS), overrides (Hydra-style key=value changes of conf/config.yaml
+for this arm)}; one run is ``blfmpc.bench_run.run_one``.
 
 Each chunk of ``benchmark.chunk_size`` scenarios is one job writing
 ``<out_dir>/chunks/chunk-<index>-<config hash>.parquet``; a rerun skips the chunks whose file
