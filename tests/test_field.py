@@ -271,3 +271,58 @@ def test_equilibrium_near_target_is_where_the_field_vanishes():
     g, _ = guidance(x, y, (5.0, 6.0), obs, paper_field())
     assert np.hypot(*g) < 1e-9
     assert y > 6.0 and abs(x - 5.0) < 1e-9   # pushed straight away from the obstacle below
+
+
+# -- the two point paths: plain floats for few obstacles (_point_scalar) and numpy arrays
+# (_point_vectorised); evaluate_point picks by N, so each is held to the other and to
+# finite differences here over the same inputs (axis-aligned and rotated models).
+from blfmpc.field import _point_scalar, _point_vectorised  # noqa: E402
+from blfmpc.obstacles import EllipseModel  # noqa: E402
+
+
+@st.composite
+def _rotated(draw):
+    a = draw(st.floats(0.5, 3.0))
+    b = draw(st.floats(0.5, 3.0))
+    th = draw(st.floats(-math.pi, math.pi))
+    c, s = math.cos(th), math.sin(th)
+    A = ((c * c / a**2 + s * s / b**2, c * s * (1 / a**2 - 1 / b**2)),
+         (c * s * (1 / a**2 - 1 / b**2), s * s / a**2 + c * c / b**2))
+    return EllipseModel(draw(st.tuples(coord, coord)), A, R=draw(st.floats(0.5, 1.5)),
+                        K=draw(st.floats(1.0, 100.0)), sigma=draw(st.floats(0.1, 1.0)))
+
+
+@pytest.mark.parametrize("reading", READINGS)
+@pytest.mark.parametrize("rotated", [False, True])
+@settings(deadline=None, max_examples=60)
+@given(data=st.data(), p=points, target=targets, r_o=r_os,
+       attractive=st.sampled_from(["quadratic", "conic"]))
+def test_scalar_and_vectorised_point_paths_agree_and_match_finite_differences(
+        reading, rotated, data, p, target, r_o, attractive):
+    ells = data.draw(st.lists(_rotated() if rotated else ellipses, min_size=0, max_size=6))
+    obs = ObstacleSet.of(ells)
+    x, y = p
+    params = paper_field(r_o=r_o, reading="exact" if rotated else reading, attractive=attractive)
+    a = _point_scalar(x, y, target, obs, params)
+    b = _point_vectorised(x, y, target, obs, params)
+    fa = np.array(a[:8])
+    fb = np.array(b[:8])
+    scale = 1e-12 * (1.0 + np.abs(fb[np.isfinite(fb)]).max())
+    np.testing.assert_allclose(fa, fb, rtol=1e-12, atol=scale)
+    np.testing.assert_allclose(np.asarray(a.d_e, float), b.d_e, rtol=1e-13)
+    if attractive == "conic" and math.hypot(target[0] - x, target[1] - y) < 1e-3:
+        return   # the conic pull has a kink at P_T
+    assume(_not_deep(x, y, obs) if ells else True)
+    h = H_FD
+    for path in (_point_scalar, _point_vectorised):
+        xp, xm = path(x + h, y, target, obs, params), path(x - h, y, target, obs, params)
+        yp, ym = path(x, y + h, target, obs, params), path(x, y - h, target, obs, params)
+        J = np.array([[a.jxx, a.jxy], [a.jyx, a.jyy]]) if path is _point_scalar else \
+            np.array([[b.jxx, b.jxy], [b.jyx, b.jyy]])
+        J_fd = np.array([[(xp.gx - xm.gx) / (2 * h), (yp.gx - ym.gx) / (2 * h)],
+                         [(xp.gy - xm.gy) / (2 * h), (yp.gy - ym.gy) / (2 * h)]])
+        np.testing.assert_allclose(J, J_fd, rtol=1e-5, atol=1e-5 * (1.0 + np.abs(J).max()))
+        if params.reading == "exact":
+            g_fd = -np.array([(xp.V - xm.V) / (2 * h), (yp.V - ym.V) / (2 * h)])
+            g = np.array([a.gx, a.gy]) if path is _point_scalar else np.array([b.gx, b.gy])
+            np.testing.assert_allclose(g, g_fd, rtol=1e-6, atol=1e-6 * (1.0 + np.abs(g).max()))

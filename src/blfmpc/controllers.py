@@ -28,7 +28,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from .errors import require_choice, require_nonnegative, require_positive
-from .field import FieldParams, evaluate, guidance_heading, heading_rate
+from .field import FieldParams, evaluate_point, guidance_heading, heading_rate_xy
 from .mpc import HeadingMPC, MPCParams
 from .field import check_reading, stable_jacobian
 from .obstacles import Ellipse, ObstacleSet
@@ -148,11 +148,11 @@ class _GuidedController:
     def held(self, t: float, measurement: np.ndarray, last: Control) -> Control:  # noqa: ARG002
         """Diagnostics on a row where ``last``'s command is held: the field at the true state,
         e_psiG against the held psi_G, no slack and no solve."""
-        fs = evaluate(measurement[0], measurement[1], self.target, self.obs, self.field)
-        self._fs = (measurement[0], measurement[1], fs)
-        clear = float((fs.d_e - self.obs.R).min()) if len(self.obs) else math.inf
+        x, y = float(measurement[0]), float(measurement[1])
+        fs = evaluate_point(x, y, self.target, self.obs, self.field)
+        self._fs = (x, y, fs)
         return last._replace(e_psiG=math.remainder(measurement[2] - last.psi_G, 2.0 * math.pi),
-                             slack=0.0, solve=SOLVE_NONE, status="", V=fs.V, clearance=clear)
+                             slack=0.0, solve=SOLVE_NONE, status="", V=fs.V, clearance=fs.clearance)
 
     def at_rest(self, measurement: np.ndarray, tol: float) -> bool:
         """Stall test: the norm d_G of the guidance vector at the last controller call below
@@ -160,21 +160,24 @@ class _GuidedController:
         trace < 0, determinant > 0; for the exact reading a local minimum of V)."""
         if self._d_G >= tol:
             return False
-        x, y = measurement[0], measurement[1]
+        x, y = float(measurement[0]), float(measurement[1])
         fs = self._fs[2] if self._fs is not None and self._fs[0] == x and self._fs[1] == y else \
-            evaluate(x, y, self.target, self.obs, self.field)
-        return stable_jacobian(fs.J)
+            evaluate_point(x, y, self.target, self.obs, self.field)
+        return stable_jacobian(((fs.jxx, fs.jxy), (fs.jyx, fs.jyy)))
 
     def _guide(self, state: np.ndarray):
-        fs = evaluate(state[0], state[1], self.target, self.obs, self.field)
-        self._fs = (state[0], state[1], fs)
-        d_G, psi_G = guidance_heading(fs.g)
+        """Field evaluation (Eqs. 3, 4, 11 in plain floats), then the heading psi_G and its
+        rate (Eqs. 12-13) and the speed law (Eq. 10)."""
+        x, y, psi = float(state[0]), float(state[1]), float(state[2])
+        fs = evaluate_point(x, y, self.target, self.obs, self.field)
+        self._fs = (x, y, fs)
+        gx, gy = fs.gx, fs.gy
+        d_G, psi_G = guidance_heading((gx, gy))
         self._d_G = d_G
-        e = _wrap(state[2] - psi_G)
+        e = _wrap(psi - psi_G)
         v = speed_law(e, d_G, self.speed)
-        omega_G = heading_rate(fs.g, fs.J, v, state[2])
-        clear = float((fs.d_e - self.obs.R).min()) if len(self.obs) else math.inf
-        return v, psi_G, e, omega_G, d_G, fs.V, clear
+        omega_G = heading_rate_xy(gx, gy, fs.jxx, fs.jxy, fs.jyx, fs.jyy, v, psi)
+        return v, psi_G, e, omega_G, d_G, fs.V, fs.clearance
 
     def reset(self) -> None:
         """Clear any internal state before a new run."""

@@ -119,7 +119,7 @@ def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: Field
     u_i = A_i e_i and w_i = K_o,i E_i / sigma_i, g = -grad V = r_o e_T - sum_i w_i u_i and
     J = -r_o I + sum_i w_i (A_i - (2 / sigma_i) u_i u_i'), which reduce to the lines above
     when A_i is diagonal (that path is kept as is so the paper's numbers do not move).
-    Returns (g, J): g = array([x_G, y_G]); J = [[dx_G/dx, dx_G/dy], [dy_G/dx, dy_G/dy]]."""
+    Returns (g, J) as float tuples: g = (x_G, y_G); J = ((dx_G/dx, dx_G/dy), (dy_G/dx, dy_G/dy))."""
     gx, gy, jxx, jxy, jyy = _attraction(exT, eyT, params.r_o, params.attractive)
     jyx = jxy
     if E is not None and obs.axis_aligned:
@@ -150,22 +150,150 @@ def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: Field
         jxy += float(w @ obs.A12 - wux @ uy)
         jyx = jxy
         jyy += float(w @ obs.A22 - wuy @ uy)
-    return np.array([gx, gy]), np.array([[jxx, jxy], [jyx, jyy]])
+    return (gx, gy), ((jxx, jxy), (jyx, jyy))
 
 
-def evaluate(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> FieldState:
-    """V (Eq. 4), the guidance vector and Jacobian (Eq. 11) and d_e (Eq. 3) at one point,
-    sharing the obstacle offsets and Gaussians."""
+SMALL_N = 8   # up to this many obstacles a point is evaluated with Python floats (_point_scalar)
+
+
+class PointField(NamedTuple):
+    """The field at one point as plain floats: g = (gx, gy) (Eq. 11), J = [[jxx, jxy], [jyx, jyy]],
+    V (Eq. 4), clearance = min_i (d_e,i - R_o,i) (inf without obstacles), d_e (Eq. 3, a tuple or
+    an (N,) array)."""
+
+    gx: float
+    gy: float
+    jxx: float
+    jxy: float
+    jyx: float
+    jyy: float
+    V: float
+    clearance: float
+    d_e: object
+
+
+def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
+    """Eqs. (3), (4), (11) at one point with a Python loop over the obstacles in plain floats:
+    the same formulas and the same order of operations as :func:`_gaussians`, :func:`_guidance`
+    and :func:`_potential` (so with one obstacle the results agree to the last bit but for the
+    exponential, libm's against numpy's, which differ by at most one ulp). For few obstacles
+    this is several times faster than numpy on arrays of length N; tests hold the two paths
+    together (hypothesis) and both against finite differences."""
+    exT, eyT = target[0] - x, target[1] - y
+    gx, gy, jxx, jxy, jyy = _attraction(exT, eyT, params.r_o, params.attractive)
+    jyx = jxy
+    d2 = exT * exT + eyT * eyT
+    V = 0.5 * params.r_o * d2 if params.attractive == "quadratic" else params.r_o * math.sqrt(d2)
+    if not obs.rows:
+        return PointField(gx, gy, jxx, jxy, jyx, jyy, V, math.inf, ())
+    exp = np.exp   # numpy's exp, as the vectorised path: libm's differs by an ulp at times
+    des = []
+    clear = math.inf
+    sEK = 0.0
+    if obs.axis_aligned:
+        exact = params.reading == "exact"
+        s_gx = s_gy = s_kx = s_ky = s_xx = s_xy = s_yx = s_yy = 0.0
+        for cx, cy, a2, _, b2, R, K, isg in obs.rows:
+            ex = cx - x
+            ey = cy - y
+            de = ex * ex * a2 + ey * ey * b2
+            E = float(exp(-(de - R) * isg))
+            des.append(de)
+            c = de - R
+            if c < clear:
+                clear = c
+            sEK += E * K
+            if exact:
+                kx = K * (a2 * isg) * E
+                ky = K * (b2 * isg) * E
+            else:
+                kx = K * isg * E
+                ky = K * isg * E
+            dEx = (2.0 * a2 * isg) * ex
+            dEy = (2.0 * b2 * isg) * ey
+            kxex = kx * ex
+            kyey = ky * ey
+            s_gx += kxex
+            s_gy += kyey
+            s_kx += kx
+            s_ky += ky
+            s_xx += kxex * dEx
+            s_xy += kxex * dEy
+            s_yx += kyey * dEx
+            s_yy += kyey * dEy
+        gx -= s_gx
+        gy -= s_gy
+        jxx += s_kx - s_xx
+        jxy -= s_xy
+        jyx -= s_yx
+        jyy += s_ky - s_yy
+    else:
+        if params.reading != "exact":
+            check_reading(obs, params)
+        s_gx = s_gy = s_w11 = s_w12 = s_w22 = s_xx = s_xy = s_yy = 0.0
+        for cx, cy, A11, A12, A22, R, K, isg in obs.rows:
+            ex = cx - x
+            ey = cy - y
+            de = ex * ex * A11 + ey * ey * A22 + 2.0 * A12 * ex * ey
+            E = float(exp(-(de - R) * isg))
+            des.append(de)
+            c = de - R
+            if c < clear:
+                clear = c
+            sEK += E * K
+            ux = A11 * ex + A12 * ey
+            uy = A12 * ex + A22 * ey
+            w = K * isg * E
+            w2 = 2.0 * w * isg
+            wux = w2 * ux
+            s_gx += w * ux
+            s_gy += w * uy
+            s_w11 += w * A11
+            s_w12 += w * A12
+            s_w22 += w * A22
+            s_xx += wux * ux
+            s_xy += wux * uy
+            s_yy += (w2 * uy) * uy
+        gx -= s_gx
+        gy -= s_gy
+        jxx += s_w11 - s_xx
+        jxy += s_w12 - s_xy
+        jyx = jxy
+        jyy += s_w22 - s_yy
+    return PointField(gx, gy, jxx, jxy, jyx, jyy, V + 0.5 * sEK, clear, tuple(des))
+
+
+def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
+    """The same as :func:`_point_scalar` on numpy arrays of length N (many obstacles)."""
     exT, eyT = target[0] - x, target[1] - y
     if len(obs):
         ex, ey = obs.cx - x, obs.cy - y
         de, E = _gaussians(ex, ey, obs)
+        clear = float((de - obs.R).min())
     else:
         ex = ey = E = None
         de = np.empty(0)
-    g, J = _guidance(exT, eyT, ex, ey, E, obs, params)
+        clear = math.inf
+    (gx, gy), ((jxx, jxy), (jyx, jyy)) = _guidance(exT, eyT, ex, ey, E, obs, params)
     V = float(_potential(exT * exT + eyT * eyT, E, obs, params.r_o, params.attractive))
-    return FieldState(g, J, V, de)
+    return PointField(gx, gy, jxx, jxy, jyx, jyy, V, clear, de)
+
+
+def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
+    """V (Eq. 4), the guidance vector and Jacobian (Eq. 11), d_e (Eq. 3) and the clearance at
+    one point, as plain floats (what a controller step needs): the scalar path for up to
+    :data:`SMALL_N` obstacles, the vectorised one beyond."""
+    if len(obs.rows) <= SMALL_N:
+        return _point_scalar(float(x), float(y), target, obs, params)
+    return _point_vectorised(float(x), float(y), target, obs, params)
+
+
+def evaluate(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> FieldState:
+    """V (Eq. 4), the guidance vector and Jacobian (Eq. 11) and d_e (Eq. 3) at one point,
+    sharing the obstacle offsets and Gaussians (:func:`evaluate_point` as arrays)."""
+    p = evaluate_point(x, y, target, obs, params)
+    return FieldState(np.array([p.gx, p.gy]), np.array([[p.jxx, p.jxy], [p.jyx, p.jyy]]), p.V,
+                      np.asarray(p.d_e, dtype=float))
 
 
 def potential(x, y, target, obs: ObstacleSet, params: FieldParams) -> np.ndarray:
@@ -185,31 +313,37 @@ def guidance(x: float, y: float, target, obs: ObstacleSet, params: FieldParams):
     return s.g, s.J
 
 
-def guidance_heading(g: np.ndarray) -> tuple[float, float]:
+def guidance_heading(g) -> tuple[float, float]:
     """d_G = sqrt(x_G^2 + y_G^2) and psi_G = atan2(y_G, x_G) (after Eq. 11)."""
     gx, gy = float(g[0]), float(g[1])
     return math.hypot(gx, gy), math.atan2(gy, gx)
 
 
-def heading_rate(g: np.ndarray, J: np.ndarray, v: float, psi: float) -> float:
+def heading_rate_xy(gx: float, gy: float, jxx: float, jxy: float, jyx: float, jyy: float,
+                    v: float, psi: float) -> float:
     """Eqs. (12)-(13): psidot_G = (ydot_G x_G - y_G xdot_G) / (x_G^2 + y_G^2) with
-    [xdot_G, ydot_G] = J [v cos psi, v sin psi] (the paper's v x_s, v y_s). Zero where d_G = 0."""
-    gx, gy = float(g[0]), float(g[1])
+    [xdot_G, ydot_G] = J [v cos psi, v sin psi] (the paper's v x_s, v y_s). Zero where d_G = 0.
+    Plain floats (g = (gx, gy), J = [[jxx, jxy], [jyx, jyy]]); :func:`heading_rate` takes arrays."""
     d2 = gx * gx + gy * gy
     if d2 == 0.0:
         return 0.0
     c, s = math.cos(psi), math.sin(psi)
-    gdx = v * (J[0, 0] * c + J[0, 1] * s)
-    gdy = v * (J[1, 0] * c + J[1, 1] * s)
-    return float((gdy * gx - gy * gdx) / d2)
+    gdx = v * (jxx * c + jxy * s)
+    gdy = v * (jyx * c + jyy * s)
+    return (gdy * gx - gy * gdx) / d2
 
 
+def heading_rate(g: np.ndarray, J: np.ndarray, v: float, psi: float) -> float:
+    """Eqs. (12)-(13) for g (2,) and J (2, 2): :func:`heading_rate_xy`."""
+    return float(heading_rate_xy(float(g[0]), float(g[1]), float(J[0, 0]), float(J[0, 1]),
+                                 float(J[1, 0]), float(J[1, 1]), float(v), float(psi)))
 
 
 def stable_jacobian(J: np.ndarray) -> bool:
     """An equilibrium of pdot = g(p) with Jacobian J is asymptotically stable iff trace J < 0
     and det J > 0 (2x2)."""
-    return bool(J[0, 0] + J[1, 1] < 0.0 and J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0] > 0.0)
+    (jxx, jxy), (jyx, jyy) = J   # a (2, 2) array or nested pairs
+    return bool(jxx + jyy < 0.0 and jxx * jyy - jxy * jyx > 0.0)
 
 
 def equilibrium_near(x0: float, y0: float, target, obs: ObstacleSet, params: FieldParams,

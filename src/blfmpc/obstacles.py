@@ -242,6 +242,10 @@ class ObstacleSet:
         object.__setattr__(self, "inv_b2", self.A22)
         object.__setattr__(self, "inv_sigma", 1.0 / self.sigma)
         object.__setattr__(self, "axis_aligned", bool(np.all(self.A12 == 0.0)))
+        # the same constants as plain floats, one tuple per obstacle, for the scalar field path
+        # (blfmpc.field.evaluate_point with few obstacles: Python floats beat numpy on tiny arrays)
+        object.__setattr__(self, "rows", tuple(zip(*(arr.tolist() for arr in (
+            self.cx, self.cy, self.A11, self.A12, self.A22, self.R, self.K, self.inv_sigma)))))
 
     def __len__(self) -> int:
         return int(self.cx.shape[0])
