@@ -19,6 +19,7 @@ if __name__ == "__main__":  # the signal guard first, before any heavy import
     _guard.install()
 
 import argparse
+import math
 import os
 import platform
 import statistics
@@ -33,8 +34,8 @@ import numpy as np
 from blfmpc.config import compose
 from experiments.run import ROOT, execute, run
 
-TARGETS = {"mpc_median_us": 50.0, "mpc_speedup": 30.0, "steps_per_s": 10_000.0, "n1000_ratio": 5.0,
-           "tables_wall_s": 30.0}
+TARGETS = {"mpc_median_us": 50.0, "mpc_speedup": 30.0, "steps_per_s": 40_000.0, "n1000_ratio": 5.0,
+           "tables_wall_s": 30.0, "step_to_qp_ratio": 2.0}
 
 
 def machine() -> dict:
@@ -107,7 +108,29 @@ def _steps_per_s(spec, repeats: int) -> tuple[float, str]:
     return statistics.median(rates), r.status
 
 
+def _qp_median_us(spec) -> float:
+    """Median time (us) of the heading-MPC solves of one closed-loop run of ``spec``, each solve
+    timed where the controller calls it (the same states, cache and machine load as the loop)."""
+    from blfmpc.simulate import simulate
+
+    ctl = spec.make_controller()
+    plant, loop = spec.make_plant()
+    inner, times = ctl.mpc.solve, []
+
+    def timed(eps0, omega_G):
+        t0 = time.perf_counter_ns()
+        step = inner(eps0, omega_G)
+        times.append((time.perf_counter_ns() - t0) / 1e3)
+        return step
+    ctl.mpc.solve = timed
+    simulate(spec.world, plant, ctl, spec.settings, inner_loop=loop)
+    return statistics.median(times)
+
+
 def bench_closed_loop(repeats: int) -> dict:
+    """Steps per second of whole closed-loop runs and, for the proposed method, the
+    machine-independent ratio: closed-loop time per step over the median QP solve time (both
+    measured here, the solve time in a run of its own, alternating with the timed runs)."""
     from blfmpc.config import build
 
     out = {}
@@ -115,7 +138,12 @@ def bench_closed_loop(repeats: int) -> dict:
         runs, _ = build(compose([f"+exp={table}", f"experiment.methods=[{method}]"]))
         spec = runs[0]
         rate, status = _steps_per_s(spec, repeats)
-        out[f"{table}_{method}"] = {"steps_per_s": rate, "status": status}
+        row = {"steps_per_s": rate, "status": status, "us_per_step": 1e6 / rate}
+        if method == "proposed":
+            qp = statistics.median(_qp_median_us(spec) for _ in range(repeats))
+            row["qp_median_us"] = qp
+            row["ratio_step_to_qp"] = row["us_per_step"] / qp
+        out[f"{table}_{method}"] = row
     return out
 
 
@@ -191,9 +219,13 @@ def render(doc: dict) -> str:
              f"first moves within 1e-6: {ok(d['max_first_move_diff'] <= 1e-6)}")
     L += ["", "closed loop (0.01 s steps)"]
     for k, r in cl.items():
-        L.append(f"  {k:40s} {r['steps_per_s']:10.0f} steps/s  ({r['status']})")
+        ratio = (f"  {r['us_per_step']:.1f} us/step / {r['qp_median_us']:.1f} us per QP = {r['ratio_step_to_qp']:.2f}"
+                 if "ratio_step_to_qp" in r else "")
+        L.append(f"  {k:40s} {r['steps_per_s']:10.0f} steps/s  ({r['status']}){ratio}")
+    p4 = cl["table4_proposed"]
     L.append(f"  target: >= {TARGETS['steps_per_s']:.0f} steps/s for table4_proposed: "
-             f"{ok(cl['table4_proposed']['steps_per_s'] >= TARGETS['steps_per_s'])}")
+             f"{ok(p4['steps_per_s'] >= TARGETS['steps_per_s'])}; step / QP time <= "
+             f"{TARGETS['step_to_qp_ratio']:.1f}: {ok(p4.get('ratio_step_to_qp', math.inf) <= TARGETS['step_to_qp_ratio'])}")
     L += ["", "obstacles N      us/step   ratio to N = 1"]
     for n, r in ob.items():
         L.append(f"  {n:>6s}    {r['us_per_step']:9.1f}   {r['ratio_to_1']:6.2f}")
@@ -217,8 +249,14 @@ def readme_block(doc: dict) -> str:
         f"| the same with cvxpy + Clarabel (reference) / Clarabel direct | {mpc['cvxpy']['median_us']:.0f} / {mpc['clarabel']['median_us']:.0f} us | |",
         f"| DAQP speed-up over the cvxpy reference; largest first-move difference | {mpc['daqp']['speedup_vs_cvxpy']:.0f}x; "
         f"{mpc['daqp']['max_first_move_diff']:.1e} rad/s | >= 30x; <= 1e-6 |",
-        f"| closed loop, Table 4, proposed / baseline | {cl['table4_proposed']['steps_per_s']:.0f} / "
-        f"{cl['table4_baseline']['steps_per_s']:.0f} steps/s | >= 10,000 |",
+        f"| closed loop, Table 4, proposed / baseline; Table 6, proposed | {cl['table4_proposed']['steps_per_s']:.0f} / "
+        f"{cl['table4_baseline']['steps_per_s']:.0f}; {cl['table6_proposed']['steps_per_s']:.0f} steps/s | >= 40,000 (proposed) |",
+    ]
+    p4 = cl["table4_proposed"]
+    if "ratio_step_to_qp" in p4:
+        rows.append(f"| closed-loop time per step / median QP solve time, Table 4 proposed (machine-independent) | "
+                    f"{p4['us_per_step']:.1f} / {p4['qp_median_us']:.1f} us = {p4['ratio_step_to_qp']:.2f} | <= 2.0 |")
+    rows += [
         f"| per-step cost with 1 / 1000 obstacles | {ob['1']['us_per_step']:.0f} / {ob['1000']['us_per_step']:.0f} us "
         f"({ob['1000']['ratio_to_1']:.2f}x) | <= 5x |",
         f"| all seven tables with their figures (in one process) | {tb['tables_in_process_s']:.1f} s | <= 30 s |",

@@ -136,6 +136,7 @@ class CondensedQP:
         if P.constrained:
             self.H[P.c, P.c] = 2.0 * P.beta
         self._f = np.zeros(self.n)
+        self._f_moves = self._f[:P.c]   # a view: linear() writes the moves' part in place
         # scalars and index sets read at every solve
         self._c, self._tol, self._zshape = P.c, P.tol, (self.n,)
         self._omega_max, self._eps_max = P.omega_max, P.eps_max
@@ -175,7 +176,7 @@ class CondensedQP:
 
     def linear(self, eps0: float) -> np.ndarray:
         """f = 2 Xi' Q Y eps0 (and 0 for kappa) for the heading error eps0 (rad)."""
-        self._f[self._moves] = (2.0 * eps0) * self._fw
+        np.multiply(self._fw, 2.0 * eps0, out=self._f_moves)
         return self._f
 
     def bounds(self, eps0: float, omega_G: float) -> tuple[np.ndarray, np.ndarray]:
@@ -203,7 +204,8 @@ class CondensedQP:
         status is ``optimal``, z has n finite entries and meets every row of ``bounds`` (the
         (lo, hi) of this state, from :meth:`bounds`; None when unconstrained) to ``tol`` scaled by
         1 + |omega_G|; otherwise a failed step (status ``inaccurate`` when only the check fails)."""
-        z = np.asarray(z, dtype=float).ravel()
+        if type(z) is not np.ndarray or z.dtype != np.float64 or z.ndim != 1:
+            z = np.asarray(z, dtype=float).ravel()
         ok = status == "optimal" and z.shape == self._zshape
         if ok:
             if self.constrained:

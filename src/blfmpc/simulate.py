@@ -18,6 +18,9 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Optional
 
+from math import isfinite
+from operator import itemgetter
+
 import numpy as np
 import pandas as pd
 
@@ -168,13 +171,14 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     text_names = tuple(getattr(controller, "text_diagnostics", ()))
     dnames = tuple(controller.diagnostic_names)
     n_max = int(math.floor(S.t_max / S.dt + 1e-9)) + 1
-    X = np.full((n_max, len(snames)), np.nan)
+    rows_x = [None] * n_max    # the state of each row (a list of floats), stacked at the end
+    rows_d = [None] * n_max    # the controller's diagnostics tuple of each row, columns taken at the end
     U = np.full((n_max, len(unames)), np.nan)
     U0, U1 = (U[:, 0], U[:, 1]) if not with_cmd else (None, None)   # views: (v, omega) inputs as scalars
     C = np.full((n_max, 2), np.nan)
     tcol = np.full(n_max, np.nan)
     dcol = np.full(n_max, np.nan)
-    num = [(j, np.full(n_max, np.nan)) for j, n in enumerate(dnames) if n not in taken and n not in text_names]
+    num = [j for j, n in enumerate(dnames) if n not in taken and n not in text_names]
     txt = [(j, np.full(n_max, "", dtype=object)) for j, n in enumerate(dnames) if n in text_names]
     held = getattr(controller, "held", None)
     at_rest = getattr(controller, "at_rest", None)
@@ -193,10 +197,11 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     n = 0  # rows written
     for k in range(n_max):
         t = k * S.dt
-        if not np.all(np.isfinite(state)):
+        sl = state.tolist()
+        if not all(map(isfinite, sl)):
             status, message = "diverged", f"non-finite state at t = {t:.2f} s"
             break
-        x, y = state[ix], state[iy]
+        x, y = sl[ix], sl[iy]
         n = k + 1
         meas = state if direct else state[midx]
         if k % hold == 0 or diag is None:
@@ -205,11 +210,10 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
                 arr[k] = diag[j]
         elif held is not None:
             diag = held(t, meas, diag)
-        for j, arr in num:
-            arr[k] = diag[j]
+        rows_d[k] = diag
         v, omega = cmd
         tcol[k] = t
-        X[k] = state
+        rows_x[k] = sl
         if with_cmd:
             u = loop.inputs(t, state, cmd)
             U[k] = u
@@ -221,7 +225,7 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
             U1[k] = u[1]
         d = math.hypot(tx - x, ty - y)
         dcol[k] = d
-        if not (math.isfinite(v) and math.isfinite(omega)) or (with_cmd and not np.all(np.isfinite(u))):
+        if not (isfinite(v) and isfinite(omega)) or (with_cmd and not np.all(np.isfinite(u))):
             status, message = "diverged", f"non-finite input at t = {t:.2f} s"
             break
         if free > 0.0:   # distance guaranteed free of obstacles at the last full test, less the path since
@@ -253,14 +257,18 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
             break
         state = step(t, state, u, S.dt)
     data = {"t": tcol[:n]}
+    X = np.array(rows_x[:n], dtype=float).reshape(n, len(snames))
     for i, name in enumerate(snames):
-        data[name] = X[:n, i]
+        data[name] = X[:, i]
     for i, name in enumerate(unames):
         data[name] = U[:n, i]
     if with_cmd:
         data["v_cmd"], data["omega_cmd"] = C[:n, 0], C[:n, 1]
-    for j, arr in num:
-        data[dnames[j]] = arr[:n]
+    if num:
+        pick = itemgetter(*num) if len(num) > 1 else (lambda d, j=num[0]: (d[j],))
+        D = np.array([pick(d) for d in rows_d[:n]], dtype=float).reshape(n, len(num))
+        for c, j in enumerate(num):
+            data[dnames[j]] = D[:, c]
     data["d"] = dcol[:n]
     text = {("solver_status" if dnames[j] == "status" else dnames[j]): arr[:n] for j, arr in txt}
     return SimResult(data, text, status, message, world, settings,
