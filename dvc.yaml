@@ -148,6 +148,32 @@ stages:
       - paper_figures/table5_search_sweep.png:
           cache: false
 
+  # Beyond the paper (issue 13): Table 5 with the local-minimum remedies of blfmpc.escape.
+  table5_escape:
+    cmd: PYTHONPATH=src python -m experiments.run +exp=table5_escape output.progress=false
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/run.py
+      - experiments/summary.py
+    params:
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, escape,
+          experiment, output]
+      - conf/exp/table5.yaml: [experiment]
+      - conf/exp/table5_escape.yaml: [experiment, sim]
+    outs:
+      - results/table5_escape/runs
+      - results/table5_escape/metrics.json:
+          cache: false
+      - paper_figures/fig_escape.pdf:
+          cache: false
+    metrics:
+      - results/table5_escape/summary:
+          cache: false
+    plots:
+      - paper_figures/fig_escape.png:
+          cache: false
+
   plot_data:
     cmd: PYTHONPATH=src python -m experiments.plot_data table2 table3 table4 table5 table6 table7
     deps:
@@ -180,6 +206,9 @@ stages:
       - results/table7/metrics.json
       - results/interpretations/metrics.json
       - results/table5_search/metrics.json
+      - results/table5_escape/metrics.json
+      - results/table5_escape/timing.json
+      - experiments/report_escape.py
     params:
       - conf/config.yaml: [speed, sim]
     outs:

@@ -27,8 +27,10 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .errors import require_choice, require_nonnegative, require_positive
-from .field import FieldParams, evaluate_point, guidance_heading, heading_rate_xy
+from .errors import ConfigError, require_choice, require_nonnegative, require_positive
+from .escape import EscapeParams, EscapeState
+from .field import (FieldParams, equilibrium_near, evaluate_point, guidance_heading, heading_rate_xy,
+                    stable_jacobian)
 from .mpc import HeadingMPC, MPCParams
 from .field import check_reading, stable_jacobian
 from .obstacles import Ellipse, ObstacleSet
@@ -122,7 +124,8 @@ class _GuidedController:
     diagnostic_names = Control._fields
     text_diagnostics = ("status",)
 
-    def __init__(self, target: Sequence[float], obstacles, field: FieldParams, speed: SpeedParams):
+    def __init__(self, target: Sequence[float], obstacles, field: FieldParams, speed: SpeedParams,
+                 escape: EscapeParams | None = None):
         self.target = (float(target[0]), float(target[1]))
         if isinstance(obstacles, ObstacleSet):
             self.obs = obstacles
@@ -135,6 +138,7 @@ class _GuidedController:
         self.speed = speed
         self._fs = None
         self._d_G = math.inf
+        self.escape = _escape_state(self.target, self.obs, field, escape)  # issue 13
 
     @property
     def models(self) -> ObstacleSet:
@@ -165,22 +169,49 @@ class _GuidedController:
             evaluate_point(x, y, self.target, self.obs, self.field)
         return stable_jacobian(((fs.jxx, fs.jxy), (fs.jyx, fs.jyy)))
 
-    def _guide(self, state: np.ndarray):
-        """Field evaluation (Eqs. 3, 4, 11 in plain floats), then the heading psi_G and its
-        rate (Eqs. 12-13) and the speed law (Eq. 10)."""
+    def _guide(self, state: np.ndarray, t: float = 0.0):
+        """Field evaluation (Eqs. 3, 4, 11 in plain floats), then the escape hook (issue 13),
+        then the heading psi_G, its rate (Eqs. 12-13) and the speed law (Eq. 10)."""
         x, y, psi = float(state[0]), float(state[1]), float(state[2])
         fs = evaluate_point(x, y, self.target, self.obs, self.field)
         self._fs = (x, y, fs)
-        gx, gy = fs.gx, fs.gy
+        gx, gy, jxx, jxy, jyx, jyy = fs.gx, fs.gy, fs.jxx, fs.jxy, fs.jyx, fs.jyy
+        if self.escape is not None:  # issue 13: local-minimum remedy (blfmpc.escape), on arrays
+            J = np.array([[jxx, jxy], [jyx, jyy]])
+            g, J = self.escape.guide(t, state, np.array([gx, gy]), J, fs.V, np.asarray(fs.d_e, dtype=float),
+                                     self.obs.R, stable_jacobian(J))
+            gx, gy, jxx, jxy, jyx, jyy = (float(g[0]), float(g[1]), float(J[0, 0]), float(J[0, 1]),
+                                          float(J[1, 0]), float(J[1, 1]))
         d_G, psi_G = guidance_heading((gx, gy))
         self._d_G = d_G
         e = _wrap(psi - psi_G)
         v = speed_law(e, d_G, self.speed)
-        omega_G = heading_rate_xy(gx, gy, fs.jxx, fs.jxy, fs.jyx, fs.jyy, v, psi)
+        if self.escape is not None:
+            self.escape.observe_speed(v)
+        omega_G = heading_rate_xy(gx, gy, jxx, jxy, jyx, jyy, v, psi)
         return v, psi_G, e, omega_G, d_G, fs.V, fs.clearance
 
     def reset(self) -> None:
         """Clear any internal state before a new run."""
+        if self.escape is not None:
+            self.escape.reset()
+
+
+def _escape_state(target, obs: ObstacleSet, field: FieldParams, params: EscapeParams | None):
+    """issue 13: the controller's EscapeState for ``field.escape`` (None for ``"none"``); the
+    trigger ignores stalls at the field's rest point next to P_T (Newton from P_T)."""
+    if field.escape == "none":
+        return None
+    if params is None:
+        raise ConfigError("field.escape", field.escape, "needs the escape parameters (config section escape)")
+    if field.attractive != "quadratic":  # blfmpc.escape.split takes g_att = r_o (P_T - p)
+        raise ConfigError("field.escape", field.escape, "is defined for the paper's quadratic attractive term "
+                                                        "(field.attractive=quadratic)")
+    ex, ey, stable, ok = equilibrium_near(target[0], target[1], target, obs, field)
+    rest = (ex, ey) if ok and stable else None
+    centers = np.column_stack([obs.cx, obs.cy]) if len(obs) else np.empty((0, 2))
+    min_K = float(np.min(obs.K)) if len(obs) else math.inf
+    return EscapeState(field.escape, params, target, field.r_o, centers, min_K, rest)
 
 
 @dataclass(frozen=True)
@@ -219,8 +250,9 @@ class ProposedController(_GuidedController):
     """
 
     def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams,
-                 params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None):
-        super().__init__(target, obstacles, field, speed)
+                 params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None,
+                 escape: EscapeParams | None = None):
+        super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.mpc_params = mpc
         self.mpc = mpc_object if mpc_object is not None else HeadingMPC(mpc)
@@ -232,9 +264,11 @@ class ProposedController(_GuidedController):
         mp: MPCParams = lib["mpc"]
         if section and section.get("constrained") is not None:
             mp = MPCParams(**{**mp.__dict__, "constrained": bool(section["constrained"])})
-        return cls(target, models, lib["field"], lib["speed"], lib["proposed"], mp, HeadingMPC(mp))
+        return cls(target, models, lib["field"], lib["speed"], lib["proposed"], mp, HeadingMPC(mp),
+                   escape=lib.get("escape"))
 
     def reset(self) -> None:
+        super().reset()
         self._held_dw = 0.0
         self._held_omega = 0.0
         self._next_solve = -math.inf
@@ -243,7 +277,7 @@ class ProposedController(_GuidedController):
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state, t)
         P = self.params
         if abs(e) >= P.switch:
             self._last_branch = BRANCH_TURN
@@ -301,23 +335,25 @@ class BaselineController(_GuidedController):
     """The circular-BLF controller of [11] as the paper describes it: the same guidance and
     speed law, equivalent circles for obstacles, heading by :class:`BaselineParams`'s law."""
 
-    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams):
-        super().__init__(target, obstacles, field, speed)
+    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams,
+                 escape: EscapeParams | None = None):
+        super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.reset()
 
     @classmethod
     def from_config(cls, section, target, models, lib: dict) -> "BaselineController":  # noqa: ARG003
-        return cls(target, models, lib["field"], lib["speed"], lib["baseline"])
+        return cls(target, models, lib["field"], lib["speed"], lib["baseline"], escape=lib.get("escape"))
 
     def reset(self) -> None:
+        super().reset()
         self._integral = 0.0
         self._prev: tuple[float, float] | None = None
         self.fallbacks = 0
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state, t)
         P = self.params
         if P.law == "tanh":
             omega = turn_law(e, omega_G, P.K_w)
