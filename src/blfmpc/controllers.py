@@ -29,7 +29,7 @@ import numpy as np
 
 from .errors import ConfigError, require_choice, require_nonnegative, require_positive
 from .escape import EscapeParams, EscapeState
-from .field import (FieldParams, equilibrium_near, evaluate_point, guidance_heading, heading_rate_xy,
+from .field import (FieldParams, equilibrium_near, evaluate_point, guidance_heading_xy, heading_rate_xy,
                     stable_jacobian)
 from .mpc import HeadingMPC, MPCParams
 from .field import check_reading, stable_jacobian
@@ -182,7 +182,7 @@ class _GuidedController:
                                      self.obs.R, stable_jacobian(J))
             gx, gy, jxx, jxy, jyx, jyy = (float(g[0]), float(g[1]), float(J[0, 0]), float(J[0, 1]),
                                           float(J[1, 0]), float(J[1, 1]))
-        d_G, psi_G = guidance_heading((gx, gy))
+        d_G, psi_G = guidance_heading_xy(gx, gy)
         self._d_G = d_G
         e = _wrap(psi - psi_G)
         v = speed_law(e, d_G, self.speed)

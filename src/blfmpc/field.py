@@ -317,10 +317,14 @@ def guidance(x: float, y: float, target, obs: ObstacleSet, params: FieldParams):
     return s.g, s.J
 
 
-def guidance_heading(g) -> tuple[float, float]:
-    """d_G = sqrt(x_G^2 + y_G^2) and psi_G = atan2(y_G, x_G) (after Eq. 11)."""
-    gx, gy = float(g[0]), float(g[1])
+def guidance_heading_xy(gx: float, gy: float) -> tuple[float, float]:
+    """d_G = sqrt(x_G^2 + y_G^2) and psi_G = atan2(y_G, x_G) (after Eq. 11), plain floats."""
     return math.hypot(gx, gy), math.atan2(gy, gx)
+
+
+def guidance_heading(g) -> tuple[float, float]:
+    """:func:`guidance_heading_xy` for g = (x_G, y_G) (an array or a pair)."""
+    return guidance_heading_xy(float(g[0]), float(g[1]))
 
 
 def heading_rate_xy(gx: float, gy: float, jxx: float, jxy: float, jyx: float, jyy: float,

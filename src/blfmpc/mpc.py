@@ -147,7 +147,13 @@ class CondensedQP:
         self._lo = self._hi = None
         if P.constrained:
             self.A, self.lo0, self.hi0 = self._rows()
-            self._lo, self._hi = self.lo0.copy(), self.hi0.copy()
+            m = self.A.shape[0]
+            # the acceptance check in one pass: [A; -A] z <= [hi; -lo]; hi is a view into that
+            # right-hand side and bounds() keeps its lower half equal to -lo (negation is exact)
+            self._A2 = np.ascontiguousarray(np.vstack([self.A, -self.A]))
+            self._b2 = np.concatenate([self.hi0, -self.lo0])
+            self._lo, self._hi, self._nlo = self.lo0.copy(), self._b2[:m], self._b2[m:]
+            self._r2 = np.empty(2 * m)
 
     def __repr__(self) -> str:
         P = self.params
@@ -182,12 +188,14 @@ class CondensedQP:
     def bounds(self, eps0: float, omega_G: float) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) for one state: omega_min - omega_G <= dw <= omega_max - omega_G (omega_G held
         over the horizon) and the heading-error rows shifted by Y eps0 (Y = ones)."""
-        lo, hi = self._lo, self._hi
+        lo, hi, nlo = self._lo, self._hi, self._nlo
         w, e = self._omega_max, self._eps_max
         hi[self._moves] = w - omega_G
         lo[self._moves] = -w - omega_G
+        nlo[self._moves] = w + omega_G       # = -lo exactly
         hi[self._upper_rows] = e - eps0
         lo[self._lower_rows] = -e - eps0
+        nlo[self._lower_rows] = e + eps0     # = -lo exactly
         return lo, hi
 
     def unconstrained(self, eps0: float) -> np.ndarray:
@@ -210,8 +218,13 @@ class CondensedQP:
         if ok:
             if self.constrained:
                 lo, hi = bounds
-                Az = self.A @ z
-                viol = float(np.maximum(Az - hi, lo - Az).max())  # NaN/inf if z is
+                if lo is self._lo and hi is self._hi:   # this object's buffers: the one-pass form
+                    r = np.dot(self._A2, z, out=self._r2)
+                    r -= self._b2
+                    viol = float(r.max())                          # NaN/inf if z is
+                else:
+                    Az = self.A @ z
+                    viol = float(np.maximum(Az - hi, lo - Az).max())  # NaN/inf if z is
             else:
                 viol = 0.0 * float(z.sum())
             if not (math.isfinite(viol) and viol <= self._tol * (1.0 + abs(omega_G))):

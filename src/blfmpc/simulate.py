@@ -16,10 +16,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Optional
-
 from math import isfinite
 from operator import itemgetter
+from typing import Callable, Optional
 
 import numpy as np
 import pandas as pd
