@@ -172,11 +172,10 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     n_max = int(math.floor(S.t_max / S.dt + 1e-9)) + 1
     rows_x = [None] * n_max    # the state of each row (a list of floats), stacked at the end
     rows_d = [None] * n_max    # the controller's diagnostics tuple of each row, columns taken at the end
-    U = np.full((n_max, len(unames)), np.nan)
-    U0, U1 = (U[:, 0], U[:, 1]) if not with_cmd else (None, None)   # views: (v, omega) inputs as scalars
+    rows_u = [None] * n_max    # the inputs of each row when they are the command (v, omega)
+    rows_dist = [0.0] * n_max  # distance to the target of each row
+    U = np.full((n_max, len(unames)), np.nan) if with_cmd else None
     C = np.full((n_max, 2), np.nan)
-    tcol = np.full(n_max, np.nan)
-    dcol = np.full(n_max, np.nan)
     num = [j for j, n in enumerate(dnames) if n not in taken and n not in text_names]
     txt = [(j, np.full(n_max, "", dtype=object)) for j, n in enumerate(dnames) if n in text_names]
     held = getattr(controller, "held", None)
@@ -194,8 +193,9 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     diag = cmd = None
     free, fx, fy = 0.0, 0.0, 0.0   # collision-free radius (m) around (fx, fy); 0 = test this row
     n = 0  # rows written
+    dt, goal_tol, stall_speed, stall_guidance = S.dt, S.goal_tol, S.stall_speed, S.stall_guidance
     for k in range(n_max):
-        t = k * S.dt
+        t = k * dt
         sl = state.tolist()
         if not all(map(isfinite, sl)):
             status, message = "diverged", f"non-finite state at t = {t:.2f} s"
@@ -211,7 +211,6 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
             diag = held(t, meas, diag)
         rows_d[k] = diag
         v, omega = cmd
-        tcol[k] = t
         rows_x[k] = sl
         if with_cmd:
             u = loop.inputs(t, state, cmd)
@@ -220,10 +219,9 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
             C[k, 1] = omega
         else:                 # the inputs are the command (v, omega)
             u = cmd if identity else loop.inputs(t, state, cmd)
-            U0[k] = u[0]
-            U1[k] = u[1]
+            rows_u[k] = u
         d = math.hypot(tx - x, ty - y)
-        dcol[k] = d
+        rows_dist[k] = d
         if not (isfinite(v) and isfinite(omega)) or (with_cmd and not np.all(np.isfinite(u))):
             status, message = "diverged", f"non-finite input at t = {t:.2f} s"
             break
@@ -235,13 +233,13 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
                 status, message = "collision", f"touches a physical obstacle at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
                 break
             free, fx, fy = world.free_radius(x, y) - footprint, x, y
-        if d <= S.goal_tol and reached_at is None:
+        if d <= goal_tol and reached_at is None:
             reached_at = t
             status, message = "reached", f"within {S.goal_tol:g} m of the target at t = {t:.2f} s"
             if S.stop_at_goal:
                 break
-        if reached_at is None and abs(v) < S.stall_speed and at_rest is not None \
-                and at_rest(meas, S.stall_guidance):
+        if reached_at is None and abs(v) < stall_speed and at_rest is not None \
+                and at_rest(meas, stall_guidance):
             stalled_for += 1
             if stalled_for >= stall_steps:
                 status, message = "stalled", (f"stable equilibrium of the guidance field at (x, y) = ({x:.3f}, {y:.3f}), "
@@ -254,11 +252,13 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
             break
         if k == n_max - 1:
             break
-        state = step(t, state, u, S.dt)
-    data = {"t": tcol[:n]}
+        state = step(t, state, u, dt)
+    data = {"t": np.arange(n) * dt}   # = k * dt of the loop, row by row
     X = np.array(rows_x[:n], dtype=float).reshape(n, len(snames))
     for i, name in enumerate(snames):
         data[name] = X[:, i]
+    if not with_cmd:
+        U = np.array(rows_u[:n], dtype=float).reshape(n, len(unames))
     for i, name in enumerate(unames):
         data[name] = U[:n, i]
     if with_cmd:
@@ -268,7 +268,7 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
         D = np.array([pick(d) for d in rows_d[:n]], dtype=float).reshape(n, len(num))
         for c, j in enumerate(num):
             data[dnames[j]] = D[:, c]
-    data["d"] = dcol[:n]
+    data["d"] = np.array(rows_dist[:n], dtype=float)
     text = {("solver_status" if dnames[j] == "status" else dnames[j]): arr[:n] for j, arr in txt}
     return SimResult(data, text, status, message, world, settings,
                      fallbacks=getattr(controller, "fallbacks", 0), solves=getattr(controller, "solves", 0),
