@@ -6,7 +6,10 @@
 
 Measures: microseconds per heading-MPC solve for each back-end on the states of a real
 Table 4 run (median, 95th percentile, ratio to the cvxpy reference, largest first-move
-difference); closed-loop steps per second for Table 4 (proposed and baseline) and Table 6;
+difference); closed-loop steps per second for Table 4 (proposed and baseline) and Table 6, and for the
+proposed method the machine-independent ratio of closed-loop time per step to the median QP
+solve time (each solve timed where the controller calls it, in runs alternating with the timed
+ones; absolute rates move with the machine's load, the ratio much less);
 per-step cost with N = 1, 10, 100, 1000 obstacles; wall time of regenerating all tables and
 figures. Timing lives here, never in a test.
 """
