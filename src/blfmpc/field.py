@@ -176,6 +176,22 @@ class PointField(NamedTuple):
     d_e: object
 
 
+def _aligned_rows(obs: ObstacleSet, reading: str):
+    """Per obstacle (cx, cy, 1/a^2, 1/b^2, R, K, 1/sigma, K w_x, K w_y, 2/(a^2 sigma), 2/(b^2 sigma))
+    as floats, w_x, w_y of :func:`_weights` (the same products as :func:`_guidance` forms), cached
+    on the obstacle set per reading."""
+    key = "_aligned_rows_" + reading
+    rows = obs.__dict__.get(key)
+    if rows is None:
+        rows = tuple((cx, cy, a2, b2, R, K, isg,
+                      K * (a2 * isg) if reading == "exact" else K * isg,
+                      K * (b2 * isg) if reading == "exact" else K * isg,
+                      2.0 * a2 * isg, 2.0 * b2 * isg)
+                     for cx, cy, a2, _, b2, R, K, isg in obs.rows)
+        object.__setattr__(obs, key, rows)
+    return rows
+
+
 def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
     """Eqs. (3), (4), (11) at one point with a Python loop over the obstacles in plain floats:
     the same formulas and the same order of operations as :func:`_gaussians`, :func:`_guidance`
@@ -195,9 +211,8 @@ def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldPar
     clear = math.inf
     sEK = 0.0
     if obs.axis_aligned:
-        exact = params.reading == "exact"
         s_gx = s_gy = s_kx = s_ky = s_xx = s_xy = s_yx = s_yy = 0.0
-        for cx, cy, a2, _, b2, R, K, isg in obs.rows:
+        for cx, cy, a2, b2, R, K, isg, Kwx, Kwy, ca, cb in _aligned_rows(obs, params.reading):
             ex = cx - x
             ey = cy - y
             de = ex * ex * a2 + ey * ey * b2
@@ -207,14 +222,10 @@ def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldPar
             if c < clear:
                 clear = c
             sEK += E * K
-            if exact:
-                kx = K * (a2 * isg) * E
-                ky = K * (b2 * isg) * E
-            else:
-                kx = K * isg * E
-                ky = K * isg * E
-            dEx = (2.0 * a2 * isg) * ex
-            dEy = (2.0 * b2 * isg) * ey
+            kx = Kwx * E
+            ky = Kwy * E
+            dEx = ca * ex
+            dEy = cb * ey
             kxex = kx * ex
             kyey = ky * ey
             s_gx += kxex
