@@ -111,29 +111,32 @@ def _steps_per_s(spec, repeats: int) -> tuple[float, str]:
     return statistics.median(rates), r.status
 
 
-def _qp_median_us(spec) -> float:
-    """Median time (us) of the heading-MPC solves of one closed-loop run of ``spec``, each solve
-    timed where the controller calls it (the same states, cache and machine load as the loop)."""
+def _step_and_qp_us(spec) -> tuple[float, float]:
+    """(us per closed-loop step, median us per heading-MPC solve) of one run of ``spec``, each
+    solve timed where the controller calls it: both under the same machine load (the timer
+    adds well under 1 us per solve to the step)."""
     from blfmpc.simulate import simulate
 
     ctl = spec.make_controller()
     plant, loop = spec.make_plant()
     inner, times = ctl.mpc.solve, []
+    clock = time.perf_counter_ns
 
     def timed(eps0, omega_G):
-        t0 = time.perf_counter_ns()
+        t0 = clock()
         step = inner(eps0, omega_G)
-        times.append((time.perf_counter_ns() - t0) / 1e3)
+        times.append(clock() - t0)
         return step
     ctl.mpc.solve = timed
-    simulate(spec.world, plant, ctl, spec.settings, inner_loop=loop)
-    return statistics.median(times)
+    t0 = time.perf_counter()
+    r = simulate(spec.world, plant, ctl, spec.settings, inner_loop=loop)
+    return (time.perf_counter() - t0) / len(r) * 1e6, statistics.median(times) / 1e3
 
 
 def bench_closed_loop(repeats: int) -> dict:
     """Steps per second of whole closed-loop runs and, for the proposed method, the
-    machine-independent ratio: closed-loop time per step over the median QP solve time (both
-    measured here, the solve time in a run of its own, alternating with the timed runs)."""
+    machine-independent ratio: closed-loop time per step over the median QP solve time, both
+    from the same run (median over runs alternating with the timed ones)."""
     from blfmpc.config import build
 
     out = {}
@@ -143,9 +146,10 @@ def bench_closed_loop(repeats: int) -> dict:
         rate, status = _steps_per_s(spec, repeats)
         row = {"steps_per_s": rate, "status": status, "us_per_step": 1e6 / rate}
         if method == "proposed":
-            qp = statistics.median(_qp_median_us(spec) for _ in range(repeats))
-            row["qp_median_us"] = qp
-            row["ratio_step_to_qp"] = row["us_per_step"] / qp
+            pairs = [_step_and_qp_us(spec) for _ in range(repeats)]
+            row["qp_median_us"] = statistics.median(q for _, q in pairs)
+            row["ratio_step_to_qp"] = statistics.median(s / q for s, q in pairs)
+            row["ratio_us_per_step"] = statistics.median(s for s, _ in pairs)
         out[f"{table}_{method}"] = row
     return out
 
@@ -222,7 +226,7 @@ def render(doc: dict) -> str:
              f"first moves within 1e-6: {ok(d['max_first_move_diff'] <= 1e-6)}")
     L += ["", "closed loop (0.01 s steps)"]
     for k, r in cl.items():
-        ratio = (f"  {r['us_per_step']:.1f} us/step / {r['qp_median_us']:.1f} us per QP = {r['ratio_step_to_qp']:.2f}"
+        ratio = (f"  {r['ratio_us_per_step']:.1f} us/step / {r['qp_median_us']:.1f} us per QP = {r['ratio_step_to_qp']:.2f}"
                  if "ratio_step_to_qp" in r else "")
         L.append(f"  {k:40s} {r['steps_per_s']:10.0f} steps/s  ({r['status']}){ratio}")
     p4 = cl["table4_proposed"]
@@ -258,7 +262,7 @@ def readme_block(doc: dict) -> str:
     p4 = cl["table4_proposed"]
     if "ratio_step_to_qp" in p4:
         rows.append(f"| closed-loop time per step / median QP solve time, Table 4 proposed (machine-independent) | "
-                    f"{p4['us_per_step']:.1f} / {p4['qp_median_us']:.1f} us = {p4['ratio_step_to_qp']:.2f} | <= 2.0 |")
+                    f"{p4['ratio_us_per_step']:.1f} / {p4['qp_median_us']:.1f} us = {p4['ratio_step_to_qp']:.2f} | <= 2.0 |")
     rows += [
         f"| per-step cost with 1 / 1000 obstacles | {ob['1']['us_per_step']:.0f} / {ob['1000']['us_per_step']:.0f} us "
         f"({ob['1000']['ratio_to_1']:.2f}x) | <= 5x |",
