@@ -9,8 +9,12 @@ Two readings of Eq. (11) (see REPLICATION.md):
 * ``"printed"``: the repulsive terms divided by sigma_i only, as Eq. (11) is typeset. This is
   not a gradient field when a_i, b_i != 1, so Theorem 1's Vdot <= 0 no longer follows.
 
-:func:`evaluate` computes the shared pieces once per point and returns V, the guidance vector,
-its Jacobian and the obstacle measures together (what a controller step needs);
+:func:`evaluate_point` computes the shared pieces once per point and returns V, the guidance
+vector, its Jacobian, the obstacle measures and the clearance together as plain floats (what a
+controller step needs): in a Python loop over up to :data:`SMALL_N` obstacles
+(:func:`_point_scalar`, several times faster than numpy on tiny arrays), with numpy beyond
+(:func:`_point_vectorised`); tests hold the two paths to each other and to finite differences.
+:func:`evaluate` is the same as arrays;
 :func:`potential` and :func:`guidance` are the same formulas for callers that need one.
 """
 
