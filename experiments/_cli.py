@@ -4,7 +4,7 @@
   each override with Hydra's own parser (a parse error, a ``+`` that would add a key, names the
   key), composes each job's config (``blfmpc.config.compose``) and calls the job.
 - Every failure is one line on stderr: ``error: <config key path> = <value>: <rule>`` (values
-  cut to 80 characters, library names mapped to config names by :data:`CONFIG_NAMES`) and exit 2;
+  cut to 80 characters; the library raises with config key names, e.g. ``R_o``) and exit 2;
   I/O problems ``error: <file>: <what>`` and exit 1; an interruption exit 130 (the line is
   printed by ``blfmpc.guard.run_main``).
 - Heavy modules (Hydra, the library) are imported inside the functions, so an entry point can
@@ -23,10 +23,6 @@ EXIT_CONFIG = 2
 EXIT_INTERRUPTED = 130
 VALUE_CHARS = 80
 
-# Library argument names -> config key names, for the last segment of an error's key path
-# under an obstacle (the lead may move this table into blfmpc.config at merge time).
-CONFIG_NAMES = {"R": "R_o", "K": "K_o"}
-
 # Overrides that may add a key with "+": only the experiment group.
 ADDABLE = ("exp",)
 
@@ -43,17 +39,8 @@ def one_line(text: str, limit: int = 200) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def config_key(key: str) -> str:
-    """Map a library name in ``key``'s last segment to its config name (``...obstacles[0].R``
-    -> ``...obstacles[0].R_o``)."""
-    head, dot, leaf = key.rpartition(".")
-    if dot and "obstacle" in head and leaf in CONFIG_NAMES:
-        return f"{head}.{CONFIG_NAMES[leaf]}"
-    return key
-
-
 def format_error(key: str, value, rule: str) -> str:
-    return f"error: {config_key(key)} = {short(value)}: {one_line(rule)}"
+    return f"error: {key} = {short(value)}: {one_line(rule)}"
 
 
 class Override:
@@ -94,7 +81,7 @@ def composition_error(message: str, overrides: Sequence[str]) -> str:
     ``error: key = value: rule``, the value taken from the override that set the key."""
     if re.match(r"^[\w.\[\]]+ = ", message):
         key, _, rest = message.partition(" = ")
-        return f"error: {config_key(key)} = {one_line(rest)}"[: 80 + 200]
+        return f"error: {key} = {one_line(rest)}"[: 80 + 200]
     m = re.match(r"^([\w.\[\]]+): (.*)$", message)
     if m:
         key, rule = m.group(1), m.group(2)

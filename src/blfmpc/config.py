@@ -24,11 +24,13 @@ from dataclasses import field as dc_field
 from pathlib import Path
 from typing import Any, Callable, List, Mapping, Optional, Sequence
 
+import numpy as np
 from omegaconf import MISSING
 
 from .controllers import CONTROLLERS, BaselineParams, ProposedParams, SpeedParams
 from .escape import EscapeParams, check_escape
-from .errors import CompositionError, ConfigError, require_point, require_positive
+from .errors import (ANGLE_LIMIT, CompositionError, ConfigError, require_angle, require_bool, require_point,
+                     require_positive)
 from .field import READINGS, FieldParams
 from .mpc import MPCParams
 from .obstacles import (CONSTRUCTIONS, Ellipse, ObstacleSet, build_model, check_outside, circle_for,
@@ -295,8 +297,7 @@ def library_params(cfg: Mapping) -> dict:
     f, s, h, m, sim, bl = (_section(cfg, k) for k in ("field", "speed", "heading", "mpc", "sim", "baseline"))
     for key, val in (("heading.clip_turn", h.get("clip_turn")), ("mpc.constrained", m.get("constrained")),
                      ("sim.stop_at_goal", sim.get("stop_at_goal"))):
-        if not isinstance(val, bool):
-            raise ConfigError(key, val, "must be true or false")
+        require_bool(key, val)   # ProposedParams does not check clip_turn itself (controllers.py)
     out = {
         "field": _scoped("field", FieldParams, **f),
         "speed": _scoped("speed", SpeedParams, **s),
@@ -305,6 +306,10 @@ def library_params(cfg: Mapping) -> dict:
         "sim": _scoped("sim", SimSettings, **sim),
         "escape": _scoped("escape", EscapeParams, **_section(cfg, "escape")),  # issue 13
     }
+    st = out["sim"]
+    if st.stall_dwell < st.dt:   # accepted by SimSettings, but the stall test could never wait that long
+        raise ConfigError("sim.stall_dwell", st.stall_dwell, f"must be >= sim.dt = {st.dt} (a dwell shorter "
+                                                             "than one step cannot be measured)")
     if out["field"].escape != "none" and out["escape"].dwell >= out["sim"].stall_dwell:  # issue 13
         raise ConfigError("escape.dwell", out["escape"].dwell,
                           f"must be < sim.stall_dwell = {out['sim'].stall_dwell} so the remedy fires before the stall stop")
@@ -346,15 +351,28 @@ def plant_factory(lib: dict):
     return make
 
 
-def _gains(o: Mapping, defaults: Mapping) -> tuple[float, float, float]:
-    own = {k: o.get(k) for k in ("K_o", "sigma", "R_o")}
-    return tuple(own[k] if own[k] is not None else defaults.get(k) for k in ("K_o", "sigma", "R_o"))
+GAINS = ("K_o", "sigma", "R_o")   # config names of the obstacle gains (library: K, sigma, R)
+
+
+def _gain_key(p: str, o: Mapping, name: str) -> str:
+    """The config key that sets gain ``name`` of obstacle ``o`` at path ``p``: its own key, else
+    the ``obstacle`` section's default."""
+    return f"{p}.{name}" if o.get(name) is not None else f"obstacle.{name}"
+
+
+def _gains(p: str, o: Mapping, defaults: Mapping) -> tuple[float, float, float]:
+    """(K_o, sigma, R_o) of one config obstacle, each checked under the config key that set it."""
+    vals = []
+    for k in GAINS:
+        v = o.get(k) if o.get(k) is not None else defaults.get(k)
+        vals.append(require_positive(_gain_key(p, o, k), v))
+    return tuple(vals)
 
 
 def _obstacle(p: str, o: Mapping, defaults: Mapping):
     """One config obstacle -> (physical shape, the paper ellipse when it is one, else None)."""
     _strict_keys(p, o, ObstacleConf)
-    K, sig, R = _gains(o, defaults)
+    K, sig, R = _gains(p, o, defaults)
     kind = o.get("type")
     keys = {"polygon": ("vertices",), "rectangle": ("center", "half_width", "half_height", "angle_deg"),
             "circle": ("center", "radius"), None: ("center", "a", "b")}
@@ -366,7 +384,7 @@ def _obstacle(p: str, o: Mapping, defaults: Mapping):
     for k in keys[kind]:
         if o.get(k) is None and not (kind == "rectangle" and k == "angle_deg"):
             raise ConfigError(f"{p}.{k}", None, f"is required for a {kind or 'paper ellipse'} obstacle")
-    own = {"K": o.get("K_o"), "sigma": o.get("sigma"), "R": o.get("R_o")}
+    own = {lib: (None if o.get(k) is None else v) for lib, k, v in zip(("K", "sigma", "R"), GAINS, (K, sig, R))}
     if kind is None:
         ell = _scoped(p, Ellipse, tuple(o.get("center") or ()), o.get("a"), o.get("b"), R=R, K=K, sigma=sig)
         r = rectangle_of(ell)
@@ -375,10 +393,8 @@ def _obstacle(p: str, o: Mapping, defaults: Mapping):
         return _scoped(p, ConvexPolygon, tuple(tuple(v) for v in o["vertices"]), **own), None
     if kind == "circle":
         return _scoped(p, Circle, tuple(o["center"]), o["radius"], **own), None
-    ang = o.get("angle_deg") or 0.0
-    from .errors import require_finite
-
-    ang = _scoped(p, require_finite, "angle_deg", ang)
+    ang = o.get("angle_deg")
+    ang = 0.0 if ang is None else require_angle(f"{p}.angle_deg", ang, limit=math.degrees(ANGLE_LIMIT), unit="deg")
     return _scoped(p, rectangle, tuple(o["center"]), o["half_width"], o["half_height"], math.radians(ang), **own), None
 
 
@@ -411,7 +427,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     lib = library_params(cfg)
     exp = _section(cfg, "experiment")
     _strict_keys("experiment", exp, ExperimentConf)
-    psi0 = _section(cfg, "vehicle").get("psi0")
+    psi0 = require_angle("vehicle.psi0", _section(cfg, "vehicle").get("psi0"))
     defaults = _section(cfg, "obstacle")
     methods = list(exp.get("methods") or [])
     readings = exp.get("readings")
@@ -437,6 +453,11 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
         start = (*_scoped(path, require_point, "start", case.get("start")), psi0)
         target = _scoped(path, require_point, "target", case.get("target"))
         world = _scoped(path, World, start, target, tuple(s for s, _ in items), cname)
+        dist = math.hypot(target[0] - start[0], target[1] - start[1])
+        if lib["sim"].goal_tol >= dist:
+            raise ConfigError("sim.goal_tol", lib["sim"].goal_tol,
+                              f"must be < the start-target distance {dist:.6g} m of {path} ({cname}); "
+                              "the run would end at t = 0")
         models_of: dict = {}
 
         def models_for(who):
@@ -452,6 +473,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
             models, cons = models_for(who)
             for key, pt in (("start", start[:2]), ("target", target)):
                 _scoped(path, check_outside, pt, models, key)
+            _check_start_field(path, case, defaults, start, target, models, lib["field"], readings)
             mset = ObstacleSet.of(models)
             for reading in readings:
                 for esc, eparams, tag in _escape_arms(exp, lib):
@@ -459,6 +481,33 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
                     runs.append(_make_run(cname, method, reading, world, mset, fparams, {**lib, "escape": eparams},
                                           cons, paper=all(e is not None for _, e in items), tag=tag))
     return runs, notes
+
+
+def _check_start_field(path: str, case: Mapping, defaults: Mapping, start, target, models, fparams,
+                       readings) -> None:
+    """Each obstacle's term of Eqs. (4) and (11) (the Gaussian exp(-(d_e - R_o) / sigma) times
+    K_o / sigma and its derivatives) must be finite at the start: a sigma so small that 1/sigma
+    overflows, or a K_o so large that K_o / sigma does, gives inf/nan in the very first step.
+    Checked with the library's own :func:`blfmpc.field.evaluate`, one obstacle at a time, so the
+    message names the obstacle's config key."""
+    from .field import evaluate
+
+    confs = list(case.get("obstacles") or [])
+    for i, model in enumerate(models):
+        one = ObstacleSet.of([model])
+        for reading in readings:
+            with np.errstate(all="ignore"):
+                fs = evaluate(start[0], start[1], target, one, dataclasses.replace(fparams, reading=reading))
+            if all(np.all(np.isfinite(v)) for v in (fs.g, fs.J, fs.V)):
+                continue
+            o = confs[i] if i < len(confs) else {}
+            p = f"{path}.obstacles[{i}]"
+            if model.sigma ** 2 == 0.0 or not math.isfinite(1.0 / model.sigma ** 2):
+                key, val, what = _gain_key(p, o, "sigma"), model.sigma, "sigma is too small"
+            else:
+                key, val, what = _gain_key(p, o, "K_o"), model.K, "K_o is too large for this sigma"
+            raise ConfigError(key, val, f"{what}: the barrier term K_o/sigma exp(-(d_e - R_o)/sigma) of Eq. (4) "
+                                        "and its derivatives are not finite at the start")
 
 
 def _escape_arms(exp: Mapping, lib: dict) -> list:

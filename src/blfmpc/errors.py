@@ -32,7 +32,11 @@ class CompositionError(ValueError):
 
 
 def require_finite(key: str, value: float) -> float:
-    """Return ``float(value)`` or raise :class:`ConfigError` when it is not a finite number."""
+    """Return ``float(value)`` or raise :class:`ConfigError` when it is not a finite number.
+    ``None``, booleans and strings are not numbers here (``float("1")`` and ``float(True)``
+    would silently accept them)."""
+    if value is None or isinstance(value, (bool, str, bytes)) or type(value).__name__ == "bool_":
+        raise ConfigError(key, value, "must be a number")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -58,8 +62,35 @@ def require_nonnegative(key: str, value: float) -> float:
     return x
 
 
+def require_bool(key: str, value: Any) -> bool:
+    """Return ``value`` or raise :class:`ConfigError` unless it is a real ``bool`` (not 0/1, not
+    the string "true")."""
+    if not isinstance(value, bool):
+        raise ConfigError(key, value, "must be true or false")
+    return value
+
+
+# A heading or angle farther than this from 0 (rad) cannot be reduced modulo 2 pi faithfully:
+# the double nearest 2 pi is off by ~2.4e-16, so after N turns the wrapped angle is off by
+# N * 2.4e-16 rad (1e-9 rad at ~6e5 turns, i.e. ~4e6 rad). 1e6 rad keeps that error below 1e-10.
+ANGLE_LIMIT = 1e6
+
+
+def require_angle(key: str, value: Any, limit: float = ANGLE_LIMIT, unit: str = "rad") -> float:
+    """Return ``float(value)`` or raise :class:`ConfigError` unless it is finite and within
+    ``limit`` (in ``unit``) of 0, so that wrapping it (or adding a turn to it) stays finite and
+    meaningful (1e308 passes ``isfinite`` but not this)."""
+    x = require_finite(key, value)
+    if abs(x) > limit:
+        raise ConfigError(key, value, f"must be within +/-{limit:.6g} {unit} (farther, it cannot be wrapped "
+                                      "to one turn faithfully)")
+    return x
+
+
 def require_point(key: str, value: Any) -> tuple[float, float]:
     """Return a finite 2-tuple or raise :class:`ConfigError`."""
+    if value is None or isinstance(value, (str, bytes)):
+        raise ConfigError(key, value, "must be a pair (x, y) in metres")
     try:
         seq = list(value)
     except TypeError:
@@ -71,6 +102,6 @@ def require_point(key: str, value: Any) -> tuple[float, float]:
 
 def require_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
     """Return ``value`` or raise :class:`ConfigError` when it is not one of ``choices``."""
-    if value not in choices:
+    if not isinstance(value, str) or value not in choices:
         raise ConfigError(key, value, f"must be one of {', '.join(choices)}")
     return value

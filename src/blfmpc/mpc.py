@@ -34,7 +34,7 @@ from typing import Optional
 
 import numpy as np
 
-from .errors import ConfigError, require_choice, require_nonnegative, require_positive
+from .errors import ConfigError, require_bool, require_choice, require_nonnegative, require_positive
 
 BACKENDS = ("daqp", "clarabel", "cvxpy")  # the built-in back-ends (SOLVERS holds every registered one)
 INF = 1e30  # marks an absent side of a constraint row (DAQP's convention for infinity)
@@ -80,6 +80,7 @@ class MPCParams:
         if self.kappa_max is not None:
             object.__setattr__(self, "kappa_max", require_nonnegative("kappa_max", self.kappa_max))
         require_choice("backend", self.backend, tuple(SOLVERS))
+        require_bool("constrained", self.constrained)
 
 
 @dataclass(frozen=True, eq=False)

@@ -240,7 +240,8 @@ class ObstacleSet:
         # derived constants used at every field evaluation
         object.__setattr__(self, "inv_a2", self.A11)
         object.__setattr__(self, "inv_b2", self.A22)
-        object.__setattr__(self, "inv_sigma", 1.0 / self.sigma)
+        with np.errstate(over="ignore", divide="ignore"):   # a sigma < ~1e-308: inf, refused by config.build
+            object.__setattr__(self, "inv_sigma", 1.0 / self.sigma)
         object.__setattr__(self, "axis_aligned", bool(np.all(self.A12 == 0.0)))
 
     def __len__(self) -> int:

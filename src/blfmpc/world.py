@@ -193,6 +193,10 @@ class World:
             raise ConfigError("start", self.start, "must be (x0, y0, psi0)")
         object.__setattr__(self, "start", tuple(require_finite(f"start[{i}]", v) for i, v in enumerate(start)))
         object.__setattr__(self, "target", require_point("target", self.target))
+        if self.obstacles is None or isinstance(self.obstacles, (str, bytes)) or not hasattr(self.obstacles, "__iter__"):
+            raise ConfigError("obstacles", self.obstacles, "must be a sequence of Circle / ConvexPolygon shapes")
+        if not isinstance(self.name, str):
+            raise ConfigError("name", self.name, "must be a string")
         obs = tuple(self.obstacles)
         for i, o in enumerate(obs):
             if not isinstance(o, (Circle, ConvexPolygon)):
