@@ -105,11 +105,11 @@ def test_exact_guidance_on_a_hand_computed_point():
     obs = ObstacleSet.of([paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25)])
     x, y, target = 3.0 - 2.2, 3.0, (5.0, 6.0)
     E = math.exp(-0.21 / 0.25)
-    g, _ = guidance(x, y, target, obs, paper_field(reading="exact"))
+    g, _ = guidance(x, y, target, obs, paper_field(r_o=1.0, reading="exact"))
     gx = (5.0 - x) - 80.0 * 2.2 * E / (4.0 * 0.25)
     gy = 6.0 - y
     np.testing.assert_allclose(g, [gx, gy], rtol=1e-13)
-    g_pr, _ = guidance(x, y, target, obs, paper_field(reading="printed"))
+    g_pr, _ = guidance(x, y, target, obs, paper_field(r_o=1.0, reading="printed"))
     np.testing.assert_allclose(g_pr, [(5.0 - x) - 80.0 * 2.2 * E / 0.25, gy], rtol=1e-13)
 
 
@@ -220,35 +220,37 @@ def test_potential_vectorised_over_points():
     obs = ObstacleSet.of(ells)
     xs = np.linspace(-1.0, 8.0, 7)
     ys = np.linspace(0.5, 9.0, 7)
-    V = potential(xs, ys, (9.0, 10.0), obs, paper_field())
+    params = paper_field()
+    V = potential(xs, ys, (9.0, 10.0), obs, params)
     assert V.shape == xs.shape
     for xi, yi, Vi in zip(xs, ys, V):
         de = [((e.center[0] - xi) / e.a) ** 2 + ((e.center[1] - yi) / e.b) ** 2 for e in ells]
-        hand = 0.5 * ((9 - xi) ** 2 + (10 - yi) ** 2) + sum(
+        hand = 0.5 * params.r_o * ((9 - xi) ** 2 + (10 - yi) ** 2) + sum(
             0.5 * e.K * math.exp(-(d - e.R) / e.sigma) for e, d in zip(ells, de))
         assert Vi == pytest.approx(hand, rel=1e-13)
 
 
-@pytest.mark.parametrize("reading", READINGS)
 @settings(deadline=None, max_examples=40)
 @given(ells=st.lists(ellipses, min_size=0, max_size=4), p=points, target=targets, r_o=r_os)
-def test_evaluate_matches_the_single_purpose_functions(reading, ells, p, target, r_o):
-    """evaluate() shares offsets and Gaussians; its V and d_e equal potential() and
-    elliptic_measure(), its g and J equal guidance()."""
+def test_evaluate_V_and_d_e_match_eqs_3_and_4_written_out(ells, p, target, r_o):
+    """evaluate()'s V and d_e against Eqs. (3)-(4) written out here term by term (its g and J
+    are checked against finite differences of V above, through guidance(), which calls it)."""
     x, y = p
-    obs = ObstacleSet.of(ells)
-    params = paper_field(r_o=r_o, reading=reading)
-    fs = evaluate(x, y, target, obs, params)
-    assert fs.V == pytest.approx(float(potential(x, y, target, obs, params)), rel=1e-12, abs=1e-12)
+    fs = evaluate(x, y, target, ObstacleSet.of(ells), paper_field(r_o=r_o, reading="exact"))
+    de = [((e.center[0] - x) / e.a) ** 2 + ((e.center[1] - y) / e.b) ** 2 for e in ells]
+    V = 0.5 * r_o * ((target[0] - x) ** 2 + (target[1] - y) ** 2) + sum(
+        0.5 * e.K * math.exp(-(d - e.R) / e.sigma) for e, d in zip(ells, de))
     assert fs.d_e.shape == (len(ells),)
-    if ells:
-        np.testing.assert_allclose(fs.d_e, elliptic_measure(x, y, obs), rtol=1e-13)
-    g, J = guidance(x, y, target, obs, params)
-    np.testing.assert_array_equal(fs.g, g)
-    np.testing.assert_array_equal(fs.J, J)
-    d_G, psi_G = guidance_heading(g)
-    assert d_G == pytest.approx(math.hypot(*g), rel=1e-15)
-    assert psi_G == pytest.approx(math.atan2(g[1], g[0]), abs=1e-15)
+    np.testing.assert_allclose(fs.d_e, de, rtol=1e-12, atol=1e-300)
+    assert fs.V == pytest.approx(V, rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("g, d_G, psi_G", [((1.0, 1.0), math.sqrt(2.0), math.pi / 4), ((-2.0, 0.0), 2.0, math.pi),
+                                           ((0.0, -3.0), 3.0, -math.pi / 2), ((3.0, 4.0), 5.0, 0.9272952180016122)])
+def test_guidance_heading_hand_values(g, d_G, psi_G):
+    """d_G and psi_G of hand-picked vectors (0.927... = acos(3/5))."""
+    got = guidance_heading(np.array(g))
+    assert got == pytest.approx((d_G, psi_G), rel=1e-15, abs=1e-15)
 
 
 @pytest.mark.parametrize("kwargs, key", [({"r_o": 0.0}, "r_o"), ({"r_o": -1.0}, "r_o"),
