@@ -31,6 +31,7 @@ from blfmpc.simulate import Scenario, simulate
 
 T4_OBS = (paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25),)
 T4_TARGET = (5.0, 6.0)
+MP, HP = paper_mpc(), paper_proposed()   # Table 1 values used below: omega_max, eps_max, p, T, kappa_max; K_w, switch
 
 
 def proposed(mpc_params: MPCParams | None = None, params: C.ProposedParams | None = None,
@@ -71,12 +72,26 @@ def test_assistance_endpoints_and_monotone(n, L):
 @given(e=st.floats(-math.pi, math.pi), d_G=st.floats(0.0, 1e6), K_u=st.floats(0.01, 10.0),
        v_max=st.floats(0.01, 5.0))
 def test_speed_law_bounded(e, d_G, K_u, v_max):
+    """0 <= v <= v_max, v = 0 once |e| >= L (Remark 4), and the assistance only rescales d_G:
+    v(e, d_G) = v(0, p_L(e) d_G) (Eq. 10 composes tanh with the product)."""
     sp = paper_speed(K_u=K_u, v_max=v_max)
     v = C.speed_law(e, d_G, sp)
     assert 0.0 <= v <= v_max
-    assert v == pytest.approx(v_max * math.tanh(K_u * C.assistance(e, 2.0, math.pi / 4) * d_G), rel=1e-12)
-    if abs(e) >= math.pi / 4:
+    if abs(e) >= sp.L:
         assert v == 0.0
+    assert v == pytest.approx(C.speed_law(0.0, C.assistance(e, sp.n, sp.L) * d_G, sp), rel=1e-12, abs=1e-300)
+
+
+@pytest.mark.parametrize("K_u, v_max", [(1.0, 0.5), (2.0, 1.5)])
+def test_speed_law_hand_values(K_u, v_max):
+    """Closed forms: tanh(atanh(1/2)) = 1/2, so with e = 0 and d_G = atanh(1/2)/K_u, v = v_max/2;
+    with n = 2 and e = L/2, p_L = 1 - 1/4 = 3/4, so d_G = atanh(1/2)/(0.75 K_u) also gives v_max/2;
+    d_G = 0 gives 0 (at the goal) whatever e."""
+    sp = paper_speed(K_u=K_u, v_max=v_max, n=2.0, L=math.pi / 4)
+    half = 0.5493061443340548   # atanh(1/2) = ln(3)/2
+    assert C.speed_law(0.0, half / K_u, sp) == pytest.approx(v_max / 2, rel=1e-14)
+    assert C.speed_law(math.pi / 8, half / (0.75 * K_u), sp) == pytest.approx(v_max / 2, rel=1e-14)
+    assert C.speed_law(0.3, 0.0, sp) == 0.0
 
 
 def test_turn_law():
@@ -98,10 +113,10 @@ def test_proposed_branch_by_heading_error(delta):
     assert out.psi_G == pytest.approx(psi_G, abs=1e-12)
     assert out.omega_G == pytest.approx(omega_G, rel=1e-12, abs=1e-15)
     assert out.v == pytest.approx(v, rel=1e-12, abs=1e-15)
-    if abs(e) >= math.pi / 4:
+    if abs(e) >= HP.switch:
         assert out.branch == C.BRANCH_TURN and out.solve == C.SOLVE_NONE
         assert out.v == 0.0
-        assert out.omega == pytest.approx(omega_G - 5.0 * math.tanh(e), rel=1e-12)
+        assert out.omega == pytest.approx(omega_G - HP.K_w * math.tanh(e), rel=1e-12)
         assert ctl.solves == 0
     else:
         assert out.branch == C.BRANCH_MPC and out.solve == C.SOLVE_OK and out.status == "optimal"
@@ -164,7 +179,7 @@ def test_constrained_omega_bounded_in_mpc_branch(x, y, psi):
     ctl = proposed()
     out = ctl.control(0.0, np.array([x, y, psi]))
     assume(out.branch == C.BRANCH_MPC)
-    assert abs(out.omega) <= 0.5 + 1e-9
+    assert abs(out.omega) <= MP.omega_max + 1e-9
     assert out.solve in (C.SOLVE_OK, C.SOLVE_FALLBACK)
 
 
@@ -172,9 +187,9 @@ def test_turn_branch_unclipped_by_default_and_clipped_on_request():
     x, y = 0.5, 0.2
     psi_G, _, _, _, _ = field_view(x, y, 0.0)
     state = np.array([x, y, psi_G + 1.5])
-    assert abs(proposed().control(0.0, state).omega) > 0.5          # Eq. (10) as printed
+    assert abs(proposed().control(0.0, state).omega) > MP.omega_max    # Eq. (10) as printed
     clipped = proposed(params=paper_proposed(clip_turn=True)).control(0.0, state)
-    assert clipped.branch == C.BRANCH_TURN and clipped.omega == pytest.approx(-0.5)
+    assert clipped.branch == C.BRANCH_TURN and clipped.omega == pytest.approx(-MP.omega_max)
 
 
 # -- forced solver failures -> fallback --------------------------------------------------------
@@ -207,9 +222,9 @@ def _check_fallback_rows(res, rows, fb_status_prefix="fallback:"):
         assert d["branch"][k] == C.BRANCH_MPC
         # the fallback law: omega = omega_G + clip(-K_w tanh(e), -omega_max - omega_G, omega_max - omega_G)
         e, wG = d["e_psiG"][k], d["omega_G"][k]
-        dw = min(max(-5.0 * math.tanh(e), -0.5 - wG), 0.5 - wG)
+        dw = min(max(-HP.K_w * math.tanh(e), -MP.omega_max - wG), MP.omega_max - wG)
         assert d["omega"][k] == pytest.approx(wG + dw, rel=1e-12, abs=1e-15)
-        assert abs(d["omega"][k]) <= 0.5 + 1e-12
+        assert abs(d["omega"][k]) <= MP.omega_max + 1e-12
         assert d["slack"][k] == 0.0
 
 
@@ -259,10 +274,10 @@ def test_genuine_infeasibility_on_table4_goes_to_fallback():
         # infeasible indeed: |omega_G| > omega_max fixes the sign of every move, and even the
         # most favourable moves (all at the bound nearest 0) leave |E(p)| - eps_max > kappa_max
         e, wG = d["e_psiG"][k], d["omega_G"][k]
-        lo, hi = -0.5 - wG, 0.5 - wG
+        lo, hi = -MP.omega_max - wG, MP.omega_max - wG
         assert lo > 0 or hi < 0
-        E_p = e + 10 * 0.2 * (lo if lo > 0 else hi)
-        assert abs(E_p) - math.pi / 4 > 10.0
+        E_p = e + MP.p * MP.T * (lo if lo > 0 else hi)
+        assert abs(E_p) - MP.eps_max > MP.kappa_max
     # and with the slack unbounded the same run needs no fallback
     res2 = sim(_t4_scenario(), proposed(paper_mpc(kappa_max=None)), paper_sim())
     assert res2.status == "reached" and res2.fallbacks == 0
