@@ -135,8 +135,12 @@ def test_time_outside_ignores_the_last_row():
 
 def test_run_metrics_theorem1_flag():
     m = run_metrics(_synthetic_result(), settle_tol=SETTLE_TOL)
-    assert m["min_K_o"] == 80.0
-    assert m["theorem1_condition"] is True  # V0 = 12 < K_o = 80
+    assert m["min_K_o"] == OBSTACLE["K_o"]   # the synthetic result's one obstacle has the config's K_o
+    assert OBSTACLE["K_o"] > 12.0
+    assert m["theorem1_condition"] is True  # V0 = 12 < K_o
+
+
+MP = paper_mpc()   # the constraint bounds eps_max, omega_max of Section 4.1.2 (conf/config.yaml)
 
 
 def _assert_json_ready(m: dict):
@@ -165,7 +169,7 @@ def t6_runs():
 @pytest.mark.parametrize("which", ["proposed", "baseline"])
 def test_run_metrics_json_serialisable_and_path_length(t6_runs, which):
     res = t6_runs[which]
-    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=math.pi / 4, omega_max=0.5)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=MP.eps_max, omega_max=MP.omega_max)
     _assert_json_ready(m)
     x, y = res.data["x"], res.data["y"]
     seg = sum(math.hypot(x[k + 1] - x[k], y[k + 1] - y[k]) for k in range(len(x) - 1))
@@ -173,8 +177,11 @@ def test_run_metrics_json_serialisable_and_path_length(t6_runs, which):
     # a path is at least as long as the straight line it replaces
     assert m["path_length"] >= math.hypot(x[-1] - x[0], y[-1] - y[0]) - 1e-12
     assert m["status"] == res.status and m["steps"] == len(res)
-    assert m["S_final"] == pytest.approx(float(s_index(res.data["t"], res.data["e_psiG"], res.data["v"],
-                                                        res.data["omega"])[-1]), rel=1e-10)
+    # S (Section 4.2.2) written out: log of the left-rectangle integral of (e^2 + v^2 + omega^2)/2
+    d = res.data
+    e = np.array([math.remainder(a, 2 * math.pi) for a in d["e_psiG"]])
+    integral = float(np.sum(0.5 * (e[:-1] ** 2 + d["v"][:-1] ** 2 + d["omega"][:-1] ** 2) * np.diff(d["t"])))
+    assert m["S_final"] == pytest.approx(math.log(integral), rel=1e-10)
     assert "clearance_rect_m" in m and m["clearance_rect_m"] > 0.0
     # the world is the physical rectangle, whatever model the method steered with
     world = res.world
@@ -189,6 +196,6 @@ def test_run_metrics_single_row_run():
     ctl = C.ProposedController(sc.target, (), paper_field(), paper_speed(), paper_proposed(), paper_mpc())
     res = sim(sc, ctl, paper_sim())
     assert res.status == "reached" and len(res) == 1
-    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=math.pi / 4, omega_max=0.5)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=MP.eps_max, omega_max=MP.omega_max)
     _assert_json_ready(m)
     assert m["path_length"] == 0.0 and m["S_final"] is None and m["max_dV"] == 0.0

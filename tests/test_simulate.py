@@ -31,6 +31,7 @@ from blfmpc.simulate import COLUMNS, Scenario, simulate
 
 T4_OBS = (paper_ellipse((3.0, 3.0), 2.0, 1.0, R=1.0, K=80.0, sigma=0.25),)
 T4 = Scenario((0.0, 0.0, 0.0), (5.0, 6.0), T4_OBS, name="table4")
+SIM, MP = paper_sim(), paper_mpc()   # Table 1 / conf values: dt, goal_tol; omega_max, eps_max
 
 
 def proposed(scenario: Scenario, reading: str = "exact", mpc: MPCParams | None = None,
@@ -50,7 +51,7 @@ def test_table4_reaches_target_without_collision(t4_run):
     d = res.data
     assert res.status == "reached", res.message
     assert res.reached and res.reached_at == pytest.approx(d["t"][-1])
-    assert d["d"][-1] <= 0.05
+    assert d["d"][-1] <= SIM.goal_tol
     assert np.all(d["clearance"] > 0.0)
     # clearance column is min_i (d_e,i - R_o,i) at the recorded positions
     de = elliptic_measure(d["x"], d["y"], ObstacleSet.of(T4_OBS))[:, 0]
@@ -59,15 +60,16 @@ def test_table4_reaches_target_without_collision(t4_run):
     np.testing.assert_allclose(d["V"], potential(d["x"], d["y"], T4.target, ObstacleSet.of(T4_OBS), paper_field()),
                                rtol=1e-12)
     assert d["V"][0] < 80.0  # Theorem 1's condition holds for Table 4
-    assert np.all(np.diff(d["t"]) == pytest.approx(0.01))
+    assert np.all(np.diff(d["t"]) == pytest.approx(SIM.dt))
     assert set(res.frame().columns) == set(COLUMNS) | {"solver_status"}
 
 
 def test_table4_trajectory_follows_euler_steps(t4_run):
     d = t4_run.data
-    x1 = d["x"][:-1] + 0.01 * d["v"][:-1] * np.cos(d["psi"][:-1])
-    y1 = d["y"][:-1] + 0.01 * d["v"][:-1] * np.sin(d["psi"][:-1])
-    p1 = d["psi"][:-1] + 0.01 * d["omega"][:-1]
+    dt = SIM.dt
+    x1 = d["x"][:-1] + dt * d["v"][:-1] * np.cos(d["psi"][:-1])
+    y1 = d["y"][:-1] + dt * d["v"][:-1] * np.sin(d["psi"][:-1])
+    p1 = d["psi"][:-1] + dt * d["omega"][:-1]
     np.testing.assert_allclose(d["x"][1:], x1, rtol=0, atol=1e-12)
     np.testing.assert_allclose(d["y"][1:], y1, rtol=0, atol=1e-12)
     np.testing.assert_allclose(d["psi"][1:], p1, rtol=0, atol=1e-12)
@@ -80,8 +82,8 @@ def test_table4_omega_bounded_in_mpc_branch(sampling):
     assert res.status == "reached", res.message
     mpc_rows = d["branch"] == C.BRANCH_MPC
     assert mpc_rows.sum() > 0.5 * len(res)
-    assert np.all(np.abs(d["omega"][mpc_rows]) <= 0.5 + 1e-9)
-    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=math.pi / 4, omega_max=0.5)
+    assert np.all(np.abs(d["omega"][mpc_rows]) <= MP.omega_max + 1e-9)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=MP.eps_max, omega_max=MP.omega_max)
     assert m["time_outside_omega_mpc"] == 0.0
 
 
@@ -93,9 +95,9 @@ def test_table4_zoh_dw_bounded_at_solves_only():
     d = res.data
     assert res.status == "reached", res.message
     solved = d["solve"] != C.SOLVE_NONE
-    assert np.all(np.abs(d["omega"][solved]) <= 0.5 + 1e-9)
+    assert np.all(np.abs(d["omega"][solved]) <= MP.omega_max + 1e-9)
     mpc_rows = d["branch"] == C.BRANCH_MPC
-    assert np.max(np.abs(d["omega"][mpc_rows])) > 0.5  # documented, not a bug
+    assert np.max(np.abs(d["omega"][mpc_rows])) > MP.omega_max  # documented, not a bug
 
 
 def test_unconstrained_mpc_exceeds_the_omega_bound():
@@ -103,7 +105,7 @@ def test_unconstrained_mpc_exceeds_the_omega_bound():
     res = sim(T4, proposed(T4, mpc=paper_mpc(constrained=False)), paper_sim())
     d = res.data
     mpc_rows = d["branch"] == C.BRANCH_MPC
-    assert np.max(np.abs(d["omega"][mpc_rows])) > 0.5 + 1e-3
+    assert np.max(np.abs(d["omega"][mpc_rows])) > MP.omega_max + 1e-3
 
 
 def test_table4_exact_reading_v_never_increases(t4_run):
@@ -129,7 +131,7 @@ def test_table4_control_dt_holds_inputs(integrator):
     for k in np.flatnonzero(held):
         assert d["v"][k] == d["v"][k - 1] and d["omega"][k] == d["omega"][k - 1]
     assert np.all(d["solve"][held] == C.SOLVE_NONE)
-    assert np.all(np.abs(d["omega"][d["branch"] == C.BRANCH_MPC]) <= 0.5 + 1e-9)
+    assert np.all(np.abs(d["omega"][d["branch"] == C.BRANCH_MPC]) <= MP.omega_max + 1e-9)
 
 
 def test_stop_at_goal_false_runs_to_t_max():
@@ -137,7 +139,7 @@ def test_stop_at_goal_false_runs_to_t_max():
     assert res.status == "reached"
     assert res.data["t"][-1] == pytest.approx(40.0)
     assert res.reached_at is not None and res.reached_at < 35.0
-    assert np.min(res.data["d"]) <= 0.05
+    assert np.min(res.data["d"]) <= SIM.goal_tol
 
 
 # -- Theorem 1 property ------------------------------------------------------------------------
@@ -223,7 +225,7 @@ def test_saddle_does_not_count_as_stall():
 def test_tiny_t_max_times_out():
     res = sim(T4, proposed(T4), paper_sim(t_max=1.0))
     assert res.status == "timeout"
-    assert len(res) == 101 and res.data["t"][-1] == pytest.approx(1.0)
+    assert len(res) == round(1.0 / SIM.dt) + 1 and res.data["t"][-1] == pytest.approx(1.0)
     assert res.reached_at is None
 
 
@@ -241,7 +243,7 @@ def test_collision_status_with_a_blind_controller():
     # judged against the physical rectangle: the run ends at the first row inside it ...
     dist = sc.world.distance(res.data["x"], res.data["y"])
     assert dist[-1] == 0.0 and np.all(dist[:-1] > 0.0)
-    assert res.data["x"][-1] == pytest.approx(3.0 - 2.0 / math.sqrt(2.0), abs=0.5 * 0.01 + 1e-9)
+    assert res.data["x"][-1] == pytest.approx(3.0 - 2.0 / math.sqrt(2.0), abs=0.5 * SIM.dt + 1e-9)
     # ... not when the model's safety ellipse (which contains the rectangle) was entered
     assert np.any(res.data["clearance"][:-1] <= 0.0)
 
@@ -315,7 +317,7 @@ def test_sim_settings_rejects(kwargs, key):
 
 
 def test_sim_settings_accepts_multiples():
-    assert paper_sim(control_dt=0.2).hold_steps == 20
+    assert paper_sim(dt=0.01, control_dt=0.2).hold_steps == 20
     assert paper_sim(dt=0.1, control_dt=0.3).hold_steps == 3
     assert paper_sim().hold_steps == 1
 
