@@ -80,9 +80,7 @@ CASES = [
     ("speed-L-none", lambda: _paper("speed")(L=None), "L", "None", NUMBER),
     ("proposed-K_w-none", lambda: _paper("proposed")(K_w=None), "K_w", "None", NUMBER),
     ("proposed-sampling-none", lambda: _paper("proposed")(sampling=None), "sampling", "None", CHOICE),
-    pytest.param("proposed-clip_turn-str", lambda: _paper("proposed")(clip_turn="yes"), "clip_turn", "'yes'", BOOL,
-                 marks=pytest.mark.xfail(strict=True, reason="ProposedParams (controllers.py, being optimised on "
-                                         "branch pP) does not check clip_turn; blfmpc.config.library_params does")),
+    ("proposed-clip_turn-str", lambda: _paper("proposed")(clip_turn="yes"), "clip_turn", "'yes'", BOOL),
     ("baseline-law-none", lambda: _paper("baseline")(law=None), "law", "None", CHOICE),
     ("baseline-ki-str", lambda: _paper("baseline")(ki="0"), "ki", "'0'", NUMBER),
     ("mpc-p-none", lambda: _paper("mpc")(p=None), "p", "None", "must be an integer >= 1"),

@@ -27,7 +27,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .errors import ConfigError, require_choice, require_nonnegative, require_positive
+from .errors import ConfigError, require_bool, require_choice, require_nonnegative, require_positive
 from .escape import EscapeParams, EscapeState
 from .field import (FieldParams, equilibrium_near, evaluate_point, guidance_heading_xy, heading_rate_xy,
                     stable_jacobian)
@@ -237,6 +237,7 @@ class ProposedParams:
         object.__setattr__(self, "K_w", require_positive("K_w", self.K_w))
         object.__setattr__(self, "switch", require_positive("switch", self.switch))
         require_choice("sampling", self.sampling, SAMPLINGS)
+        require_bool("clip_turn", self.clip_turn)
 
 
 @register_controller("proposed")
