@@ -141,6 +141,8 @@ marine:                # issue 12: 3-DOF Otter USV (blfmpc.marine). Sources: T. 
     anti_windup: true  # hold the integrators while the allocation cuts the demand back
     allocation: surge_priority  # surge_priority (keep speed/braking, cut the yaw moment) | yaw_priority | independent (clip each shaft, as otter.py)
   footprint_radius: null  # m: collision radius; null = half the L x B diagonal, 0.5 hypot(2.0, 1.08) = 1.137 m
+  safety_radius: null  # m: each obstacle's shape is enlarged by this radius (Minkowski sum with a disc, bounded by the
+                       # outward offset) before a method builds its model from it; null = footprint_radius; 0 = no hull
 
 experiment:
   name: table1

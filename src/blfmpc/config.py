@@ -325,12 +325,53 @@ def plant_factory(lib: dict):
     a plant class with ``inner_loop(section)`` provides its inner loop (else the identity)."""
     cls = PLANTS[lib["plant"]]
     section = lib.get("plant_section", {"name": lib["plant"]})
+    own = getattr(cls, "config_section", None)   # the plant names its keys itself (e.g. marine.hull.mass)
+
+    def call(fn):
+        return fn(section) if own else _scoped("plant", fn, section)
 
     def make():
-        plant = _scoped("plant", cls.from_config, section) if hasattr(cls, "from_config") else cls()
-        loop = _scoped("plant", cls.inner_loop, section) if hasattr(cls, "inner_loop") else None
+        plant = call(cls.from_config) if hasattr(cls, "from_config") else cls()
+        loop = call(cls.inner_loop) if hasattr(cls, "inner_loop") else None
         return plant, loop
+    if own:
+        make()   # validate now: a bad plant value is a config error before any run starts
     return make
+
+
+def safety_inflation(make_plant) -> float:
+    """The radius (m) by which the obstacles' shapes are enlarged before the models are built:
+    the plant's ``safety_radius`` (issue 12: the hull), 0 for a point vehicle (the paper)."""
+    plant, _ = make_plant()
+    return float(getattr(plant, "safety_radius", 0.0) or 0.0)
+
+
+def inflated(shape, ell, r: float):
+    """(shape, paper ellipse) enlarged by a disc of radius ``r`` (m) for building the models of
+    a vehicle with that radius (issue 12). The configuration-space obstacle of a disc vehicle is
+    the Minkowski sum shape (+) disc(r): the vehicle's centre stays out of it iff the disc stays
+    out of the shape. A circle grows to radius + r (exact); a convex polygon is offset outward
+    by r with mitred corners (shapely ``buffer``, join_style mitre), the smallest polygon with
+    the same edge directions that contains the Minkowski sum; a paper ellipse's rectangle
+    (half-sides A/sqrt 2, B/sqrt 2 of its safety boundary) becomes (A/sqrt 2 + r, B/sqrt 2 + r),
+    i.e. safety semi-axes A + sqrt(2) r, B + sqrt(2) r, and the method's model is then built
+    from it as in the paper. The alternative, enlarging R_o, scales both axes by one factor:
+    it adds more margin along the long axis than along the short one and is dimensionless, so
+    no single R_o gives the distance r in every direction."""
+    if r <= 0.0:
+        return shape, ell
+    from shapely.geometry import Polygon
+
+    if isinstance(shape, Circle):
+        grown = dataclasses.replace(shape, radius=shape.radius + r)
+    else:
+        poly = Polygon(shape.vertices).buffer(r, join_style="mitre", mitre_limit=1e6)
+        pts = tuple(tuple(map(float, p)) for p in list(poly.exterior.coords)[:-1])
+        grown = dataclasses.replace(shape, vertices=pts)
+    if ell is None:
+        return grown, None
+    s = math.sqrt(ell.R)
+    return grown, dataclasses.replace(ell, a=ell.a + math.sqrt(2.0) * r / s, b=ell.b + math.sqrt(2.0) * r / s)
 
 
 def _gains(o: Mapping, defaults: Mapping) -> tuple[float, float, float]:
@@ -412,6 +453,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
             raise ConfigError(f"experiment.readings[{i}]", r, f"must be one of {', '.join(READINGS)}")
     notes: dict = {"overlaps": {}}
     runs: list[RunSpec] = []
+    inflate = safety_inflation(plant_factory(lib)) if lib["plant"] != "unicycle" else 0.0
     cases = list(exp.get("cases") or [])
     names = [c.get("name") for c in cases]
     if len(set(names)) != len(names):
@@ -424,6 +466,8 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
         start = (*_scoped(path, require_point, "start", case.get("start")), psi0)
         target = _scoped(path, require_point, "target", case.get("target"))
         world = _scoped(path, World, start, target, tuple(s for s, _ in items), cname)
+        if inflate > 0.0:   # the models are built around the hull's configuration-space obstacles
+            items = [inflated(sh, ell, inflate) for sh, ell in items]
         models_of: dict = {}
 
         def models_for(who):

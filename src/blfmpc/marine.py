@@ -298,6 +298,7 @@ class MarineParams:
     wind: Wind
     inner_loop: InnerLoopGains
     footprint_radius: float | None   # m; None = half the diagonal of the L x B rectangle
+    safety_radius: float | None      # m; obstacle shapes are enlarged by it before the models are built; None = radius
 
     def __post_init__(self) -> None:
         dz, pr = self.deadzone, self.propeller
@@ -309,6 +310,8 @@ class MarineParams:
                               f"must be < {SECTION}.propeller.n_max = {pr.n_max!r} (dead zone wider than the command range)")
         if self.footprint_radius is not None:
             require_positive(f"{SECTION}.footprint_radius", self.footprint_radius)
+        if self.safety_radius is not None:
+            require_nonnegative(f"{SECTION}.safety_radius", self.safety_radius)
 
     @property
     def radius(self) -> float:
@@ -316,6 +319,12 @@ class MarineParams:
         if self.footprint_radius is not None:
             return float(self.footprint_radius)
         return 0.5 * math.hypot(self.hull.length, self.hull.beam)
+
+    @property
+    def inflation(self) -> float:
+        """Radius (m) by which the obstacles' shapes are enlarged before each method builds its
+        model (the configured ``safety_radius``, else the collision radius)."""
+        return self.radius if self.safety_radius is None else float(self.safety_radius)
 
 
 _GROUPS = {"hull": Hull, "crossflow": CrossFlow, "propeller": Propellers, "deadzone": DeadZone,
@@ -341,7 +350,7 @@ def marine_params(section: Mapping) -> MarineParams:
     be > 0``)."""
     if not isinstance(section, Mapping):
         raise ConfigError(SECTION, section, "must be a mapping")
-    expected = list(_GROUPS) + ["footprint_radius"]
+    expected = list(_GROUPS) + ["footprint_radius", "safety_radius"]
     for name in section:
         if name not in expected:
             raise ConfigError(f"{SECTION}.{name}", section[name], f"unknown key (expected {', '.join(expected)})")
@@ -349,7 +358,7 @@ def marine_params(section: Mapping) -> MarineParams:
         if name not in section:
             raise ConfigError(f"{SECTION}.{name}", None, "missing")
     parts = {g: _build(cls, section[g], f"{SECTION}.{g}") for g, cls in _GROUPS.items()}
-    return MarineParams(**parts, footprint_radius=section["footprint_radius"])
+    return MarineParams(**parts, footprint_radius=section["footprint_radius"], safety_radius=section["safety_radius"])
 
 
 # ----------------------------------------------------------------------------------------
@@ -476,6 +485,7 @@ class MarinePlant:
 
     state_names = ("x", "y", "psi", "surge", "sway", "yaw_rate", "n_port", "n_stbd")
     input_names = ("n_port_cmd", "n_stbd_cmd")
+    speed_state = "surge"   # simulate's stall rule reads the actual surge speed, not the command
 
     def __init__(self, params: MarineParams):
         self.params = params
@@ -490,6 +500,20 @@ class MarinePlant:
         self._phase = c.phases()
         self._w = 2.0 * math.pi / c.period
         self.footprint_radius = params.radius
+        self.safety_radius = params.inflation
+
+    # -- config (blfmpc.plants.PLANTS["marine"], conf/plant/marine.yaml) ---------------------
+    config_section = SECTION   # ConfigErrors name keys of the top-level ``marine`` section
+
+    @classmethod
+    def from_config(cls, section: Mapping) -> "MarinePlant":
+        """The plant of the ``plant`` group's section (conf/plant/marine.yaml: ``params`` is the
+        config's ``marine`` section, interpolated)."""
+        return cls(marine_params(_params_of(section)))
+
+    @classmethod
+    def inner_loop(cls, section: Mapping) -> "MarineInnerLoop":
+        return MarineInnerLoop(marine_params(_params_of(section)))
 
     # -- environment ---------------------------------------------------------------------
     def current(self, t: float) -> tuple[float, float, float, float]:
@@ -546,6 +570,26 @@ class MarinePlant:
         """0.5 nu' M nu (J) of the hull (rigid body + added mass)."""
         nu = np.asarray(x, float)[3:6]
         return float(0.5 * nu @ self.params.hull.mass_matrix() @ nu)
+
+    def usage_metrics(self, data: Mapping, dt: float) -> dict:
+        """Actuator usage of a run (``blfmpc.metrics.run_metrics`` adds it), from the trajectory's
+        shaft speeds and commands, each row's values held over its step [t_k, t_k + dt) (the last
+        row's input is never applied): thrust_port_Ns / thrust_stbd_Ns = int |T| dt (N s) with
+        T = k n|n| of the actual shaft speed; time_saturated_s = seconds during which either
+        shaft-speed command sits at its limit n_min or n_max (the allocation cut the demand);
+        max_abs_sway = largest |sway speed| (m/s)."""
+        pr = self.params.propeller
+        out = {}
+        for side in ("port", "stbd"):
+            n = np.asarray(data[f"n_{side}"], float)[:-1]
+            T = np.where(n >= 0.0, pr.k_forward, pr.k_reverse) * n * n
+            out[f"thrust_{side}_Ns"] = float(np.sum(T) * dt)
+        cmd = np.column_stack([np.asarray(data["n_port_cmd"], float), np.asarray(data["n_stbd_cmd"], float)])[:-1]
+        tol = 1e-9 * max(pr.n_max, -pr.n_min)
+        at = (cmd >= pr.n_max - tol) | (cmd <= pr.n_min + tol)
+        out["time_saturated_s"] = float(np.count_nonzero(at.any(axis=1)) * dt)
+        out["max_abs_sway"] = float(np.max(np.abs(np.asarray(data["sway"], float))))
+        return out
 
     def thrusts(self, x: np.ndarray) -> tuple[float, float]:
         """(T_port, T_stbd) in N at state x."""
@@ -659,6 +703,12 @@ class MarineInnerLoop:
         if not (p.inner_loop.anti_windup and limited):
             self._z_u, self._z_r = z_u, z_r
         return np.array([cp, cs])
+
+
+def _params_of(section: Mapping) -> Mapping:
+    if not isinstance(section, Mapping) or "params" not in section:
+        raise ConfigError(f"{SECTION}", None, "missing (conf/plant/marine.yaml passes it as plant.params)")
+    return section["params"]
 
 
 def build_marine(section: Mapping) -> tuple[MarinePlant, MarineInnerLoop]:

@@ -75,6 +75,38 @@ def _s_at_rest(res: SimResult, S: np.ndarray) -> float | None:
     return float(S[k]) if 0 < k < len(S) and math.isfinite(S[k]) else None
 
 
+def cross_track(x: np.ndarray, y: np.ndarray, start, target) -> tuple[np.ndarray, np.ndarray]:
+    """Signed cross-track distance (m, positive to the left of the direction of travel) of the
+    points (x, y) from the straight line from ``start`` to ``target``, and their along-track
+    coordinate (m from the start). Beyond the paper (issue 12): the line is the path the
+    guidance would take without obstacles, so for one case the change of this distance with the
+    current is what the current does to the path (the obstacle detour is the same at every V_c)."""
+    sx, sy = float(start[0]), float(start[1])
+    dx, dy = float(target[0]) - sx, float(target[1]) - sy
+    L = math.hypot(dx, dy)
+    ex, ey = np.asarray(x, float) - sx, np.asarray(y, float) - sy
+    if L == 0.0:
+        return np.hypot(ex, ey), np.zeros_like(ex)
+    return (dx * ey - dy * ex) / L, (dx * ex + dy * ey) / L
+
+
+def _plant_metrics(res: SimResult) -> dict:
+    """What a plant with dynamics adds (issue 12; a plant without ``usage_metrics`` adds nothing):
+    cross_track_max_m / cross_track_mean_m, the largest and the time-mean |cross-track distance|
+    from the start-target line (:func:`cross_track`), and the plant's own actuator usage
+    (e.g. the marine plant's thrust integrals and saturated time)."""
+    plant = res.plant
+    if plant is None or not hasattr(plant, "usage_metrics"):
+        return {}
+    d = res.data
+    ct, _ = cross_track(d["x"], d["y"], res.world.start[:2], res.world.target)
+    a = np.abs(ct)
+    out = {"cross_track_max_m": float(np.max(a)),
+           "cross_track_mean_m": float(np.mean(a[:-1])) if len(a) > 1 else float(a[0])}
+    out.update(plant.usage_metrics(d, res.settings.dt))
+    return out
+
+
 def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = None,
                 omega_max: float | None = None, field: FieldParams | None = None,
                 models: ObstacleSet | None = None) -> dict:
@@ -99,7 +131,8 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     the run steered with (``models``, else ``res.models``: circles for the baseline);
     clearance_rect_m against the world's rectangles.
     S_speed_rest / S_speed_final: the speed term of S alone, ln of the integral of v^2 / 2 dt
-    (to rest, as S_rest, / over the run): a lower bound on S from the run's own speed profile."""
+    (to rest, as S_rest, / over the run): a lower bound on S from the run's own speed profile.
+    A plant with dynamics (``res.plant.usage_metrics``, issue 12) adds :func:`_plant_metrics`."""
     d = res.data
     dt = res.settings.dt
     t = d["t"]
@@ -131,6 +164,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     if not guided:   # a controller without the guidance field's diagnostics: generic keys only
         if world.obstacles:
             out["clearance_world_m"] = float(np.min(world.distance(x, y)))
+        out.update(_plant_metrics(res))
         return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}
     S = s_index(t, d["e_psiG"], v, omega)
     S_v = s_index(t, np.zeros(n), v, np.zeros(n))   # speed term of S alone
@@ -178,4 +212,5 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         big = np.abs(omega) > omega_max + 1e-12
         out["time_outside_omega"] = _time_outside(big, dt)
         out["time_outside_omega_mpc"] = _time_outside(big & (d["branch"] == BRANCH_MPC), dt)
+    out.update(_plant_metrics(res))
     return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}

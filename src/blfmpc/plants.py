@@ -111,3 +111,14 @@ def register_plant(name: str):
         PLANTS[name] = cls
         return cls
     return deco
+
+
+def _register_marine() -> None:
+    """The 3-DOF marine plant of issue 12 (``plant=marine``), registered here so that every
+    user of :data:`PLANTS` sees it (blfmpc.marine does not import this module)."""
+    from .marine import MarinePlant
+
+    PLANTS["marine"] = MarinePlant
+
+
+_register_marine()

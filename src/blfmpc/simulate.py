@@ -5,7 +5,8 @@ t_k and the inputs applied over [t_k, t_k + dt). The run ends at the first of: `
 (distance to the target <= goal_tol), ``collision`` (the vehicle's position, widened by the
 plant's ``footprint_radius``, touches a *physical* obstacle of the world -- the same test for
 every method, whatever model it steers with), ``diverged`` (a non-finite state or input),
-``stalled`` (commanded speed < stall_speed for stall_dwell seconds away from the goal while the
+``stalled`` (commanded speed -- the plant's actual speed when it names a ``speed_state``, e.g. the
+marine hull's surge -- < stall_speed for stall_dwell seconds away from the goal while the
 controller reports ``at_rest`` -- for the guided controllers: guidance norm < stall_guidance at a
 stable equilibrium of the field (Jacobian trace < 0, det > 0; a saddle, which the vehicle
 leaves in time, does not count)), ``timeout`` (t >= t_max), ``interrupted`` (an optional
@@ -127,6 +128,7 @@ class SimResult:
     solves: int = 0
     reached_at: Optional[float] = None
     models: Optional[ObstacleSet] = None
+    plant: object = None   # the plant that was integrated (run_metrics asks it for its own metrics)
 
     @property
     def reached(self) -> bool:
@@ -179,6 +181,8 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     held = getattr(controller, "held", None)
     at_rest = getattr(controller, "at_rest", None)
     footprint = float(getattr(plant, "footprint_radius", 0.0) or 0.0)
+    # stall test on the plant's actual speed when it has one (a hull drifts after its command stops)
+    ispeed = snames.index(plant.speed_state) if getattr(plant, "speed_state", None) else None
     tx, ty = world.target
     hold = S.hold_steps
     stall_steps = int(math.ceil(S.stall_dwell / S.dt))
@@ -237,7 +241,7 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
             status, message = "reached", f"within {S.goal_tol:g} m of the target at t = {t:.2f} s"
             if S.stop_at_goal:
                 break
-        if reached_at is None and abs(v) < S.stall_speed and at_rest is not None \
+        if reached_at is None and abs(v if ispeed is None else state[ispeed]) < S.stall_speed and at_rest is not None \
                 and at_rest(meas, S.stall_guidance):
             stalled_for += 1
             if stalled_for >= stall_steps:
@@ -265,4 +269,4 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     text = {("solver_status" if dnames[j] == "status" else dnames[j]): arr[:n] for j, arr in txt}
     return SimResult(data, text, status, message, world, settings,
                      fallbacks=getattr(controller, "fallbacks", 0), solves=getattr(controller, "solves", 0),
-                     reached_at=reached_at, models=getattr(controller, "models", None))
+                     reached_at=reached_at, models=getattr(controller, "models", None), plant=plant)
