@@ -119,6 +119,31 @@ def bench_closed_loop(repeats: int) -> dict:
     return out
 
 
+MARINE_TARGET = 5_000.0   # issue 12: the marine closed loop, steps/s per core
+
+
+def bench_marine(repeats: int) -> dict:
+    """Closed-loop steps per second on the marine plant (issue 12: controller + inner loop +
+    3-DOF plant per 0.01 s step, one process): Table 6 with both methods in still water, and the
+    proposed method under a 0.2 m/s beam current with a 10 % dead zone."""
+    from blfmpc.config import build
+    from experiments.marine import deadzone_section
+
+    out = {}
+    cases = (("still_proposed", "proposed", []), ("still_baseline", "baseline", []),
+             ("current_dz10_proposed", "proposed", ["marine.current.speed=0.2", "marine.current.direction=2.356194490192345"]))
+    for name, method, extra in cases:
+        cfg = compose(["+exp=table6", "plant=marine", "sim.t_max=120.0", f"experiment.methods=[{method}]", *extra])
+        if name.startswith("current_dz10"):
+            pr = cfg["marine"]["propeller"]
+            cfg["marine"]["deadzone"] = deadzone_section(0.1, pr["n_min"], pr["n_max"])
+            cfg["plant"]["params"] = cfg["marine"]
+        runs, _ = build(cfg)
+        rate, status = _steps_per_s(runs[0], repeats)
+        out[f"marine_table6_{name}"] = {"steps_per_s": rate, "status": status}
+    return out
+
+
 def bench_obstacles(repeats: int) -> dict:
     """Per-step cost (us) of the proposed controller with N obstacles: one ellipse between start
     and target plus N - 1 small ones on a far grid (so the path is the same), 3 s of motion."""
@@ -202,6 +227,12 @@ def render(doc: dict) -> str:
               f"(target <= {TARGETS['tables_wall_s']:.0f} s: {ok(tb['tables_in_process_s'] <= TARGETS['tables_wall_s'])})"]
     if "dvc_repro_force_s" in tb:
         L.append(f"dvc repro --force (tables + interpretations + report, one process per stage): {tb['dvc_repro_force_s']:.1f} s")
+    if "marine" in doc:
+        L += ["", "marine closed loop (issue 12; controller + inner loop + 3-DOF plant, 0.01 s steps)"]
+        for k, r in doc["marine"].items():
+            L.append(f"  {k:40s} {r['steps_per_s']:10.0f} steps/s  ({r['status']})")
+        L.append(f"  target: >= {MARINE_TARGET:.0f} steps/s per core: "
+                 f"{ok(min(r['steps_per_s'] for r in doc['marine'].values()) >= MARINE_TARGET)}")
     return "\n".join(L)
 
 
@@ -258,6 +289,7 @@ def main(argv=None) -> int:
     print("  mpc done", file=sys.stderr, flush=True)
     doc["closed_loop"] = bench_closed_loop(reps + 2)
     doc["obstacles"] = bench_obstacles(reps)
+    doc["marine"] = bench_marine(reps)
     print("  closed loop and obstacles done", file=sys.stderr, flush=True)
     doc["tables"] = bench_tables(args.dvc)
     doc["targets"] = TARGETS

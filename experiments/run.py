@@ -199,6 +199,8 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
         raise ConfigError("experiment.name", exp.get("name"), "must be a name of letters, digits, '_' or '-'")
     if exp["name"] in RESERVED:
         raise ConfigError("experiment.name", exp["name"], f"is reserved (results/{exp['name']}/ holds other outputs)")
+    if exp.get("grid") is not None:
+        raise ConfigError("experiment.grid", exp["name"], "a grid experiment: run it with python -m experiments.marine")
     chosen = exp_choice(overrides) or "table1"  # conf/config.yaml's own experiment is table1
     if overrides and exp["name"] in available_experiments() and exp["name"] != chosen:
         raise ConfigError("experiment.name", exp["name"], f"is the name of conf/exp/{exp['name']}.yaml's table; "

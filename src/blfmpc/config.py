@@ -119,6 +119,7 @@ class ExperimentConf:
     readings: Optional[List[str]] = None   # None: the one reading field.reading
     cases: List[CaseConf] = dc_field(default_factory=list)
     figures: List[str] = dc_field(default_factory=list)
+    grid: Any = None   # a grid experiment (conf/exp/marine.yaml), expanded by experiments/marine.py; build() ignores it
 
 
 @dataclass

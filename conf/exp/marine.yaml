@@ -1,0 +1,25 @@
+# @package _global_
+# Issue 12: the Table 4, 5 and 6 scenarios on the 3-DOF Otter USV (blfmpc.marine; its values are
+# the `marine:` section of conf/config.yaml), both methods, under a grid of currents and dead
+# zones. Run it with `python -m experiments.marine` (experiments/run.py refuses a grid
+# experiment); outputs in results/marine/ (metrics.json, summary/, fig_marine_*.png/pdf).
+defaults:
+  - override /plant: marine
+experiment:
+  name: marine
+  title: "Issue 12: Tables 4-6 on a 3-DOF USV with current, thrust limits and dead zones"
+  methods: [proposed, baseline]
+  figures: []            # drawn by experiments/marine.py into results/marine/
+  cases: []              # the cases of grid.tables (conf/exp/<table>.yaml), not repeated here
+  grid:                  # every combination is one run per case and method; V_c = 0 once (no direction):
+                         # 3 tables x 2 methods x (1 + 3 x 4) currents x 3 dead zones = 234 runs
+    tables: [table4, table5, table6]
+    current_speed: [0.0, 0.1, 0.2, 0.3]      # V_c (m/s), issue 12
+    current_direction_deg: [0.0, 90.0, 180.0, 270.0]   # beta_c relative to the start->target bearing (deg):
+                         # 0 following, 90 beam towards the left of the course, 180 head, 270 beam towards the right
+    deadzone_width: [0.0, 0.1, 0.2]          # fraction of the shaft-speed command range [n_min, n_max] (issue 12):
+                         # b_right = w n_max, b_left = w n_min, slopes n_max/(n_max - b_right), n_min/(n_min - b_left),
+                         # so the full command range still reaches the full shaft-speed range (only small commands are lost)
+    jobs: 2              # worker processes (joblib); 1 = in this process
+sim:
+  t_max: 120.0           # s: the hull needs longer than the unicycle's 60 s (its still-water Table 6 run takes ~41 s)

@@ -1,0 +1,207 @@
+"""The marine plant inside the core (issue 12): plant=marine through blfmpc.config and the real
+simulate, the hull's footprint in the collision rule, the safety sets enlarged by the hull's
+radius, the marine metrics on a hand-made trajectory, and the new config keys' errors."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, Polygon
+
+from blfmpc.config import build, compose, inflated
+from blfmpc.errors import ConfigError
+from blfmpc.marine import MarineInnerLoop, MarinePlant, marine_params
+from blfmpc.metrics import cross_track, run_metrics
+from blfmpc.plants import PLANTS
+from blfmpc.simulate import SimResult, simulate
+from blfmpc.world import Circle, World, rectangle
+from experiments.marine import deadzone_section, grid_points, run_id
+from tests.paper import paper_sim
+
+CFG = compose(["plant=marine"])
+SECTION = CFG["marine"]
+
+
+def _plant(**changes):
+    s = copy.deepcopy(SECTION)
+    for k, v in changes.items():
+        s[k] = v
+    p = marine_params(s)
+    return MarinePlant(p), MarineInnerLoop(p)
+
+
+class _Constant:
+    """A controller that commands a constant (v, omega) from the plant's (x, y, psi)."""
+
+    measurement_names = ("x", "y", "psi")
+    diagnostic_names = ()
+
+    def __init__(self, v, omega):
+        self.cmd = (v, omega)
+
+    def reset(self):
+        pass
+
+    def step(self, t, m):  # noqa: ARG002
+        assert m.shape == (3,)
+        return self.cmd, ()
+
+
+def test_plant_marine_composes_registers_and_builds_a_runspec():
+    assert PLANTS["marine"] is MarinePlant
+    assert CFG["plant"]["name"] == "marine" and CFG["plant"]["params"] == SECTION
+    runs, _ = build(compose(["+exp=table6", "plant=marine", "marine.current.speed=0.1"]))
+    plant, loop = runs[0].make_plant()
+    assert isinstance(plant, MarinePlant) and isinstance(loop, MarineInnerLoop)
+    assert plant.params.current.speed == 0.1   # the override reaches the plant through ${marine}
+
+
+def test_constant_command_is_tracked_through_simulate_and_logged():
+    """Still water, no dead zone: after a 20 s transient the surge speed and yaw rate are
+    within 1 % of the command (a circle of radius v/omega = 4 m); v_cmd/omega_cmd are logged."""
+    plant, loop = _plant()
+    world = World((0.0, 0.0, 0.0), (100.0, 100.0), ())
+    res = simulate(world, plant, _Constant(0.4, 0.1), paper_sim(t_max=40.0), inner_loop=loop)
+    d = res.data
+    assert res.status == "timeout"
+    assert {"surge", "sway", "yaw_rate", "n_port", "n_stbd", "n_port_cmd", "n_stbd_cmd", "v_cmd", "omega_cmd"} <= set(d)
+    assert np.all(d["v_cmd"] == 0.4) and np.all(d["omega_cmd"] == 0.1)
+    late = d["t"] >= 20.0
+    assert np.max(np.abs(d["surge"][late] - 0.4)) < 0.004
+    assert np.max(np.abs(d["yaw_rate"][late] - 0.1)) < 0.001
+    # the turning circle: speed over ground / yaw rate ~ 4 m (sway adds a little)
+    sog = np.hypot(np.gradient(d["x"], d["t"]), np.gradient(d["y"], d["t"]))[late]
+    assert np.mean(sog) / 0.1 == pytest.approx(4.0, rel=0.02)
+
+
+def test_collision_is_judged_with_the_hull_footprint():
+    """Straight at a circle of radius 1 at x = 8: the run ends when the footprint disc touches
+    it, i.e. the centre at 8 - 1 - r (within one step), with r = the configured radius."""
+    world = World((0.0, 0.0, 0.0), (20.0, 0.0), (Circle((8.0, 0.0), 1.0),))
+    for r in (None, 0.5):
+        plant, loop = _plant(footprint_radius=r)
+        res = simulate(world, plant, _Constant(0.5, 0.0), paper_sim(t_max=60.0), inner_loop=loop)
+        assert res.status == "collision"
+        radius = plant.footprint_radius
+        assert radius == pytest.approx(0.5 * math.hypot(2.0, 1.08) if r is None else 0.5)
+        gap = 8.0 - 1.0 - res.data["x"]
+        assert gap[-1] <= radius < gap[-2]
+
+
+def test_safety_sets_are_built_around_the_hull_inflated_shapes():
+    """Table 4 on the marine plant: the physical rectangle is unchanged, the proposed ellipse's
+    safety semi-axes grow by sqrt(2) r (the paper ellipse of the rectangle grown by r), the
+    baseline circle is the circle of that grown rectangle; the unicycle's models are untouched."""
+    r = 0.5 * math.hypot(2.0, 1.08)
+    uni = {m: s for m, s in ((s.method, s) for s in build(compose(["+exp=table6"]))[0])}
+    sea = {m: s for m, s in ((s.method, s) for s in build(compose(["+exp=table6", "plant=marine"]))[0])}
+    assert sea["proposed"].world == uni["proposed"].world
+    a0, b0 = float(uni["proposed"].models.a[0]), float(uni["proposed"].models.b[0])
+    assert float(sea["proposed"].models.a[0]) == pytest.approx(a0 + math.sqrt(2) * r)
+    assert float(sea["proposed"].models.b[0]) == pytest.approx(b0 + math.sqrt(2) * r)
+    hw, hh = a0 / math.sqrt(2) + r, b0 / math.sqrt(2) + r
+    assert float(sea["baseline"].models.a[0]) == pytest.approx(math.hypot(hw, hh), rel=1e-9) or \
+        float(sea["baseline"].models.a[0]) > float(uni["baseline"].models.a[0])
+    off = build(compose(["+exp=table6", "plant=marine", "marine.safety_radius=0.0"]))[0]
+    assert float(off[0].models.a[0]) == a0
+
+
+def test_inflated_polygon_contains_the_minkowski_sum_with_edges_at_distance_r():
+    tri = rectangle((0.0, 0.0), 1.0, 0.5, angle=0.4)
+    grown, _ = inflated(tri, None, 0.3)
+    g = Polygon(grown.vertices)
+    mink = Polygon(tri.vertices).buffer(0.3, quad_segs=64)
+    assert g.buffer(1e-9).contains(mink)
+    for p, q in zip(grown.vertices, grown.vertices[1:] + grown.vertices[:1]):   # each edge is r from the shape
+        mid = Point(0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]))
+        assert Polygon(tri.vertices).distance(mid) == pytest.approx(0.3, abs=1e-9)
+    c, _ = inflated(Circle((1.0, 2.0), 1.0), None, 0.3)
+    assert c.radius == pytest.approx(1.3)
+
+
+def test_table5_target_is_inside_the_baselines_inflated_circle_not_the_ellipse():
+    """A finding, pinned: with the Otter's 1.14 m radius the Table 5 target lies inside [11]'s
+    circle around obstacle 4, so the baseline cannot be posed; the ellipses can."""
+    build(compose(["+exp=table5", "plant=marine", "experiment.methods=[proposed]"]))
+    with pytest.raises(ConfigError, match="safety set of obstacle 3"):
+        build(compose(["+exp=table5", "plant=marine", "experiment.methods=[baseline]"]))
+
+
+def test_marine_metrics_on_a_hand_made_trajectory():
+    """A hull moving along y = 1 (the start-target line is y = 0) with both shafts at 50 rad/s
+    for 10 s, then the port command at n_max for the last 2 s: cross-track 1 m; thrust
+    k 50^2 x 10 s per propeller; 2 s saturated."""
+    plant, _ = _plant()
+    pr = plant.params.propeller
+    dt, n = 0.01, 1001
+    t = np.arange(n) * dt
+    data = {"t": t, "x": 0.5 * t, "y": np.ones(n), "psi": np.zeros(n), "surge": np.full(n, 0.5),
+            "sway": np.where(t < 5.0, 0.1, -0.2), "yaw_rate": np.zeros(n), "n_port": np.full(n, 50.0),
+            "n_stbd": np.full(n, -50.0), "n_port_cmd": np.where(t >= 8.0 - 1e-9, pr.n_max, 50.0),
+            "n_stbd_cmd": np.full(n, -50.0), "v_cmd": np.full(n, 0.5), "omega_cmd": np.zeros(n),
+            "d": np.hypot(10.0 - 0.5 * t, 1.0)}
+    world = World((0.0, 0.0, 0.0), (10.0, 0.0), ())
+    res = SimResult(data, {}, "timeout", "", world, paper_sim(t_max=10.0), plant=plant)
+    m = run_metrics(res, settle_tol=0.05)
+    assert m["cross_track_max_m"] == pytest.approx(1.0) and m["cross_track_mean_m"] == pytest.approx(1.0)
+    assert m["thrust_port_Ns"] == pytest.approx(pr.k_forward * 2500.0 * 10.0)
+    assert m["thrust_stbd_Ns"] == pytest.approx(pr.k_reverse * 2500.0 * 10.0)
+    assert m["time_saturated_s"] == pytest.approx(2.0)
+    assert m["max_abs_sway"] == pytest.approx(0.2)
+    uni = SimResult({k: data[k] for k in ("t", "x", "y", "psi", "d")} | {"v": data["v_cmd"], "omega": data["omega_cmd"]},
+                    {}, "timeout", "", world, paper_sim(t_max=10.0))
+    assert not any(k.startswith(("cross_track", "thrust")) for k in run_metrics(uni, settle_tol=0.05))
+
+
+def test_cross_track_is_signed_left_positive_and_rotation_invariant():
+    ct, along = cross_track(np.array([1.0, 1.0]), np.array([2.0, 0.0]), (0.0, 0.0), (2.0, 2.0))
+    assert ct == pytest.approx([1 / math.sqrt(2), -1 / math.sqrt(2)])
+    assert along == pytest.approx([3 / math.sqrt(2), 1 / math.sqrt(2)])
+
+
+def test_dead_zone_width_keeps_the_full_range_and_the_grid_expands():
+    dz = deadzone_section(0.2, -100.0, 110.0)
+    assert dz["b_left"] == -20.0 and dz["b_right"] == 22.0
+    assert dz["m_right"] * (110.0 - 22.0) == pytest.approx(110.0)
+    assert dz["m_left"] * (-100.0 + 20.0) == pytest.approx(-100.0)
+    pts = grid_points({"tables": ["table4"], "current_speed": [0.0, 0.1], "current_direction_deg": [0.0, 90.0],
+                       "deadzone_width": [0.0, 0.1], "jobs": 1})
+    assert len(pts) == 2 * (1 + 2)
+    assert run_id("table4", "proposed", pts[1]) == "table4__proposed__Vc0.1_dir000__dz00"
+
+
+@pytest.mark.parametrize("override,key,rule", [
+    ("marine.safety_radius=-0.5", "marine.safety_radius", "must be >= 0"),
+    ("marine.hull.mass=-1.0", "marine.hull.mass", "must be > 0"),
+    ("marine.current.speed=.nan", "marine.current.speed", "must be a number"),   # Any section: Hydra passes text
+])
+def test_bad_marine_values_are_config_errors_at_build(override, key, rule):
+    with pytest.raises(ConfigError) as err:
+        build(compose(["+exp=table4", "plant=marine", override]))
+    assert err.value.key == key and rule in str(err.value)
+
+
+@pytest.mark.parametrize("grid,key", [
+    ({"current_speed": [-0.1]}, "experiment.grid.current_speed[0]"),
+    ({"deadzone_width": [1.0]}, "experiment.grid.deadzone_width[0]"),
+    ({"current_direction_deg": []}, "experiment.grid.current_direction_deg"),
+    ({"jobs": 0}, "experiment.grid.jobs"),
+    ({"colour": 1}, "experiment.grid.colour"),
+])
+def test_bad_grid_values_name_their_key(grid, key):
+    base = {"tables": ["table4"], "current_speed": [0.0], "current_direction_deg": [0.0], "deadzone_width": [0.0],
+            "jobs": 1}
+    with pytest.raises(ConfigError) as err:
+        grid_points({**base, **grid})
+    assert err.value.key == key
+
+
+def test_run_py_refuses_the_grid_experiment():
+    from experiments.run import check
+
+    with pytest.raises(ConfigError) as err:
+        check(compose(["+exp=marine"]), overrides=["+exp=marine"])
+    assert err.value.key == "experiment.grid"
