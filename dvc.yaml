@@ -148,6 +148,38 @@ stages:
       - paper_figures/table5_search_sweep.png:
           cache: false
 
+  # Beyond the paper (issue 12): Tables 4-6 on the 3-DOF Otter USV under current and dead zones
+  # (conf/exp/marine.yaml's grid, experiments/marine.py); figures next to its metrics.
+  marine:
+    cmd: PYTHONPATH=src python -m experiments.marine output.progress=false
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/run.py
+      - experiments/marine.py
+      - conf/exp/table4.yaml
+      - conf/exp/table5.yaml
+      - conf/exp/table6.yaml
+      - conf/plant/marine.yaml
+    params:
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, marine, output]
+      - conf/exp/marine.yaml: [experiment, sim]
+    outs:
+      - results/marine/metrics.json:
+          cache: false
+      - results/marine/fig_marine_traj.pdf:
+          cache: false
+      - results/marine/fig_marine_success.pdf:
+          cache: false
+    metrics:
+      - results/marine/summary:
+          cache: false
+    plots:
+      - results/marine/fig_marine_traj.png:
+          cache: false
+      - results/marine/fig_marine_success.png:
+          cache: false
+
   plot_data:
     cmd: PYTHONPATH=src python -m experiments.plot_data table2 table3 table4 table5 table6 table7
     deps:
@@ -180,6 +212,8 @@ stages:
       - results/table7/metrics.json
       - results/interpretations/metrics.json
       - results/table5_search/metrics.json
+      - experiments/report_marine.py
+      - results/marine/metrics.json
     params:
       - conf/config.yaml: [speed, sim]
     outs:

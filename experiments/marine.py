@@ -257,7 +257,7 @@ def fig_traj(results: list, worlds: dict, methods, V_show: float, dz_show: float
             sel = [(pt, r) for _, t, m, pt, r in results if t == table and m == method and pt["dz"] == dz_show
                    and (pt["V_c"] == 0.0 or pt["V_c"] == V_show)]
             models = next((r["models"] for pt, r in sel if r["models"] is not None), None)
-            fp = next((r["footprint"] for pt, r in sel if r.get("footprint") is not None), 0.0)
+            fp = next((r["footprint"] for *_, r in results if r.get("footprint") is not None), 0.0)
             _draw_case(ax, worlds[table], models, fp)
             for pt, r in sel:
                 st = r["metrics"]["status"]
@@ -291,18 +291,23 @@ def fig_success(runs: dict, methods, speeds, widths, tables):
     fig, axes = plt.subplots(1, len(panels), figsize=(3.8 * len(panels), 3.6), sharey=True, squeeze=False)
     ls = {w: s for w, s in zip(sorted(widths), ["-", "--", ":", "-."])}
     col = {"proposed": "tab:blue", "baseline": "tab:red"}
+    mk = {"proposed": "o", "baseline": "s"}
+    step = (max(speeds) - min(speeds)) / 80.0 if len(speeds) > 1 else 0.0
     for ax, (title, sub) in zip(axes[0], panels):
         tab = success_table(runs, methods, speeds, widths, sub)
-        for m in methods:
-            for w in widths:
+        for i, m in enumerate(methods):
+            for j, w in enumerate(widths):
                 rate = [tab[m][w][V][0] / tab[m][w][V][1] if tab[m][w][V][1] else float("nan") for V in speeds]
-                ax.plot(speeds, rate, ls=ls[w], marker="o", ms=4, color=col.get(m, "tab:gray"),
-                        label=f"{m}, dead zone {100 * w:.0f} %")
+                shift = step * (i * len(widths) + j - (len(methods) * len(widths) - 1) / 2.0)   # side by side, not on top
+                ax.plot([V + shift for V in speeds], rate, ls=ls[w], marker=mk.get(m, "^"), ms=4,
+                        color=col.get(m, "tab:gray"), label=f"{m}, dead zone {100 * w:.0f} %")
         ax.set_title(title)
         ax.set_xlabel("current speed V_c (m/s)")
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("success rate (reached / runs)")
+    fig.suptitle("Success vs current speed over the current directions (markers offset sideways so that equal rates stay "
+                 "visible; a run that cannot be posed counts as not reached)", fontsize=9)
     axes[0][-1].legend(fontsize=7, loc="best")
     fig.tight_layout()
     return fig

@@ -777,6 +777,8 @@ def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None) 
     L += search_section(search, th)
     L += s_section(R)
     L += interpretation_section(I)
+    from experiments.report_marine import load_marine, marine_section  # issue 12
+    L += marine_section(load_marine())
     return "\n".join(L) + "\n"
 
 

@@ -150,7 +150,7 @@ def test_marine_metrics_on_a_hand_made_trajectory():
     assert m["thrust_port_Ns"] == pytest.approx(pr.k_forward * 2500.0 * 10.0)
     assert m["thrust_stbd_Ns"] == pytest.approx(pr.k_reverse * 2500.0 * 10.0)
     assert m["time_saturated_s"] == pytest.approx(2.0)
-    assert m["max_abs_sway"] == pytest.approx(0.2)
+    assert m["max_abs_sway"] == pytest.approx(0.2) and m["max_abs_yaw_rate"] == 0.0
     uni = SimResult({k: data[k] for k in ("t", "x", "y", "psi", "d")} | {"v": data["v_cmd"], "omega": data["omega_cmd"]},
                     {}, "timeout", "", world, paper_sim(t_max=10.0))
     assert not any(k.startswith(("cross_track", "thrust")) for k in run_metrics(uni, settle_tol=0.05))

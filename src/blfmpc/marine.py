@@ -577,7 +577,7 @@ class MarinePlant:
         row's input is never applied): thrust_port_Ns / thrust_stbd_Ns = int |T| dt (N s) with
         T = k n|n| of the actual shaft speed; time_saturated_s = seconds during which either
         shaft-speed command sits at its limit n_min or n_max (the allocation cut the demand);
-        max_abs_sway = largest |sway speed| (m/s)."""
+        max_abs_sway / max_abs_yaw_rate = largest |sway speed| (m/s) / |yaw rate| (rad/s) the hull reached."""
         pr = self.params.propeller
         out = {}
         for side in ("port", "stbd"):
@@ -589,6 +589,7 @@ class MarinePlant:
         at = (cmd >= pr.n_max - tol) | (cmd <= pr.n_min + tol)
         out["time_saturated_s"] = float(np.count_nonzero(at.any(axis=1)) * dt)
         out["max_abs_sway"] = float(np.max(np.abs(np.asarray(data["sway"], float))))
+        out["max_abs_yaw_rate"] = float(np.max(np.abs(np.asarray(data["yaw_rate"], float))))
         return out
 
     def thrusts(self, x: np.ndarray) -> tuple[float, float]:
