@@ -27,6 +27,7 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 from omegaconf import MISSING
 
 from .controllers import CONTROLLERS, BaselineParams, ProposedParams, SpeedParams
+from .escape import EscapeParams, check_escape
 from .errors import CompositionError, ConfigError, require_point, require_positive
 from .field import READINGS, FieldParams
 from .mpc import MPCParams
@@ -66,6 +67,9 @@ BaselineConf = _mirror(BaselineParams, "BaselineConf", (("circle_source", str), 
 @dataclass
 class ProposedConf:
     construction: str = MISSING   # paper | mvee | min_circle: the proposed method's obstacle model
+
+
+EscapeConf = _mirror(EscapeParams, "EscapeConf")  # issue 13
 
 
 
@@ -117,6 +121,8 @@ class ExperimentConf:
     title: str = MISSING
     methods: List[str] = MISSING
     readings: Optional[List[str]] = None   # None: the one reading field.reading
+    escapes: Optional[List[str]] = None    # issue 13: remedies to run as arms; None: just field.escape
+    escape_seeds: Optional[List[int]] = None  # issue 13: seeds of the random_walk arm; None: escape.seed
     cases: List[CaseConf] = dc_field(default_factory=list)
     figures: List[str] = dc_field(default_factory=list)
     grid: Any = None   # a grid experiment (conf/exp/marine.yaml), expanded by experiments/marine.py; build() ignores it
@@ -145,6 +151,7 @@ class Config:
     proposed: ProposedConf = dc_field(default_factory=ProposedConf)
     plant: Any = dc_field(default_factory=dict)   # config group conf/plant/: name + the plant's own keys
     metrics: MetricsConf = dc_field(default_factory=MetricsConf)
+    escape: Any = dc_field(default_factory=EscapeConf)  # issue 13
     experiment: ExperimentConf = dc_field(default_factory=ExperimentConf)
     output: OutputConf = dc_field(default_factory=OutputConf)
     marine: Any = None   # issue 12: validated by blfmpc.marine.marine_params (not used by Tables 1-7)
@@ -241,13 +248,15 @@ class RunSpec:
     label: str
     construction: str = ""
 
-    def simulate(self, should_stop=None):
-        """Run this spec's closed loop (``blfmpc.simulate.simulate``)."""
+    def simulate(self, should_stop=None, controller=None):
+        """Run this spec's closed loop (``blfmpc.simulate.simulate``) with a new controller, or
+        with ``controller`` (one from ``make_controller``, kept by a caller that reads its state
+        afterwards)."""
         from .simulate import simulate
 
         plant, loop = self.make_plant()
-        return simulate(self.world, plant, self.make_controller(), self.settings, inner_loop=loop,
-                        should_stop=should_stop)
+        return simulate(self.world, plant, self.make_controller() if controller is None else controller,
+                        self.settings, inner_loop=loop, should_stop=should_stop)
 
 
 def _scoped(path: str, fn: Callable, *args, **kwargs):
@@ -281,7 +290,7 @@ def library_params(cfg: Mapping) -> dict:
     Raises ConfigError naming the key."""
     sections = {"vehicle": VehicleConf, "speed": SpeedConf, "heading": HeadingConf, "field": FieldConf,
                 "obstacle": ObstacleDefaultsConf, "mpc": MPCConf, "sim": SimConf, "baseline": BaselineConf,
-                "metrics": MetricsConf, "proposed": ProposedConf}
+                "metrics": MetricsConf, "proposed": ProposedConf, "escape": EscapeConf}
     for name, schema in sections.items():
         _strict_keys(name, _section(cfg, name), schema)
     f, s, h, m, sim, bl = (_section(cfg, k) for k in ("field", "speed", "heading", "mpc", "sim", "baseline"))
@@ -295,7 +304,11 @@ def library_params(cfg: Mapping) -> dict:
         "proposed": _scoped("heading", ProposedParams, **h),
         "mpc": _scoped("mpc", MPCParams, **m),
         "sim": _scoped("sim", SimSettings, **sim),
+        "escape": _scoped("escape", EscapeParams, **_section(cfg, "escape")),  # issue 13
     }
+    if out["field"].escape != "none" and out["escape"].dwell >= out["sim"].stall_dwell:  # issue 13
+        raise ConfigError("escape.dwell", out["escape"].dwell,
+                          f"must be < sim.stall_dwell = {out['sim'].stall_dwell} so the remedy fires before the stall stop")
     bl = dict(bl)
     source, form = bl.pop("circle_source", None), bl.pop("circle_form", None)
     constructions = {"baseline": bl.pop("construction", None),
@@ -486,14 +499,34 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
                 _scoped(path, check_outside, pt, models, key)
             mset = ObstacleSet.of(models)
             for reading in readings:
-                fparams = dataclasses.replace(lib["field"], reading=reading)
-                runs.append(_make_run(cname, method, reading, world, mset, fparams, lib, cons,
-                                      paper=all(e is not None for _, e in items)))
+                for esc, eparams, tag in _escape_arms(exp, lib):
+                    fparams = dataclasses.replace(lib["field"], reading=reading, escape=esc)
+                    runs.append(_make_run(cname, method, reading, world, mset, fparams, {**lib, "escape": eparams},
+                                          cons, paper=all(e is not None for _, e in items), tag=tag))
     return runs, notes
 
 
+def _escape_arms(exp: Mapping, lib: dict) -> list:
+    """issue 13: (field.escape, EscapeParams, run-id suffix) for each remedy arm of the experiment;
+    one arm with no suffix (field.escape as configured) when ``experiment.escapes`` is null."""
+    escapes = exp.get("escapes")
+    if escapes is None:
+        return [(lib["field"].escape, lib["escape"], "")]
+    seeds = exp.get("escape_seeds")
+    arms = []
+    for i, esc in enumerate(escapes):
+        _scoped(f"experiment.escapes[{i}]", check_escape, esc)
+        if esc == "random_walk" and seeds is not None:
+            for seed in seeds:
+                arms.append((esc, _scoped("experiment.escape_seeds", dataclasses.replace, lib["escape"], seed=seed),
+                             f"__{esc}_s{seed}"))
+        else:
+            arms.append((esc, lib["escape"], f"__{esc}"))
+    return arms
+
+
 def _make_run(case: str, method: str, reading: str, world: World, models: ObstacleSet, fparams: FieldParams,
-              lib: dict, construction: str, paper: bool) -> RunSpec:
+              lib: dict, construction: str, paper: bool, tag: str = "") -> RunSpec:
     name, section, _ = METHODS.get(method, (method, {}, "proposed"))
     cls = CONTROLLERS[name]
     mp: MPCParams = lib["mpc"]
@@ -515,7 +548,9 @@ def _make_run(case: str, method: str, reading: str, world: World, models: Obstac
         label = name
     if not paper and construction:
         label += f", {construction} model"
-    run_id = f"{case}__{method}__{reading}"
+    run_id = f"{case}__{method}__{reading}{tag}"
     margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"], "field": fparams}
+    if fparams.escape != "none" or tag:  # issue 13
+        label += f", escape {tag.lstrip('_') or fparams.escape}"
     return RunSpec(run_id, case, method, reading, world, models, make, plant_factory(lib), lib["sim"], margs,
                    f"{label} (Eq. 11 {reading})", construction)

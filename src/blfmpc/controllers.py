@@ -27,8 +27,9 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .errors import require_choice, require_nonnegative, require_positive
-from .field import FieldParams, evaluate, guidance_heading, heading_rate
+from .errors import ConfigError, require_choice, require_nonnegative, require_positive
+from .escape import EscapeParams, EscapeState
+from .field import FieldParams, equilibrium_near, evaluate, guidance_heading, heading_rate, stable_jacobian
 from .mpc import HeadingMPC, MPCParams
 from .field import check_reading, stable_jacobian
 from .obstacles import Ellipse, ObstacleSet
@@ -122,7 +123,8 @@ class _GuidedController:
     diagnostic_names = Control._fields
     text_diagnostics = ("status",)
 
-    def __init__(self, target: Sequence[float], obstacles, field: FieldParams, speed: SpeedParams):
+    def __init__(self, target: Sequence[float], obstacles, field: FieldParams, speed: SpeedParams,
+                 escape: EscapeParams | None = None):
         self.target = (float(target[0]), float(target[1]))
         if isinstance(obstacles, ObstacleSet):
             self.obs = obstacles
@@ -135,6 +137,7 @@ class _GuidedController:
         self.speed = speed
         self._fs = None
         self._d_G = math.inf
+        self.escape = _escape_state(self.target, self.obs, field, escape)  # issue 13
 
     @property
     def models(self) -> ObstacleSet:
@@ -165,19 +168,43 @@ class _GuidedController:
             evaluate(x, y, self.target, self.obs, self.field)
         return stable_jacobian(fs.J)
 
-    def _guide(self, state: np.ndarray):
+    def _guide(self, state: np.ndarray, t: float = 0.0):
         fs = evaluate(state[0], state[1], self.target, self.obs, self.field)
         self._fs = (state[0], state[1], fs)
-        d_G, psi_G = guidance_heading(fs.g)
+        g, J = fs.g, fs.J
+        if self.escape is not None:  # issue 13: local-minimum remedy (blfmpc.escape)
+            g, J = self.escape.guide(t, state, g, J, fs.V, fs.d_e, self.obs.R, stable_jacobian(J))
+        d_G, psi_G = guidance_heading(g)
         self._d_G = d_G
         e = _wrap(state[2] - psi_G)
         v = speed_law(e, d_G, self.speed)
-        omega_G = heading_rate(fs.g, fs.J, v, state[2])
+        if self.escape is not None:
+            self.escape.observe_speed(v)
+        omega_G = heading_rate(g, J, v, state[2])
         clear = float((fs.d_e - self.obs.R).min()) if len(self.obs) else math.inf
         return v, psi_G, e, omega_G, d_G, fs.V, clear
 
     def reset(self) -> None:
         """Clear any internal state before a new run."""
+        if self.escape is not None:
+            self.escape.reset()
+
+
+def _escape_state(target, obs: ObstacleSet, field: FieldParams, params: EscapeParams | None):
+    """issue 13: the controller's EscapeState for ``field.escape`` (None for ``"none"``); the
+    trigger ignores stalls at the field's rest point next to P_T (Newton from P_T)."""
+    if field.escape == "none":
+        return None
+    if params is None:
+        raise ConfigError("field.escape", field.escape, "needs the escape parameters (config section escape)")
+    if field.attractive != "quadratic":  # blfmpc.escape.split takes g_att = r_o (P_T - p)
+        raise ConfigError("field.escape", field.escape, "is defined for the paper's quadratic attractive term "
+                                                        "(field.attractive=quadratic)")
+    ex, ey, stable, ok = equilibrium_near(target[0], target[1], target, obs, field)
+    rest = (ex, ey) if ok and stable else None
+    centers = np.column_stack([obs.cx, obs.cy]) if len(obs) else np.empty((0, 2))
+    min_K = float(np.min(obs.K)) if len(obs) else math.inf
+    return EscapeState(field.escape, params, target, field.r_o, centers, min_K, rest)
 
 
 @dataclass(frozen=True)
@@ -216,8 +243,9 @@ class ProposedController(_GuidedController):
     """
 
     def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams,
-                 params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None):
-        super().__init__(target, obstacles, field, speed)
+                 params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None,
+                 escape: EscapeParams | None = None):
+        super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.mpc_params = mpc
         self.mpc = mpc_object if mpc_object is not None else HeadingMPC(mpc)
@@ -229,9 +257,11 @@ class ProposedController(_GuidedController):
         mp: MPCParams = lib["mpc"]
         if section and section.get("constrained") is not None:
             mp = MPCParams(**{**mp.__dict__, "constrained": bool(section["constrained"])})
-        return cls(target, models, lib["field"], lib["speed"], lib["proposed"], mp, HeadingMPC(mp))
+        return cls(target, models, lib["field"], lib["speed"], lib["proposed"], mp, HeadingMPC(mp),
+                   escape=lib.get("escape"))
 
     def reset(self) -> None:
+        super().reset()
         self._held_dw = 0.0
         self._held_omega = 0.0
         self._next_solve = -math.inf
@@ -240,7 +270,7 @@ class ProposedController(_GuidedController):
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state, t)
         P = self.params
         if abs(e) >= P.switch:
             self._last_branch = BRANCH_TURN
@@ -298,23 +328,25 @@ class BaselineController(_GuidedController):
     """The circular-BLF controller of [11] as the paper describes it: the same guidance and
     speed law, equivalent circles for obstacles, heading by :class:`BaselineParams`'s law."""
 
-    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams):
-        super().__init__(target, obstacles, field, speed)
+    def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams,
+                 escape: EscapeParams | None = None):
+        super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.reset()
 
     @classmethod
     def from_config(cls, section, target, models, lib: dict) -> "BaselineController":  # noqa: ARG003
-        return cls(target, models, lib["field"], lib["speed"], lib["baseline"])
+        return cls(target, models, lib["field"], lib["speed"], lib["baseline"], escape=lib.get("escape"))
 
     def reset(self) -> None:
+        super().reset()
         self._integral = 0.0
         self._prev: tuple[float, float] | None = None
         self.fallbacks = 0
         self.solves = 0
 
     def control(self, t: float, state: np.ndarray) -> Control:
-        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state)
+        v, psi_G, e, omega_G, d_G, V, clear = self._guide(state, t)
         P = self.params
         if P.law == "tanh":
             omega = turn_law(e, omega_G, P.K_w)
