@@ -12,7 +12,8 @@ target inside a method's (hull-inflated) safety set cannot be posed: that run is
 Writes, through ``blfmpc.io.TableWriter`` (all at once, under the table lock), ``results/marine/``:
 ``metrics.json`` (every run's metrics plus the grid values and ``drift_vs_still_m``, the largest
 distance of the path from the same case's, method's and dead zone's still-water path),
-``summary/<method>__dz<w>.json`` (success rate per current speed, for ``dvc metrics show``) and
+``summary/<method>__dz<w>__Vc<V>.json`` (experiments/summary.py's seven columns over each cell's
+runs, the status column counting them, for ``dvc metrics show``) and
 the figures ``fig_marine_traj`` (paths under a 0.3 m/s current with the hull footprint) and
 ``fig_marine_success`` (success rate vs current speed per method and dead zone), PNG and PDF.
 Progress: one line per run on stderr. Exit codes as experiments.run (0, 1, 2, 130).
@@ -200,6 +201,20 @@ def success_table(runs: dict, methods, speeds, widths, tables=None) -> dict:
     return out
 
 
+def summary_rows(runs: dict, methods, speeds, widths) -> dict[str, dict]:
+    """``<method>__dz<w>__Vc<V>`` -> the row of experiments/summary.py's seven columns over that
+    cell's runs (tables x directions; the status column counts them, e.g. ``reached 3/12``)."""
+    from experiments.summary import table_row
+
+    rows = {}
+    for m in methods:
+        for w in widths:
+            for V in speeds:
+                sel = {k: r for k, r in runs.items() if r["method"] == m and r["dz"] == w and r["V_c"] == V}
+                rows[f"{m}__dz{int(round(100 * w)):02d}__Vc{V:g}"] = table_row(sel)
+    return rows
+
+
 def summarise(results: list) -> dict:
     """metrics.json's ``runs`` (with grid values and drift_vs_still_m) from the task results."""
     runs = {}
@@ -362,6 +377,7 @@ def run(cfg: dict) -> dict:
     from blfmpc.config import build
     from blfmpc.io import TableWriter, table_lock
     from experiments.run import output_dirs
+    from experiments.summary import STALE, stage_rows
 
     exp, opt = cfg["experiment"], cfg["output"]
     log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if opt["progress"] else (lambda *_: None)
@@ -387,13 +403,9 @@ def run(cfg: dict) -> dict:
         doc = {"experiment": "marine", "title": exp["title"], "grid": grid,
                "success": {m: {f"{w:g}": {f"{V:g}": list(tab[m][w][V]) for V in speeds} for w in widths} for m in methods},
                "runs": runs}
-        with TableWriter(table_dir, {"experiment": "marine", "exp": "marine"}, stale_globs=("summary/*.json",)) as w:
+        with TableWriter(table_dir, {"experiment": "marine", "exp": "marine"}, stale_globs=STALE) as w:
             w.add_json(table_dir / "metrics.json", doc)
-            for m in methods:
-                for wd in widths:
-                    row = {f"Vc{V:g}": round(tab[m][wd][V][0] / tab[m][wd][V][1], 4) if tab[m][wd][V][1] else None
-                           for V in speeds}
-                    w.add_json(table_dir / "summary" / f"{m}__dz{int(round(100 * wd)):02d}.json", row)
+            stage_rows(w, summary_rows(runs, methods, speeds, widths))
             if opt["write_figures"]:
                 fig = fig_traj(results, worlds, methods, max(speeds), min(widths))
                 w.add_figure(fig, table_dir / "fig_marine_traj")
