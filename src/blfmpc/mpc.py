@@ -34,7 +34,7 @@ from typing import Optional
 
 import numpy as np
 
-from .errors import ConfigError, require_choice, require_nonnegative, require_positive
+from .errors import ConfigError, require_bool, require_choice, require_nonnegative, require_positive
 
 BACKENDS = ("daqp", "clarabel", "cvxpy")  # the built-in back-ends (SOLVERS holds every registered one)
 INF = 1e30  # marks an absent side of a constraint row (DAQP's convention for infinity)
@@ -80,6 +80,7 @@ class MPCParams:
         if self.kappa_max is not None:
             object.__setattr__(self, "kappa_max", require_nonnegative("kappa_max", self.kappa_max))
         require_choice("backend", self.backend, tuple(SOLVERS))
+        require_bool("constrained", self.constrained)
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +137,7 @@ class CondensedQP:
         if P.constrained:
             self.H[P.c, P.c] = 2.0 * P.beta
         self._f = np.zeros(self.n)
+        self._f_moves = self._f[:P.c]   # a view: linear() writes the moves' part in place
         # scalars and index sets read at every solve
         self._c, self._tol, self._zshape = P.c, P.tol, (self.n,)
         self._omega_max, self._eps_max = P.omega_max, P.eps_max
@@ -146,7 +148,13 @@ class CondensedQP:
         self._lo = self._hi = None
         if P.constrained:
             self.A, self.lo0, self.hi0 = self._rows()
-            self._lo, self._hi = self.lo0.copy(), self.hi0.copy()
+            m = self.A.shape[0]
+            # the acceptance check in one pass: [A; -A] z <= [hi; -lo]; hi is a view into that
+            # right-hand side and bounds() keeps its lower half equal to -lo (negation is exact)
+            self._A2 = np.ascontiguousarray(np.vstack([self.A, -self.A]))
+            self._b2 = np.concatenate([self.hi0, -self.lo0])
+            self._lo, self._hi, self._nlo = self.lo0.copy(), self._b2[:m], self._b2[m:]
+            self._r2 = np.empty(2 * m)
 
     def __repr__(self) -> str:
         P = self.params
@@ -175,18 +183,20 @@ class CondensedQP:
 
     def linear(self, eps0: float) -> np.ndarray:
         """f = 2 Xi' Q Y eps0 (and 0 for kappa) for the heading error eps0 (rad)."""
-        self._f[self._moves] = (2.0 * eps0) * self._fw
+        np.multiply(self._fw, 2.0 * eps0, out=self._f_moves)
         return self._f
 
     def bounds(self, eps0: float, omega_G: float) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) for one state: omega_min - omega_G <= dw <= omega_max - omega_G (omega_G held
         over the horizon) and the heading-error rows shifted by Y eps0 (Y = ones)."""
-        lo, hi = self._lo, self._hi
+        lo, hi, nlo = self._lo, self._hi, self._nlo
         w, e = self._omega_max, self._eps_max
         hi[self._moves] = w - omega_G
         lo[self._moves] = -w - omega_G
+        nlo[self._moves] = w + omega_G       # = -lo exactly
         hi[self._upper_rows] = e - eps0
         lo[self._lower_rows] = -e - eps0
+        nlo[self._lower_rows] = e + eps0     # = -lo exactly
         return lo, hi
 
     def unconstrained(self, eps0: float) -> np.ndarray:
@@ -203,13 +213,19 @@ class CondensedQP:
         status is ``optimal``, z has n finite entries and meets every row of ``bounds`` (the
         (lo, hi) of this state, from :meth:`bounds`; None when unconstrained) to ``tol`` scaled by
         1 + |omega_G|; otherwise a failed step (status ``inaccurate`` when only the check fails)."""
-        z = np.asarray(z, dtype=float).ravel()
+        if type(z) is not np.ndarray or z.dtype != np.float64 or z.ndim != 1:
+            z = np.asarray(z, dtype=float).ravel()
         ok = status == "optimal" and z.shape == self._zshape
         if ok:
             if self.constrained:
                 lo, hi = bounds
-                Az = self.A @ z
-                viol = float(np.maximum(Az - hi, lo - Az).max())  # NaN/inf if z is
+                if lo is self._lo and hi is self._hi:   # this object's buffers: the one-pass form
+                    r = np.dot(self._A2, z, out=self._r2)
+                    r -= self._b2
+                    viol = float(r.max())                          # NaN/inf if z is
+                else:
+                    Az = self.A @ z
+                    viol = float(np.maximum(Az - hi, lo - Az).max())  # NaN/inf if z is
             else:
                 viol = 0.0 * float(z.sum())
             if not (math.isfinite(viol) and viol <= self._tol * (1.0 + abs(omega_G))):
