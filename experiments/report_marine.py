@@ -168,14 +168,16 @@ def marine_section(doc: dict | None) -> list[str]:
             cells.append(f"{_f(_median(m.get('drift_vs_still_m') for m in sel))} / "
                          f"{_f(_median(m.get('cross_track_max_m') for m in sel))}")
         L.append(f"| {method} | " + " | ".join(cells) + " |")
+    tout = [m for m in runs.values() if m["status"] == "timeout" and m["V_c"] > 0]
+    near = [m for m in tout if m.get("final_distance") is not None and m["final_distance"] <= 0.5]
     L += ["", "Reading the table: the paper's guidance commands (v, omega) for a vehicle that follows them at once. "
-          f"On the hull the yaw rate saturates (largest |r| over the still-water runs: {_f(_median(m.get('max_abs_yaw_rate') for m in still))} rad/s, "
-          f"median; the propellers are at a limit for a median {_f(sat_p, '.0f')} s of a run) while the "
-          f"stop-and-turn branch of Eq. (10) commands up to {_f(max(m.get('max_abs_omega') or 0.0 for m in still))} rad/s, so runs that need a sharp turn "
+          f"On the hull the yaw rate saturates (largest |r| of a still-water run, median over them: {_f(_median(m.get('max_abs_yaw_rate') for m in still))} rad/s; the propellers are at a limit for a median {_f(sat_p, '.0f')} s of a run) while the "
+          f"turn branches command up to {_f(max(m.get('max_abs_omega') or 0.0 for m in still))} rad/s (either method, still water), so runs that need a sharp turn "
           "near an obstacle or at the target overshoot and circle until t_max: a finding about the guidance on a "
           "real hull, not tuned away (no gain of the paper was changed). The speed law slows the vehicle as it "
           "nears P_T, so a current stronger than the commanded speed there holds the hull off the target "
-          f"(median final distance of the timeouts under current: {_f(_median(m.get('final_distance') for m in runs.values() if m['status'] == 'timeout' and m['V_c'] > 0), '.2f')} m); a following current pushes it onto the obstacle before the "
+          f"({len(near)} of the {len(tout)} timeouts under current end within 0.5 m of P_T, median "
+          f"{_f(_median(m['final_distance'] for m in near), '.2f')} m); a following current pushes it onto the obstacle before the "
           "field turns it (collisions). The claims compare the methods on the command; only S and the heading's "
           "smoothness depend on what the hull did.", ""]
     return L

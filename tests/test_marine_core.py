@@ -205,3 +205,36 @@ def test_run_py_refuses_the_grid_experiment():
     with pytest.raises(ConfigError) as err:
         check(compose(["+exp=marine"]), overrides=["+exp=marine"])
     assert err.value.key == "experiment.grid"
+
+
+def _row(table, method, V, d, status, **kw):
+    m = {"table": table, "method": method, "V_c": V, "dir_deg": d, "dz": 0.0, "status": status,
+         "reached": status == "reached", "final_distance": 0.05 if status == "reached" else 0.3, "path_length": 10.0,
+         "tv_omega": 5.0, "S_rest": 1.0, "time_outside_omega_mpc": 0.0, "time_outside_omega": 1.0,
+         "time_saturated_s": 2.0, "max_abs_omega": 3.0, "max_abs_yaw_rate": 0.3, "drift_vs_still_m": 0.0,
+         "cross_track_max_m": 1.0}
+    m.update(kw)
+    return m
+
+
+def test_marine_section_verdicts_on_a_hand_made_grid():
+    """Two reached pairs where the proposed method has the shorter path, lower S and smoother
+    omega, and one grid point only the ellipse can pose: every Table 8 row is decided from
+    these numbers."""
+    from experiments.report_marine import marine_section
+
+    runs = {"a": _row("t", "proposed", 0.0, None, "reached", path_length=9.0, S_rest=0.5, tv_omega=2.0),
+            "b": _row("t", "baseline", 0.0, None, "reached"),
+            "c": _row("t", "proposed", 0.1, 0.0, "reached", path_length=9.0, S_rest=0.5, tv_omega=2.0),
+            "d": _row("t", "baseline", 0.1, 0.0, "reached"),
+            "e": _row("u", "proposed", 0.0, None, "timeout"),
+            "f": {"table": "u", "method": "baseline", "V_c": 0.0, "dir_deg": None, "dz": 0.0, "status": "infeasible",
+                  "reached": False}}
+    doc = {"grid": {"current_speed": [0.0, 0.1], "current_direction_deg": [0.0], "deadzone_width": [0.0]}, "runs": runs}
+    text = "\n".join(marine_section(doc))
+    assert "(a) only the ellipse 1, only the circle 0; (b) proposed 2/2, baseline 2/2; (c) proposed shorter in 2/2" in text
+    assert "survives (3 of 3 in its favour)" in text
+    assert "proposed lower in 2/2 pairs (median 0.50 vs 1.00)" in text
+    assert "| proposed | 0 % | 1/2 | 1/1 |" in text and "| baseline | 0 % | 1/2 | 1/1 |" in text
+    assert "Not posed: u with baseline" in text
+    assert marine_section(None)[-2].startswith("Not run")
