@@ -75,14 +75,16 @@ def _attraction(exT: float, eyT: float, r_o: float, attractive: str):
     alternative, not the paper's: V_att = r_o d (the conic attractive potential of the
     potential-field literature, e.g. Choset et al., Principles of Robot Motion, MIT Press 2005,
     Ch. 4), whose pull r_o e_T / d has length r_o everywhere but at P_T; its Jacobian is (r_o / d^3) [[-e_yT^2, e_xT e_yT],
-    [e_xT e_yT, -e_xT^2]]; at d = 0 both are taken as 0."""
+    [e_xT e_yT, -e_xT^2]] = (r_o / d) [[-u_y^2, u_x u_y], [u_x u_y, -u_x^2]] with u = e_T / d; at d = 0
+    both are taken as 0."""
     if attractive == "quadratic":
         return r_o * exT, r_o * eyT, -r_o, 0.0, -r_o
     d = math.hypot(exT, eyT)
-    if d == 0.0:
+    k = r_o / d if d > 0.0 else math.inf
+    if not math.isfinite(k):   # at P_T (or so close that r_o / d overflows)
         return 0.0, 0.0, 0.0, 0.0, 0.0
-    c = r_o / d ** 3
-    return r_o * exT / d, r_o * eyT / d, -c * eyT * eyT, c * exT * eyT, -c * exT * exT
+    ux, uy = exT / d, eyT / d   # the unit vector to P_T: r_o / d^3 would underflow for tiny d
+    return r_o * ux, r_o * uy, -k * uy * uy, k * ux * uy, -k * ux * ux
 
 
 def _potential(d2, E: np.ndarray | None, obs: ObstacleSet, r_o: float, attractive: str = "quadratic"):
