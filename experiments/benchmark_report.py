@@ -103,6 +103,57 @@ def section(doc: dict) -> str:
               "claimed side of 0; 'holds' needs every comparison (each level of the other factor) to support it. "
               "Rates by density level, the paired distributions and the worst cases per arm: results/benchmark/ "
               "(summary.md, rates_vs_density.png, paired_differences.png, gallery/)."]
+    extra = remedy_section(doc)
+    return "\n".join(lines) + "\n" + ("\n" + extra if extra else "")
+
+
+def remedy_rows(doc: dict) -> list[dict]:
+    """Issue 13 on the benchmark: for every arm that differs from another arm by its overrides
+    only (a remedy such as ``field.escape=vortex``), the stall, collision and reached rates of
+    both over all levels (Wilson 95 %), the paired path-ratio and S costs on the scenarios both
+    reach, and the verdict. Rules: the remedy *lowers the stall rate* when its Wilson interval
+    lies entirely below the base arm's; it must not *raise the collision rate beyond its
+    interval*: the remedy's collision rate must not exceed the base arm's Wilson upper bound."""
+    rates = {r["arm"]: r for r in doc["rates"] if r["level"] == "all"}
+    rows = []
+    for x in doc["comparisons"]:
+        if x.get("factor") != "overrides" or x["metric"] != "path_ratio":
+            continue
+        base, rem = rates.get(x["a"]), rates.get(x["b"])
+        if base is None or rem is None:
+            continue
+        costs = {c["metric"]: c for c in doc["comparisons"]
+                 if c.get("factor") == "overrides" and c["a"] == x["a"] and c["b"] == x["b"]}
+        lower_stall = rem["stalled"]["ci"][1] < base["stalled"]["ci"][0]
+        collision_ok = rem["collision"]["rate"] <= base["collision"]["ci"][1]
+        verdict = ("lowers the stall rate, collisions within the interval" if lower_stall and collision_ok else
+                   "lowers the stall rate but RAISES the collision rate" if lower_stall else
+                   "no clear change in the stall rate" + ("" if collision_ok else "; RAISES the collision rate"))
+        rows.append({"base": x["a"], "remedy": x["b"], "base_rates": base, "remedy_rates": rem, "costs": costs,
+                     "lower_stall": lower_stall, "collision_ok": collision_ok, "verdict": verdict})
+    return rows
+
+
+def remedy_section(doc: dict) -> str:
+    """Markdown for :func:`remedy_rows` (empty when the benchmark has no remedy arm)."""
+    rows = remedy_rows(doc)
+    if not rows:
+        return ""
+    pct = lambda r, s: f"{100 * r[s]['rate']:.1f} % [{100 * r[s]['ci'][0]:.1f}, {100 * r[s]['ci'][1]:.1f}]"  # noqa: E731
+    lines = ["### Escaping local minima on the benchmark", "",
+             "Each remedy arm is the arm it modifies plus its overrides, run on the same scenarios. Rule: it lowers "
+             "the stall rate when its Wilson interval lies entirely below the base arm's; its collision rate must "
+             "not exceed the base arm's Wilson upper bound. Costs: paired medians (remedy - base) on the scenarios "
+             "both reach.", "",
+             "| remedy vs base | stalled | collision | reached | path ratio cost | S_rest cost | verdict |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cost = lambda m: (f"{-r['costs'][m]['median_diff']:.3g} [{-r['costs'][m]['ci'][1]:.3g}, {-r['costs'][m]['ci'][0]:.3g}], "  # noqa: E731
+                          f"n = {r['costs'][m]['n']}") if m in r["costs"] and r["costs"][m]["n"] else "no pair"
+        b, m = r["base_rates"], r["remedy_rates"]
+        lines.append(f"| `{r['remedy']}` vs `{r['base']}` | {pct(m, 'stalled')} vs {pct(b, 'stalled')} | "
+                     f"{pct(m, 'collision')} vs {pct(b, 'collision')} | {pct(m, 'reached')} vs {pct(b, 'reached')} | "
+                     f"{cost('path_ratio')} | {cost('S_rest')} | **{r['verdict']}** |")
     return "\n".join(lines) + "\n"
 
 

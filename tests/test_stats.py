@@ -139,6 +139,11 @@ def test_factor_pairs_of_the_two_by_two_design_and_an_extra_arm():
     extra = ARMS + [{"name": "ellipse_escape", "construction": "mvee", "controller": "escape"}]
     pairs = factor_pairs(extra)
     assert ("ellipse_mpc", "ellipse_escape", "controller") in pairs and len(pairs) == 6
+    # an arm that differs by its overrides only (a remedy of the guidance) pairs with its base arm alone
+    vortex = ARMS + [{"name": "ellipse_mpc_vortex", "construction": "mvee", "controller": "proposed",
+                      "overrides": ["field.escape=vortex"]}]
+    assert [p for p in factor_pairs(vortex) if "ellipse_mpc_vortex" in p] == [
+        ("ellipse_mpc", "ellipse_mpc_vortex", "overrides")]
 
 
 def test_comparisons_do_not_depend_on_row_order():

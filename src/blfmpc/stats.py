@@ -113,12 +113,17 @@ def paired(df: pd.DataFrame, arm_a: str, arm_b: str, metric: str, better: str, *
 
 def factor_pairs(arms: Sequence[Mapping]) -> list[tuple[str, str, str]]:
     """The paired comparisons of a factorial set of arms: every two arms that differ in exactly
-    one of (construction, controller), as (arm_a, arm_b, factor); arm_a is the earlier one in
-    the list (so list the ellipse before the circle, MPC before tanh)."""
+    one of (construction, controller, overrides), as (arm_a, arm_b, factor); arm_a is the earlier
+    one in the list (so list the ellipse before the circle, MPC before tanh, the paper's method
+    before a variant of it). An arm's overrides (e.g. ``field.escape=vortex``) are a factor of
+    their own, so a remedy arm is paired with the arm it modifies and with nothing else."""
+    def level(arm: Mapping, f: str):
+        return tuple(sorted(arm.get("overrides") or ())) if f == "overrides" else arm[f]
+
     out = []
     for i, a in enumerate(arms):
         for b in arms[i + 1:]:
-            diff = [f for f in ("construction", "controller") if a[f] != b[f]]
+            diff = [f for f in ("construction", "controller", "overrides") if level(a, f) != level(b, f)]
             if len(diff) == 1:
                 out.append((a["name"], b["name"], diff[0]))
     return out
