@@ -145,13 +145,16 @@ def remedy_section(doc: dict) -> str:
              "the stall rate when its Wilson interval lies entirely below the base arm's; its collision rate must "
              "not exceed the base arm's Wilson upper bound. Costs: paired medians (remedy - base) on the scenarios "
              "both reach.", "",
-             "| remedy vs base | stalled | collision | reached | path ratio cost | S_rest cost | verdict |",
-             "|---|---|---|---|---|---|---|"]
+             "| remedy vs base | stalled | timeout | collision | reached | path ratio cost | S_rest cost | verdict |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        cost = lambda m: (f"{-r['costs'][m]['median_diff']:.3g} [{-r['costs'][m]['ci'][1]:.3g}, {-r['costs'][m]['ci'][0]:.3g}], "  # noqa: E731
-                          f"n = {r['costs'][m]['n']}") if m in r["costs"] and r["costs"][m]["n"] else "no pair"
+        neg = lambda v: 0.0 - v + 0.0  # noqa: E731  (remedy - base; + 0.0 prints no '-0')
+        cost = lambda m: (f"{neg(r['costs'][m]['median_diff']):.3g} [{neg(r['costs'][m]['ci'][1]):.3g}, "  # noqa: E731
+                          f"{neg(r['costs'][m]['ci'][0]):.3g}], n = {r['costs'][m]['n']}") \
+            if m in r["costs"] and r["costs"][m]["n"] else "no pair"
         b, m = r["base_rates"], r["remedy_rates"]
         lines.append(f"| `{r['remedy']}` vs `{r['base']}` | {pct(m, 'stalled')} vs {pct(b, 'stalled')} | "
+                     f"{pct(m, 'timeout')} vs {pct(b, 'timeout')} | "
                      f"{pct(m, 'collision')} vs {pct(b, 'collision')} | {pct(m, 'reached')} vs {pct(b, 'reached')} | "
                      f"{cost('path_ratio')} | {cost('S_rest')} | **{r['verdict']}** |")
     return "\n".join(lines) + "\n"
