@@ -411,6 +411,13 @@ def main(argv=None) -> int:
     print("  closed loop and obstacles done", file=sys.stderr, flush=True)
     doc["tables"] = bench_tables(args.dvc)
     doc["targets"] = TARGETS
+    previous = ROOT / "results" / "bench.json"
+    if previous.exists():   # the Monte Carlo benchmark's entry is measured by --benchmark alone; keep it
+        import json
+
+        old = json.loads(previous.read_text())
+        if "benchmark" in old:
+            doc["benchmark"] = old["benchmark"]
     atomic_write_json(ROOT / "results" / "bench.json", doc)
     print(render(doc))
     print("wrote results/bench.json")

@@ -1,4 +1,4 @@
-# The CI-sized benchmark (issue 9): 200 seeded scenarios x 4 arms (the 2 x 2 factorial) + a local-minimum remedy arm (issue 13).
+# The CI-sized benchmark (issue 9): 200 seeded scenarios x 4 arms (the 2 x 2 factorial) + the two local-minimum remedy arms (issue 13).
 #   python -m experiments.benchmark                      # = benchmark=ci
 #   python -m experiments.benchmark benchmark.scenarios=path/to/set.json   # a given set instead
 # Every value is checked by experiments.benchmark.BenchSpec (one-line errors, exit 2).
@@ -34,6 +34,7 @@ arms:                     # obstacle model x heading law; more arms plug in here
   # a local-minimum escape arm (issue 13's field.escape: none | vortex | random_walk), paired with
   # ellipse_mpc alone (it differs from it only by its overrides; blfmpc.stats.factor_pairs):
   - {name: ellipse_mpc_vortex, construction: mvee, controller: proposed, overrides: [field.escape=vortex]}
+  - {name: ellipse_mpc_walk, construction: mvee, controller: proposed, overrides: [field.escape=random_walk]}
 compare:                  # metrics of the paired comparisons and which direction is better
   path_ratio: lower
   clearance_world_m: lower   # the ellipse-vs-circle claim is about conservatism: closer is less conservative
