@@ -113,7 +113,8 @@ def remedy_rows(doc: dict) -> list[dict]:
     both over all levels (Wilson 95 %), the paired path-ratio and S costs on the scenarios both
     reach, and the verdict. Rules: the remedy *lowers the stall rate* when its Wilson interval
     lies entirely below the base arm's; it must not *raise the collision rate beyond its
-    interval*: the remedy's collision rate must not exceed the base arm's Wilson upper bound."""
+    interval*: the remedy's collision rate must not exceed the base arm's Wilson upper bound; it
+    *reaches P_T more often* when its reached-rate interval lies entirely above the base's."""
     rates = {r["arm"]: r for r in doc["rates"] if r["level"] == "all"}
     rows = []
     for x in doc["comparisons"]:
@@ -126,11 +127,16 @@ def remedy_rows(doc: dict) -> list[dict]:
                  if c.get("factor") == "overrides" and c["a"] == x["a"] and c["b"] == x["b"]}
         lower_stall = rem["stalled"]["ci"][1] < base["stalled"]["ci"][0]
         collision_ok = rem["collision"]["rate"] <= base["collision"]["ci"][1]
+        more_reached = rem["reached"]["ci"][0] > base["reached"]["ci"][1]
         verdict = ("lowers the stall rate, collisions within the interval" if lower_stall and collision_ok else
                    "lowers the stall rate but RAISES the collision rate" if lower_stall else
                    "no clear change in the stall rate" + ("" if collision_ok else "; RAISES the collision rate"))
+        verdict += ("; reaches P_T more often beyond the intervals" if more_reached else
+                    "; the reached rate is not higher beyond the intervals (the stalls become timeouts)"
+                    if lower_stall else "")
         rows.append({"base": x["a"], "remedy": x["b"], "base_rates": base, "remedy_rates": rem, "costs": costs,
-                     "lower_stall": lower_stall, "collision_ok": collision_ok, "verdict": verdict})
+                     "lower_stall": lower_stall, "collision_ok": collision_ok, "more_reached": more_reached,
+                     "verdict": verdict})
     return rows
 
 
@@ -143,7 +149,8 @@ def remedy_section(doc: dict) -> str:
     lines = ["### Escaping local minima on the benchmark", "",
              "Each remedy arm is the arm it modifies plus its overrides, run on the same scenarios. Rule: it lowers "
              "the stall rate when its Wilson interval lies entirely below the base arm's; its collision rate must "
-             "not exceed the base arm's Wilson upper bound. Costs: paired medians (remedy - base) on the scenarios "
+             "not exceed the base arm's Wilson upper bound; it reaches P_T more often when its reached-rate interval "
+             "lies entirely above the base arm's. Costs: paired medians (remedy - base) on the scenarios "
              "both reach.", "",
              "| remedy vs base | stalled | timeout | collision | reached | path ratio cost | S_rest cost | verdict |",
              "|---|---|---|---|---|---|---|---|"]

@@ -30,6 +30,7 @@ def test_a_remedy_that_halves_the_stalls_without_collisions_helps():
     (row,) = remedy_rows(_doc(57, 0))
     assert (row["base"], row["remedy"]) == ("e", "e_vortex")
     assert row["lower_stall"] and row["collision_ok"]
+    assert row["more_reached"]   # 143/200 vs 86/200 reached: the intervals do not overlap
     text = remedy_section(_doc(57, 0))
     # costs are remedy - base: the base's a - b = -0.2 [-0.3, -0.1] is a cost of +0.2 [0.1, 0.3]
     assert "0.2 [0.1, 0.3], n = 40" in text and "lowers the stall rate, collisions within the interval" in text
@@ -40,6 +41,13 @@ def test_overlapping_stall_intervals_are_no_clear_change_and_collisions_beyond_t
     assert not row["lower_stall"]
     (row,) = remedy_rows(_doc(57, 5))    # 2.5 % collisions > the base's upper bound (1.9 % at 0/200)
     assert row["lower_stall"] and not row["collision_ok"] and "RAISES" in row["verdict"]
+
+
+def test_stalls_turned_into_timeouts_are_not_more_arrivals():
+    doc = _doc(57, 0)
+    doc["rates"][1]["reached"] = {"count": 94, "rate": 0.47, "ci": [0.40, 0.54]}   # overlaps 43 % [36, 50]
+    (row,) = remedy_rows(doc)
+    assert row["lower_stall"] and not row["more_reached"] and "become timeouts" in row["verdict"]
 
 
 def test_no_remedy_arm_no_section():
