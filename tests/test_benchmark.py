@@ -22,7 +22,12 @@ DATA = Path(__file__).parent / "data"
 # a tiny, fast set: 4 scenarios on 8 x 8 m, 0-2 obstacles, 2 s runs
 TINY = ["benchmark.n_scenarios=4", "benchmark.generator.field=[8.0,8.0]", "benchmark.generator.level_kind=count",
         "benchmark.generator.levels=[0,1,2]", "sim.t_max=2.0", "benchmark.figures=false", "output.progress=false",
-        "benchmark.bootstrap_resamples=200", "benchmark.workers=1"]
+        "benchmark.bootstrap_resamples=200", "benchmark.workers=1",
+        # the 2 x 2 factorial only (conf/benchmark/ci.yaml adds the remedy arms), so counts stay small
+        "benchmark.arms=[{name:ellipse_mpc,construction:mvee,controller:proposed},"
+        "{name:circle_mpc,construction:min_circle,controller:proposed},"
+        "{name:ellipse_tanh,construction:mvee,controller:baseline},"
+        "{name:circle_tanh,construction:min_circle,controller:baseline}]"]
 
 
 def run_in(tmp, *extra):
@@ -39,7 +44,9 @@ def test_configs_compose():
         cfg = bm.compose_benchmark([f"benchmark={name}"])
         spec = bm.BenchSpec.from_config(cfg["benchmark"])
         spec.generator_spec()
-        assert len(spec.arms) == 4
+        factorial = {(a["construction"], a["controller"]) for a in spec.arms if not a.get("overrides")}
+        assert factorial == {(c, h) for c in ("mvee", "min_circle") for h in ("proposed", "baseline")}
+        assert all("field.escape" in o for a in spec.arms for o in a.get("overrides") or [])  # remedy arms
     full = bm.BenchSpec.from_config(bm.compose_benchmark(["benchmark=full"])["benchmark"])
     ci = bm.BenchSpec.from_config(bm.compose_benchmark([])["benchmark"])
     assert (ci.n_scenarios, full.n_scenarios) == (200, 10000) and full.generator["levels"] == ci.generator["levels"]

@@ -224,6 +224,11 @@ def test_report_names_a_corrupt_metrics_file(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(report, "ROOT", tmp_path)
     code = report.main([])
     err = capsys.readouterr().err
+    # the table's manifest (sha256) notices the change first; without one, the JSON parse does
+    assert code == 2 and err.count("\n") == 1 and "table5/metrics.json" in err and "does not match" in err
+    (tmp_path / "results" / "table5" / "manifest.json").unlink()
+    code = report.main([])
+    err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "table5/metrics.json" in err and "corrupt or truncated" in err
     assert not (tmp_path / "REPLICATION.md").exists()
 
