@@ -169,6 +169,7 @@ def test_killed_run_resumes_to_the_same_aggregates(tmp_path):
     assert aggregates(out) == aggregates(tmp_path / "fresh")
 
 
+@pytest.mark.slow   # a few seconds; CI runs it (-m slow)
 def test_submitit_local_executor_path(tmp_path):
     res = run_in(tmp_path / "s", "benchmark.executor=slurm", "benchmark.slurm.cluster=local", "benchmark.chunk_size=2")
     assert res["ran"] == 2
@@ -177,6 +178,7 @@ def test_submitit_local_executor_path(tmp_path):
     assert aggregates(tmp_path / "s") == aggregates(tmp_path / "l")
 
 
+@pytest.mark.slow   # a few seconds; CI runs it (-m slow)
 def test_given_json_set_runs_with_figures(tmp_path):
     res = run_in(tmp_path, f"benchmark.scenarios={DATA / 'example.json'}", "benchmark.figures=true",
                  "benchmark.gallery.per_arm=1", "benchmark.gallery.frames=5")

@@ -103,6 +103,7 @@ INVALID = st.one_of(
 @given(valid=st.dictionaries(st.sampled_from(sorted(VALID)), st.none(), max_size=3).flatmap(
            lambda d: st.fixed_dictionaries({k: VALID[k] for k in d})),
        invalid=st.none() | INVALID)
+@pytest.mark.slow   # a few seconds; CI runs it (-m slow)
 def test_cli_succeeds_or_exits_2_naming_a_key(valid, invalid, capsys):
     overrides = [f"{k}={v}" for k, v in valid.items()]
     if invalid is not None:

@@ -103,6 +103,7 @@ def _signal_case(tmp_path, reference, sig, point):
     assert not (tmp_path / "results" / "table4" / ".staging").exists()
 
 
+@pytest.mark.slow   # a few seconds; CI runs it (-m slow)
 @pytest.mark.parametrize("sig, point", [(signal.SIGTERM, "start"), (signal.SIGINT, "commit")])
 def test_signal_at_a_named_moment(tmp_path, reference, sig, point):
     """Before the commit: exit 130, one line, previous files byte-identical. During the commit
@@ -117,6 +118,7 @@ def test_every_signal_at_every_moment(tmp_path, reference, sig, point):
     _signal_case(tmp_path, reference, sig, point)
 
 
+@pytest.mark.slow   # a few seconds; CI runs it (-m slow)
 def test_sigkill_during_commit_is_detected_and_repaired(tmp_path, reference):
     """SIGKILL after the first file of the commit: the mix is reported, naming a file, by
     verify_outputs, by load_metrics (what experiments.report reads) and by the next run, which
@@ -207,6 +209,7 @@ def test_lock_is_exclusive_and_released(tmp_path):
         pass
 
 
+@pytest.mark.slow   # a few seconds; CI runs it (-m slow)
 def test_concurrent_run_of_a_locked_table_fails_fast(tmp_path):
     """A second run of a table whose first run holds the lock exits 1 with one line; the first
     completes and its outputs verify."""

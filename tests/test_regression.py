@@ -73,6 +73,7 @@ def test_table_metrics_match_baseline(table):
     assert not problems, f"{table} regressed beyond tolerance (rerun `dvc repro` if intended):\n" + "\n".join(problems[:30])
 
 
+@pytest.mark.slow   # a few seconds; CI runs it (-m slow)
 def test_interpretation_metrics_match_baseline():
     new = run_all(load_choices(), log=lambda *_: None)
     problems = compare(new, _load("interpretations"))
