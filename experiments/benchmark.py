@@ -128,18 +128,12 @@ class BenchSpec:
     @classmethod
     def from_config(cls, b: Any) -> "BenchSpec":
         from blfmpc.bench_run import validate_arms
-        from blfmpc.errors import ConfigError
+        from blfmpc.errors import ConfigError, require_keys
 
         K = "benchmark"
         if not isinstance(b, Mapping):
             raise ConfigError(K, b, "must be a mapping (compose with benchmark=ci)")
-        names = set(cls.__dataclass_fields__)
-        for k in b:
-            if k not in names:
-                raise ConfigError(f"{K}.{k}", b[k], f"unknown key (allowed: {', '.join(sorted(names))})")
-        for k in names:
-            if k not in b:
-                raise ConfigError(f"{K}.{k}", None, "missing")
+        require_keys(K, b, cls.__dataclass_fields__)
 
         def integer(key, lo, v=None, path=None):
             v = b[key] if v is None else v

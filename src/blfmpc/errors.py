@@ -105,3 +105,19 @@ def require_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise ConfigError(key, value, f"must be one of {', '.join(choices)}")
     return value
+
+
+def require_keys(key: str, section, names, listing: str = "allowed") -> None:
+    """Raise :class:`ConfigError` unless the mapping ``section`` has exactly the keys ``names``:
+    an unknown key is ``<key>.<name> = <value>: unknown key (<listing>: ...)`` (``allowed``
+    lists the names sorted, ``expected`` in their order), a missing one ``<key>.<name> = None:
+    missing``."""
+    names = list(names)
+    rule = (f"unknown key (allowed: {', '.join(sorted(names))})" if listing == "allowed"
+            else f"unknown key (expected {', '.join(names)})")
+    for name in section:
+        if name not in names:
+            raise ConfigError(f"{key}.{name}", section[name], rule)
+    for name in names:
+        if name not in section:
+            raise ConfigError(f"{key}.{name}", None, "missing")

@@ -72,7 +72,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import ConfigError, require_choice, require_finite, require_nonnegative, require_positive
+from .errors import ConfigError, require_choice, require_finite, require_nonnegative, require_keys, require_positive
 
 SECTION = "marine"
 ALLOCATIONS = ("surge_priority", "yaw_priority", "independent")
@@ -335,12 +335,7 @@ def _build(cls: type, section: Any, key: str):
     if not isinstance(section, Mapping):
         raise ConfigError(key, section, "must be a mapping")
     names = [f.name for f in dataclasses.fields(cls)]
-    for name in section:
-        if name not in names:
-            raise ConfigError(f"{key}.{name}", section[name], f"unknown key (expected {', '.join(names)})")
-    for name in names:
-        if name not in section:
-            raise ConfigError(f"{key}.{name}", None, "missing")
+    require_keys(key, section, names, listing="expected")
     return cls(**{n: section[n] for n in names})
 
 
@@ -350,13 +345,7 @@ def marine_params(section: Mapping) -> MarineParams:
     be > 0``)."""
     if not isinstance(section, Mapping):
         raise ConfigError(SECTION, section, "must be a mapping")
-    expected = list(_GROUPS) + ["footprint_radius", "safety_radius"]
-    for name in section:
-        if name not in expected:
-            raise ConfigError(f"{SECTION}.{name}", section[name], f"unknown key (expected {', '.join(expected)})")
-    for name in expected:
-        if name not in section:
-            raise ConfigError(f"{SECTION}.{name}", None, "missing")
+    require_keys(SECTION, section, list(_GROUPS) + ["footprint_radius", "safety_radius"], listing="expected")
     parts = {g: _build(cls, section[g], f"{SECTION}.{g}") for g, cls in _GROUPS.items()}
     return MarineParams(**parts, footprint_radius=section["footprint_radius"], safety_radius=section["safety_radius"])
 

@@ -28,7 +28,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
-from .errors import ConfigError
+from .errors import ConfigError, require_keys
 
 OBSTACLE_GAIN_KEYS = ("K_o", "sigma", "R_o")
 CIRCLE_SIDES = 32   # circles become circumscribed regular 32-gons in L* (length error <= 1/cos(pi/32) - 1 = 0.48 %)
@@ -389,13 +389,7 @@ class GeneratorSpec:
 
     @classmethod
     def from_config(cls, section: Mapping, key: str = "benchmark.generator") -> "GeneratorSpec":
-        names = set(cls.__dataclass_fields__)
-        for k in section:
-            if k not in names:
-                raise ConfigError(f"{key}.{k}", section[k], f"unknown key (allowed: {', '.join(sorted(names))})")
-        for k in names:
-            if k not in section:
-                raise ConfigError(f"{key}.{k}", None, "missing")
+        require_keys(key, section, cls.__dataclass_fields__)
         g = dict(section)
 
         def integer(name, lo):
