@@ -163,7 +163,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     guided = all(k in d for k in ("e_psiG", "d_G", "slack", "solve", "branch", "V", "clearance"))
     if not guided:   # a controller without the guidance field's diagnostics: generic keys only
         if world.obstacles:
-            out["clearance_world_m"] = float(np.min(world.distance(x, y)))
+            out["clearance_world_m"] = float(np.min(world.least_distances(x, y)))
         out.update(_plant_metrics(res))
         return {k: (round(v, 12) if isinstance(v, float) and math.isfinite(v) else v) for k, v in out.items()}
     S = s_index(t, d["e_psiG"], v, omega)
@@ -199,11 +199,13 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         out["target_equilibrium_offset"] = float(math.hypot(ex - tx, ey - ty)) if ok else None
         out["target_equilibrium_stable"] = bool(stable and ok)
         out["final_to_target_equilibrium"] = float(math.hypot(x[-1] - ex, y[-1] - ey)) if ok else None
-    rects = [o for o in world.obstacles if isinstance(o, ConvexPolygon) and rectangle_params(o) is not None]
-    if rects:
-        out["clearance_rect_m"] = float(min(np.min(r.distance(x, y)) for r in rects))
     if world.obstacles:
-        out["clearance_world_m"] = float(np.min(world.distance(x, y)))
+        least = world.least_distances(x, y)
+        rects = [d for o, d in zip(world.obstacles, least)
+                 if isinstance(o, ConvexPolygon) and rectangle_params(o) is not None]
+        if rects:
+            out["clearance_rect_m"] = float(min(rects))
+        out["clearance_world_m"] = float(np.min(least))
     if eps_max is not None:
         big = np.abs(d["e_psiG"]) > eps_max
         out["time_outside_eps"] = _time_outside(big, dt)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Optional, Sequence, Union
 
 import numpy as np
@@ -95,8 +96,9 @@ class ConvexPolygon:
         object.__setattr__(self, "vertices", tuple(pts))
         _gains(self)
 
-    @property
+    @cached_property
     def geometry(self) -> Polygon:
+        """The shapely Polygon (made once per shape)."""
         return Polygon(self.vertices)
 
     @property
@@ -112,10 +114,13 @@ class ConvexPolygon:
         nrm /= np.hypot(nrm[:, 0], nrm[:, 1])[:, None]
         return nrm, np.einsum("ij,ij->i", nrm, v)
 
-    def distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Euclidean distance (m) from points to the polygon (0 on or inside it), by shapely."""
-        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
-        return shapely.distance(self.geometry, shapely.points(x, y))
+    def distance(self, x: np.ndarray, y: np.ndarray, points=None) -> np.ndarray:
+        """Euclidean distance (m) from points to the polygon (0 on or inside it), by shapely;
+        ``points``: the same points as shapely Points already (made once for many shapes)."""
+        if points is None:
+            x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+            points = shapely.points(x, y)
+        return shapely.distance(self.geometry, points)
 
     def rotated(self, angle: float, about=(0.0, 0.0)) -> "ConvexPolygon":
         return replace(self, vertices=tuple(map(tuple, _rotate(self.array, angle, about))))
@@ -225,10 +230,40 @@ class World:
         """Euclidean distance (m) from each point to the nearest physical obstacle (0 on or
         inside one; +inf without obstacles); ``x``, ``y`` of one shape, result (T,) flattened."""
         x = np.atleast_1d(np.asarray(x, float)).ravel()
-        y = np.atleast_1d(np.asarray(y, float)).ravel()
         out = np.full(x.shape, np.inf)
-        for o in self.obstacles:
-            out = np.minimum(out, o.distance(x, y))
+        for d in self.distances(x, y):
+            out = np.minimum(out, d)
+        return out
+
+    def distances(self, x, y) -> list[np.ndarray]:
+        """Per obstacle, in order, the Euclidean distance (m) from each point to it (0 on or
+        inside; :meth:`ConvexPolygon.distance`, :meth:`Circle.distance`), the points made into
+        shapely Points once for all polygons."""
+        x = np.atleast_1d(np.asarray(x, float)).ravel()
+        y = np.atleast_1d(np.asarray(y, float)).ravel()
+        pts = shapely.points(x, y) if any(isinstance(o, ConvexPolygon) for o in self.obstacles) else None
+        return [o.distance(x, y, points=pts) if isinstance(o, ConvexPolygon) else o.distance(x, y)
+                for o in self.obstacles]
+
+    def least_distances(self, x, y) -> np.ndarray:
+        """Per obstacle, in order, the least Euclidean distance (m) from the points to it (0 if
+        one lies on or inside it): exactly ``[d.min() for d in distances(x, y)]``, but a
+        polygon is measured only at the points that can come closest. With (b, r) its bounding
+        circle, |p - b| - r is a lower bound of the distance from p; the exact distance u at the
+        point where that bound is least caps the answer, so only points with a bound below u
+        are measured (a path of thousands of samples passes near an obstacle at few)."""
+        x = np.atleast_1d(np.asarray(x, float)).ravel()
+        y = np.atleast_1d(np.asarray(y, float)).ravel()
+        out = np.empty(len(self.obstacles))
+        for i, (o, (bx, by, br)) in enumerate(zip(self.obstacles, self._bound)):
+            if isinstance(o, Circle):
+                out[i] = float(np.min(o.distance(x, y)))
+                continue
+            lower = np.hypot(x - bx, y - by) - br
+            k = int(np.argmin(lower))
+            cap = float(o.distance(x[k], y[k]))
+            near = np.flatnonzero(lower < cap)
+            out[i] = min(cap, float(np.min(o.distance(x[near], y[near])))) if near.size else cap
         return out
 
     def inside(self, x, y) -> np.ndarray:
