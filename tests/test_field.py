@@ -278,8 +278,13 @@ def test_equilibrium_near_target_is_where_the_field_vanishes():
 # -- the two point paths: plain floats for few obstacles (_point_scalar) and numpy arrays
 # (_point_vectorised); evaluate_point picks by N, so each is held to the other and to
 # finite differences here over the same inputs (axis-aligned and rotated models).
-from blfmpc.field import _point_scalar, _point_vectorised  # noqa: E402
+from blfmpc.field import _compiled, _point_scalar, _point_vectorised  # noqa: E402
 from blfmpc.obstacles import EllipseModel  # noqa: E402
+
+# the loop paths: interpreted (N <= SMALL_N) and, with numba installed, compiled (N > SMALL_N)
+PATHS = (_point_scalar,) + (
+    (lambda x, y, target, obs, params: _point_scalar(x, y, target, obs, params, _compiled()),)
+    if _compiled() is not None else ())
 
 
 @st.composite
@@ -301,30 +306,30 @@ def _rotated(draw):
        attractive=st.sampled_from(["quadratic", "conic"]))
 def test_scalar_and_vectorised_point_paths_agree_and_match_finite_differences(
         reading, rotated, data, p, target, r_o, attractive):
-    ells = data.draw(st.lists(_rotated() if rotated else ellipses, min_size=0, max_size=6))
+    ells = data.draw(st.lists(_rotated() if rotated else ellipses, min_size=0, max_size=12))
     obs = ObstacleSet.of(ells)
     x, y = p
     params = paper_field(r_o=r_o, reading="exact" if rotated else reading, attractive=attractive)
-    a = _point_scalar(x, y, target, obs, params)
     b = _point_vectorised(x, y, target, obs, params)
-    fa = np.array(a[:8])
     fb = np.array(b[:8])
     scale = 1e-12 * (1.0 + np.abs(fb[np.isfinite(fb)]).max())
-    np.testing.assert_allclose(fa, fb, rtol=1e-12, atol=scale)
-    np.testing.assert_allclose(np.asarray(a.d_e, float), b.d_e, rtol=1e-13)
+    for path in PATHS:   # each loop path against the numpy one (an independent formulation)
+        a = path(x, y, target, obs, params)
+        np.testing.assert_allclose(np.array(a[:8]), fb, rtol=1e-12, atol=scale)
+        np.testing.assert_allclose(np.asarray(a.d_e, float), b.d_e, rtol=1e-13)
     if attractive == "conic" and math.hypot(target[0] - x, target[1] - y) < 1e-3:
         return   # the conic pull has a kink at P_T
     assume(_not_deep(x, y, obs) if ells else True)
     h = H_FD
-    for path in (_point_scalar, _point_vectorised):
+    for path in PATHS + (_point_vectorised,):
+        a = path(x, y, target, obs, params)
         xp, xm = path(x + h, y, target, obs, params), path(x - h, y, target, obs, params)
         yp, ym = path(x, y + h, target, obs, params), path(x, y - h, target, obs, params)
-        J = np.array([[a.jxx, a.jxy], [a.jyx, a.jyy]]) if path is _point_scalar else \
-            np.array([[b.jxx, b.jxy], [b.jyx, b.jyy]])
+        J = np.array([[a.jxx, a.jxy], [a.jyx, a.jyy]])
         J_fd = np.array([[(xp.gx - xm.gx) / (2 * h), (yp.gx - ym.gx) / (2 * h)],
                          [(xp.gy - xm.gy) / (2 * h), (yp.gy - ym.gy) / (2 * h)]])
         np.testing.assert_allclose(J, J_fd, rtol=1e-5, atol=1e-5 * (1.0 + np.abs(J).max()))
         if params.reading == "exact":
             g_fd = -np.array([(xp.V - xm.V) / (2 * h), (yp.V - ym.V) / (2 * h)])
-            g = np.array([a.gx, a.gy]) if path is _point_scalar else np.array([b.gx, b.gy])
+            g = np.array([a.gx, a.gy])
             np.testing.assert_allclose(g, g_fd, rtol=1e-6, atol=1e-6 * (1.0 + np.abs(g).max()))

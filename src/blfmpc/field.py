@@ -198,50 +198,138 @@ def _aligned_rows(obs: ObstacleSet, reading: str):
     return rows
 
 
-def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
-    """Eqs. (3), (4), (11) at one point with a Python loop over the obstacles in plain floats:
-    the same formulas and the same order of operations as :func:`_gaussians`, :func:`_guidance`
-    and :func:`_potential` (so with one obstacle the results agree to the last bit but for the
-    exponential, libm's against numpy's, which differ by at most one ulp). For few obstacles
-    this is several times faster than numpy on arrays of length N; tests hold the two paths
-    together (hypothesis) and both against finite differences."""
+def _sums_aligned(x, y, rows, des):
+    """The obstacle sums of Eqs. (3), (4), (11) for axis-aligned models at (x, y), one pass over
+    ``rows`` (:func:`_aligned_rows`; a tuple of float tuples, or the same as an (N, 11) array for
+    the compiled form, :func:`_compiled`), d_e,i written to ``des[i]``. Returns (sum K w_x e_x E,
+    sum K w_y e_y E, sum K w_x E, sum K w_y E, the four e dE products of :func:`_guidance`,
+    sum K E, min (d_e - R_o)). Plain loops and floats only, so numba can compile it unchanged."""
+    s_gx = s_gy = s_kx = s_ky = s_xx = s_xy = s_yx = s_yy = 0.0
+    sEK = 0.0
+    clear = math.inf
+    i = 0
+    for cx, cy, a2, b2, R, K, isg, Kwx, Kwy, ca, cb in rows:
+        ex = cx - x
+        ey = cy - y
+        de = ex * ex * a2 + ey * ey * b2
+        E = float(np.exp(-(de - R) * isg))   # numpy's exp, as the vectorised path: libm's differs by an ulp at times
+        des[i] = de
+        i += 1
+        c = de - R
+        if c < clear:
+            clear = c
+        sEK += E * K
+        kx = Kwx * E
+        ky = Kwy * E
+        dEx = ca * ex
+        dEy = cb * ey
+        kxex = kx * ex
+        kyey = ky * ey
+        s_gx += kxex
+        s_gy += kyey
+        s_kx += kx
+        s_ky += ky
+        s_xx += kxex * dEx
+        s_xy += kxex * dEy
+        s_yx += kyey * dEx
+        s_yy += kyey * dEy
+    return s_gx, s_gy, s_kx, s_ky, s_xx, s_xy, s_yx, s_yy, sEK, clear
+
+
+def _sums_shaped(x, y, rows, des):
+    """The obstacle sums of Eqs. (3), (4), (11) for models with any shape matrix A (exact reading;
+    :func:`_guidance`'s rotated lines) at (x, y), one pass over ``rows`` (``ObstacleSet.rows``:
+    (cx, cy, A11, A12, A22, R, K, 1/sigma) per obstacle, tuples or an (N, 8) array), d_e,i
+    written to ``des[i]``. Returns (sum w u_x, sum w u_y, sum w A11, sum w A12, sum w A22, the
+    three w2 u u products, sum K E, min (d_e - R_o)). Numba-compilable as :func:`_sums_aligned`."""
+    s_gx = s_gy = s_w11 = s_w12 = s_w22 = s_xx = s_xy = s_yy = 0.0
+    sEK = 0.0
+    clear = math.inf
+    i = 0
+    for cx, cy, A11, A12, A22, R, K, isg in rows:
+        ex = cx - x
+        ey = cy - y
+        de = ex * ex * A11 + ey * ey * A22 + 2.0 * A12 * ex * ey
+        E = float(np.exp(-(de - R) * isg))
+        des[i] = de
+        i += 1
+        c = de - R
+        if c < clear:
+            clear = c
+        sEK += E * K
+        ux = A11 * ex + A12 * ey
+        uy = A12 * ex + A22 * ey
+        w = K * isg * E
+        w2 = 2.0 * w * isg
+        wux = w2 * ux
+        s_gx += w * ux
+        s_gy += w * uy
+        s_w11 += w * A11
+        s_w12 += w * A12
+        s_w22 += w * A22
+        s_xx += wux * ux
+        s_xy += wux * uy
+        s_yy += (w2 * uy) * uy
+    return s_gx, s_gy, s_w11, s_w12, s_w22, s_xx, s_xy, s_yy, sEK, clear
+
+
+_COMPILED: dict = {}
+
+
+def _compiled():
+    """(:func:`_sums_aligned`, :func:`_sums_shaped`) compiled by numba (``nopython``, cached on
+    disk), or None when numba is not installed; then many obstacles take the numpy path."""
+    if "sums" not in _COMPILED:
+        try:
+            import numba
+        except ImportError:   # the plain fallback: _point_vectorised
+            _COMPILED["sums"] = None
+        else:
+            _COMPILED["sums"] = (numba.njit(cache=True, nogil=True)(_sums_aligned),
+                                 numba.njit(cache=True, nogil=True)(_sums_shaped))
+    return _COMPILED["sums"]
+
+
+def _row_array(obs: ObstacleSet, reading: str) -> np.ndarray:
+    """The rows of :func:`_sums_aligned` (axis-aligned) or :func:`_sums_shaped` as one float
+    array for the compiled loops, cached on the obstacle set."""
+    key = "_row_array_" + (reading if obs.axis_aligned else "shaped")
+    arr = obs.__dict__.get(key)
+    if arr is None:
+        rows = _aligned_rows(obs, reading) if obs.axis_aligned else obs.rows
+        arr = np.ascontiguousarray(np.array(rows, dtype=float).reshape(len(rows), -1))
+        object.__setattr__(obs, key, arr)
+    return arr
+
+
+def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldParams,
+                  compiled=None) -> PointField:
+    """Eqs. (3), (4), (11) at one point with one loop over the obstacles in plain floats
+    (:func:`_sums_aligned`, :func:`_sums_shaped`): the same formulas and the same order of
+    operations as :func:`_gaussians`, :func:`_guidance` and :func:`_potential` (so with one
+    obstacle the results agree to the last bit but for the exponential, libm's against numpy's,
+    which differ by at most one ulp). Interpreted (``compiled=None``) it is several times faster
+    than numpy for few obstacles; ``compiled`` = :func:`_compiled`'s pair runs the same loops as
+    machine code for many. Tests hold the paths together (hypothesis) and against finite
+    differences."""
     exT, eyT = target[0] - x, target[1] - y
     gx, gy, jxx, jxy, jyy = _attraction(exT, eyT, params.r_o, params.attractive)
     jyx = jxy
     d2 = exT * exT + eyT * eyT
     V = 0.5 * params.r_o * d2 if params.attractive == "quadratic" else params.r_o * math.sqrt(d2)
-    if not obs.rows:
+    n = len(obs.rows)
+    if not n:
         return PointField(gx, gy, jxx, jxy, jyx, jyy, V, math.inf, ())
-    exp = np.exp   # numpy's exp, as the vectorised path: libm's differs by an ulp at times
-    des = []
-    clear = math.inf
-    sEK = 0.0
+    if compiled is None:
+        des = [0.0] * n
+        rows = _aligned_rows(obs, params.reading) if obs.axis_aligned else obs.rows
+        sums = (_sums_aligned, _sums_shaped)
+    else:
+        des = np.empty(n)
+        rows = _row_array(obs, params.reading)
+        sums = compiled
     if obs.axis_aligned:
-        s_gx = s_gy = s_kx = s_ky = s_xx = s_xy = s_yx = s_yy = 0.0
-        for cx, cy, a2, b2, R, K, isg, Kwx, Kwy, ca, cb in _aligned_rows(obs, params.reading):
-            ex = cx - x
-            ey = cy - y
-            de = ex * ex * a2 + ey * ey * b2
-            E = float(exp(-(de - R) * isg))
-            des.append(de)
-            c = de - R
-            if c < clear:
-                clear = c
-            sEK += E * K
-            kx = Kwx * E
-            ky = Kwy * E
-            dEx = ca * ex
-            dEy = cb * ey
-            kxex = kx * ex
-            kyey = ky * ey
-            s_gx += kxex
-            s_gy += kyey
-            s_kx += kx
-            s_ky += ky
-            s_xx += kxex * dEx
-            s_xy += kxex * dEy
-            s_yx += kyey * dEx
-            s_yy += kyey * dEy
+        s_gx, s_gy, s_kx, s_ky, s_xx, s_xy, s_yx, s_yy, sEK, clear = sums[0](x, y, rows, des)
         gx -= s_gx
         gy -= s_gy
         jxx += s_kx - s_xx
@@ -251,37 +339,15 @@ def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldPar
     else:
         if params.reading != "exact":
             check_reading(obs, params)
-        s_gx = s_gy = s_w11 = s_w12 = s_w22 = s_xx = s_xy = s_yy = 0.0
-        for cx, cy, A11, A12, A22, R, K, isg in obs.rows:
-            ex = cx - x
-            ey = cy - y
-            de = ex * ex * A11 + ey * ey * A22 + 2.0 * A12 * ex * ey
-            E = float(exp(-(de - R) * isg))
-            des.append(de)
-            c = de - R
-            if c < clear:
-                clear = c
-            sEK += E * K
-            ux = A11 * ex + A12 * ey
-            uy = A12 * ex + A22 * ey
-            w = K * isg * E
-            w2 = 2.0 * w * isg
-            wux = w2 * ux
-            s_gx += w * ux
-            s_gy += w * uy
-            s_w11 += w * A11
-            s_w12 += w * A12
-            s_w22 += w * A22
-            s_xx += wux * ux
-            s_xy += wux * uy
-            s_yy += (w2 * uy) * uy
+        s_gx, s_gy, s_w11, s_w12, s_w22, s_xx, s_xy, s_yy, sEK, clear = sums[1](x, y, rows, des)
         gx -= s_gx
         gy -= s_gy
         jxx += s_w11 - s_xx
         jxy += s_w12 - s_xy
         jyx = jxy
         jyy += s_w22 - s_yy
-    return PointField(gx, gy, jxx, jxy, jyx, jyy, V + 0.5 * sEK, clear, tuple(des))
+    return PointField(gx, gy, jxx, jxy, jyx, jyy, V + 0.5 * sEK, clear,
+                      tuple(des) if compiled is None else des)
 
 
 def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
@@ -306,6 +372,9 @@ def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldPa
     :data:`SMALL_N` obstacles, the vectorised one beyond."""
     if len(obs.rows) <= SMALL_N:
         return _point_scalar(float(x), float(y), target, obs, params)
+    compiled = _compiled()
+    if compiled is not None:
+        return _point_scalar(float(x), float(y), target, obs, params, compiled)
     return _point_vectorised(float(x), float(y), target, obs, params)
 
 
