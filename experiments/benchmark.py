@@ -667,53 +667,85 @@ def small_gif_writer(fps: int):
     return SmallGif(fps=fps)
 
 
-def gallery(plan: Plan, df, out: Path, log) -> list[str]:
-    """Re-simulate the worst cases per arm (deterministic), draw each over the physical
-    obstacles (models dashed) and animate it (matplotlib PillowWriter)."""
+@dataclass(frozen=True)
+class GalleryJob:
+    """One gallery case (a picklable job): the arm on the scenario, drawn to ``base``.png/.gif."""
+
+    cfg: dict
+    arm: dict
+    defaults: dict
+    scenario: dict
+    base: str
+    frames: int
+    dpi: int
+
+
+def gallery_case(job: GalleryJob) -> tuple[list[str], str]:
+    """Re-simulate one case (deterministic), draw it over the physical obstacles (models dashed)
+    as a PNG and animate it as a GIF through matplotlib's Pillow writer (one render per frame:
+    the writer's ``saving``/``grab_frame``). Returns (paths written, the run's status)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-    from matplotlib.animation import FuncAnimation
 
     from blfmpc.bench_run import BenchParams, run_metrics_world, simulate_one
     from blfmpc.io import atomic_write_bytes, save_figure
 
+    params = BenchParams.for_arm(job.cfg, job.arm, job.defaults)
+    scen, name = job.scenario, job.arm["name"]
+    res, models = simulate_one(scen, job.arm, params)
+    m = run_metrics_world(res, scen, params)
+    title = f"{name} on {scen['id']}: {m['status']}, final distance {m['final_distance']:.2f} m"
+    fig, ax = plt.subplots(figsize=(4.2, 4.2))
+    draw_case(ax, scen, res, models, title)
+    ax.legend(fontsize=6, loc="best")
+    base = Path(job.base)
+    written = save_figure(fig, base, formats=("png",), dpi=100)
+    plt.close(fig)
+    n = len(res.data["x"])
+    frames = np.unique(np.linspace(1, n, job.frames).astype(int))
+    fig, ax = plt.subplots(figsize=(3.2, 3.2))
+    line, dot = draw_case(ax, scen, res, models, "")
+    x, y, t = res.data["x"], res.data["y"], res.data["t"]
+    tmp = base.with_name(f".{base.name}.part.gif")
+    writer = small_gif_writer(8)
+    with writer.saving(fig, str(tmp), job.dpi):
+        for k in frames.tolist():
+            line.set_data(x[:k], y[:k])
+            dot.set_data(x[k - 1:k], y[k - 1:k])
+            ax.set_title(f"{name} / {scen['id']}  t = {t[k - 1]:.1f} s", fontsize=7)
+            writer.grab_frame()
+    plt.close(fig)
+    atomic_write_bytes(base.with_suffix(".gif"), tmp.read_bytes())
+    tmp.unlink()
+    return written + [str(base.with_suffix(".gif"))], m["status"]
+
+
+def gallery(plan: Plan, df, out: Path, log) -> list[str]:
+    """The worst cases per arm (:func:`worst_cases`), each drawn and animated by
+    :func:`gallery_case`, on the local pool (``benchmark.workers``) whatever the executor."""
+    from joblib import Parallel, delayed
+
     spec = plan.spec
-    params = {a["name"]: BenchParams.for_arm(plan.cfg, a, plan.defaults) for a in spec.arms}
     arms = {a["name"]: a for a in spec.arms}
-    by_id = {}
-    written = []
+    by_id: dict = {}
+    jobs = []
     for arm_name, sid in worst_cases(df, spec.gallery["per_arm"]):
         row = df[(df["arm"] == arm_name) & (df["scenario"] == sid)].iloc[0]
         scen = by_id.setdefault(sid, scenario_of(plan, int(row["index"])))
-        res, models = simulate_one(scen, arms[arm_name], params[arm_name])
-        m = run_metrics_world(res, scen, params[arm_name])
-        title = f"{arm_name} on {sid}: {m['status']}, final distance {m['final_distance']:.2f} m"
-        fig, ax = plt.subplots(figsize=(4.2, 4.2))
-        draw_case(ax, scen, res, models, title)
-        ax.legend(fontsize=6, loc="best")
-        base = out / "gallery" / f"{arm_name}__{sid}"
-        written += save_figure(fig, base, formats=("png",), dpi=100)
-        plt.close(fig)
-        n = len(res.data["x"])
-        frames = np.unique(np.linspace(1, n, spec.gallery["frames"]).astype(int))
-        fig, ax = plt.subplots(figsize=(3.2, 3.2))
-        line, dot = draw_case(ax, scen, res, models, "")
-        x, y, t = res.data["x"], res.data["y"], res.data["t"]
-
-        def update(k):
-            line.set_data(x[:k], y[:k])
-            dot.set_data(x[k - 1:k], y[k - 1:k])
-            ax.set_title(f"{arm_name} / {sid}  t = {t[k - 1]:.1f} s", fontsize=7)
-            return line, dot
-
-        anim = FuncAnimation(fig, update, frames=list(frames))
-        tmp = base.with_name(f".{base.name}.part.gif")
-        anim.save(str(tmp), writer=small_gif_writer(8), dpi=spec.gallery["dpi"])
-        plt.close(fig)
-        atomic_write_bytes(base.with_suffix(".gif"), tmp.read_bytes())
-        tmp.unlink()
-        written.append(str(base.with_suffix(".gif")))
-        log(f"gallery {base.name}: {m['status']}")
+        jobs.append(GalleryJob(plan.cfg, arms[arm_name], plan.defaults, scen,
+                               str(out / "gallery" / f"{arm_name}__{sid}"), spec.gallery["frames"], spec.gallery["dpi"]))
+    if spec.workers > 1 and len(jobs) > 1:
+        results = Parallel(n_jobs=min(spec.workers, len(jobs)), return_as="generator")(
+            delayed(gallery_case)(j) for j in jobs)
+    else:
+        results = (gallery_case(j) for j in jobs)
+    written = []
+    for job, (paths, status) in zip(jobs, results):
+        written += paths
+        log(f"gallery {Path(job.base).name}: {status}")
     return written
 
 
