@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
 from blfmpc.errors import ConfigError
@@ -165,6 +167,30 @@ def test_lstar_path_avoids_every_interior():
         P = Polygon(o["vertices"])
         assert line.intersection(P).length < 1e-9 or P.buffer(-1e-7).intersection(line).is_empty
     assert length >= math.dist(s["start"][:2], s["target"]) - 1e-12
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 9), circles=st.integers(0, 2))
+def test_reduced_visibility_graph_gives_the_full_graphs_length(seed, n, circles):
+    """The supporting-edge pruning keeps every edge a shortest path can use: on random,
+    possibly overlapping, convex polygons and circles, L* equals the full graph's (and both
+    agree on whether a path exists)."""
+    rng = np.random.default_rng(seed)
+    obs = []
+    for _ in range(n):
+        c, r = rng.uniform(-4.0, 4.0, 2), rng.uniform(0.3, 1.5)
+        pts = c + r * rng.uniform(-1.0, 1.0, (int(rng.integers(3, 9)), 2))
+        hull = shapely.MultiPoint(pts.tolist()).convex_hull
+        if hull.geom_type == "Polygon" and hull.area > 1e-3:
+            obs.append({"type": "polygon", "vertices": [list(v) for v in list(hull.exterior.coords)[:-1]]})
+    obs += [{"type": "circle", "center": rng.uniform(-4.0, 4.0, 2).tolist(), "radius": float(rng.uniform(0.3, 1.0))}
+            for _ in range(circles)]
+    start, target = (-7.0, float(rng.uniform(-3, 3))), (7.0, float(rng.uniform(-3, 3)))
+    full = shortest_path(start, target, obs, reduced=False)
+    red = shortest_path(start, target, obs)
+    assert red[0] == full[0]
+    if full[0]:
+        assert red[1] == pytest.approx(full[1], rel=1e-12, abs=1e-12)
 
 
 # ---------------------------------------------------------------- generator

@@ -291,7 +291,25 @@ def _blocking_polygon(o: Mapping) -> Polygon:
     return Polygon(np.c_[o["center"][0] + R * np.cos(th), o["center"][1] + R * np.sin(th)])
 
 
-def shortest_path(start: Sequence[float], target: Sequence[float], obstacles: Sequence[Mapping]) -> tuple[bool, float, list]:
+def _supporting(pts: np.ndarray, a: np.ndarray, b: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
+    """For segments pts[a] -> pts[b]: whether the segment's line supports the polygon at each end
+    that is a polygon vertex (``prev``/``nxt``: the indices of its two neighbours on the polygon,
+    -1 for start and target): both neighbours lie on one side of the line (or on it)."""
+    d = pts[b] - pts[a]
+    ok = np.ones(len(a), dtype=bool)
+    for end in (a, b):
+        has = prev[end] >= 0
+        u = pts[end[has]]
+        dd = d[has]
+        c1 = dd[:, 0] * (pts[prev[end[has]], 1] - u[:, 1]) - dd[:, 1] * (pts[prev[end[has]], 0] - u[:, 0])
+        c2 = dd[:, 0] * (pts[nxt[end[has]], 1] - u[:, 1]) - dd[:, 1] * (pts[nxt[end[has]], 0] - u[:, 0])
+        tol = 1e-12 * np.hypot(dd[:, 0], dd[:, 1])
+        ok[has] &= ~(((c1 > tol) & (c2 < -tol)) | ((c1 < -tol) & (c2 > tol)))
+    return ok
+
+
+def shortest_path(start: Sequence[float], target: Sequence[float], obstacles: Sequence[Mapping],
+                  reduced: bool = True) -> tuple[bool, float, list]:
     """L*: (path exists, length in m, waypoints) of the shortest path from ``start`` to
     ``target`` (x, y) for a point that may touch but not enter the physical obstacles.
 
@@ -300,7 +318,13 @@ def shortest_path(start: Sequence[float], target: Sequence[float], obstacles: Se
     interior (shapely: it intersects the polygon only where it ``touches`` it); Dijkstra
     (scipy.sparse.csgraph) on Euclidean lengths. The shortest path among polygons runs through
     their vertices (Lozano-Perez & Wesley 1979), so this is exact for polygons. The path is not
-    confined to a field: the vehicle is not either."""
+    confined to a field: the vehicle is not either.
+
+    ``reduced`` (default) keeps only the edges whose line supports the polygon at each polygon
+    vertex it ends in (the reduced visibility graph, LaValle, Planning Algorithms, 2006, Sec.
+    6.2.4): a shortest path bends only around obstacle corners it wraps, so every edge it uses
+    has that property and the length is the same; the shapely test runs on far fewer segments.
+    ``reduced=False`` is the full graph (the tests compare the two)."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
@@ -310,9 +334,15 @@ def shortest_path(start: Sequence[float], target: Sequence[float], obstacles: Se
     if not polys:
         return True, math.hypot(g[0] - s[0], g[1] - s[1]), [s, g]
     pts = [s, g]
+    prev, nxt = [-1, -1], [-1, -1]
     for P in polys:
-        pts.extend(list(P.exterior.coords)[:-1])
+        ring = list(P.exterior.coords)[:-1]
+        k0, m = len(pts), len(ring)
+        pts.extend(ring)
+        prev.extend(k0 + (j - 1) % m for j in range(m))
+        nxt.extend(k0 + (j + 1) % m for j in range(m))
     pts = np.asarray(pts, dtype=float)
+    prev, nxt = np.asarray(prev), np.asarray(nxt)
     tree = shapely.STRtree(polys)
     # drop vertices strictly inside some obstacle (overlapping obstacles)
     inside = tree.query(shapely.points(pts), predicate="contains_properly")
@@ -323,6 +353,9 @@ def shortest_path(start: Sequence[float], target: Sequence[float], obstacles: Se
     idx = np.flatnonzero(keep)
     ii, jj = np.triu_indices(len(idx), k=1)
     a, b = idx[ii], idx[jj]
+    if reduced:
+        keep_edge = _supporting(pts, a, b, prev, nxt)
+        a, b = a[keep_edge], b[keep_edge]
     segs = shapely.linestrings(np.stack([pts[a], pts[b]], axis=1))
     seg_i, poly_j = tree.query(segs, predicate="intersects")
     blocked = np.zeros(len(segs), dtype=bool)
