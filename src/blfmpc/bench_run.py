@@ -111,6 +111,7 @@ def safety_predicate(construction: str, defaults: Mapping, margin: float = 0.0):
     from .obstacles import ModelSet, elliptic_measure
 
     s = 1.0 + float(margin)
+    models: dict = {}   # JSON obstacle -> model: the generator asks about one obstacle many times
 
     def pred(o: Mapping, p: Sequence[float]) -> bool:
         if o["type"] == "polygon":
@@ -118,7 +119,11 @@ def safety_predicate(construction: str, defaults: Mapping, margin: float = 0.0):
             diam = float(np.max(np.hypot(*(v[:, None, :] - v[None, :, :]).transpose(2, 0, 1))))
             if float(np.min(np.hypot(v[:, 0] - p[0], v[:, 1] - p[1]))) > (2.0 * math.sqrt(s) + 1.0) * diam:
                 return False
-        m = _model(shape_of(o, defaults), construction)
+        key = (o["type"], tuple(map(tuple, o["vertices"])) if o["type"] == "polygon" else
+               (tuple(o["center"]), o["radius"]), o.get("K_o"), o.get("sigma"), o.get("R_o"))
+        m = models.get(key)
+        if m is None:
+            m = models[key] = _model(shape_of(o, defaults), construction)
         de = float(elliptic_measure(float(p[0]), float(p[1]), ModelSet.of([m]))[0])
         return de <= m.R * s
     return pred
