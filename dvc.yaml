@@ -161,8 +161,8 @@ stages:
       - experiments/summary.py
     params:
       - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed, escape, output]
-      - conf/benchmark/ci.yaml: [name, seed, n_scenarios, scenarios, generator, arms, compare, bootstrap_resamples,
-          chunk_size, out_dir, write_set, figures, gallery]
+      - conf/benchmark/ci.yaml: [name, seed, n_scenarios, scenarios, generator, arms, admissible_for, compare,
+          bootstrap_resamples, chunk_size, out_dir, write_set, figures, gallery]
     outs:
       - results/benchmark/chunks:
           persist: true
@@ -180,6 +180,40 @@ stages:
       - results/benchmark/rates_vs_density.png:
           cache: false
       - results/benchmark/paired_differences.png:
+          cache: false
+
+  # The local-minimum remedies (issue 13) on the CI set: benchmark=ci_remedy (conf/benchmark/
+  # ci_remedy.yaml extends ci.yaml) draws the same 200 scenarios and runs the MVEE + MPC arm with
+  # field.escape none | vortex | random_walk; REPLICATION.md's remedy verdicts come from it.
+  benchmark_remedy:
+    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci_remedy output.progress=false
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/benchmark.py
+      - experiments/summary.py
+    params:
+      - conf/config.yaml: [vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed, escape, output]
+      - conf/benchmark/ci.yaml: [seed, n_scenarios, scenarios, generator, compare, bootstrap_resamples, chunk_size,
+          write_set, figures, gallery]
+      - conf/benchmark/ci_remedy.yaml: [name, arms, admissible_for, out_dir]
+    outs:
+      - results/benchmark_remedy/chunks:
+          persist: true
+      - results/benchmark_remedy/aggregates.json:
+          cache: false
+      - results/benchmark_remedy/summary.md:
+          cache: false
+      - results/benchmark_remedy/scenarios.json   # the CI set again: cached, not committed
+      - results/benchmark_remedy/gallery:
+          cache: false
+    metrics:
+      - results/benchmark_remedy/summary:
+          cache: false
+    plots:
+      - results/benchmark_remedy/rates_vs_density.png:
+          cache: false
+      - results/benchmark_remedy/paired_differences.png:
           cache: false
 
   # Beyond the paper (issue 13): Table 5 with the local-minimum remedies of blfmpc.escape.
@@ -274,6 +308,7 @@ stages:
       - results/interpretations/metrics.json
       - results/table5_search/metrics.json
       - results/benchmark/aggregates.json
+      - results/benchmark_remedy/aggregates.json
       - experiments/benchmark_report.py
       - results/table5_escape/metrics.json
       - results/table5_escape/timing.json

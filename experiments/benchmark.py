@@ -124,6 +124,7 @@ class BenchSpec:
     write_set: bool
     figures: bool
     gallery: dict
+    admissible_for: tuple = ()
 
     @classmethod
     def from_config(cls, b: Any) -> "BenchSpec":
@@ -190,9 +191,20 @@ class BenchSpec:
             raise ConfigError(f"{K}.out_dir", b["out_dir"], "must be a directory path")
         if not isinstance(b["name"], str) or not b["name"]:
             raise ConfigError(f"{K}.name", b["name"], "must be a non-empty string")
+        from blfmpc.obstacles import CONSTRUCTIONS
+
+        adm = b["admissible_for"]
+        if not isinstance(adm, (list, tuple)) or any(c not in CONSTRUCTIONS for c in adm):
+            raise ConfigError(f"{K}.admissible_for", adm, f"must be a list of constructions (available: {', '.join(CONSTRUCTIONS)})")
         return cls(b["name"], seed, n, scen, dict(b["generator"]), arms, dict(cmp_), integer("bootstrap_resamples", 100),
                    integer("chunk_size", 1), b["executor"], integer("workers", 1), dict(sl), b["out_dir"],
-                   boolean("write_set"), boolean("figures"), dict(gal))
+                   boolean("write_set"), boolean("figures"), dict(gal), tuple(sorted(set(adm))))
+
+    @property
+    def constructions(self) -> list[str]:
+        """The constructions whose models a start and target must stay out of: the arms' and
+        ``admissible_for`` (so a benchmark with fewer arms can draw the same set as another)."""
+        return sorted({a["construction"] for a in self.arms} | set(self.admissible_for))
 
     def generator_spec(self):
         from blfmpc.scenarios import GeneratorSpec
@@ -249,7 +261,7 @@ def make_plan(cfg: dict) -> Plan:
     out_dir = Path(spec.out_dir)
     out_dir = out_dir if out_dir.is_absolute() else ROOT / out_dir
     fallback = dict(cfg["obstacle"])
-    constructions = sorted({a["construction"] for a in spec.arms})
+    constructions = spec.constructions
     if spec.scenarios is not None:
         path = Path(spec.scenarios)
         sset = load_set(path, fallback)
@@ -301,6 +313,7 @@ class ChunkJob:
     defaults: dict
     gen: Any
     scenarios: tuple     # given scenarios (loaded sets); empty: generate ``indices``
+    constructions: tuple = ()   # BenchSpec.constructions: the models a generated start must avoid
 
 
 def chunk_scenarios(job: ChunkJob) -> list[dict]:
@@ -317,7 +330,7 @@ def chunk_scenarios(job: ChunkJob) -> list[dict]:
                 meta["path_exists"], meta["L_star"] = bool(ok), (round(length, 6) if ok else None)
             out.append(s)
         return out
-    cons = sorted({a["construction"] for a in job.arms})
+    cons = sorted(set(job.constructions) | {a["construction"] for a in job.arms})
     preds = rejection_predicates(job.defaults, cons, job.gen.safety_margin, job.gen.model_margin)
     return list(generate(job.gen, job.indices, preds))
 
@@ -390,7 +403,7 @@ def jobs_of(plan: Plan) -> list[ChunkJob]:
     for c, idx in enumerate(plan.chunks()):
         scen = tuple(plan.loaded[i] for i in idx) if plan.loaded else ()
         out.append(ChunkJob(c, tuple(idx), str(plan.chunk_path(c)), plan.config_hash, plan.cfg, arms, plan.defaults,
-                            plan.gen, scen))
+                            plan.gen, scen, tuple(plan.spec.constructions)))
     return out
 
 
@@ -496,11 +509,13 @@ def aggregate(plan: Plan, df) -> dict:
     if plan.gen is not None:
         g = plan.gen
         doc["rejection"] = (f"start and target at least {g.safety_margin:g} m from every physical shape, outside its "
-                            f"smallest enclosing circle and outside every arm's model with d_e > R_o (1 + {g.model_margin:g})")
+                            f"smallest enclosing circle and outside every arm's model with d_e > R_o (1 + {g.model_margin:g})"
+                            + (f", and so too for the models of {', '.join(spec.admissible_for)}" if spec.admissible_for else ""))
         doc["generator"] = {"field_m": list(g.field), "level_kind": g.level_kind, "levels": list(g.levels),
                             "heading": g.heading, "min_gap_m": g.min_gap, "model_margin": g.model_margin}
     else:
-        doc["rejection"] = "a given set: a start or target inside some arm's model safety set d_e <= R_o is an error"
+        doc["rejection"] = ("a given set: a start or target inside some arm's model safety set d_e <= R_o is an error"
+                            + (f" (and inside a model of {', '.join(spec.admissible_for)})" if spec.admissible_for else ""))
     return doc
 
 

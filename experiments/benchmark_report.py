@@ -146,8 +146,14 @@ def remedy_section(doc: dict) -> str:
     if not rows:
         return ""
     pct = lambda r, s: f"{100 * r[s]['rate']:.1f} % [{100 * r[s]['ci'][0]:.1f}, {100 * r[s]['ci'][1]:.1f}]"  # noqa: E731
+    source = ""
+    if "benchmark" in doc:   # which run (benchmark=ci_remedy: the CI set again, results/benchmark_remedy/)
+        remedy_run = doc["benchmark"] == "ci_remedy"
+        source = (f"Benchmark `{doc['benchmark']}`: {doc['n_scenarios']} scenarios ({doc['set']}"
+                  + ("; the same scenarios as above" if remedy_run else "")
+                  + f"), results/{'benchmark_remedy' if remedy_run else 'benchmark'}/. ")
     lines = ["### Escaping local minima on the benchmark", "",
-             "Each remedy arm is the arm it modifies plus its overrides, run on the same scenarios. Rule: it lowers "
+             source + "Each remedy arm is the arm it modifies plus its overrides, run on the same scenarios. Rule: it lowers "
              "the stall rate when its Wilson interval lies entirely below the base arm's; its collision rate must "
              "not exceed the base arm's Wilson upper bound; it reaches P_T more often when its reached-rate interval "
              "lies entirely above the base arm's. Costs: paired medians (remedy - base) on the scenarios "

@@ -732,20 +732,25 @@ def interpretation_section(I: dict) -> list[str]:
     return lines
 
 
-def load_benchmark() -> dict | None:
-    """The benchmark's aggregates (results/benchmark/aggregates.json), None when not run."""
-    p = ROOT / "results" / "benchmark" / "aggregates.json"
+def load_benchmark(folder: str = "benchmark") -> dict | None:
+    """A benchmark's aggregates (results/<folder>/aggregates.json: ``benchmark`` for
+    benchmark=ci, ``benchmark_remedy`` for benchmark=ci_remedy), None when not run."""
+    p = ROOT / "results" / folder / "aggregates.json"
     return json.loads(p.read_text()) if p.exists() else None
 
 
-def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, B: dict | None = None) -> str:
+def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, B: dict | None = None,
+           BR: dict | None = None) -> str:
     """REPLICATION.md from the table metrics ``R``, the interpretation metrics ``I``, the Table 5
     search (read from results/ when None), the claims (conf/claims.yaml when None) and the
     benchmark's aggregates ``B`` (results/benchmark/aggregates.json when None; the section
-    "Beyond the paper's scenarios" is left out when the benchmark has not been run)."""
+    "Beyond the paper's scenarios" is left out when the benchmark has not been run) and the
+    remedy benchmark's ``BR`` (results/benchmark_remedy/aggregates.json when None)."""
+    from experiments.benchmark_report import remedy_section
     from experiments.benchmark_report import section as benchmark_section
 
     B = load_benchmark() if B is None else B
+    BR = load_benchmark("benchmark_remedy") if BR is None else BR
     C = load_claims() if C is None else C
     search = _load("table5_search") if search is None else search
     th = C["thresholds"]
@@ -792,6 +797,8 @@ def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, 
     L += beyond_sections()
     if B:
         L += ["", benchmark_section(B).rstrip("\n")]
+    if BR and remedy_section(BR):
+        L += ["", remedy_section(BR).rstrip("\n")]
     return "\n".join(L) + "\n"
 
 

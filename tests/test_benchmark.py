@@ -40,16 +40,35 @@ def aggregates(d: Path) -> dict:
 
 
 def test_configs_compose():
+    specs = {}
     for name in bm.available_benchmarks():
         cfg = bm.compose_benchmark([f"benchmark={name}"])
-        spec = bm.BenchSpec.from_config(cfg["benchmark"])
+        spec = specs[name] = bm.BenchSpec.from_config(cfg["benchmark"])
         spec.generator_spec()
-        factorial = {(a["construction"], a["controller"]) for a in spec.arms if not a.get("overrides")}
-        assert factorial == {(c, h) for c in ("mvee", "min_circle") for h in ("proposed", "baseline")}
         assert all("field.escape" in o for a in spec.arms for o in a.get("overrides") or [])  # remedy arms
-    full = bm.BenchSpec.from_config(bm.compose_benchmark(["benchmark=full"])["benchmark"])
-    ci = bm.BenchSpec.from_config(bm.compose_benchmark([])["benchmark"])
+        bases = {(a["construction"], a["controller"]) for a in spec.arms if not a.get("overrides")}
+        assert all((a["construction"], a["controller"]) in bases for a in spec.arms)   # each remedy has its base
+    full, ci, remedy = specs["full"], specs["ci"], specs["ci_remedy"]
+    for s in (ci, full):   # the issue's 2 x 2 factorial
+        assert {(a["construction"], a["controller"]) for a in s.arms} == {
+            (c, h) for c in ("mvee", "min_circle") for h in ("proposed", "baseline")} and len(s.arms) == 4
     assert (ci.n_scenarios, full.n_scenarios) == (200, 10000) and full.generator["levels"] == ci.generator["levels"]
+    # the remedy benchmark draws the CI set: the same generator, seed and model rejection
+    assert (remedy.seed, remedy.n_scenarios, remedy.generator, remedy.constructions) == (
+        ci.seed, ci.n_scenarios, ci.generator, ci.constructions)
+    assert [a["name"] for a in remedy.arms] == ["ellipse_mpc", "ellipse_mpc_vortex", "ellipse_mpc_walk"]
+
+
+def test_the_remedy_benchmark_draws_the_ci_scenarios():
+    """benchmark=ci_remedy has only MVEE arms; admissible_for: [min_circle] keeps the circle
+    models in the rejection rule, so its scenarios are the CI set's, one by one."""
+    plans = [bm.make_plan(bm.compose_benchmark([f"benchmark={n}", "benchmark.n_scenarios=6", "benchmark.chunk_size=6"]))
+             for n in ("ci", "ci_remedy")]
+    a, b = (bm.chunk_scenarios(bm.jobs_of(p)[0]) for p in plans)
+    assert a == b and len(a) == 6
+    alone = bm.make_plan(bm.compose_benchmark(["benchmark=ci_remedy", "benchmark.n_scenarios=6", "benchmark.chunk_size=6",
+                                               "benchmark.admissible_for=[]"]))
+    assert alone.spec.constructions == ["mvee"] and alone.config_hash != plans[1].config_hash
 
 
 def _bad_set(tmp, obstacles=None, start=(0.0, 0.0, 0.0), text=None):
@@ -75,6 +94,7 @@ def _bad_set(tmp, obstacles=None, start=(0.0, 0.0, 0.0), text=None):
     (lambda t: [f"benchmark.scenarios={_bad_set(t, [{'type': 'polygon', 'vertices': [[1, 0.5], [5, 0.5], [5, 0.9], [1, 0.9]]}], start=(3.0, 0.3, 0))}"],
      "scenarios[1](id=foo).start"),
     (lambda t: ["benchmark.arms=[{name:a,construction:paper_ellipse,controller:proposed}]"], "benchmark.arms[0].construction"),
+    (lambda t: ["benchmark.admissible_for=[ellipse]"], "benchmark.admissible_for"),
     (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:escape}]"], "benchmark.arms[0].controller"),
     (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:proposed,overrides:['sim.tmax=1']}]"],
      "benchmark.arms(a).overrides[0]"),

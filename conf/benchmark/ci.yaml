@@ -1,4 +1,5 @@
-# The CI-sized benchmark (issue 9): 200 seeded scenarios x 4 arms (the 2 x 2 factorial) + the two local-minimum remedy arms (issue 13).
+# The CI-sized benchmark (issue 9): 200 seeded scenarios x 4 arms (the 2 x 2 factorial).
+# The local-minimum remedy arms (issue 13) run on the same 200 scenarios in benchmark=ci_remedy.
 #   python -m experiments.benchmark                      # = benchmark=ci
 #   python -m experiments.benchmark benchmark.scenarios=path/to/set.json   # a given set instead
 # Every value is checked by experiments.benchmark.BenchSpec (one-line errors, exit 2).
@@ -31,10 +32,10 @@ arms:                     # obstacle model x heading law; more arms plug in here
   - {name: circle_mpc, construction: min_circle, controller: proposed, overrides: []}
   - {name: ellipse_tanh, construction: mvee, controller: baseline, overrides: []}
   - {name: circle_tanh, construction: min_circle, controller: baseline, overrides: []}
-  # a local-minimum escape arm (issue 13's field.escape: none | vortex | random_walk), paired with
-  # ellipse_mpc alone (it differs from it only by its overrides; blfmpc.stats.factor_pairs):
-  - {name: ellipse_mpc_vortex, construction: mvee, controller: proposed, overrides: [field.escape=vortex]}
-  - {name: ellipse_mpc_walk, construction: mvee, controller: proposed, overrides: [field.escape=random_walk]}
+  # an escape-remedy arm is one more entry (conf/benchmark/ci_remedy.yaml), e.g.
+  # - {name: ellipse_mpc_vortex, construction: mvee, controller: proposed, overrides: [field.escape=vortex]}
+admissible_for: []        # constructions besides the arms' whose models a generated start/target must stay out of
+                          # (benchmark=ci_remedy names min_circle, so it draws the same scenarios as this set)
 compare:                  # metrics of the paired comparisons and which direction is better
   path_ratio: lower
   clearance_world_m: lower   # the ellipse-vs-circle claim is about conservatism: closer is less conservative
@@ -42,7 +43,7 @@ compare:                  # metrics of the paired comparisons and which directio
   tv_omega: lower
   time_outside_omega: lower
 bootstrap_resamples: 2000
-chunk_size: 10            # scenarios per job (one Parquet file each)
+chunk_size: 5             # scenarios per job (one Parquet file each); small chunks balance 2 workers
 executor: local           # local: joblib process pool | slurm: submitit job array
 workers: 2                # local pool size
 slurm:
