@@ -239,23 +239,27 @@ def bench_tables(with_dvc: bool) -> dict:
     return out
 
 
-def _benchmark_process(out: Path, overrides: list[str]) -> dict:
-    """Run ``python -m experiments.benchmark`` in a subprocess: wall time (s), the peak RSS (MB)
-    of the largest process it ran (RUSAGE_CHILDREN), and simulated steps per second per worker
-    (sum of steps over the sum of per-run wall times, from the chunk files)."""
+def _benchmark_process(out: Path, overrides: list[str], config: str = "ci") -> dict:
+    """Run ``python -m experiments.benchmark benchmark=<config>`` in a subprocess: wall time (s)
+    end to end, the chunk phase's wall time (the pool at work; what the benchmark prints), the
+    peak RSS (MB) of the largest process it ran (RUSAGE_CHILDREN), and simulated steps per
+    second per worker (sum of steps over the sum of per-run wall times, from the chunk files)."""
+    import re
     import resource
 
     import pandas as pd
 
     env = {**os.environ, "PYTHONPATH": f"{ROOT / 'src'}{os.pathsep}{ROOT}"}
-    cmd = [sys.executable, "-m", "experiments.benchmark", "benchmark=ci", "output.progress=false",
+    cmd = [sys.executable, "-m", "experiments.benchmark", f"benchmark={config}", "output.progress=false",
            f"benchmark.out_dir={out}", *overrides]
     t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
+    done = subprocess.run(cmd, cwd=ROOT, env=env, check=True, stdout=subprocess.PIPE, text=True)
     wall = time.perf_counter() - t0
+    m = re.search(r"chunks: \d+ skipped, \d+ run in ([0-9.]+) s wall", done.stdout)
     df = pd.concat([pd.read_parquet(p) for p in sorted((out / "chunks").glob("*.parquet"))], ignore_index=True)
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
-    return {"wall_s": wall, "runs": int(len(df)), "steps": int(df["steps"].sum()),
+    return {"wall_s": wall, "chunk_phase_s": float(m.group(1)) if m else None, "runs": int(len(df)),
+            "steps": int(df["steps"].sum()),
             "steps_per_s_per_worker": float(df["steps"].sum() / df["wall_s"].sum()),
             "steps_per_s_per_worker_by_arm": {a: float(g["steps"].sum() / g["wall_s"].sum())
                                               for a, g in df.groupby("arm", sort=True)},
@@ -263,33 +267,46 @@ def _benchmark_process(out: Path, overrides: list[str]) -> dict:
 
 
 def bench_benchmark(n_scenarios: int, n_speedup: int) -> dict:
-    """The benchmark (issue 9): the CI configuration end to end on 2 workers with figures
-    (``n_scenarios`` of it: 200 is the CI set), and the same set of ``n_speedup`` scenarios
-    (chunk_size 2, no figures) on 1 and on 2 workers for the speed-up."""
+    """The benchmark (issue 9): benchmark=ci (the 2 x 2 factorial) end to end on 2 workers with
+    figures (``n_scenarios`` of it: 200 is the CI set); the speed-up of 2 workers over 1 on
+    ``n_speedup`` scenarios of it without figures, as the ratio of the chunk phases (the pool's
+    work; the serial planning, aggregation and figures do not depend on the workers) and end to
+    end; and benchmark=ci_remedy (the remedy arms on the same set) end to end, for the record."""
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         ci = _benchmark_process(t / "ci", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"])
-        sub = [f"benchmark.n_scenarios={n_speedup}", "benchmark.chunk_size=2", "benchmark.figures=false",
-               "benchmark.write_set=false"]
+        sub = [f"benchmark.n_scenarios={n_speedup}", "benchmark.figures=false", "benchmark.write_set=false"]
         one = _benchmark_process(t / "w1", [*sub, "benchmark.workers=1"])
         two = _benchmark_process(t / "w2", [*sub, "benchmark.workers=2"])
+        remedy = _benchmark_process(t / "remedy", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"],
+                                    "ci_remedy")
     return {"ci": {**ci, "n_scenarios": n_scenarios, "workers": 2, "figures": True},
             "speedup": {"n_scenarios": n_speedup, "wall_s_1_worker": one["wall_s"], "wall_s_2_workers": two["wall_s"],
-                        "speedup_2_vs_1": one["wall_s"] / two["wall_s"],
+                        "chunk_phase_s_1_worker": one["chunk_phase_s"], "chunk_phase_s_2_workers": two["chunk_phase_s"],
+                        "speedup_2_vs_1": one["chunk_phase_s"] / two["chunk_phase_s"],
+                        "speedup_2_vs_1_end_to_end": one["wall_s"] / two["wall_s"],
                         "peak_rss_mb_1_worker": one["peak_rss_mb_largest_process"]},
+            "ci_remedy": {**remedy, "n_scenarios": n_scenarios, "workers": 2, "figures": True},
             "targets": {"ci_wall_s": 60.0, "steps_per_s_per_core_proposed": 40_000.0, "speedup_2_vs_1": 1.8}}
 
 
 def render_benchmark(b: dict) -> str:
     ci, sp = b["ci"], b["speedup"]
     by = ", ".join(f"{a} {v:.0f}" for a, v in ci["steps_per_s_per_worker_by_arm"].items())
-    return "\n".join([
-        f"benchmark (issue 9), {ci['n_scenarios']} scenarios x arms on {ci['workers']} workers with figures: "
-        f"{ci['wall_s']:.1f} s wall (target <= {b['targets']['ci_wall_s']:.0f} s), {ci['runs']} runs, {ci['steps']} steps",
-        f"  steps/s per worker: {ci['steps_per_s_per_worker']:.0f} (by arm: {by})",
-        f"  peak RSS of the largest process: {ci['peak_rss_mb_largest_process']:.0f} MB",
-        f"  {sp['n_scenarios']} scenarios: 1 worker {sp['wall_s_1_worker']:.1f} s, 2 workers {sp['wall_s_2_workers']:.1f} s, "
-        f"speed-up {sp['speedup_2_vs_1']:.2f}x (target >= {b['targets']['speedup_2_vs_1']:.1f}x)"])
+    L = [f"benchmark (issue 9), benchmark=ci: {ci['n_scenarios']} scenarios x 4 arms on {ci['workers']} workers with "
+         f"figures: {ci['wall_s']:.1f} s wall end to end (target <= {b['targets']['ci_wall_s']:.0f} s; chunk phase "
+         f"{ci['chunk_phase_s']:.1f} s), {ci['runs']} runs, {ci['steps']} steps",
+         f"  steps/s per worker: {ci['steps_per_s_per_worker']:.0f} (by arm: {by})",
+         f"  peak RSS of the largest process: {ci['peak_rss_mb_largest_process']:.0f} MB",
+         f"  {sp['n_scenarios']} scenarios without figures, chunk phase: 1 worker {sp['chunk_phase_s_1_worker']:.1f} s, "
+         f"2 workers {sp['chunk_phase_s_2_workers']:.1f} s, speed-up {sp['speedup_2_vs_1']:.2f}x (target >= "
+         f"{b['targets']['speedup_2_vs_1']:.1f}x); end to end {sp['wall_s_1_worker']:.1f} s vs {sp['wall_s_2_workers']:.1f} s "
+         f"({sp['speedup_2_vs_1_end_to_end']:.2f}x)"]
+    if "ci_remedy" in b:
+        r = b["ci_remedy"]
+        L.append(f"  benchmark=ci_remedy (3 arms, same set): {r['wall_s']:.1f} s wall end to end, {r['runs']} runs, "
+                 f"{r['steps']} steps, {r['steps_per_s_per_worker']:.0f} steps/s per worker")
+    return "\n".join(L)
 
 
 def render(doc: dict) -> str:
@@ -358,6 +375,19 @@ def readme_block(doc: dict) -> str:
     if "dvc_repro_force_s" in tb:
         rows.append(f"| `dvc repro --force` (tables, interpretation variants, report; a process per stage) | "
                     f"{tb['dvc_repro_force_s']:.0f} s | |")
+    b = doc.get("benchmark")
+    if b and "chunk_phase_s" in b.get("ci", {}):   # measured by --benchmark (python -m experiments.bench --benchmark)
+        ci, sp = b["ci"], b["speedup"]
+        rows += [
+            f"| Monte Carlo benchmark `benchmark=ci` ({ci['n_scenarios']} scenarios x 4 arms, 2 workers, with figures), "
+            f"end to end | {ci['wall_s']:.0f} s ({ci['steps']:,} steps, {ci['steps_per_s_per_worker']:,.0f} steps/s per worker) | <= 60 s |",
+            f"| the same without figures: chunk phase on 1 / 2 workers | {sp['chunk_phase_s_1_worker']:.1f} / "
+            f"{sp['chunk_phase_s_2_workers']:.1f} s = {sp['speedup_2_vs_1']:.2f}x (end to end {sp['speedup_2_vs_1_end_to_end']:.2f}x) | >= 1.8x |",
+        ]
+        if "ci_remedy" in b:
+            r = b["ci_remedy"]
+            rows.append(f"| `benchmark=ci_remedy` (the same set x 3 arms: MVEE + MPC, + vortex, + random walk), end to end | "
+                        f"{r['wall_s']:.0f} s ({r['steps']:,} steps) | |")
     return "\n".join(rows)
 
 
@@ -380,8 +410,8 @@ def main(argv=None) -> int:
         ap.add_argument("--benchmark", action="store_true",
                         help="only the Monte Carlo benchmark's entry, merged into results/bench.json")
         ap.add_argument("--benchmark-scenarios", type=int, default=200, help="scenarios of the end-to-end run (CI: 200)")
-        ap.add_argument("--benchmark-speedup-scenarios", type=int, default=16,
-                        help="scenarios of the 1- vs 2-worker comparison")
+        ap.add_argument("--benchmark-speedup-scenarios", type=int, default=200,
+                        help="scenarios of the 1- vs 2-worker comparison (CI: 200)")
 
     if (code := parse_no_args("experiments.bench", __doc__, argv, extra=options)) is not None:
         return code
