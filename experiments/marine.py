@@ -161,12 +161,9 @@ def run_task(cfg: dict) -> dict:
             raise
         return {"metrics": {"status": "infeasible", "reached": False, "message": str(exc)}, "path": None, "models": None}
     spec = runs[0]
-    t0 = time.perf_counter()
     res = spec.simulate()
-    wall = time.perf_counter() - t0
     m = run_metrics(res, **spec.metric_args)
     m["message"] = res.message
-    m["wall_s"] = round(wall, 3)
     d = res.data
     path = {k: d[k][::THIN].tolist() + [float(d[k][-1])] for k in ("t", "x", "y", "psi")}
     mo = spec.models
