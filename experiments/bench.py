@@ -266,25 +266,56 @@ def _benchmark_process(out: Path, overrides: list[str], config: str = "ci") -> d
             "peak_rss_mb_largest_process": rss}
 
 
-def bench_benchmark(n_scenarios: int, n_speedup: int) -> dict:
+def machine_ceiling(repeats: int = 3, n: int = 20_000_000) -> float:
+    """What this machine gives two processes: a fixed pure-Python loop in one process, then in
+    two at once; (2 x the time of one) / (the time of the pair), best of ``repeats`` (2.0 on two
+    free cores; less when the cores are shared or throttled). The benchmark's speed-up is read
+    against it."""
+    code = f"s = 0\nfor i in range({n}): s += i * i"
+    cmd = [sys.executable, "-c", code]
+    best1 = best2 = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True)
+        best1 = min(best1, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        procs = [subprocess.Popen(cmd) for _ in range(2)]
+        for p in procs:
+            p.wait()
+        best2 = min(best2, time.perf_counter() - t0)
+    return 2.0 * best1 / best2
+
+
+def bench_benchmark(n_scenarios: int, n_speedup: int, repeats: int = 3) -> dict:
     """The benchmark (issue 9): benchmark=ci (the 2 x 2 factorial) end to end on 2 workers with
     figures (``n_scenarios`` of it: 200 is the CI set); the speed-up of 2 workers over 1 on
     ``n_speedup`` scenarios of it without figures, as the ratio of the chunk phases (the pool's
-    work; the serial planning, aggregation and figures do not depend on the workers) and end to
-    end; and benchmark=ci_remedy (the remedy arms on the same set) end to end, for the record."""
+    work; the serial planning, aggregation and figures do not depend on the workers; the median
+    of ``repeats`` interleaved 1-then-2-worker pairs) and end to end, beside
+    :func:`machine_ceiling`; and
+    benchmark=ci_remedy (the remedy arms on the same set) end to end, for the record."""
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         ci = _benchmark_process(t / "ci", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"])
         sub = [f"benchmark.n_scenarios={n_speedup}", "benchmark.figures=false", "benchmark.write_set=false"]
-        one = _benchmark_process(t / "w1", [*sub, "benchmark.workers=1"])
-        two = _benchmark_process(t / "w2", [*sub, "benchmark.workers=2"])
+        ones, twos = [], []
+        for r in range(repeats):   # interleaved pairs, so a slow spell of a shared machine hits both runs of a pair
+            ones.append(_benchmark_process(t / f"w1_{r}", [*sub, "benchmark.workers=1"]))
+            twos.append(_benchmark_process(t / f"w2_{r}", [*sub, "benchmark.workers=2"]))
+        pairs = [a["chunk_phase_s"] / b["chunk_phase_s"] for a, b in zip(ones, twos)]
+        k = sorted(range(repeats), key=lambda r: pairs[r])[(repeats - 1) // 2]   # the median pair
+        one, two = ones[k], twos[k]
         remedy = _benchmark_process(t / "remedy", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"],
                                     "ci_remedy")
     return {"ci": {**ci, "n_scenarios": n_scenarios, "workers": 2, "figures": True},
-            "speedup": {"n_scenarios": n_speedup, "wall_s_1_worker": one["wall_s"], "wall_s_2_workers": two["wall_s"],
+            "speedup": {"n_scenarios": n_speedup, "repeats": repeats,
+                        "wall_s_1_worker": one["wall_s"], "wall_s_2_workers": two["wall_s"],
                         "chunk_phase_s_1_worker": one["chunk_phase_s"], "chunk_phase_s_2_workers": two["chunk_phase_s"],
+                        "chunk_phase_s_all": {"1": [d["chunk_phase_s"] for d in ones], "2": [d["chunk_phase_s"] for d in twos]},
                         "speedup_2_vs_1": one["chunk_phase_s"] / two["chunk_phase_s"],
+                        "speedup_2_vs_1_pairs": pairs,
                         "speedup_2_vs_1_end_to_end": one["wall_s"] / two["wall_s"],
+                        "machine_ceiling_2_vs_1": machine_ceiling(),
                         "peak_rss_mb_1_worker": one["peak_rss_mb_largest_process"]},
             "ci_remedy": {**remedy, "n_scenarios": n_scenarios, "workers": 2, "figures": True},
             "targets": {"ci_wall_s": 60.0, "steps_per_s_per_core_proposed": 40_000.0, "speedup_2_vs_1": 1.8}}
@@ -299,9 +330,11 @@ def render_benchmark(b: dict) -> str:
          f"  steps/s per worker: {ci['steps_per_s_per_worker']:.0f} (by arm: {by})",
          f"  peak RSS of the largest process: {ci['peak_rss_mb_largest_process']:.0f} MB",
          f"  {sp['n_scenarios']} scenarios without figures, chunk phase: 1 worker {sp['chunk_phase_s_1_worker']:.1f} s, "
-         f"2 workers {sp['chunk_phase_s_2_workers']:.1f} s, speed-up {sp['speedup_2_vs_1']:.2f}x (target >= "
+         f"2 workers {sp['chunk_phase_s_2_workers']:.1f} s, speed-up {sp['speedup_2_vs_1']:.2f}x, the median of the "
+         f"pairs {', '.join(f'{x:.2f}' for x in sp.get('speedup_2_vs_1_pairs', []))} (target >= "
          f"{b['targets']['speedup_2_vs_1']:.1f}x); end to end {sp['wall_s_1_worker']:.1f} s vs {sp['wall_s_2_workers']:.1f} s "
-         f"({sp['speedup_2_vs_1_end_to_end']:.2f}x)"]
+         f"({sp['speedup_2_vs_1_end_to_end']:.2f}x); this machine's own 2-process ceiling "
+         f"{sp.get('machine_ceiling_2_vs_1', float('nan')):.2f}x"]
     if "ci_remedy" in b:
         r = b["ci_remedy"]
         L.append(f"  benchmark=ci_remedy (3 arms, same set): {r['wall_s']:.1f} s wall end to end, {r['runs']} runs, "
@@ -382,7 +415,8 @@ def readme_block(doc: dict) -> str:
             f"| Monte Carlo benchmark `benchmark=ci` ({ci['n_scenarios']} scenarios x 4 arms, 2 workers, with figures), "
             f"end to end | {ci['wall_s']:.0f} s ({ci['steps']:,} steps, {ci['steps_per_s_per_worker']:,.0f} steps/s per worker) | <= 60 s |",
             f"| the same without figures: chunk phase on 1 / 2 workers | {sp['chunk_phase_s_1_worker']:.1f} / "
-            f"{sp['chunk_phase_s_2_workers']:.1f} s = {sp['speedup_2_vs_1']:.2f}x (end to end {sp['speedup_2_vs_1_end_to_end']:.2f}x) | >= 1.8x |",
+            f"{sp['chunk_phase_s_2_workers']:.1f} s = {sp['speedup_2_vs_1']:.2f}x (end to end {sp['speedup_2_vs_1_end_to_end']:.2f}x; "
+            f"a pure-Python loop in 2 processes: {sp.get('machine_ceiling_2_vs_1', float('nan')):.2f}x) | >= 1.8x |",
         ]
         if "ci_remedy" in b:
             r = b["ci_remedy"]
@@ -430,6 +464,9 @@ def main(argv=None) -> int:
         atomic_write_json(path, doc)
         print(render_benchmark(doc["benchmark"]))
         print("wrote the benchmark entry of results/bench.json")
+        if args.readme and "mpc" in doc:   # the rest of the table from the bench.json already there
+            update_readme(doc)
+            print("updated the benchmark block of README.md")
         return 0
     print("benchmarking ...", file=sys.stderr, flush=True)
     doc = {"machine": machine()}
