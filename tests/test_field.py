@@ -333,3 +333,24 @@ def test_scalar_and_vectorised_point_paths_agree_and_match_finite_differences(
             g_fd = -np.array([(xp.V - xm.V) / (2 * h), (yp.V - ym.V) / (2 * h)])
             g = np.array([a.gx, a.gy])
             np.testing.assert_allclose(g, g_fd, rtol=1e-6, atol=1e-6 * (1.0 + np.abs(g).max()))
+
+
+def test_evaluate_point_dispatch_many_obstacles_with_and_without_numba(monkeypatch):
+    """Above SMALL_N obstacles evaluate_point takes the compiled loop when numba is there and the
+    numpy path when it is not; both give the field of every obstacle (checked against the
+    interpreted loop, which any N accepts)."""
+    from blfmpc import field as F
+    from blfmpc.obstacles import Ellipse
+
+    rng = np.random.default_rng(3)
+    obs = ObstacleSet.of([Ellipse((float(rng.uniform(0, 12)), float(rng.uniform(0, 12))), float(rng.uniform(0.5, 2)),
+                                  float(rng.uniform(0.5, 2)), R=1.0, K=80.0, sigma=0.25) for _ in range(F.SMALL_N + 7)])
+    params = paper_field()
+    ref = np.array(F._point_scalar(3.0, 4.0, (10.0, 10.0), obs, params)[:8])
+    monkeypatch.setitem(F._COMPILED, "sums", None)   # as without numba
+    np.testing.assert_allclose(np.array(F.evaluate_point(3.0, 4.0, (10.0, 10.0), obs, params)[:8]), ref, rtol=1e-12)
+    monkeypatch.delitem(F._COMPILED, "sums")
+    if F._compiled() is not None:
+        got = F.evaluate_point(3.0, 4.0, (10.0, 10.0), obs, params)
+        assert isinstance(got.d_e, np.ndarray) and got.d_e.shape == (len(obs),)
+        np.testing.assert_allclose(np.array(got[:8]), ref, rtol=1e-12)
