@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -250,7 +251,7 @@ def test_guard_defers_a_signal_to_the_end_of_the_block(installed_guard, ctx):
     done = []
     with pytest.raises(guard.Interrupted, match="SIGTERM"):
         with getattr(guard, ctx)():
-            os.kill(os.getpid(), signal.SIGTERM)
+            signal.pthread_kill(threading.get_ident(), signal.SIGTERM)  # at this thread: another thread (a pool's) may not block it
             for _ in range(1000):  # let the interpreter run the handler (it may have landed on another thread)
                 if guard.stop_requested() or ctx == "signals_blocked":
                     break
@@ -262,6 +263,6 @@ def test_guard_defers_a_signal_to_the_end_of_the_block(installed_guard, ctx):
 
 def test_guard_raises_outside_a_block(installed_guard):
     with pytest.raises(installed_guard.Interrupted):
-        os.kill(os.getpid(), signal.SIGINT)
+        signal.pthread_kill(threading.get_ident(), signal.SIGINT)
         for _ in range(1000):
             time.sleep(0.001)
