@@ -400,3 +400,30 @@ def test_least_distances_equal_the_brute_force_minimum(poly, n, seed, m):
     brute = np.array([float(np.min(shapely.distance(o.geometry, shapely.points(x, y))))
                       if isinstance(o, ConvexPolygon) else float(np.min(o.distance(x, y))) for o in shapes])
     np.testing.assert_array_equal(w.least_distances(x, y), brute)
+
+
+def test_least_distances_exact_where_the_bound_is_tight():
+    """Points just beyond a vertex that lies on the bounding circle: there |p - b| - r equals
+    the true distance up to rounding, and the pruning must still measure them (a bound a few
+    ulps too high once dropped the closest sample)."""
+    rng = np.random.default_rng(1)
+    checked = 0
+    for _ in range(800):
+        off = rng.choice([0.0, 10.0, 1e4]) * rng.normal(size=2)
+        ang = np.sort(rng.uniform(0, 2 * np.pi, int(rng.integers(3, 7))))
+        v = off + rng.uniform(0.3, 2.0) * np.c_[np.cos(ang), np.sin(ang)]
+        try:
+            P = ConvexPolygon(tuple(map(tuple, v)))
+        except ConfigError:
+            continue
+        w = World((off[0] + 50, off[1] + 50, 0.0), (off[0] + 51, off[1] + 51), (P,))
+        bx, by, _ = w._bound[0]
+        va = P.array
+        j = rng.integers(0, len(va), 40)
+        out = va[j] - [bx, by]
+        out /= np.hypot(out[:, 0], out[:, 1])[:, None]
+        pts = va[j] + rng.uniform(0.01, 1.0) * out + rng.integers(-3, 4, (40, 2)) * np.spacing(np.abs(va[j]) + 1)
+        brute = float(np.min(shapely.distance(P.geometry, shapely.points(pts[:, 0], pts[:, 1]))))
+        assert w.least_distances(pts[:, 0], pts[:, 1])[0] == brute
+        checked += 1
+    assert checked > 700

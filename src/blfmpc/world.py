@@ -251,7 +251,8 @@ class World:
         polygon is measured only at the points that can come closest. With (b, r) its bounding
         circle, |p - b| - r is a lower bound of the distance from p; the exact distance u at the
         point where that bound is least caps the answer, so only points with a bound below u
-        are measured (a path of thousands of samples passes near an obstacle at few)."""
+        (less a rounding allowance) are measured (a path of thousands of samples passes near an
+        obstacle at few)."""
         x = np.atleast_1d(np.asarray(x, float)).ravel()
         y = np.atleast_1d(np.asarray(y, float)).ravel()
         out = np.empty(len(self.obstacles))
@@ -259,10 +260,12 @@ class World:
             if isinstance(o, Circle):
                 out[i] = float(np.min(o.distance(x, y)))
                 continue
-            lower = np.hypot(x - bx, y - by) - br
+            centre = np.hypot(x - bx, y - by)
+            lower = centre - br
             k = int(np.argmin(lower))
             cap = float(o.distance(x[k], y[k]))
-            near = np.flatnonzero(lower < cap)
+            # the bound as computed can exceed the true distance by a few ulps of |p - b| + r
+            near = np.flatnonzero(lower - 1e-12 * (centre + br) <= cap)
             out[i] = min(cap, float(np.min(o.distance(x[near], y[near])))) if near.size else cap
         return out
 
