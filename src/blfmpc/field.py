@@ -12,8 +12,9 @@ Two readings of Eq. (11) (see REPLICATION.md):
 :func:`evaluate_point` computes the shared pieces once per point and returns V, the guidance
 vector, its Jacobian, the obstacle measures and the clearance together as plain floats (what a
 controller step needs): in a Python loop over up to :data:`SMALL_N` obstacles
-(:func:`_point_scalar`, several times faster than numpy on tiny arrays), with numpy beyond
-(:func:`_point_vectorised`); tests hold the two paths to each other and to finite differences.
+(:func:`_point_scalar`, several times faster than numpy on tiny arrays), beyond with the same
+loop compiled by numba (:func:`_compiled`), or with numpy (:func:`_point_vectorised`) when numba
+is not installed; tests hold the paths to each other and to finite differences.
 :func:`evaluate` is the same as arrays;
 :func:`potential` and :func:`guidance` are the same formulas for callers that need one.
 """
@@ -216,7 +217,7 @@ def _sums_aligned(x, y, rows, des):
         des[i] = de
         i += 1
         c = de - R
-        if c < clear:
+        if c < clear or c != c:   # a NaN propagates, as numpy's min does
             clear = c
         sEK += E * K
         kx = Kwx * E
@@ -254,7 +255,7 @@ def _sums_shaped(x, y, rows, des):
         des[i] = de
         i += 1
         c = de - R
-        if c < clear:
+        if c < clear or c != c:   # a NaN propagates, as numpy's min does
             clear = c
         sEK += E * K
         ux = A11 * ex + A12 * ey
@@ -368,8 +369,8 @@ def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: Fiel
 
 def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
     """V (Eq. 4), the guidance vector and Jacobian (Eq. 11), d_e (Eq. 3) and the clearance at
-    one point, as plain floats (what a controller step needs): the scalar path for up to
-    :data:`SMALL_N` obstacles, the vectorised one beyond."""
+    one point, as plain floats (what a controller step needs): the interpreted loop for up to
+    :data:`SMALL_N` obstacles, beyond the compiled loop (numpy's vectorised path without numba)."""
     if len(obs.rows) <= SMALL_N:
         return _point_scalar(float(x), float(y), target, obs, params)
     compiled = _compiled()
