@@ -25,6 +25,7 @@ if __name__ == "__main__":  # the signal guard first, before any heavy import
     _guard.install()
 
 import argparse
+import json
 import math
 import os
 import platform
@@ -256,9 +257,17 @@ def _benchmark_process(out: Path, overrides: list[str], config: str = "ci") -> d
     done = subprocess.run(cmd, cwd=ROOT, env=env, check=True, stdout=subprocess.PIPE, text=True)
     wall = time.perf_counter() - t0
     m = re.search(r"chunks: \d+ skipped, \d+ run in ([0-9.]+) s wall", done.stdout)
-    df = pd.concat([pd.read_parquet(p) for p in sorted((out / "chunks").glob("*.parquet"))], ignore_index=True)
+    from experiments.benchmark import timing_path
+
+    frames = []
+    for p in sorted((out / "chunks").glob("*.parquet")):
+        f = pd.read_parquet(p)
+        f["wall_s"] = json.loads(timing_path(p).read_text())["wall_s"]
+        frames.append(f)
+    df = pd.concat(frames, ignore_index=True)
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
     return {"wall_s": wall, "chunk_phase_s": float(m.group(1)) if m else None, "runs": int(len(df)),
+            "arms": int(df["arm"].nunique()),
             "steps": int(df["steps"].sum()),
             "steps_per_s_per_worker": float(df["steps"].sum() / df["wall_s"].sum()),
             "steps_per_s_per_worker_by_arm": {a: float(g["steps"].sum() / g["wall_s"].sum())
@@ -298,10 +307,13 @@ def bench_benchmark(n_scenarios: int, n_speedup: int, repeats: int = 3) -> dict:
         t = Path(tmp)
         ci = _benchmark_process(t / "ci", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"])
         sub = [f"benchmark.n_scenarios={n_speedup}", "benchmark.figures=false", "benchmark.write_set=false"]
-        ones, twos = [], []
+        ones, twos, ceilings = [], [], []
         for r in range(repeats):   # interleaved pairs, so a slow spell of a shared machine hits both runs of a pair
-            ones.append(_benchmark_process(t / f"w1_{r}", [*sub, "benchmark.workers=1"]))
-            twos.append(_benchmark_process(t / f"w2_{r}", [*sub, "benchmark.workers=2"]))
+            run1 = lambda: ones.append(_benchmark_process(t / f"w1_{r}", [*sub, "benchmark.workers=1"]))  # noqa: E731
+            run2 = lambda: twos.append(_benchmark_process(t / f"w2_{r}", [*sub, "benchmark.workers=2"]))  # noqa: E731
+            for run in ((run1, run2) if r % 2 == 0 else (run2, run1)):   # alternating order
+                run()
+            ceilings.append(machine_ceiling(repeats=1))
         pairs = [a["chunk_phase_s"] / b["chunk_phase_s"] for a, b in zip(ones, twos)]
         k = sorted(range(repeats), key=lambda r: pairs[r])[(repeats - 1) // 2]   # the median pair
         one, two = ones[k], twos[k]
@@ -315,7 +327,8 @@ def bench_benchmark(n_scenarios: int, n_speedup: int, repeats: int = 3) -> dict:
                         "speedup_2_vs_1": one["chunk_phase_s"] / two["chunk_phase_s"],
                         "speedup_2_vs_1_pairs": pairs,
                         "speedup_2_vs_1_end_to_end": one["wall_s"] / two["wall_s"],
-                        "machine_ceiling_2_vs_1": machine_ceiling(),
+                        "machine_ceiling_2_vs_1": statistics.median(ceilings),
+                        "machine_ceiling_2_vs_1_pairs": ceilings,
                         "peak_rss_mb_1_worker": one["peak_rss_mb_largest_process"]},
             "ci_remedy": {**remedy, "n_scenarios": n_scenarios, "workers": 2, "figures": True},
             "targets": {"ci_wall_s": 60.0, "steps_per_s_per_core_proposed": 40_000.0, "speedup_2_vs_1": 1.8}}
@@ -324,7 +337,7 @@ def bench_benchmark(n_scenarios: int, n_speedup: int, repeats: int = 3) -> dict:
 def render_benchmark(b: dict) -> str:
     ci, sp = b["ci"], b["speedup"]
     by = ", ".join(f"{a} {v:.0f}" for a, v in ci["steps_per_s_per_worker_by_arm"].items())
-    L = [f"benchmark (issue 9), benchmark=ci: {ci['n_scenarios']} scenarios x 4 arms on {ci['workers']} workers with "
+    L = [f"benchmark (issue 9), benchmark=ci: {ci['n_scenarios']} scenarios x {ci.get('arms', 4)} arms on {ci['workers']} workers with "
          f"figures: {ci['wall_s']:.1f} s wall end to end (target <= {b['targets']['ci_wall_s']:.0f} s; chunk phase "
          f"{ci['chunk_phase_s']:.1f} s), {ci['runs']} runs, {ci['steps']} steps",
          f"  steps/s per worker: {ci['steps_per_s_per_worker']:.0f} (by arm: {by})",
@@ -337,7 +350,7 @@ def render_benchmark(b: dict) -> str:
          f"{sp.get('machine_ceiling_2_vs_1', float('nan')):.2f}x"]
     if "ci_remedy" in b:
         r = b["ci_remedy"]
-        L.append(f"  benchmark=ci_remedy (3 arms, same set): {r['wall_s']:.1f} s wall end to end, {r['runs']} runs, "
+        L.append(f"  benchmark=ci_remedy ({r.get('arms', 3)} arms, same set): {r['wall_s']:.1f} s wall end to end, {r['runs']} runs, "
                  f"{r['steps']} steps, {r['steps_per_s_per_worker']:.0f} steps/s per worker")
     return "\n".join(L)
 
@@ -412,7 +425,7 @@ def readme_block(doc: dict) -> str:
     if b and "chunk_phase_s" in b.get("ci", {}):   # measured by --benchmark (python -m experiments.bench --benchmark)
         ci, sp = b["ci"], b["speedup"]
         rows += [
-            f"| Monte Carlo benchmark `benchmark=ci` ({ci['n_scenarios']} scenarios x 4 arms, 2 workers, with figures), "
+            f"| Monte Carlo benchmark `benchmark=ci` ({ci['n_scenarios']} scenarios x {ci.get('arms', 4)} arms, 2 workers, with figures), "
             f"end to end | {ci['wall_s']:.0f} s ({ci['steps']:,} steps, {ci['steps_per_s_per_worker']:,.0f} steps/s per worker) | <= 60 s |",
             f"| the same without figures: chunk phase on 1 / 2 workers | {sp['chunk_phase_s_1_worker']:.1f} / "
             f"{sp['chunk_phase_s_2_workers']:.1f} s = {sp['speedup_2_vs_1']:.2f}x (end to end {sp['speedup_2_vs_1_end_to_end']:.2f}x; "
@@ -420,7 +433,7 @@ def readme_block(doc: dict) -> str:
         ]
         if "ci_remedy" in b:
             r = b["ci_remedy"]
-            rows.append(f"| `benchmark=ci_remedy` (the same set x 3 arms: MVEE + MPC, + vortex, + random walk), end to end | "
+            rows.append(f"| `benchmark=ci_remedy` (the same set x {r.get('arms', 3)} arms: MVEE + MPC, + vortex, + random walk), end to end | "
                         f"{r['wall_s']:.0f} s ({r['steps']:,} steps) | |")
     return "\n".join(rows)
 

@@ -48,7 +48,8 @@ from typing import Any, Mapping, Optional, Sequence
 from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED
 
 ROOT = Path(__file__).resolve().parent.parent
-BENCH_VERSION = 1   # bump when the per-run metrics change meaning (changes the config hash)
+BENCH_VERSION = 2   # bump when the per-run metrics change meaning (changes the config hash)
+# 2: the per-run wall times left the chunk files for <out_dir>/timings/ (chunk files are results only)
 ROW_KEYS = ("scenario", "index", "level", "coverage", "n_obstacles", "path_exists", "L_star", "arm",
             "construction", "controller")
 
@@ -194,7 +195,7 @@ class BenchSpec:
         from blfmpc.obstacles import CONSTRUCTIONS
 
         adm = b["admissible_for"]
-        if not isinstance(adm, (list, tuple)) or any(c not in CONSTRUCTIONS for c in adm):
+        if not isinstance(adm, (list, tuple)) or any(not isinstance(c, str) or c not in CONSTRUCTIONS for c in adm):
             raise ConfigError(f"{K}.admissible_for", adm, f"must be a list of constructions (available: {', '.join(CONSTRUCTIONS)})")
         return cls(b["name"], seed, n, scen, dict(b["generator"]), arms, dict(cmp_), integer("bootstrap_resamples", 100),
                    integer("chunk_size", 1), b["executor"], integer("workers", 1), dict(sl), b["out_dir"],
@@ -244,7 +245,7 @@ def _library_view(cfg: Mapping) -> dict:
 def make_plan(cfg: dict) -> Plan:
     """Validate everything (ConfigError / CompositionError on bad input) and fix the plan;
     writes nothing."""
-    from blfmpc.bench_run import arm_config, safety_predicate
+    from blfmpc.bench_run import arm_config, safety_predicate, shape_of
     from blfmpc.config import library_params
     from blfmpc.errors import ConfigError
     from blfmpc.io import dumps_json
@@ -262,11 +263,23 @@ def make_plan(cfg: dict) -> Plan:
     out_dir = out_dir if out_dir.is_absolute() else ROOT / out_dir
     fallback = dict(cfg["obstacle"])
     constructions = spec.constructions
+    if "paper" in constructions and spec.scenarios is None and spec.generator.get("p_rectangle") != 1:
+        where = next((f"benchmark.arms[{i}].construction" for i, a in enumerate(spec.arms) if a["construction"] == "paper"),
+                     "benchmark.admissible_for")
+        raise ConfigError(where, "paper", "Section 3.1's ellipse models rectangles only: a generated set needs "
+                                          "benchmark.generator.p_rectangle = 1 (or use mvee)")
     if spec.scenarios is not None:
         path = Path(spec.scenarios)
         sset = load_set(path, fallback)
         preds = {c: safety_predicate(c, sset.defaults) for c in constructions}
         for i, s in enumerate(sset.scenarios):
+            if "paper" in constructions:
+                from blfmpc.world import rectangle_params
+
+                for j, o in enumerate(s["obstacles"]):
+                    if o["type"] == "polygon" and rectangle_params(shape_of(o, sset.defaults)) is None:
+                        raise ConfigError(f"scenarios[{i}](id={s['id']}).obstacles[{j}].vertices", o["vertices"],
+                                          "not a rectangle, which construction paper (Section 3.1) needs (use mvee)")
             for c, pred in preds.items():
                 why = admissible(s, [pred])
                 if why:
@@ -343,7 +356,7 @@ def run_chunk(job: ChunkJob) -> str:
     from blfmpc.bench_run import METRIC_KEYS, BenchParams, run_one
 
     params = {a["name"]: BenchParams.for_arm(job.cfg, a, job.defaults) for a in job.arms}
-    rows = []
+    rows, walls = [], []
     scen = chunk_scenarios(job)
     for s in scen:
         meta = s.get("meta", {})
@@ -354,14 +367,22 @@ def run_chunk(job: ChunkJob) -> str:
             t0 = time.perf_counter()
             m = run_one(s, arm, params[arm["name"]])
             rows.append({**base, "arm": arm["name"], "construction": arm["construction"], "controller": arm["controller"],
-                         **{k: m[k] for k in METRIC_KEYS}, "wall_s": time.perf_counter() - t0})
+                         **{k: m[k] for k in METRIC_KEYS}})
+            walls.append(time.perf_counter() - t0)
     df = pd.DataFrame(rows)
     df["level"] = df["level"].astype(str)
     from blfmpc.io import atomic_write_json
 
     atomic_write_json(sidecar(Path(job.path)), scen)   # first: a chunk with a Parquet file has its scenarios
     write_parquet(Path(job.path), df, job.config_hash)
+    atomic_write_json(timing_path(Path(job.path)), {"wall_s": walls})   # outside the results: not deterministic
     return job.path
+
+
+def timing_path(path: Path) -> Path:
+    """The chunk's per-run wall times (s, in row order): <out_dir>/timings/<chunk>.json, apart
+    from the chunk files so that those hold only deterministic results (DVC hashes them)."""
+    return path.parent.parent / "timings" / path.with_suffix(".json").name
 
 
 def sidecar(path: Path) -> Path:
@@ -473,15 +494,47 @@ def read_results(plan: Plan):
         p = plan.chunk_path(c)
         if not chunk_done(p, plan.config_hash):
             raise RuntimeError(f"chunk {c} has no result file {p}")
-        frames.append(pd.read_parquet(p))
+        f = pd.read_parquet(p)
+        try:   # wall times when this machine ran the chunk (a resumed or copied chunk may have none)
+            w = json.loads(timing_path(p).read_text())["wall_s"]
+            f["wall_s"] = w if len(w) == len(f) else math.nan
+        except (OSError, ValueError, KeyError, TypeError):
+            f["wall_s"] = math.nan
+        frames.append(f)
     df = pd.concat(frames, ignore_index=True)
     return df.sort_values(["scenario", "arm"], kind="mergesort").reset_index(drop=True)
+
+
+def prune_stale(plan: Plan) -> int:
+    """Remove chunk, sidecar and timing files of other config hashes from the plan's folders
+    (after a complete run: they can no longer be resumed into this plan's results, and the
+    chunk folder, a DVC output, then holds exactly this run's files). Returns the count."""
+    n = 0
+    keep = {plan.chunk_path(c).name for c in range(len(plan.chunks()))}
+    keep |= {sidecar(Path(k)).name for k in keep} | {timing_path(plan.out_dir / "chunks" / k).name for k in keep}
+    for folder in (plan.out_dir / "chunks", plan.out_dir / "timings"):
+        for f in folder.glob("chunk-*") if folder.exists() else ():
+            if f.name not in keep:
+                f.unlink()
+                n += 1
+    return n
 
 
 def scenario_of(plan: Plan, index: int) -> dict:
     """Scenario ``index`` of the plan as its chunk ran it (from the chunk's sidecar)."""
     c = index // plan.spec.chunk_size
     return json.loads(sidecar(plan.chunk_path(c)).read_text())[index - c * plan.spec.chunk_size]
+
+
+def set_digest(plan: Plan) -> str:
+    """The scenarios the plan ran (id, start, target, obstacles of each, in order; from the
+    chunks' sidecars) as a short SHA-256: two benchmarks with the same digest ran the same set."""
+    from blfmpc.io import dumps_json
+
+    keys = ("id", "start", "target", "obstacles")
+    scen = [{k: s.get(k) for k in keys} for c in range(len(plan.chunks()))
+            for s in json.loads(sidecar(plan.chunk_path(c)).read_text())]
+    return hashlib.sha256(dumps_json(scen).encode()).hexdigest()[:12]
 
 
 def aggregate(plan: Plan, df) -> dict:
@@ -493,6 +546,7 @@ def aggregate(plan: Plan, df) -> dict:
     levels = sorted(df["level"].unique(), key=lambda v: (not _is_num(v), float(v) if _is_num(v) else 0.0, v))
     doc = {
         "benchmark": spec.name,
+        "set_id": set_digest(plan),
         "results_id": plan.results_id,
         "set": plan.set_note if plan.gen is None else f"generated, seed {spec.seed}",
         "n_scenarios": int(df["scenario"].nunique()),
@@ -726,15 +780,17 @@ def gallery_case(job: GalleryJob) -> tuple[list[str], str]:
     x, y, t = res.data["x"], res.data["y"], res.data["t"]
     tmp = base.with_name(f".{base.name}.part.gif")
     writer = small_gif_writer(8)
-    with writer.saving(fig, str(tmp), job.dpi):
-        for k in frames.tolist():
-            line.set_data(x[:k], y[:k])
-            dot.set_data(x[k - 1:k], y[k - 1:k])
-            ax.set_title(f"{name} / {scen['id']}  t = {t[k - 1]:.1f} s", fontsize=7)
-            writer.grab_frame()
-    plt.close(fig)
-    atomic_write_bytes(base.with_suffix(".gif"), tmp.read_bytes())
-    tmp.unlink()
+    try:
+        with writer.saving(fig, str(tmp), job.dpi):
+            for k in frames.tolist():
+                line.set_data(x[:k], y[:k])
+                dot.set_data(x[k - 1:k], y[k - 1:k])
+                ax.set_title(f"{name} / {scen['id']}  t = {t[k - 1]:.1f} s", fontsize=7)
+                writer.grab_frame()
+        atomic_write_bytes(base.with_suffix(".gif"), tmp.read_bytes())
+    finally:   # interrupted: no partial frames left behind (the visible GIF is written atomically)
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
     return written + [str(base.with_suffix(".gif"))], m["status"]
 
 
@@ -747,6 +803,8 @@ def gallery(plan: Plan, df, out: Path, log) -> list[str]:
     arms = {a["name"]: a for a in spec.arms}
     by_id: dict = {}
     jobs = []
+    for stale in (out / "gallery").glob(".*.part.gif"):   # left by a worker killed mid-write
+        stale.unlink(missing_ok=True)
     for arm_name, sid in worst_cases(df, spec.gallery["per_arm"]):
         row = df[(df["arm"] == arm_name) & (df["scenario"] == sid)].iloc[0]
         scen = by_id.setdefault(sid, scenario_of(plan, int(row["index"])))
@@ -826,11 +884,16 @@ def run(cfg: dict, log=None) -> dict:
         save_figure(fig, plan.out_dir / "paired_differences", formats=("png",))
         plt.close(fig)
         gallery(plan, df, plan.out_dir, log)
+    pruned = prune_stale(plan)
+    if pruned:
+        log(f"removed {pruned} chunk files of other configurations from {plan.out_dir}")
     steps = int(df["steps"].sum())
-    run_wall = float(df["wall_s"].sum())
+    timed = df["wall_s"].notna()
+    run_wall = float(df.loc[timed, "wall_s"].sum())
+    rate = float(df.loc[timed, "steps"].sum()) / run_wall if run_wall > 0 else math.nan
     print(summary_md(doc), end="")
     print(f"  chunks: {len(jobs) - len(pending)} skipped, {len(pending)} run in {wall:.1f} s wall; "
-          f"{steps} simulated steps, {steps / run_wall:.0f} steps/s per worker (all runs, incl. resumed ones)")
+          f"{steps} simulated steps, {rate:.0f} steps/s per worker (runs timed on this machine)")
     print(f"  wrote {plan.out_dir}/aggregates.json, summary.md" + (", figures" if spec.figures else ""))
     return {**doc, "ran": len(pending), "skipped": len(jobs) - len(pending)}
 

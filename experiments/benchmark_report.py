@@ -140,18 +140,20 @@ def remedy_rows(doc: dict) -> list[dict]:
     return rows
 
 
-def remedy_section(doc: dict) -> str:
-    """Markdown for :func:`remedy_rows` (empty when the benchmark has no remedy arm)."""
+def remedy_section(doc: dict, folder: str | None = None, other: dict | None = None) -> str:
+    """Markdown for :func:`remedy_rows` (empty when the benchmark has no remedy arm). ``folder``:
+    where its results are (named in the text); ``other``: the aggregates of the benchmark shown
+    above it, to say whether both ran the same scenarios (their ``set_id``)."""
     rows = remedy_rows(doc)
     if not rows:
         return ""
     pct = lambda r, s: f"{100 * r[s]['rate']:.1f} % [{100 * r[s]['ci'][0]:.1f}, {100 * r[s]['ci'][1]:.1f}]"  # noqa: E731
     source = ""
-    if "benchmark" in doc:   # which run (benchmark=ci_remedy: the CI set again, results/benchmark_remedy/)
-        remedy_run = doc["benchmark"] == "ci_remedy"
+    if "benchmark" in doc:   # which run, and on which set
+        same = other is not None and doc.get("set_id") is not None and doc.get("set_id") == other.get("set_id")
         source = (f"Benchmark `{doc['benchmark']}`: {doc['n_scenarios']} scenarios ({doc['set']}"
-                  + ("; the same scenarios as above" if remedy_run else "")
-                  + f"), results/{'benchmark_remedy' if remedy_run else 'benchmark'}/. ")
+                  + (f"; the same scenarios as `{other['benchmark']}` above" if same else "")
+                  + ")" + (f", {folder}" if folder else "") + ". ")
     lines = ["### Escaping local minima on the benchmark", "",
              source + "Each remedy arm is the arm it modifies plus its overrides, run on the same scenarios. Rule: it lowers "
              "the stall rate when its Wilson interval lies entirely below the base arm's; its collision rate must "

@@ -798,7 +798,7 @@ def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, 
     if B:
         L += ["", benchmark_section(B).rstrip("\n")]
     if BR and remedy_section(BR):
-        L += ["", remedy_section(BR).rstrip("\n")]
+        L += ["", remedy_section(BR, "results/benchmark_remedy/", B).rstrip("\n")]
     return "\n".join(L) + "\n"
 
 

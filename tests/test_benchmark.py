@@ -95,6 +95,10 @@ def _bad_set(tmp, obstacles=None, start=(0.0, 0.0, 0.0), text=None):
      "scenarios[1](id=foo).start"),
     (lambda t: ["benchmark.arms=[{name:a,construction:paper_ellipse,controller:proposed}]"], "benchmark.arms[0].construction"),
     (lambda t: ["benchmark.admissible_for=[ellipse]"], "benchmark.admissible_for"),
+    (lambda t: ["benchmark.admissible_for=[[mvee]]"], "benchmark.admissible_for"),
+    # Section 3.1's construction models rectangles only: refused for a set with other polygons
+    (lambda t: ["benchmark.arms=[{name:a,construction:paper,controller:proposed}]"], "benchmark.arms[0].construction"),
+    (lambda t: ["benchmark.admissible_for=[paper]"], "benchmark.admissible_for"),
     (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:escape}]"], "benchmark.arms[0].controller"),
     (lambda t: ["benchmark.arms=[{name:a,construction:mvee,controller:proposed,overrides:['sim.tmax=1']}]"],
      "benchmark.arms(a).overrides[0]"),
@@ -274,3 +278,15 @@ def test_benchmark_rows_on_a_hand_made_table():
     assert rows["a"] == {"status": "reached 2/3, stalled 1/3", "t_goal_s": 15.0, "path_m": 6.0, "clear_m": 0.2,
                          "max_omega": 2.0, "S_rest": 2.0, "fallbacks": 3}
     assert rows["b"]["status"] == "collision 1/1" and rows["b"]["t_goal_s"] is None and set(rows["b"]) == set(COLUMNS)
+
+
+def test_a_config_error_survives_the_process_pool():
+    """A worker's ConfigError is pickled back to the main process: it must arrive as itself
+    (key, value, rule, message), so the command line still prints one line and exits 2."""
+    import pickle
+
+    from blfmpc.errors import ConfigError
+
+    e = pickle.loads(pickle.dumps(ConfigError("construction", "paper", "needs a rectangle")))
+    assert type(e) is ConfigError and (e.key, e.value, e.rule) == ("construction", "paper", "needs a rectangle")
+    assert str(e) == "construction = 'paper': needs a rectangle"

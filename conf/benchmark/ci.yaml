@@ -34,8 +34,9 @@ arms:                     # obstacle model x heading law; more arms plug in here
   - {name: circle_tanh, construction: min_circle, controller: baseline, overrides: []}
   # an escape-remedy arm is one more entry (conf/benchmark/ci_remedy.yaml), e.g.
   # - {name: ellipse_mpc_vortex, construction: mvee, controller: proposed, overrides: [field.escape=vortex]}
-admissible_for: []        # constructions besides the arms' whose models a generated start/target must stay out of
-                          # (benchmark=ci_remedy names min_circle, so it draws the same scenarios as this set)
+admissible_for: []        # constructions besides the arms' whose models a start/target must stay out of (the
+                          # generator's rejection rule and a given set's check; benchmark=ci_remedy names
+                          # min_circle, so it draws the same scenarios as this benchmark)
 compare:                  # metrics of the paired comparisons and which direction is better
   path_ratio: lower
   clearance_world_m: lower   # the ellipse-vs-circle claim is about conservatism: closer is less conservative

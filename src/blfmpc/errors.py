@@ -19,6 +19,9 @@ class ConfigError(ValueError):
         self.rule = rule
         super().__init__(f"{key} = {short_repr(value)}: {' '.join(str(rule).split())}")
 
+    def __reduce__(self):   # picklable as itself (a process pool sends a worker's error back)
+        return (type(self), (self.key, self.value, self.rule))
+
 
 def short_repr(value: Any, limit: int = 80) -> str:
     """``repr(value)`` on one line, cut to ``limit`` characters (long values are not echoed in full)."""
