@@ -275,7 +275,20 @@ def main_with(argv: Sequence[str], job: Callable[[dict, list[str], int | None], 
                 if prepare is not None:
                     prepare(cfg, ov, i)
         if multirun:
-            return launch([*overrides, *hydra_ovs], job, len(jobs))
+            try:
+                return launch([*overrides, *hydra_ovs], job, len(jobs))
+            except Exception as exc:   # Hydra's own composition of the sweep, before any job runs
+                from hydra.errors import HydraException
+                from omegaconf.errors import OmegaConfBaseException
+
+                if not isinstance(exc, (HydraException, OmegaConfBaseException)):
+                    raise
+                from blfmpc.errors import CompositionError
+
+                # Hydra validates each override as it merges it, so an invalid value that a later
+                # override of the same key replaces (which compose accepts) still stops the sweep
+                raise CompositionError(f"{one_line(str(exc).splitlines()[0])} (Hydra checks every override of a -m "
+                                       "sweep in turn, also one that a later override of the key replaces)") from None
         cfg = compose(overrides)
         guard.checkpoint("composed")
         return job(cfg, overrides, None)

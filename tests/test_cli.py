@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from blfmpc.config import available_experiments, compose
@@ -280,6 +280,7 @@ HOSTILE = st.sampled_from([
 @pytest.mark.slow
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(extra=st.lists(HOSTILE, max_size=3), multirun=st.booleans())
+@example(extra=["output.write_figures=maybe"], multirun=True)   # invalid, then replaced by FAST's value: Hydra refused it
 def test_hostile_command_lines(extra, multirun, capsys, tmp_path_factory):
     """Exit 0, 2 or 130; a non-zero exit prints at most one line and never a traceback; the
     results directory (holding a committed table) is untouched or fully replaced per manifest."""
