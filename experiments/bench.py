@@ -257,14 +257,9 @@ def _benchmark_process(out: Path, overrides: list[str], config: str = "ci") -> d
     done = subprocess.run(cmd, cwd=ROOT, env=env, check=True, stdout=subprocess.PIPE, text=True)
     wall = time.perf_counter() - t0
     m = re.search(r"chunks: \d+ skipped, \d+ run in ([0-9.]+) s wall", done.stdout)
-    from experiments.benchmark import timing_path
+    from experiments.benchmark import read_chunk
 
-    frames = []
-    for p in sorted((out / "chunks").glob("*.parquet")):
-        f = pd.read_parquet(p)
-        f["wall_s"] = json.loads(timing_path(p).read_text())["wall_s"]
-        frames.append(f)
-    df = pd.concat(frames, ignore_index=True)
+    df = pd.concat([read_chunk(p) for p in sorted((out / "chunks").glob("*.parquet"))], ignore_index=True)
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
     return {"wall_s": wall, "chunk_phase_s": float(m.group(1)) if m else None, "runs": int(len(df)),
             "arms": int(df["arm"].nunique()),
@@ -467,8 +462,6 @@ def main(argv=None) -> int:
     from blfmpc.io import atomic_write_json
 
     if args.benchmark:
-        import json
-
         path = ROOT / "results" / "bench.json"
         doc = json.loads(path.read_text()) if path.exists() else {}
         print("benchmarking the Monte Carlo benchmark ...", file=sys.stderr, flush=True)
@@ -493,8 +486,6 @@ def main(argv=None) -> int:
     doc["targets"] = TARGETS
     previous = ROOT / "results" / "bench.json"
     if previous.exists():   # the Monte Carlo benchmark's entry is measured by --benchmark alone; keep it
-        import json
-
         old = json.loads(previous.read_text())
         if "benchmark" in old:
             doc["benchmark"] = old["benchmark"]

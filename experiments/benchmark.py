@@ -326,7 +326,7 @@ class ChunkJob:
     defaults: dict
     gen: Any
     scenarios: tuple     # given scenarios (loaded sets); empty: generate ``indices``
-    constructions: tuple = ()   # BenchSpec.constructions: the models a generated start must avoid
+    constructions: tuple  # BenchSpec.constructions: the models a generated start must avoid
 
 
 def chunk_scenarios(job: ChunkJob) -> list[dict]:
@@ -343,8 +343,7 @@ def chunk_scenarios(job: ChunkJob) -> list[dict]:
                 meta["path_exists"], meta["L_star"] = bool(ok), (round(length, 6) if ok else None)
             out.append(s)
         return out
-    cons = sorted(set(job.constructions) | {a["construction"] for a in job.arms})
-    preds = rejection_predicates(job.defaults, cons, job.gen.safety_margin, job.gen.model_margin)
+    preds = rejection_predicates(job.defaults, job.constructions, job.gen.safety_margin, job.gen.model_margin)
     return list(generate(job.gen, job.indices, preds))
 
 
@@ -494,15 +493,23 @@ def read_results(plan: Plan):
         p = plan.chunk_path(c)
         if not chunk_done(p, plan.config_hash):
             raise RuntimeError(f"chunk {c} has no result file {p}")
-        f = pd.read_parquet(p)
-        try:   # wall times when this machine ran the chunk (a resumed or copied chunk may have none)
-            w = json.loads(timing_path(p).read_text())["wall_s"]
-            f["wall_s"] = w if len(w) == len(f) else math.nan
-        except (OSError, ValueError, KeyError, TypeError):
-            f["wall_s"] = math.nan
-        frames.append(f)
+        frames.append(read_chunk(p))
     df = pd.concat(frames, ignore_index=True)
     return df.sort_values(["scenario", "arm"], kind="mergesort").reset_index(drop=True)
+
+
+def read_chunk(path: Path):
+    """One chunk's runs (its Parquet file) with their ``wall_s`` from the chunk's timing file
+    (NaN when this machine did not run the chunk: a resumed or copied one may have none)."""
+    import pandas as pd
+
+    f = pd.read_parquet(path)
+    try:
+        w = json.loads(timing_path(path).read_text())["wall_s"]
+        f["wall_s"] = w if len(w) == len(f) else math.nan
+    except (OSError, ValueError, KeyError, TypeError):
+        f["wall_s"] = math.nan
+    return f
 
 
 def prune_stale(plan: Plan) -> int:
@@ -526,15 +533,22 @@ def scenario_of(plan: Plan, index: int) -> dict:
     return json.loads(sidecar(plan.chunk_path(c)).read_text())[index - c * plan.spec.chunk_size]
 
 
-def set_digest(plan: Plan) -> str:
-    """The scenarios the plan ran (id, start, target, obstacles of each, in order; from the
-    chunks' sidecars) as a short SHA-256: two benchmarks with the same digest ran the same set."""
+def ran_scenarios(plan: Plan):
+    """Every scenario of the plan as its chunk ran it (JSON form with meta), in order, from the
+    chunks' sidecars; a generator (one chunk in memory at a time: the full set has 10,000)."""
+    for c in range(len(plan.chunks())):
+        yield from json.loads(sidecar(plan.chunk_path(c)).read_text())
+
+
+def set_digest(scenarios) -> str:
+    """The scenarios (id, start, target, obstacles of each, in order; an iterable, hashed as it
+    streams) as a short SHA-256: two benchmarks with the same digest ran the same set."""
     from blfmpc.io import dumps_json
 
-    keys = ("id", "start", "target", "obstacles")
-    scen = [{k: s.get(k) for k in keys} for c in range(len(plan.chunks()))
-            for s in json.loads(sidecar(plan.chunk_path(c)).read_text())]
-    return hashlib.sha256(dumps_json(scen).encode()).hexdigest()[:12]
+    h = hashlib.sha256()
+    for s in scenarios:
+        h.update(dumps_json({k: s.get(k) for k in ("id", "start", "target", "obstacles")}).encode())
+    return h.hexdigest()[:12]
 
 
 def aggregate(plan: Plan, df) -> dict:
@@ -546,7 +560,7 @@ def aggregate(plan: Plan, df) -> dict:
     levels = sorted(df["level"].unique(), key=lambda v: (not _is_num(v), float(v) if _is_num(v) else 0.0, v))
     doc = {
         "benchmark": spec.name,
-        "set_id": set_digest(plan),
+        "set_id": set_digest(ran_scenarios(plan)),
         "results_id": plan.results_id,
         "set": plan.set_note if plan.gen is None else f"generated, seed {spec.seed}",
         "n_scenarios": int(df["scenario"].nunique()),
@@ -869,8 +883,7 @@ def run(cfg: dict, log=None) -> dict:
     write_rows(plan.out_dir / "summary", df)
     atomic_write_text(plan.out_dir / "summary.md", summary_md(doc))
     if spec.write_set and plan.gen is not None:
-        write_set(plan.out_dir / "scenarios.json", plan.defaults,
-                  (s for c in range(len(jobs)) for s in json.loads(sidecar(plan.chunk_path(c)).read_text())))
+        write_set(plan.out_dir / "scenarios.json", plan.defaults, ran_scenarios(plan))
     if spec.figures:
         import matplotlib
 
