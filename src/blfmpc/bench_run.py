@@ -65,13 +65,23 @@ def _gains(o: Mapping, defaults: Mapping) -> dict:
 
 
 def shape_of(o: Mapping, defaults: Mapping):
-    """A (validated) JSON obstacle as its physical shape, gains its own or the set's defaults."""
+    """A (validated) JSON obstacle as its physical shape, gains its own or the set's defaults.
+    Cached by the obstacle's values: the generator's rejection test asks about one obstacle at
+    every draw and every arm builds the world again, and a polygon's checks (convex, simple)
+    cost more than a run's step."""
+    g = _gains(o, defaults)
+    geom = (tuple((float(x), float(y)) for x, y in o["vertices"]) if o["type"] == "polygon" else
+            ((float(o["center"][0]), float(o["center"][1])), float(o["radius"])))
+    return _shape(o["type"], geom, g["K"], g["sigma"], g["R"])
+
+
+@lru_cache(maxsize=8192)
+def _shape(kind: str, geom: tuple, K: float, sigma: float, R: float):
     from .world import Circle, ConvexPolygon
 
-    g = _gains(o, defaults)
-    if o["type"] == "circle":
-        return Circle(center=(float(o["center"][0]), float(o["center"][1])), radius=float(o["radius"]), **g)
-    return ConvexPolygon(vertices=tuple((float(x), float(y)) for x, y in o["vertices"]), **g)
+    if kind == "circle":
+        return Circle(center=geom[0], radius=geom[1], K=K, sigma=sigma, R=R)
+    return ConvexPolygon(vertices=geom, K=K, sigma=sigma, R=R)
 
 
 def world_of(scenario: Mapping, defaults: Mapping):
@@ -111,7 +121,6 @@ def safety_predicate(construction: str, defaults: Mapping, margin: float = 0.0):
     from .obstacles import ModelSet, elliptic_measure
 
     s = 1.0 + float(margin)
-    models: dict = {}   # JSON obstacle -> model: the generator asks about one obstacle many times
 
     def pred(o: Mapping, p: Sequence[float]) -> bool:
         if o["type"] == "polygon":
@@ -119,11 +128,7 @@ def safety_predicate(construction: str, defaults: Mapping, margin: float = 0.0):
             diam = float(np.max(np.hypot(*(v[:, None, :] - v[None, :, :]).transpose(2, 0, 1))))
             if float(np.min(np.hypot(v[:, 0] - p[0], v[:, 1] - p[1]))) > (2.0 * math.sqrt(s) + 1.0) * diam:
                 return False
-        key = (o["type"], tuple(map(tuple, o["vertices"])) if o["type"] == "polygon" else
-               (tuple(o["center"]), o["radius"]), o.get("K_o"), o.get("sigma"), o.get("R_o"))
-        m = models.get(key)
-        if m is None:
-            m = models[key] = _model(shape_of(o, defaults), construction)
+        m = _model(shape_of(o, defaults), construction)
         de = float(elliptic_measure(float(p[0]), float(p[1]), ModelSet.of([m]))[0])
         return de <= m.R * s
     return pred
