@@ -20,6 +20,7 @@ def _snapshot(d: Path) -> dict[str, bytes]:
     return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
 
 
+@pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 def test_same_config_gives_identical_bytes(tmp_path):
     """Two runs of one config: byte-identical metrics.json, trajectories and figures."""
     outs = []

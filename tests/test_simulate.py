@@ -169,6 +169,7 @@ def single_obstacle_scenarios(draw):
 DV_TOL_REL = 1e-9
 
 
+@pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 @settings(deadline=None, max_examples=15)
 @given(sc=single_obstacle_scenarios())
 def test_theorem1_no_collision_and_v_nonincreasing(sc):

@@ -143,6 +143,7 @@ def _move_within_spread(doc, where: float):
     return doc, moved
 
 
+@pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 def test_report_and_readme_summary_do_not_change_when_numbers_move_within_their_spread():
     """REPLICATION.md and the README summary rendered from the committed metrics, and again with
     every rounding-sensitive number moved to either end of its stored range (and every other
@@ -293,6 +294,7 @@ def test_regression_passes_under_another_floating_point_path():
     assert res.returncode == 0, res.stdout[-4000:]
 
 
+@pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 def test_regression_passes_from_initial_states_perturbed_by_ulps():
     """The paper tables rerun with initial state and target moved by a few ulps, in draws the probe
     did not use (seeded from another name): every metric within its stored spread tolerance."""

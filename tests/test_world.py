@@ -374,6 +374,7 @@ def test_cli_bad_shapes_exit_2_with_one_line(override, key, tmp_path, capsys):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(poly=convex_polygons(), x=coord, y=coord, n=st.integers(1, 12))
 def test_free_radius_is_a_lower_bound_of_the_distance(poly, x, y, n):
@@ -384,6 +385,7 @@ def test_free_radius_is_a_lower_bound_of_the_distance(poly, x, y, n):
     assert w.free_radius(x, y) <= float(w.distance(x, y)[0]) + 1e-12
 
 
+@pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(poly=convex_polygons(), n=st.integers(1, 6), seed=st.integers(0, 2**32 - 1),
        m=st.integers(1, 400))
@@ -402,6 +404,7 @@ def test_least_distances_equal_the_brute_force_minimum(poly, n, seed, m):
     np.testing.assert_array_equal(w.least_distances(x, y), brute)
 
 
+@pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 def test_least_distances_exact_where_the_bound_is_tight():
     """Points just beyond a vertex that lies on the bounding circle: there |p - b| - r equals
     the true distance up to rounding, and the pruning must still measure them (a bound a few
