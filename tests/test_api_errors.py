@@ -17,7 +17,7 @@ from blfmpc.guidance.escape import EscapeParams
 from blfmpc.plants.marine import marine_params
 from blfmpc.geometry.obstacles import Ellipse, EllipseModel
 from blfmpc.geometry.world import Circle, ConvexPolygon, World, rectangle
-from experiments import run as run_mod
+from blfmpc.pipeline import entry as run_mod
 from paper import OBSTACLE, P
 
 G = dict(K=OBSTACLE["K_o"], sigma=OBSTACLE["sigma"], R=OBSTACLE["R_o"])

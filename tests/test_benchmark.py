@@ -273,7 +273,7 @@ def test_benchmark_rows_on_a_hand_made_table():
     import pandas as pd
 
     from blfmpc.pipeline.benchmark.aggregate import benchmark_rows
-    from experiments.summary import COLUMNS
+    from blfmpc.pipeline.summary import COLUMNS
 
     df = pd.DataFrame({"arm": ["a", "a", "a", "b"], "status": ["reached", "stalled", "reached", "collision"],
                        "time_to_goal": [10.0, None, 20.0, None], "path_length": [5.0, 1.0, 7.0, 2.0],

@@ -11,8 +11,9 @@ import math
 
 import pytest
 
-from experiments import report as rp
-from experiments import table5_search as ts
+from blfmpc.analysis import claims as cl
+from blfmpc.pipeline import report as rp
+from blfmpc.pipeline import table5_search as ts
 
 from tests.test_report import TH, TRAPPED, rest, run
 
@@ -22,20 +23,20 @@ def test_fig6_discounts_the_initial_error_and_judges_after_the_first_entry():
     u = run(tv_e_psiG=52.7, time_outside_eps_after_entry=0.12)
     # starts outside the band (0.04 s), never leaves it after entering: reproduced
     k = run(tv_e_psiG=9.0, time_outside_eps=0.04, time_outside_eps_after_entry=0.0)
-    assert rp.v_fig6({"unconstrained": u, "constrained": k}, TH) == "reproduced"
+    assert cl.v_fig6({"unconstrained": u, "constrained": k}, TH) == "reproduced"
     # leaves it after the entry, only outside the MPC branch: partly
     k2 = run(tv_e_psiG=9.0, time_outside_eps=0.5, time_outside_eps_after_entry=0.3, time_outside_eps_mpc=0.0)
-    assert rp.v_fig6({"unconstrained": u, "constrained": k2}, TH) == "partly"
+    assert cl.v_fig6({"unconstrained": u, "constrained": k2}, TH) == "partly"
     # leaves it inside the MPC branch: not reproduced
     k3 = run(tv_e_psiG=9.0, time_outside_eps_after_entry=0.3, time_outside_eps_mpc=0.1)
-    assert rp.v_fig6({"unconstrained": u, "constrained": k3}, TH) == "not reproduced"
+    assert cl.v_fig6({"unconstrained": u, "constrained": k3}, TH) == "not reproduced"
     # never enters the band, or fluctuates more: not reproduced
-    assert rp.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0, time_outside_eps_after_entry=None)}, TH) \
+    assert cl.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0, time_outside_eps_after_entry=None)}, TH) \
         == "not reproduced"
-    assert rp.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=60.0, time_outside_eps_after_entry=0.0)}, TH) \
+    assert cl.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=60.0, time_outside_eps_after_entry=0.0)}, TH) \
         == "not reproduced"
     # metrics recorded before the key existed: judged on the whole run, as before
-    assert rp.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0, time_outside_eps=0.04)}, TH) == "partly"
+    assert cl.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0, time_outside_eps=0.04)}, TH) == "partly"
 
 
 def test_fig6_headline_is_the_control_cycle_reading_and_the_summary_says_so():
@@ -51,18 +52,18 @@ def test_fig6_headline_is_the_control_cycle_reading_and_the_summary_says_so():
 # --- Figure 9 ---------------------------------------------------------------------------------
 def test_fig9_verdict_carries_the_distance_and_a_second_tolerance_can_change_it():
     m = rest(0.261)
-    assert rp.v_fig9({"run": m}, TH) == "partly (0.261 m from P_T)"
-    loose = rp.case_thresholds(TH, {"name": "x", "thresholds": {"arrive_distance": "arrive_distance_loose"}})
+    assert cl.v_fig9({"run": m}, TH) == "partly (0.261 m from P_T)"
+    loose = cl.case_thresholds(TH, {"name": "x", "thresholds": {"arrive_distance": "arrive_distance_loose"}})
     assert loose["arrive_distance"] == TH["arrive_distance_loose"] and TH["arrive_distance"] == 0.1
-    assert rp.v_fig9({"run": m}, loose) == "reproduced (0.261 m from P_T)"
-    assert rp.v_fig9({"run": rest(TH["arrive_distance_loose"] + 0.1)}, loose).startswith("partly")
-    assert rp.v_fig9({"run": TRAPPED}, loose).startswith("not reproduced")
-    assert rp.v_fig9({"run": run()}, loose) == "reproduced"   # reached: no distance to report
+    assert cl.v_fig9({"run": m}, loose) == "reproduced (0.261 m from P_T)"
+    assert cl.v_fig9({"run": rest(TH["arrive_distance_loose"] + 0.1)}, loose).startswith("partly")
+    assert cl.v_fig9({"run": TRAPPED}, loose).startswith("not reproduced")
+    assert cl.v_fig9({"run": run()}, loose) == "reproduced"   # reached: no distance to report
 
 
 def test_a_case_naming_an_unknown_threshold_is_a_one_line_error():
     with pytest.raises(ValueError, match=r"^conf/claims.yaml: case 'x': unknown thresholds arrive_distance: nope$"):
-        rp.case_thresholds(TH, {"name": "x", "thresholds": {"arrive_distance": "nope"}})
+        cl.case_thresholds(TH, {"name": "x", "thresholds": {"arrive_distance": "nope"}})
 
 
 def test_a_verdict_that_differs_only_in_its_distance_is_not_another_verdict():
@@ -79,21 +80,21 @@ def test_fig10_names_every_circle_form_it_fails_under():
     e, c = run(path_length=12.77, clearance_rect_m=0.551), run(path_length=13.06, clearance_rect_m=0.82)
     classic = run(path_length=12.71, clearance_rect_m=0.449)        # the circle both shorter and closer
     ok = run(path_length=13.2, clearance_rect_m=0.9)
-    assert rp.v_fig10({"ellipse": e, "circle": c, "circle rectangle/classic": classic, "circle ellipse/scaled": ok}, TH) \
+    assert cl.v_fig10({"ellipse": e, "circle": c, "circle rectangle/classic": classic, "circle ellipse/scaled": ok}, TH) \
         == "partly (rests on the circle's Gaussian form: not with rectangle/classic)"
-    assert rp.v_fig10({"ellipse": e, "circle": c, "circle a": classic, "circle b": classic}, TH).endswith("not with a, b)")
-    assert rp.v_fig10({"ellipse": e, "circle": c, "circle ellipse/scaled": ok}, TH) == "reproduced"
+    assert cl.v_fig10({"ellipse": e, "circle": c, "circle a": classic, "circle b": classic}, TH).endswith("not with a, b)")
+    assert cl.v_fig10({"ellipse": e, "circle": c, "circle ellipse/scaled": ok}, TH) == "reproduced"
 
 
 # --- Figure 12 --------------------------------------------------------------------------------
 def test_fig12_needs_a_faster_convergence_for_reproduced():
     b = run(tv_omega=30.0, max_abs_omega=15.0, settle_time_omega=18.93)
-    assert rp.v_fig12({"proposed": run(settle_time_omega=17.0), "baseline": b}, TH) == "reproduced"
-    assert rp.v_fig12({"proposed": run(settle_time_omega=19.71), "baseline": b}, TH) == "partly"     # slower
-    assert rp.v_fig12({"proposed": run(settle_time_omega=None), "baseline": b}, TH) == "partly"      # never settles
-    assert rp.v_fig12({"proposed": run(settle_time_omega=30.0),
+    assert cl.v_fig12({"proposed": run(settle_time_omega=17.0), "baseline": b}, TH) == "reproduced"
+    assert cl.v_fig12({"proposed": run(settle_time_omega=19.71), "baseline": b}, TH) == "partly"     # slower
+    assert cl.v_fig12({"proposed": run(settle_time_omega=None), "baseline": b}, TH) == "partly"      # never settles
+    assert cl.v_fig12({"proposed": run(settle_time_omega=30.0),
                        "baseline": run(tv_omega=30.0, max_abs_omega=15.0, settle_time_omega=None)}, TH) == "reproduced"
-    assert rp.v_fig12({"proposed": run(settle_time_omega=1.0), "baseline": run(tv_omega=30.0, settle_time_omega=18.9)}, TH) \
+    assert cl.v_fig12({"proposed": run(settle_time_omega=1.0), "baseline": run(tv_omega=30.0, settle_time_omega=18.9)}, TH) \
         == "not reproduced"                                                                          # peak not lower
     assert "not faster" in rp.o_fig12({"proposed": run(settle_time_omega=19.71), "baseline": b}, TH)
 
@@ -134,7 +135,7 @@ def test_theorem1_counts_distinct_scenarios_and_says_when_V_never_rises():
     assert "2 distinct scenarios" in text and "3 distinct scenario and controller pairs" in text
     assert "V never rises in any of them" in text
     assert "V never rises" not in rp.o_thm1([("table4/case1__proposed__exact", run(max_dV=1e-9))], TH)
-    assert rp.v_thm1(runs, TH) == "partly"       # unchanged: no run collides anywhere
+    assert cl.v_thm1(runs, TH) == "partly"       # unchanged: no run collides anywhere
 
 
 # --- the rotation sweep -------------------------------------------------------------------------

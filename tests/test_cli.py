@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from blfmpc.pipeline.config import available_experiments, compose
-from experiments import run as run_mod
+from blfmpc.pipeline import entry as run_mod
 
 FAST = ["sim.t_max=3.0", "output.write_figures=false", "output.progress=false"]
 
@@ -218,10 +218,11 @@ def test_other_entry_points_parse_their_arguments(module):
 
 
 def test_report_names_a_corrupt_metrics_file(tmp_path, monkeypatch, capsys):
-    """A truncated metrics.json read by experiments.report: one line naming the file, exit 2."""
+    """A truncated metrics.json read by the report (blfmpc.pipeline.report, ``python -m
+    experiments.report``): one line naming the file, exit 2."""
     import shutil
 
-    from experiments import report
+    from blfmpc.pipeline import report
 
     root = Path(__file__).resolve().parent.parent
     shutil.copytree(root / "results", tmp_path / "results", ignore=shutil.ignore_patterns("runs"))

@@ -1,6 +1,6 @@
 """One entry point for every experiment (issue 19, item 4): ``python -m experiments.run
 +exp=NAME`` runs the tables itself and hands marine, table5_search and the benchmarks to their
-own runners (experiments/_dispatch.py); an unknown name is one line."""
+own runners (blfmpc.pipeline.entry, experiments/_dispatch.py); an unknown name is one line."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from experiments import run as run_cli
+from blfmpc.pipeline import entry as run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["benchmark.n_scenarios=2", "benchmark.generator.field=[8.0,8.0]", "benchmark.generator.level_kind=count",

@@ -19,9 +19,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from experiments.interpretations import load_choices
-from experiments.plot_data import thin
-from experiments.summary import COLUMNS, run_row, table_row
+from blfmpc.pipeline.interpretations import load_choices
+from blfmpc.pipeline.plot_data import thin
+from blfmpc.pipeline.summary import COLUMNS, run_row, table_row
 
 ROOT = Path(__file__).resolve().parent.parent
 # This interpreter's own dvc (its venv's bin/) before one on PATH: a venv that is not activated still

@@ -201,7 +201,7 @@ def test_bad_grid_values_name_their_key(grid, key):
 
 
 def test_run_py_refuses_the_grid_experiment():
-    from experiments.run import check
+    from blfmpc.pipeline.tables import check
 
     with pytest.raises(ConfigError) as err:
         check(compose(["+exp=marine"]), overrides=["+exp=marine"])

@@ -164,8 +164,8 @@ def test_the_reading_axis_multiplies_only_the_methods_that_read_eq11(go_to_goal)
 
 
 def test_a_third_method_runs_on_table4_with_summary_rows_and_figure(go_to_goal):
-    from experiments.run import execute, summary_table
-    from experiments.summary import table_rows
+    from blfmpc.pipeline.tables import execute, summary_table
+    from blfmpc.pipeline.summary import table_rows
 
     from blfmpc.analysis.plotting import FIGURES
 
@@ -193,7 +193,7 @@ def test_run_metrics_of_the_paper_methods_keep_their_keys():
 
     doc = json.loads((Path(__file__).resolve().parent.parent / "results" / "table4" / "metrics.json").read_text())
     committed = set(doc["runs"]["case1__proposed__exact"]) - {"stability"}   # the dvc stage's probe (issue 18), off here
-    from experiments.run import execute
+    from blfmpc.pipeline.tables import execute
 
     out = execute(compose([*TABLE4, "sim.t_max=1.0", "sim.stop_at_goal=true"]))
     assert set(out["metrics"]["case1__proposed__exact"]) == set(committed)

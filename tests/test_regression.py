@@ -21,9 +21,9 @@ import pytest
 
 from blfmpc.pipeline.config import compose
 from blfmpc.analysis.stability import REL, SPREAD_FACTOR, compare_docs
-from experiments.interpretations import load_choices, run_all
-from experiments.report import TABLES, render
-from experiments.run import execute
+from blfmpc.pipeline.interpretations import load_choices, run_all
+from blfmpc.pipeline.report import TABLES, render
+from blfmpc.pipeline.tables import execute
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from experiments import report as rp
+from blfmpc.analysis import claims as cl
+from blfmpc.pipeline import report as rp
 
 ROOT = Path(__file__).resolve().parent.parent
 TH = rp.load_claims()["thresholds"]
@@ -44,28 +45,28 @@ TRAPPED = run(status="stalled", reached=False, final_distance=8.5, final_to_targ
 # --- arrival -------------------------------------------------------------------------------
 def test_a_run_resting_1_m_off_the_target_has_not_arrived():
     m = rest(1.01)
-    assert rp.at_rest(m, TH) and not rp.arrived(m, TH)
-    assert rp.v_fig9({"run": m}, TH) == "partly (1.010 m from P_T)"
+    assert cl.at_rest(m, TH) and not cl.arrived(m, TH)
+    assert cl.v_fig9({"run": m}, TH) == "partly (1.010 m from P_T)"
 
 
 def test_arrival_needs_both_the_rest_point_and_the_distance():
-    assert rp.arrived(run(), TH)
-    assert rp.arrived(rest(TH["arrive_distance"] * 0.5), TH)
-    assert rp.v_fig9({"run": rest(TH["arrive_distance"] * 0.5)}, TH) == f"reproduced ({TH['arrive_distance'] * 0.5:.3f} m from P_T)"
+    assert cl.arrived(run(), TH)
+    assert cl.arrived(rest(TH["arrive_distance"] * 0.5), TH)
+    assert cl.v_fig9({"run": rest(TH["arrive_distance"] * 0.5)}, TH) == f"reproduced ({TH['arrive_distance'] * 0.5:.3f} m from P_T)"
     far_from_rest_point = run(status="stalled", reached=False, final_distance=0.05, final_to_target_equilibrium=0.5)
-    assert not rp.at_rest(far_from_rest_point, TH) and not rp.arrived(far_from_rest_point, TH)
-    assert rp.v_fig9({"run": TRAPPED}, TH) == "not reproduced (8.500 m from P_T)"
+    assert not cl.at_rest(far_from_rest_point, TH) and not cl.arrived(far_from_rest_point, TH)
+    assert cl.v_fig9({"run": TRAPPED}, TH) == "not reproduced (8.500 m from P_T)"
     timeout = run(status="timeout", reached=False, final_distance=0.05, final_to_target_equilibrium=0.0)
-    assert not rp.at_rest(timeout, TH)
+    assert not cl.at_rest(timeout, TH)
 
 
 # --- Table 8, state constraints --------------------------------------------------------------
 def test_zero_vs_zero_seconds_outside_the_band_is_not_checkable():
-    assert rp.v_t8_state([("s", run(), run())], TH) == "not checkable"
-    assert rp.v_t8_state([], TH) == "not checkable"
-    assert rp.v_t8_state([("s", run(), run()), ("t", run(), run(time_outside_eps=0.5))], TH) == "reproduced"
-    assert rp.v_t8_state([("t", run(time_outside_eps=0.5), run())], TH) == "not reproduced"
-    assert rp.v_t8_state([("a", run(), run(time_outside_eps=0.5)), ("b", run(time_outside_eps=0.5), run())], TH) == "partly"
+    assert cl.v_t8_state([("s", run(), run())], TH) == "not checkable"
+    assert cl.v_t8_state([], TH) == "not checkable"
+    assert cl.v_t8_state([("s", run(), run()), ("t", run(), run(time_outside_eps=0.5))], TH) == "reproduced"
+    assert cl.v_t8_state([("t", run(time_outside_eps=0.5), run())], TH) == "not reproduced"
+    assert cl.v_t8_state([("a", run(), run(time_outside_eps=0.5)), ("b", run(time_outside_eps=0.5), run())], TH) == "partly"
 
 
 # --- Theorem 1 -------------------------------------------------------------------------------
@@ -73,59 +74,59 @@ def test_theorem1_uses_the_corrected_premise_and_needs_a_check_that_can_fail():
     # a collision of a run meeting only the printed premise V(0) < min K_o is not a counterexample
     printed_only = run(status="collision", reached=False, theorem1_condition=True, theorem1_condition_half=False)
     safe = run()
-    assert rp.v_thm1([("a", printed_only), ("b", safe)], TH) == "reproduced"
-    assert rp.v_thm1([("a", printed_only)], TH) == "not checkable"
+    assert cl.v_thm1([("a", printed_only), ("b", safe)], TH) == "reproduced"
+    assert cl.v_thm1([("a", printed_only)], TH) == "not checkable"
     # a collision under the corrected premise V(0) < min K_o / 2 is
-    assert rp.v_thm1([("a", run(status="collision", reached=False))], TH) == "not reproduced"
+    assert cl.v_thm1([("a", run(status="collision", reached=False))], TH) == "not reproduced"
     # no run collides anywhere: the no-collision half cannot fail
-    assert rp.v_thm1([("b", safe)], TH) == "partly"
+    assert cl.v_thm1([("b", safe)], TH) == "partly"
     # V rising under the exact reading at the 0.01 s step fails it; at a 1 s step or printed it does not count
-    assert rp.v_thm1([("b", run(max_dV=1e-3))], TH) == "not reproduced"
-    assert rp.v_thm1([("b", run(max_dV=1e-3, reading="printed"))], TH) == "partly"
-    assert rp.v_thm1([("b", run(max_dV=1e-3, duration=200.0, steps=201))], TH) == "partly"
+    assert cl.v_thm1([("b", run(max_dV=1e-3))], TH) == "not reproduced"
+    assert cl.v_thm1([("b", run(max_dV=1e-3, reading="printed"))], TH) == "partly"
+    assert cl.v_thm1([("b", run(max_dV=1e-3, duration=200.0, steps=201))], TH) == "partly"
 
 
 def test_theorem3_needs_every_fine_step_run_at_the_target_and_a_field_zero_there():
-    assert rp.v_thm3([("a", run()), ("b", run(duration=200.0, steps=201, reached=False, status="timeout"))], TH) == "reproduced"
-    assert rp.v_thm3([("a", run()), ("b", TRAPPED)], TH) == "not reproduced"
-    assert rp.v_thm3([("a", run(target_equilibrium_offset=0.1))], TH) == "not reproduced"
-    assert rp.v_thm3([("a", run(target_equilibrium_offset=0.1, reading="printed"))], TH) == "reproduced"
+    assert cl.v_thm3([("a", run()), ("b", run(duration=200.0, steps=201, reached=False, status="timeout"))], TH) == "reproduced"
+    assert cl.v_thm3([("a", run()), ("b", TRAPPED)], TH) == "not reproduced"
+    assert cl.v_thm3([("a", run(target_equilibrium_offset=0.1))], TH) == "not reproduced"
+    assert cl.v_thm3([("a", run(target_equilibrium_offset=0.1, reading="printed"))], TH) == "reproduced"
 
 
 # --- S (Figures 13, 14; Table 8) -------------------------------------------------------------
 def test_fig13_magnitude_and_comparability():
     p, b = TH["paper_S_fig13_proposed"], TH["paper_S_fig13_baseline"]
     good = {"proposed": run(S_rest=p, S_speed_rest=p - 0.5), "baseline": run(S_rest=b, S_speed_rest=b - 0.5)}
-    assert rp.v_fig13(good, TH) == "reproduced"
+    assert cl.v_fig13(good, TH) == "reproduced"
     # both at rest, S comparable, direction as Table 8 but magnitude out (the printed Table 5 runs)
-    assert rp.v_fig13({"proposed": rest(0.26, S_rest=1.91, S_speed_rest=1.47),
+    assert cl.v_fig13({"proposed": rest(0.26, S_rest=1.91, S_speed_rest=1.47),
                        "baseline": rest(1.01, S_rest=2.48, S_speed_rest=1.34)}, TH) == "not reproduced (magnitude)"
     # the speed term alone out of reach is enough
-    assert rp.v_fig13({"proposed": run(S_rest=p, S_speed_rest=p + TH["S_tol"] + 0.01),
+    assert cl.v_fig13({"proposed": run(S_rest=p, S_speed_rest=p + TH["S_tol"] + 0.01),
                        "baseline": TRAPPED}, TH) == "not reproduced (magnitude)"
     # a trapped run and nothing to compare
-    assert rp.v_fig13({"proposed": TRAPPED, "baseline": dict(TRAPPED)}, TH) == "not checkable"
-    assert rp.v_fig13({"proposed": TRAPPED, "baseline": run(S_rest=b)}, TH) == "not checkable"
+    assert cl.v_fig13({"proposed": TRAPPED, "baseline": dict(TRAPPED)}, TH) == "not checkable"
+    assert cl.v_fig13({"proposed": TRAPPED, "baseline": run(S_rest=b)}, TH) == "not checkable"
 
 
 def test_fig14_rule():
     r = lambda a, b: {"case1 proposed": run(S_final=a), "case1 baseline": run(S_final=b),  # noqa: E731
                       "case2 proposed": run(S_final=a), "case2 baseline": run(S_final=b)}
-    assert rp.v_fig14(r(1.1, 3.5), TH) == "reproduced"
-    assert rp.v_fig14(r(1.5, 2.5), TH) == "partly"
-    assert rp.v_fig14(r(8.0, 8.0), TH) == "not reproduced"
+    assert cl.v_fig14(r(1.1, 3.5), TH) == "reproduced"
+    assert cl.v_fig14(r(1.5, 2.5), TH) == "partly"
+    assert cl.v_fig14(r(8.0, 8.0), TH) == "not reproduced"
 
 
 def test_t8_S_and_input_rules():
-    assert rp.v_t8_S([("a", run(S_rest=1.0), run(S_rest=2.0))], TH) == "reproduced"
-    assert rp.v_t8_S([("a", run(S_rest=1.0), run(S_rest=2.0)), ("b", run(S_rest=2.0), run(S_rest=1.0))], TH) == "partly"
-    assert rp.v_t8_S([("a", run(S_rest=2.0), run(S_rest=1.0))], TH) == "not reproduced"
-    assert rp.v_t8_S([], TH) == "not checkable"
-    assert rp.v_t8_input([("a", run(), run(time_outside_omega=0.7))], TH) == "reproduced"
-    assert rp.v_t8_input([("a", run(time_outside_omega=0.01), run(time_outside_omega=0.7))], TH) == "partly"
-    assert rp.v_t8_input([("a", run(time_outside_omega=0.01, time_outside_omega_mpc=0.01), run(time_outside_omega=0.7))],
+    assert cl.v_t8_S([("a", run(S_rest=1.0), run(S_rest=2.0))], TH) == "reproduced"
+    assert cl.v_t8_S([("a", run(S_rest=1.0), run(S_rest=2.0)), ("b", run(S_rest=2.0), run(S_rest=1.0))], TH) == "partly"
+    assert cl.v_t8_S([("a", run(S_rest=2.0), run(S_rest=1.0))], TH) == "not reproduced"
+    assert cl.v_t8_S([], TH) == "not checkable"
+    assert cl.v_t8_input([("a", run(), run(time_outside_omega=0.7))], TH) == "reproduced"
+    assert cl.v_t8_input([("a", run(time_outside_omega=0.01), run(time_outside_omega=0.7))], TH) == "partly"
+    assert cl.v_t8_input([("a", run(time_outside_omega=0.01, time_outside_omega_mpc=0.01), run(time_outside_omega=0.7))],
                          TH) == "not reproduced"
-    assert rp.v_t8_input([("a", run(), run())], TH) == "not reproduced"
+    assert cl.v_t8_input([("a", run(), run())], TH) == "not reproduced"
 
 
 def test_pair_selection_takes_every_scenario_where_both_reach():
@@ -146,33 +147,33 @@ def test_pair_selection_takes_every_scenario_where_both_reach():
 
 # --- the other figure rules --------------------------------------------------------------------
 def test_figure_rules_5_to_12():
-    assert rp.v_fig5({"a": run(), "b": run()}, TH) == "reproduced"
-    assert rp.v_fig5({"a": run(), "b": run(settle_time_e=None)}, TH) == "not reproduced"
+    assert cl.v_fig5({"a": run(), "b": run()}, TH) == "reproduced"
+    assert cl.v_fig5({"a": run(), "b": run(settle_time_e=None)}, TH) == "not reproduced"
     u = run(tv_e_psiG=50.0, time_outside_omega=1.0, time_outside_omega_mpc=1.0)
-    assert rp.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0)}, TH) == "reproduced"
-    assert rp.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0, time_outside_eps=0.04)}, TH) == "partly"
-    assert rp.v_fig6({"unconstrained": run(tv_e_psiG=0.96), "constrained": run(tv_e_psiG=2.45)}, TH) == "not reproduced"
-    assert rp.v_fig7({"unconstrained": u, "constrained": run()}, TH) == "reproduced"
-    assert rp.v_fig7({"unconstrained": u, "constrained": run(time_outside_omega=0.04)}, TH) == "partly"
-    assert rp.v_fig7({"unconstrained": run(), "constrained": run()}, TH) == "not reproduced"
-    assert rp.v_fig8({"run": run()}, TH) == "reproduced"
-    assert rp.v_fig8({"run": run(clearance_de=-0.1)}, TH) == "not reproduced"
+    assert cl.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0)}, TH) == "reproduced"
+    assert cl.v_fig6({"unconstrained": u, "constrained": run(tv_e_psiG=9.0, time_outside_eps=0.04)}, TH) == "partly"
+    assert cl.v_fig6({"unconstrained": run(tv_e_psiG=0.96), "constrained": run(tv_e_psiG=2.45)}, TH) == "not reproduced"
+    assert cl.v_fig7({"unconstrained": u, "constrained": run()}, TH) == "reproduced"
+    assert cl.v_fig7({"unconstrained": u, "constrained": run(time_outside_omega=0.04)}, TH) == "partly"
+    assert cl.v_fig7({"unconstrained": run(), "constrained": run()}, TH) == "not reproduced"
+    assert cl.v_fig8({"run": run()}, TH) == "reproduced"
+    assert cl.v_fig8({"run": run(clearance_de=-0.1)}, TH) == "not reproduced"
     e, c = run(path_length=12.7, clearance_rect_m=0.55), run(path_length=13.1, clearance_rect_m=0.82)
-    assert rp.v_fig10({"ellipse": e, "circle": c, "circle x": c}, TH) == "reproduced"
-    assert rp.v_fig10({"ellipse": e, "circle": c, "circle x": run(path_length=12.6, clearance_rect_m=0.45)}, TH) \
+    assert cl.v_fig10({"ellipse": e, "circle": c, "circle x": c}, TH) == "reproduced"
+    assert cl.v_fig10({"ellipse": e, "circle": c, "circle x": run(path_length=12.6, clearance_rect_m=0.45)}, TH) \
         == "partly (rests on the circle's Gaussian form: not with x)"
-    assert rp.v_fig10({"ellipse": e, "circle": e}, TH) == "not reproduced"
-    assert rp.v_fig11({"proposed": run(tv_e_psiG=1.0, settle_time_e=12.0), "baseline": run(tv_e_psiG=2.0, settle_time_e=7.0)}, TH) == "reproduced"
-    assert rp.v_fig11({"proposed": run(tv_e_psiG=1.0, settle_time_e=5.0), "baseline": run(tv_e_psiG=2.0, settle_time_e=7.0)}, TH) == "partly"
-    assert rp.v_fig11({"proposed": run(tv_e_psiG=2.3), "baseline": run(tv_e_psiG=1.1)}, TH) == "not reproduced"
+    assert cl.v_fig10({"ellipse": e, "circle": e}, TH) == "not reproduced"
+    assert cl.v_fig11({"proposed": run(tv_e_psiG=1.0, settle_time_e=12.0), "baseline": run(tv_e_psiG=2.0, settle_time_e=7.0)}, TH) == "reproduced"
+    assert cl.v_fig11({"proposed": run(tv_e_psiG=1.0, settle_time_e=5.0), "baseline": run(tv_e_psiG=2.0, settle_time_e=7.0)}, TH) == "partly"
+    assert cl.v_fig11({"proposed": run(tv_e_psiG=2.3), "baseline": run(tv_e_psiG=1.1)}, TH) == "not reproduced"
     # gentler, convergence not recorded: only partly (tests/test_claims_review.py: the convergence half)
-    assert rp.v_fig12({"proposed": run(), "baseline": run(tv_omega=30.0, max_abs_omega=15.0)}, TH) == "partly"
-    assert rp.v_fig12({"proposed": run(), "baseline": run(tv_omega=30.0)}, TH) == "not reproduced"
+    assert cl.v_fig12({"proposed": run(), "baseline": run(tv_omega=30.0, max_abs_omega=15.0)}, TH) == "partly"
+    assert cl.v_fig12({"proposed": run(), "baseline": run(tv_omega=30.0)}, TH) == "not reproduced"
 
 
 def test_counts_put_magnitude_with_not_reproduced():
     rows = [{"verdict": v} for v in ("reproduced", "partly", "not reproduced (magnitude)", "not reproduced", "not checkable")]
-    assert rp.counts(rows) == {"reproduced": 1, "partly": 1, "not reproduced": 2, "not checkable": 1}
+    assert cl.counts(rows) == {"reproduced": 1, "partly": 1, "not reproduced": 2, "not checkable": 1}
 
 
 def test_intervals_text():
@@ -192,7 +193,7 @@ def test_every_claim_names_a_rule_and_its_runs_exist():
     C = rp.load_claims()
     R, I, _ = _committed()
     for c in C["claims"]:
-        assert c["verdict"] in rp.VERDICTS, c["id"]
+        assert c["verdict"] in cl.VERDICTS, c["id"]
         assert c["id"] in rp.OURS or c["verdict"] in rp.OURS, c["id"]
         names = {f for _, f, _, _ in string.Formatter().parse(c["rule"]) if f}
         assert names <= set(C["thresholds"]), (c["id"], names)
@@ -200,7 +201,7 @@ def test_every_claim_names_a_rule_and_its_runs_exist():
             for ref in case["runs"].values():
                 rp.resolve(ref, R, I)   # KeyError if a run is missing
     rows = rp.evaluate_claims(C, R, I)
-    assert all(any(r["verdict"].startswith(v) for v in rp.VERDICT_WORDS) for r in rows)
+    assert all(any(r["verdict"].startswith(v) for v in cl.VERDICT_WORDS) for r in rows)
 
 
 def _summary_block(path: Path) -> str:
@@ -216,14 +217,14 @@ def test_readme_summary_matches_the_report():
     from blfmpc.analysis.stability import ranged
 
     rows = rp.evaluate_claims(rp.load_claims(), ranged(R), ranged(I))   # as the report reads them (issue 18)
-    n = rp.counts(rows)
+    n = cl.counts(rows)
     lines = block.splitlines()
     assert all(line.startswith("- ") for line in lines) and len(lines) <= 20
     assert lines[0].startswith(f"- {len(rows)} claims,") and (
         f"{n['reproduced']} reproduced, {n['partly']} partly, {n['not reproduced']} not reproduced, "
         f"{n['not checkable']} not checkable.") in lines[0]
     assert [line for line in lines if line.startswith("- Not reproduced: ")] == [
-        f"- Not reproduced: {r['short']}." for r in rows if rp.verdict_word(r["verdict"]) == "not reproduced"]
+        f"- Not reproduced: {r['short']}." for r in rows if cl.verdict_word(r["verdict"]) == "not reproduced"]
     assert n["not reproduced"] > 0   # the committed claims have some: the lines above are not vacuous
 
 
@@ -281,10 +282,10 @@ def test_speed_term_of_S_is_a_lower_bound_computed_from_the_speed_profile():
 def test_search_agreement_counts_closed_loop_vs_flow_line():
     flow_rest = {"status": "rest", "end_to_target_equilibrium": 0.001, "end_distance": 0.26}
     flow_trap = {"status": "rest", "end_to_target_equilibrium": 8.6, "end_distance": 8.5}
-    assert rp.flow_escapes(flow_rest, TH) and not rp.flow_escapes(flow_trap, TH)
-    assert rp.flow_escapes({"status": "target", "end_to_target_equilibrium": None}, TH)
+    assert cl.flow_escapes(flow_rest, TH) and not cl.flow_escapes(flow_trap, TH)
+    assert cl.flow_escapes({"status": "target", "end_to_target_equilibrium": None}, TH)
     S = {"K_o1": {"81": {"exact": {"closed": rest(0.11), "flow": flow_rest}},
                   "82": {"exact": {"closed": TRAPPED, "flow": flow_rest}}},
          "sigma": {"1": {"1": {"readings": {"exact": {"closed": TRAPPED, "flow": flow_trap}}}}},
          "alternatives": {"x": {"name": "x", "readings": {"exact": {"closed": run(), "flow": flow_trap}}}}}
-    assert rp.agreement(S, TH) == {"exact": [4, ["K_o,1 = 82", "x"]]}
+    assert cl.agreement(S, TH) == {"exact": [4, ["K_o,1 = 82", "x"]]}

@@ -3,7 +3,7 @@ hand-made metrics document (rules applied in code, not by hand)."""
 
 from __future__ import annotations
 
-from experiments.report_escape import arrives, escape_section, guarantee_failures
+from blfmpc.analysis.escape_report import arrives, escape_section, guarantee_failures
 
 
 def _m(status="stalled", final_to_rest=5.0, reached=False, **extra):

@@ -55,7 +55,7 @@ def test_block_spread_range_sensitive_and_flips():
 
 def test_execute_probes_a_run_and_the_nominal_metrics_are_unchanged():
     from blfmpc.pipeline.config import compose
-    from experiments.run import execute
+    from blfmpc.pipeline.tables import execute
 
     cfg = compose(["+exp=table4", "sim.t_max=5", "output.write_figures=false", "output.progress=false"])
     plain, probed = execute(cfg, probe=0), execute(cfg, probe=2)
@@ -67,7 +67,7 @@ def test_execute_probes_a_run_and_the_nominal_metrics_are_unchanged():
 
 def test_perturbed_spec_moves_start_heading_and_target_of_that_run_only():
     from blfmpc.pipeline.config import build, compose
-    from experiments.run import perturbed_spec
+    from blfmpc.pipeline.tables import perturbed_spec
 
     cfg = compose(["+exp=table5", "output.write_figures=false", "output.progress=false"])
     spec = build(cfg)[0][2]
@@ -81,7 +81,7 @@ def test_perturbed_spec_moves_start_heading_and_target_of_that_run_only():
 def test_bad_stability_draws_is_a_one_line_config_error():
     from blfmpc.pipeline.config import compose
     from blfmpc.errors import ConfigError
-    from experiments.run import stability_draws
+    from blfmpc.pipeline.tables import stability_draws
 
     with pytest.raises(ConfigError, match="output.stability_draws"):
         stability_draws(compose(["+exp=table4", "output.stability_draws=-1"]))
@@ -147,7 +147,7 @@ def test_report_and_readme_summary_do_not_change_when_numbers_move_within_their_
     """REPLICATION.md and the README summary rendered from the committed metrics, and again with
     every rounding-sensitive number moved to either end of its stored range (and every other
     number by half its spread): the text is identical."""
-    from experiments.report import TABLES, readme_summary, render
+    from blfmpc.pipeline.report import TABLES, readme_summary, render
 
     R = {t: _load(t) for t in TABLES}
     I, S = _load("interpretations"), _load("table5_search")
@@ -172,7 +172,7 @@ def test_report_and_readme_summary_do_not_change_when_numbers_move_within_their_
 
 
 def test_a_verdict_that_reads_a_sensitive_number_says_so():
-    from experiments.report import _verdict_cell, evaluate_claims, load_claims
+    from blfmpc.pipeline.report import _verdict_cell, evaluate_claims, load_claims
 
     R = {t: _load(t) for t in ("table2", "table3", "table4", "table5", "table6", "table7")}
     I = _load("interpretations")
@@ -264,7 +264,7 @@ def test_check_outputs_accepts_a_clean_tree():
 _PROBE = """
 import json
 from blfmpc.pipeline.config import compose
-from experiments.run import execute
+from blfmpc.pipeline.tables import execute
 cfg = compose(["+exp=table3", "heading.sampling=zoh_omega", "output.write_figures=false", "output.progress=false"])
 print(json.dumps({r: m["tv_e_psiG"] for r, m in execute(cfg, probe=0)["metrics"].items()}))
 """
@@ -298,7 +298,7 @@ def test_regression_passes_from_initial_states_perturbed_by_ulps():
     did not use (seeded from another name): every metric within its stored spread tolerance."""
     from blfmpc.pipeline.config import build, compose
     from blfmpc.analysis.stability import compare_docs, perturbed_starts
-    from experiments.run import _measure, perturbed_spec
+    from blfmpc.pipeline.tables import _measure, perturbed_spec
 
     problems = []
     for table in ("table2", "table3", "table4", "table5", "table6", "table7"):

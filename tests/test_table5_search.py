@@ -1,4 +1,4 @@
-"""The Table 5 search (experiments/table5_search.py): its obstacle transforms, and two points of
+"""The Table 5 search (blfmpc.pipeline.table5_search): its obstacle transforms, and two points of
 the committed K_o,1 sweep recomputed (the search's own metric regression)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from experiments import table5_search as ts
+from blfmpc.pipeline import table5_search as ts
 from test_regression import compare
 
 ROOT = Path(__file__).resolve().parent.parent

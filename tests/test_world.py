@@ -365,7 +365,7 @@ def test_a_toy_controller_collides_with_the_world():
     ("proposed.construction=ellipse", "proposed.construction"),
 ])
 def test_cli_bad_shapes_exit_2_with_one_line(override, key, tmp_path, capsys):
-    from experiments import run as run_mod
+    from blfmpc.pipeline import entry as run_mod
 
     code = run_mod.main(["+exp=rotated", override, f"output.results_dir={tmp_path}", f"output.figures_dir={tmp_path}"])
     _, err = capsys.readouterr()
