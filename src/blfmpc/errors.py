@@ -1,6 +1,6 @@
 """Typed errors of the library.
 
-Every check on user input raises :class:`ConfigError` with a one-line message of the form
+Every check on user input raises `ConfigError` with a one-line message of the form
 ``<key> = <value>: <rule>`` so that the command line can print it as is and exit with code 2.
 """
 
@@ -35,7 +35,7 @@ class CompositionError(ValueError):
 
 
 def require_finite(key: str, value: float) -> float:
-    """Return ``float(value)`` or raise :class:`ConfigError` when it is not a finite number.
+    """Return ``float(value)`` or raise `ConfigError` when it is not a finite number.
     ``None``, booleans and strings are not numbers here (``float("1")`` and ``float(True)``
     would silently accept them)."""
     if value is None or isinstance(value, (bool, str, bytes)) or type(value).__name__ == "bool_":
@@ -50,7 +50,7 @@ def require_finite(key: str, value: float) -> float:
 
 
 def require_positive(key: str, value: float) -> float:
-    """Return ``float(value)`` or raise :class:`ConfigError` unless it is finite and > 0."""
+    """Return ``float(value)`` or raise `ConfigError` unless it is finite and > 0."""
     x = require_finite(key, value)
     if x <= 0.0:
         raise ConfigError(key, value, "must be > 0")
@@ -58,7 +58,7 @@ def require_positive(key: str, value: float) -> float:
 
 
 def require_nonnegative(key: str, value: float) -> float:
-    """Return ``float(value)`` or raise :class:`ConfigError` unless it is finite and >= 0."""
+    """Return ``float(value)`` or raise `ConfigError` unless it is finite and >= 0."""
     x = require_finite(key, value)
     if x < 0.0:
         raise ConfigError(key, value, "must be >= 0")
@@ -66,7 +66,7 @@ def require_nonnegative(key: str, value: float) -> float:
 
 
 def require_bool(key: str, value: Any) -> bool:
-    """Return ``value`` or raise :class:`ConfigError` unless it is a real ``bool`` (not 0/1, not
+    """Return ``value`` or raise `ConfigError` unless it is a real ``bool`` (not 0/1, not
     the string "true")."""
     if not isinstance(value, bool):
         raise ConfigError(key, value, "must be true or false")
@@ -80,7 +80,7 @@ ANGLE_LIMIT = 1e6
 
 
 def require_angle(key: str, value: Any, limit: float = ANGLE_LIMIT, unit: str = "rad") -> float:
-    """Return ``float(value)`` or raise :class:`ConfigError` unless it is finite and within
+    """Return ``float(value)`` or raise `ConfigError` unless it is finite and within
     ``limit`` (in ``unit``) of 0, so that wrapping it (or adding a turn to it) stays finite and
     meaningful (1e308 passes ``isfinite`` but not this)."""
     x = require_finite(key, value)
@@ -91,7 +91,7 @@ def require_angle(key: str, value: Any, limit: float = ANGLE_LIMIT, unit: str = 
 
 
 def require_point(key: str, value: Any) -> tuple[float, float]:
-    """Return a finite 2-tuple or raise :class:`ConfigError`."""
+    """Return a finite 2-tuple or raise `ConfigError`."""
     if value is None or isinstance(value, (str, bytes)):
         raise ConfigError(key, value, "must be a pair (x, y) in metres")
     try:
@@ -104,14 +104,14 @@ def require_point(key: str, value: Any) -> tuple[float, float]:
 
 
 def require_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
-    """Return ``value`` or raise :class:`ConfigError` when it is not one of ``choices``."""
+    """Return ``value`` or raise `ConfigError` when it is not one of ``choices``."""
     if not isinstance(value, str) or value not in choices:
         raise ConfigError(key, value, f"must be one of {', '.join(choices)}")
     return value
 
 
 def require_keys(key: str, section, names, listing: str = "allowed") -> None:
-    """Raise :class:`ConfigError` unless the mapping ``section`` has exactly the keys ``names``:
+    """Raise `ConfigError` unless the mapping ``section`` has exactly the keys ``names``:
     an unknown key is ``<key>.<name> = <value>: unknown key (<listing>: ...)`` (``allowed``
     lists the names sorted, ``expected`` in their order), a missing one ``<key>.<name> = None:
     missing``."""

@@ -7,17 +7,17 @@ constructions, a note on what it builds. ``blfmpc.pipeline.config`` builds the H
 the library parameters by looping over the registries, so an entry needs no edit elsewhere.
 
 External packages add entries through entry points, loaded the first time a registry is read
-(or by :func:`load_plugins`, which the composition root calls at start-up)::
+(or by `load_plugins`, which the composition root calls at start-up)::
 
     [project.entry-points."blfmpc.controllers"]
     go_to_goal = "my_package.control:GoToGoal"      # a module or object whose import registers it
 
 The entry point's name must be the name the loaded code registers; a plugin that fails to load
-or registers nothing raises :class:`PluginError`, one line naming the entry point.
+or registers nothing raises `PluginError`, one line naming the entry point.
 
-A :class:`Registry` is a mapping ``name -> object`` (``CONTROLLERS["proposed"]`` is the class),
-so code that only looks names up is unchanged; :meth:`Registry.entry` gives the whole
-:class:`Entry`.
+A `Registry` is a mapping ``name -> object`` (``CONTROLLERS["proposed"]`` is the class),
+so code that only looks names up is unchanged; `Registry.entry` gives the whole
+`Entry`.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ class Entry:
     params_cls: its parameter dataclass (None: it takes no parameters of its own);
     section: the top-level config key its parameters live under (None: none);
     parse: ``section mapping -> params`` when the section is not a flat dataclass (e.g. the
-    marine plant's nested groups); None: the generic parser (:func:`parse_params`);
+    marine plant's nested groups); None: the generic parser (`parse_params`);
     display_name: how tables, legends and benchmark notes name it;
     notes: one sentence on what it is (the benchmark's construction notes);
     extra: kind-specific declarations (controllers: ``reads_eq11``, ``diagnostics``,
@@ -176,7 +176,7 @@ class Registry(Mapping):
         del self._entries[name]
 
     def snapshot(self) -> dict:
-        """The entries now (restore with :meth:`restore`; tests that register names use it)."""
+        """The entries now (restore with `restore`; tests that register names use it)."""
         return dict(self._entries)
 
     def restore(self, snap: Mapping) -> None:

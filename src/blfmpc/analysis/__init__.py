@@ -1,1 +1,1 @@
-"""From runs to evidence: intervals and paired tests (:mod:`.stats`) and figures (:mod:`.plotting`)."""
+"""From runs to evidence: intervals and paired tests (`.stats`) and figures (`.plotting`)."""

@@ -2,7 +2,7 @@
 benchmark's ``aggregates.json``: each Table 8 claim that the benchmark can test, the paired
 comparisons that bear on it, and a verdict in general.
 
-Claims are data (``CLAIMS``); :func:`verdict` is a pure function of the comparisons. A
+Claims are data (``CLAIMS``); `verdict` is a pure function of the comparisons. A
 comparison *supports* a claim when its bootstrap 95 % interval of the median difference lies
 entirely on the claimed side of 0, *contradicts* it when the interval lies entirely on the
 other side, and is *inconclusive* otherwise (or when no scenario has both values). Verdict:
@@ -11,7 +11,7 @@ other side, and is *inconclusive* otherwise (or when no scenario has both values
 if none is decided, ``not checkable`` without data.
 
 ``remedy_rows`` / ``remedy_section``: the local-minimum remedies (issue 13) judged on the
-benchmark by the rules in :func:`remedy_rows`. The command line is
+benchmark by the rules in `remedy_rows`. The command line is
 ``python -m experiments.benchmark_report [results/benchmark/aggregates.json]``; REPLICATION.md's
 section comes from ``experiments/report.py``.
 """
@@ -140,7 +140,7 @@ def remedy_rows(doc: dict) -> list[dict]:
 
 
 def remedy_section(doc: dict, folder: str | None = None, other: dict | None = None) -> str:
-    """Markdown for :func:`remedy_rows` (empty when the benchmark has no remedy arm). ``folder``:
+    """Markdown for `remedy_rows` (empty when the benchmark has no remedy arm). ``folder``:
     where its results are (named in the text); ``other``: the aggregates of the benchmark shown
     above it, to say whether both ran the same scenarios (their ``set_id``)."""
     rows = remedy_rows(doc)

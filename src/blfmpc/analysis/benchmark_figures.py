@@ -1,9 +1,9 @@
 """The benchmark's figures (issue 9), drawn from its aggregates document and per-run table:
-rates per status vs obstacle density with Wilson intervals (:func:`fig_rates`), the paired
-differences per metric (:func:`fig_paired`), and the gallery's pieces: the worst runs per arm
-(:func:`worst_cases`), one case drawn over its physical obstacles and model boundaries
-(:func:`draw_case`) and a small-palette GIF writer (:func:`small_gif_writer`). The gallery's
-re-simulation and writing live in :mod:`blfmpc.pipeline.benchmark.gallery`."""
+rates per status vs obstacle density with Wilson intervals (`fig_rates`), the paired
+differences per metric (`fig_paired`), and the gallery's pieces: the worst runs per arm
+(`worst_cases`), one case drawn over its physical obstacles and model boundaries
+(`draw_case`) and a small-palette GIF writer (`small_gif_writer`). The gallery's
+re-simulation and writing live in `blfmpc.pipeline.benchmark.gallery`."""
 
 from __future__ import annotations
 

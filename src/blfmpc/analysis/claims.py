@@ -239,7 +239,7 @@ def stable_verdict(vfn, tracked, runs, th) -> str:
 
 
 def verdict_word(verdict: str) -> str:
-    """The verdict's word of :data:`VERDICT_WORDS` ('not reproduced (magnitude)' is 'not reproduced')."""
+    """The verdict's word of `VERDICT_WORDS` ('not reproduced (magnitude)' is 'not reproduced')."""
     return next(v for v in reversed(VERDICT_WORDS) if verdict.startswith(v))
 
 

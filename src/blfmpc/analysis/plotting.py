@@ -1,6 +1,6 @@
 """Figures 5-14 of the paper, drawn from finished runs (this module draws, it never solves).
 
-Each figure function takes a list of :class:`Record` (one per run) and returns a matplotlib
+Each figure function takes a list of `Record` (one per run) and returns a matplotlib
 Figure. ``FIGURES`` maps the paper's figure names to them.
 """
 

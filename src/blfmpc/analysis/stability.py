@@ -20,8 +20,8 @@ The block stored beside a run's metrics (``metrics.json``: ``runs[<id>]["stabili
      "range": {metric: [min, max], ...},                 # the sensitive metrics only
      "sensitive": [metric, ...], "flips": [metric, ...], "rounding_sensitive": bool}
 
-:func:`within_spread` is the comparison the regression uses; :func:`ranged` wraps a metrics
-document so that a report prints a sensitive number from its stored range (:class:`Ranged`),
+`within_spread` is the comparison the regression uses; `ranged` wraps a metrics
+document so that a report prints a sensitive number from its stored range (`Ranged`),
 whatever the nominal value on this machine.
 """
 
@@ -113,8 +113,8 @@ def restrict(block: dict | None, keys) -> dict | None:
 def probe(name: str, start, measure: Callable[[tuple], dict], base: dict, draws: int = DRAWS,
           perturbation: str = PERTURBATION) -> dict:
     """Rerun ``measure(start')`` (the metrics of the run from the perturbed values ``start'``,
-    e.g. (x0, y0, psi0, x_T, y_T)) for each of :func:`perturbed_starts` and return
-    :func:`stability_block` against ``base``."""
+    e.g. (x0, y0, psi0, x_T, y_T)) for each of `perturbed_starts` and return
+    `stability_block` against ``base``."""
     return stability_block(base, [measure(s) for s in perturbed_starts(start, name, draws)], perturbation)
 
 
@@ -155,7 +155,7 @@ def _diff(path: str, new, old, out: list[str], spread=None, flips=()) -> None:
 
 def compare_docs(new, old) -> list[str]:
     """Differences beyond tolerance between a recomputed metrics document ``new`` and the
-    baseline ``old``, one line each: every number within :func:`tolerance` of the baseline (its
+    baseline ``old``, one line each: every number within `tolerance` of the baseline (its
     spread from the baseline's stability block of the run it belongs to), statuses, strings,
     booleans and missing values exactly unless the baseline's block lists the key under
     ``flips``. Stability blocks themselves are not compared (a spread is machine-dependent)."""
@@ -193,7 +193,7 @@ def most_sensitive(doc: dict, n: int = 5, keys=HEADLINE) -> list[tuple[str, str,
 
 def sensitive_runs(doc: dict, keys=HEADLINE) -> list[tuple[float, str, str, float, float]]:
     """(score, run path, metric, value, spread) of every rounding-sensitive run, worst first
-    (see :func:`most_sensitive`)."""
+    (see `most_sensitive`)."""
     worst = []
     for path, m, st in iter_blocks(doc):
         best = None
@@ -215,7 +215,7 @@ def sensitive_runs(doc: dict, keys=HEADLINE) -> list[tuple[float, str, str, floa
 # reports: print a sensitive number from its stored range
 # ----------------------------------------------------------------------------------------
 class _FormatsAsRange:
-    """Formatting shared by :class:`Ranged` and :class:`RangedInt`: one number when both ends of
+    """Formatting shared by `Ranged` and `RangedInt`: one number when both ends of
     the stored range print alike at the requested precision, else ``[lo, hi]``."""
 
     def __format__(self, spec):
@@ -290,7 +290,7 @@ class RangedInt(_FormatsAsRange, int):
 
 def ranged(doc: Any) -> Any:
     """A copy of a metrics document in which every rounding-sensitive metric (a run's
-    ``stability.sensitive``) is a :class:`Ranged` / :class:`RangedInt` over its stored range."""
+    ``stability.sensitive``) is a `Ranged` / `RangedInt` over its stored range."""
     if isinstance(doc, list):
         return [ranged(v) for v in doc]
     if not isinstance(doc, dict):

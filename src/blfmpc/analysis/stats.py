@@ -131,7 +131,7 @@ def factor_pairs(arms: Sequence[Mapping]) -> list[tuple[str, str, str]]:
 
 def comparisons(df: pd.DataFrame, arms: Sequence[Mapping], metrics: Mapping[str, str], *, seed: int,
                 n_resamples: int = 2000) -> list[dict]:
-    """:func:`paired` for every factor pair of ``arms`` and every ``metric -> better``; the
+    """`paired` for every factor pair of ``arms`` and every ``metric -> better``; the
     bootstrap of comparison j uses seed (seed, j) so each is reproducible on its own."""
     out = []
     j = 0

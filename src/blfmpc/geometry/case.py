@@ -1,6 +1,6 @@
 """A paper-style case: start, target and the paper's obstacle ellipses, with the physical
 rectangles they stand for (Section 3.1 inverse). The convenience object of the library example
-and the tests; the benchmark's scenarios are :mod:`blfmpc.geometry.scenarios`."""
+and the tests; the benchmark's scenarios are `blfmpc.geometry.scenarios`."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ class Scenario:
     """A paper-style scenario (convenience for the library example and tests): start
     (x0, y0, psi0) in m, m, rad; target (m); obstacles: the obstacle *models* the controller
     uses (paper ellipses); rectangles: the physical obstacles, by default the rectangle each
-    ellipse stands for (Section 3.1 inverse, :func:`~blfmpc.geometry.obstacles.rectangle_of`).
+    ellipse stands for (Section 3.1 inverse, `blfmpc.geometry.obstacles.rectangle_of`).
     ``world`` is the physical scenario that ``simulate`` judges collisions against."""
 
     start: tuple[float, float, float]

@@ -108,7 +108,7 @@ def equivalent_circle(rect: Rectangle, R: float, K: float, sigma: float, form: s
 
 def rectangle_of(ell: Ellipse) -> Rectangle:
     """The physical rectangle that ``ell`` is the equivalent ellipse of (inverse of
-    :func:`equivalent_ellipse`): half-sizes A / sqrt(2), B / sqrt(2) of the safety boundary."""
+    `equivalent_ellipse`): half-sizes A / sqrt(2), B / sqrt(2) of the safety boundary."""
     A, B = ell.semi_axes
     return Rectangle(ell.center, A / math.sqrt(2.0), B / math.sqrt(2.0))
 
@@ -118,7 +118,7 @@ def circle_for(ell: Ellipse, source: str, form: str) -> Ellipse:
 
     ``source="rectangle"``: the smallest circle containing the physical rectangle that ``ell``
     stands for (Figure 2's construction); ``source="ellipse"``: the smallest circle containing
-    the safety ellipse itself (radius max(A, B)). ``form`` as in :func:`equivalent_circle`.
+    the safety ellipse itself (radius max(A, B)). ``form`` as in `equivalent_circle`.
     """
     if ell.is_circle:
         return ell
@@ -137,7 +137,7 @@ def circle_for(ell: Ellipse, source: str, form: str) -> Ellipse:
 class EllipseModel:
     """One obstacle model of Eq. (3) generalised to any orientation:
     d_e = (p - c)' A (p - c) with A a 2x2 symmetric positive-definite shape matrix (1/m^2);
-    the safety set is d_e <= R. R, K, sigma as in :class:`Ellipse`. An axis-aligned ellipse of
+    the safety set is d_e <= R. R, K, sigma as in `Ellipse`. An axis-aligned ellipse of
     semi-axes a, b has A = diag(1/a^2, 1/b^2)."""
 
     center: tuple[float, float]
@@ -223,8 +223,8 @@ class ObstacleSet:
 
     @classmethod
     def of(cls, obstacles: Iterable) -> "ObstacleSet":
-        """From :class:`Ellipse` (axis-aligned: A = diag(1/a^2, 1/b^2) exactly as Eq. 3) and
-        :class:`EllipseModel` objects."""
+        """From `Ellipse` (axis-aligned: A = diag(1/a^2, 1/b^2) exactly as Eq. 3) and
+        `EllipseModel` objects."""
         obs = list(obstacles)
         arr = lambda f: np.array([f(o) for o in obs], dtype=float)  # noqa: E731
         axes = [_model_axes(o) for o in obs]
@@ -328,7 +328,7 @@ def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e
 
 def boundary_distance(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:
     """Signed Euclidean distance (m) from points to each obstacle's safety boundary d_e = R_o:
-    positive outside, negative inside. Shapes as in :func:`elliptic_measure`. A rotated model
+    positive outside, negative inside. Shapes as in `elliptic_measure`. A rotated model
     is handled in its principal frame (offsets turned by -theta)."""
     x = np.asarray(x, dtype=float)[..., None]
     y = np.asarray(y, dtype=float)[..., None]
@@ -354,7 +354,7 @@ def rectangle_distance(x: np.ndarray | float, y: np.ndarray | float, rect: Recta
 
 
 def check_outside(point: Sequence[float], obstacles: Sequence[Ellipse], key: str) -> None:
-    """Raise :class:`ConfigError` when ``point`` lies in an obstacle's safety set d_e <= R_o."""
+    """Raise `ConfigError` when ``point`` lies in an obstacle's safety set d_e <= R_o."""
     if not obstacles:
         return
     d_e = elliptic_measure(point[0], point[1], ObstacleSet.of(obstacles))
@@ -388,7 +388,7 @@ def overlapping_pairs(obstacles: Sequence[Ellipse], samples: int = 256) -> list[
 # ----------------------------------------------------------------------------------------
 def _circle_model(center, r: float, R: float, K: float, sigma: float, form: str = "scaled") -> Ellipse:
     """A circle of radius r (m) as an obstacle model: ``scaled`` a = b = r / sqrt(R) (Remark 2),
-    ``classic`` a = b = 1 m with R_o = r^2 (the measure of [11]); see :func:`equivalent_circle`."""
+    ``classic`` a = b = 1 m with R_o = r^2 (the measure of [11]); see `equivalent_circle`."""
     if form == "scaled":
         s = r / math.sqrt(R)
         return Ellipse(center, s, s, R=R, K=K, sigma=sigma)
@@ -418,7 +418,7 @@ def paper_construction(shape, R: float, K: float, sigma: float):
 
 @lru_cache(maxsize=64)
 def _mvee_problem(n: int):
-    """The MVEE program of :func:`mvee` for n points, the points a cvxpy Parameter (the problem
+    """The MVEE program of `mvee` for n points, the points a cvxpy Parameter (the problem
     is DPP: M @ q_i is a variable times a parameter), so cvxpy canonicalises it once per n and
     each later solve only refills the data (about 5x faster; the solution is bit-identical)."""
     import cvxpy as cp
@@ -460,11 +460,11 @@ def mvee(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def mvee_construction(shape, R: float, K: float, sigma: float):
-    """The minimum-volume ellipse enclosing a convex polygon (:func:`mvee` of its vertices),
+    """The minimum-volume ellipse enclosing a convex polygon (`mvee` of its vertices),
     scaled so that d_e = R is that ellipse: A = P / R. On a rectangle it is Section 3.1's
     ellipse (the least-area ellipse through the corners, by symmetry: the MVEE of a centrally
     symmetric body is centred and aligned with its symmetry axes), returned in that closed form
-    (:func:`paper_construction`; no conic program; test_world checks it against :func:`mvee`).
+    (`paper_construction`; no conic program; test_world checks it against `mvee`).
     A circle is its own model."""
     from blfmpc.geometry.world import Circle, rectangle_params
 
@@ -492,13 +492,13 @@ def min_circle(shape) -> tuple[tuple[float, float], float]:
 
 def min_circle_construction(shape, R: float, K: float, sigma: float, form: str = "scaled") -> Ellipse:
     """The smallest circle enclosing the shape (Figure 2's equivalent circle of a rectangle),
-    as a model of ``form`` scaled (a = b = r / sqrt(R)) or classic (see :func:`_circle_model`)."""
+    as a model of ``form`` scaled (a = b = r / sqrt(R)) or classic (see `_circle_model`)."""
     c, r = min_circle(shape)
     return _circle_model(c, r, R, K, sigma, form)
 
 
 CONSTRUCTIONS = registry("constructions")
-"""name -> construction ``(shape, R, K, sigma) -> model`` (a :class:`blfmpc.registry.Registry`;
+"""name -> construction ``(shape, R, K, sigma) -> model`` (a `blfmpc.registry.Registry`;
 ``CONSTRUCTIONS.entry(name)`` gives its display name and notes, which the benchmark's
 aggregates and the figures' legends print)."""
 
@@ -541,5 +541,5 @@ def build_model(shape, construction: str, defaults) -> "Ellipse | EllipseModel":
 
 
 def build_models(world, construction: str, defaults) -> ObstacleSet:
-    """The :class:`ModelSet` of every physical obstacle of ``world`` by one construction."""
+    """The `ModelSet` of every physical obstacle of ``world`` by one construction."""
     return ObstacleSet.of([build_model(o, construction, defaults) for o in world.obstacles])

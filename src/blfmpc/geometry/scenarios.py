@@ -108,7 +108,7 @@ def validate_obstacle(key: str, o: Any) -> dict:
 
 def geometry(o: Mapping) -> shapely.Geometry:
     """The physical shape of a (validated) obstacle as a shapely geometry. A circle is a buffered
-    point (64 segments per quarter); use :func:`obstacle_distance` for exact distances."""
+    point (64 segments per quarter); use `obstacle_distance` for exact distances."""
     if o["type"] == "polygon":
         return Polygon(o["vertices"])
     return Point(o["center"]).buffer(o["radius"], quad_segs=64)
@@ -219,7 +219,7 @@ def load_set(path: str | Path, fallback_defaults: Mapping) -> ScenarioSet:
 
 
 def set_document(defaults: Mapping, scenarios: Iterable[Mapping]) -> dict:
-    """The JSON document of a set (what :func:`load_set` reads back)."""
+    """The JSON document of a set (what `load_set` reads back)."""
     return {"defaults": dict(defaults), "scenarios": [dict(s) for s in scenarios]}
 
 

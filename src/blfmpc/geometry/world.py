@@ -1,11 +1,11 @@
 """The physical world of a scenario: start, target and the obstacles' true shapes.
 
 A method never steers with these shapes directly: it steers with a *model* of each obstacle
-(an equivalent ellipse or circle, :mod:`blfmpc.geometry.obstacles`) built by a named construction.
+(an equivalent ellipse or circle, `blfmpc.geometry.obstacles`) built by a named construction.
 Collision and clearance are judged here, against the physical shapes, the same for every method.
 
-Shapes: :class:`Circle` (centre, radius) and :class:`ConvexPolygon` (vertices); rectangles,
-axis-aligned or rotated, are convex polygons (:func:`rectangle`). Lengths in metres, angles in
+Shapes: `Circle` (centre, radius) and `ConvexPolygon` (vertices); rectangles,
+axis-aligned or rotated, are convex polygons (`rectangle`). Lengths in metres, angles in
 radians (counter-clockwise). Every shape carries a shapely geometry for drawing and set
 operations; distances to circles are computed exactly, to polygons by shapely.
 """
@@ -91,7 +91,7 @@ class Circle:
 class ConvexPolygon:
     """A convex polygonal obstacle: ``vertices`` ((x, y), ...) in metres, either orientation
     (stored counter-clockwise); at least 3 vertices, convex, not self-intersecting, with area > 0.
-    Optional per-obstacle gains as for :class:`Circle`."""
+    Optional per-obstacle gains as for `Circle`."""
 
     vertices: tuple[tuple[float, float], ...]
     K: Optional[float] = None
@@ -260,7 +260,7 @@ class World:
 
     def distances(self, x, y) -> list[np.ndarray]:
         """Per obstacle, in order, the Euclidean distance (m) from each point to it (0 on or
-        inside; :meth:`ConvexPolygon.distance`, :meth:`Circle.distance`), the points made into
+        inside; `ConvexPolygon.distance`, `Circle.distance`), the points made into
         shapely Points once for all polygons."""
         x = np.atleast_1d(np.asarray(x, float)).ravel()
         y = np.atleast_1d(np.asarray(y, float)).ravel()

@@ -1,3 +1,3 @@
-"""From the models of the world to a command: the guidance field (:mod:`.field`, Eqs. 3-4 and
-11-13), local-minimum remedies (:mod:`.escape`), the heading MPC (:mod:`.mpc`, Eqs. 5-9) and the
-controllers with the speed law of Eq. 10 (:mod:`.controllers`)."""
+"""From the models of the world to a command: the guidance field (`.field`, Eqs. 3-4 and
+11-13), local-minimum remedies (`.escape`), the heading MPC (`.mpc`, Eqs. 5-9) and the
+controllers with the speed law of Eq. 10 (`.controllers`)."""

@@ -20,7 +20,7 @@ Sources (facts carried over, no code or text copied):
   P. Tabuada, "Control barrier function-based quadratic programs introduce undesirable
   asymptotically stable equilibria", IEEE Control Systems Letters 5(2):731-736, 2021). Such
   steps are flagged ``deadlocked`` and a run that ends in one is classified ``"deadlock"``
-  (:func:`outcome`).
+  (`outcome`).
 
 Equation numbers of AXGT17 could not be checked from here, so the docstrings cite the content.
 
@@ -136,7 +136,7 @@ def lookahead_point(x: float, y: float, psi: float, l: float) -> tuple[float, fl
 
 
 def _rows_small(x: float, y: float, psi: float, rows, l: float, scale: float):
-    """:func:`barrier_rows` in plain floats (lists) for few models: a loop over ``ObstacleSet.rows``."""
+    """`barrier_rows` in plain floats (lists) for few models: a loop over ``ObstacleSet.rows``."""
     c, s = math.cos(psi), math.sin(psi)
     lx, ly = x + l * c, y + l * s
     h, av, aw = [], [], []
@@ -272,10 +272,10 @@ class CBFFilter:
 @register_controller("cbf_qp", params=CBFParams, section="cbf_qp", display_name="CBF-QP filter")
 class CBFController:
     """The CBF-QP safety filter as a controller (interface of blfmpc.guidance.controllers):
-    the go-to-goal nominal command (:func:`nominal`) filtered by :class:`CBFFilter` with one
+    the go-to-goal nominal command (`nominal`) filtered by `CBFFilter` with one
     barrier per obstacle model. ``at_rest`` is true on a deadlocked step (the filter holds the
     vehicle at an equilibrium of the closed loop away from the goal), so the simulation's stall
-    rule ends such a run as ``stalled``; :func:`outcome` then classifies it ``"deadlock"``."""
+    rule ends such a run as ``stalled``; `outcome` then classifies it ``"deadlock"``."""
 
     display_name = "CBF-QP safety filter (Ames et al. 2017)"
     measurement_names = ("x", "y", "psi")
@@ -292,7 +292,7 @@ class CBFController:
 
     @classmethod
     def from_config(cls, section, target, models, lib: dict) -> "CBFController":
-        """``section``: the keys of :class:`CBFParams`; or, when it is empty, a CBFParams under
+        """``section``: the keys of `CBFParams`; or, when it is empty, a CBFParams under
         ``lib["cbf_qp"]``. The speed law is lib["speed"]."""
         params = section if isinstance(section, CBFParams) else (lib.get("cbf_qp") if not section else None)
         if not isinstance(params, CBFParams):

@@ -6,15 +6,15 @@ heading law and in the obstacle models they are given (the baseline is handed eq
 circles by the scenario builder).
 
 The controller interface (what ``blfmpc.sim.simulate`` calls): a class registered in
-:data:`CONTROLLERS` with :func:`register_controller` (its name, parameter dataclass, config
+`CONTROLLERS` with `register_controller` (its name, parameter dataclass, config
 section, display name, whether it reads Eq. 11, its diagnostics and metrics) has
 
 * ``from_config(section, target, models, lib) -> controller`` (``section``: its validated
   parameters, the registered dataclass built from its own config section -- ``{}`` for a
   controller registered without one, the variant's overrides for a paper variant such as
   ``proposed_unconstrained``; ``models``: the scenario's
-  :class:`~blfmpc.geometry.obstacles.ModelSet`; ``lib``: the validated library parameters of
-  :func:`blfmpc.pipeline.config.library_params`);
+  `blfmpc.geometry.obstacles.ModelSet`; ``lib``: the validated library parameters of
+  `blfmpc.pipeline.config.library_params`);
 * ``measurement_names`` (the plant states it reads, in order) and ``diagnostic_names``;
 * ``reset()`` and ``step(t, measurement) -> ((v, omega), diagnostics)``, diagnostics a
   NamedTuple whose fields become trajectory columns (string fields go to ``text`` columns);
@@ -41,7 +41,7 @@ from blfmpc.geometry.obstacles import Ellipse, ObstacleSet
 from blfmpc.registry import Entry, registry
 
 CONTROLLERS = registry("controllers")
-"""name -> controller class (a :class:`blfmpc.registry.Registry`; ``CONTROLLERS.entry(name)``
+"""name -> controller class (a `blfmpc.registry.Registry`; ``CONTROLLERS.entry(name)``
 gives the registration: parameters, section, display name, what it reads and records)."""
 
 
@@ -296,7 +296,7 @@ class ProposedController(_GuidedController):
 
     @classmethod
     def from_config(cls, section, target, models, lib: dict) -> "ProposedController":
-        """``section``: the validated ``heading`` section (:class:`ProposedParams`; else
+        """``section``: the validated ``heading`` section (`ProposedParams`; else
         ``lib["proposed"]``), or a mapping that may set ``constrained`` (bool) to override
         mpc.constrained."""
         mp: MPCParams = lib["mpc"]
@@ -373,7 +373,7 @@ class BaselineParams:
                      reads_eq11=True, metrics=GUIDED_METRICS, models="baseline")
 class BaselineController(_GuidedController):
     """The circular-BLF controller of [11] as the paper describes it: the same guidance and
-    speed law, equivalent circles for obstacles, heading by :class:`BaselineParams`'s law."""
+    speed law, equivalent circles for obstacles, heading by `BaselineParams`'s law."""
 
     def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams,
                  escape: EscapeParams | None = None):
@@ -383,7 +383,7 @@ class BaselineController(_GuidedController):
 
     @classmethod
     def from_config(cls, section, target, models, lib: dict) -> "BaselineController":
-        """``section``: the validated ``baseline`` section (:class:`BaselineParams`; else ``lib["baseline"]``)."""
+        """``section``: the validated ``baseline`` section (`BaselineParams`; else ``lib["baseline"]``)."""
         params = section if isinstance(section, BaselineParams) else lib["baseline"]
         return cls(target, models, lib["field"], lib["speed"], params, escape=lib.get("escape"))
 

@@ -140,7 +140,7 @@ def subgoal(g_att, J_att, g_rep, J_rep, target, goal, r_o: float):
 # ----------------------------------------------------------------------------------------
 class EscapeState:
     """Switch-on/off logic and per-run checks for one remedy; the controller owns one and calls
-    :meth:`guide` after ``field.evaluate`` and :meth:`observe_speed` with its speed command.
+    `guide` after ``field.evaluate`` and `observe_speed` with its speed command.
 
     ``kind`` in ESCAPES (not ``"none"``); ``rest_point``: the field's equilibrium next to P_T
     (``field.equilibrium_near`` from P_T) or None; ``centers``: (N, 2) obstacle centres (for the

@@ -9,18 +9,18 @@ Two readings of Eq. (11) (see REPLICATION.md):
 * ``"printed"``: the repulsive terms divided by sigma_i only, as Eq. (11) is typeset. This is
   not a gradient field when a_i, b_i != 1, so Theorem 1's Vdot <= 0 no longer follows.
 
-:func:`evaluate_point` computes the shared pieces once per point and returns V, the guidance
+`evaluate_point` computes the shared pieces once per point and returns V, the guidance
 vector, its Jacobian, the obstacle measures and the clearance together as plain floats (what a
-controller step needs): in a Python loop over up to :data:`SMALL_N` obstacles
-(:func:`_point_scalar`, several times faster than numpy on tiny arrays), beyond with the same
-loop compiled by numba (:func:`_compiled`), or with numpy (:func:`_point_vectorised`) when numba
+controller step needs): in a Python loop over up to `SMALL_N` obstacles
+(`_point_scalar`, several times faster than numpy on tiny arrays), beyond with the same
+loop compiled by numba (`_compiled`), or with numpy (`_point_vectorised`) when numba
 is not installed; tests hold the paths to each other and to finite differences.
-:func:`evaluate` is the same as arrays;
-:func:`potential` and :func:`guidance` are the same formulas for callers that need one.
+`evaluate` is the same as arrays;
+`potential` and `guidance` are the same formulas for callers that need one.
 
 Beyond the paper (issue 20): ``FieldParams.goal_factor`` multiplies the barrier part of Eq. (4)
-by a goal factor f(d_T) that vanishes at P_T (Ge & Cui 2000; :func:`_goal_weight`), applied by
-:func:`_with_goal` to the pieces every path already computes; with goal_factor = 0 (the
+by a goal factor f(d_T) that vanishes at P_T (Ge & Cui 2000; `_goal_weight`), applied by
+`_with_goal` to the pieces every path already computes; with goal_factor = 0 (the
 default) every path gives the bits it gave before (tests/test_goal_factor.py).
 """
 
@@ -45,11 +45,11 @@ class FieldParams:
     """r_o: attractive gain of Eq. (4) (Table 1: r_o = 1); reading: which form of Eq. (11)
     gives the guidance vector, ``"exact"`` or ``"printed"`` (module docstring); attractive:
     ``"quadratic"`` (Eq. 4 as printed, r_o d^2 / 2) or ``"conic"`` (r_o d, a reader's
-    alternative that Eq. 4 does not print; see :func:`_attraction`); escape: the local-minimum
+    alternative that Eq. 4 does not print; see `_attraction`); escape: the local-minimum
     remedy applied by the controller (``blfmpc.guidance.escape``; ``"none"``: the paper);
     goal_factor, goal_scale (issue 20, beyond the paper): a goal factor f(d_T) multiplies the
     barrier part of Eq. (4), V = V_att + f(d_T) V_rep, so that the repulsion vanishes at P_T and
-    P_T is the field's rest point (after Ge & Cui 2000; formulas at :func:`_goal_weight`):
+    P_T is the field's rest point (after Ge & Cui 2000; formulas at `_goal_weight`):
     goal_factor = n, 0 = off (the paper's field, bit for bit) or a number >= 2; goal_scale = c
     (m), None = Ge & Cui's f = d_T^n, c > 0 the bounded f = d_T^n / (d_T^n + c^n). Defined for
     the exact reading only (``ConfigError`` with the printed one) and not combined with the
@@ -125,7 +125,7 @@ def _attraction(exT: float, eyT: float, r_o: float, attractive: str):
 def _potential(d2, E: np.ndarray | None, obs: ObstacleSet, r_o: float, attractive: str = "quadratic"):
     """Eq. (4): V = (r_o / 2) d^2 + sum_i (K_o,i / 2) exp(-(d_e,i - R_o,i) / sigma_i),
     from d^2 = e_xT^2 + e_yT^2 and the Gaussians E_i (last axis = obstacles); with
-    ``attractive="conic"`` the first term is r_o d instead (see :func:`_attraction`)."""
+    ``attractive="conic"`` the first term is r_o d instead (see `_attraction`)."""
     V = 0.5 * r_o * d2 if attractive == "quadratic" else r_o * np.sqrt(d2)
     if E is None:
         return V
@@ -148,7 +148,7 @@ def check_reading(obs: ObstacleSet, params: FieldParams) -> None:
 
 
 def _repulsion(ex, ey, E, obs: ObstacleSet, params: FieldParams):
-    """The obstacle sums of Eq. (11) and of its Jacobian (:func:`_guidance`'s formulas without the
+    """The obstacle sums of Eq. (11) and of its Jacobian (`_guidance`'s formulas without the
     attractive part), as floats (rgx, rgy, rjxx, rjxy, rjyx, rjyy); for the exact reading
     (rgx, rgy) = -grad V_rep and the J part = -Hess V_rep, V_rep = sum_i (K_o,i / 2) E_i."""
     if obs.axis_aligned:
@@ -190,7 +190,7 @@ def _guidance(exT: float, eyT: float, ex, ey, E, obs: ObstacleSet, params: Field
     u_i = A_i e_i and w_i = K_o,i E_i / sigma_i, g = -grad V = r_o e_T - sum_i w_i u_i and
     J = -r_o I + sum_i w_i (A_i - (2 / sigma_i) u_i u_i'), which reduce to the lines above
     when A_i is diagonal (that path is kept as is so the paper's numbers do not move).
-    The attractive part (:func:`_attraction`) plus the obstacle sums (:func:`_repulsion`):
+    The attractive part (`_attraction`) plus the obstacle sums (`_repulsion`):
     a - b and a + (-b) are the same IEEE operation, so splitting the two moved no bit.
     Returns (g, J) as float tuples: g = (x_G, y_G); J = ((dx_G/dx, dx_G/dy), (dy_G/dx, dy_G/dy))."""
     gx, gy, jxx, jxy, jyy = _attraction(exT, eyT, params.r_o, params.attractive)
@@ -245,7 +245,7 @@ def _goal_weight(s, n: float, c):
 
 
 def _with_goal(exT: float, eyT: float, att, rep, V_att: float, V_rep: float, params: FieldParams):
-    """The field of V = V_att + f(d_T) V_rep (issue 20, :func:`_goal_weight`) from the attractive
+    """The field of V = V_att + f(d_T) V_rep (issue 20, `_goal_weight`) from the attractive
     part ``att`` = (gx, gy, jxx, jxy, jyx, jyy), the obstacle sums ``rep`` (g_rep = -grad V_rep,
     J_rep = -Hess V_rep, the same six) and the two potentials, as plain floats. With
     e_T = P_T - p, s = |e_T|^2, grad s = -2 e_T, Hess s = 2 I, grad f = -2 f1 e_T and
@@ -300,7 +300,7 @@ class PointField(NamedTuple):
 
 def _aligned_rows(obs: ObstacleSet, reading: str):
     """Per obstacle (cx, cy, 1/a^2, 1/b^2, R, K, 1/sigma, K w_x, K w_y, 2/(a^2 sigma), 2/(b^2 sigma))
-    as floats, w_x, w_y of :func:`_weights` (the same products as :func:`_guidance` forms), cached
+    as floats, w_x, w_y of `_weights` (the same products as `_guidance` forms), cached
     on the obstacle set per reading."""
     key = "_aligned_rows_" + reading
     rows = obs.__dict__.get(key)
@@ -316,9 +316,9 @@ def _aligned_rows(obs: ObstacleSet, reading: str):
 
 def _sums_aligned(x, y, rows, des):
     """The obstacle sums of Eqs. (3), (4), (11) for axis-aligned models at (x, y), one pass over
-    ``rows`` (:func:`_aligned_rows`; a tuple of float tuples, or the same as an (N, 11) array for
-    the compiled form, :func:`_compiled`), d_e,i written to ``des[i]``. Returns (sum K w_x e_x E,
-    sum K w_y e_y E, sum K w_x E, sum K w_y E, the four e dE products of :func:`_guidance`,
+    ``rows`` (`_aligned_rows`; a tuple of float tuples, or the same as an (N, 11) array for
+    the compiled form, `_compiled`), d_e,i written to ``des[i]``. Returns (sum K w_x e_x E,
+    sum K w_y e_y E, sum K w_x E, sum K w_y E, the four e dE products of `_guidance`,
     sum K E, min (d_e - R_o)). Plain loops and floats only, so numba can compile it unchanged."""
     s_gx = s_gy = s_kx = s_ky = s_xx = s_xy = s_yx = s_yy = 0.0
     sEK = 0.0
@@ -354,10 +354,10 @@ def _sums_aligned(x, y, rows, des):
 
 def _sums_shaped(x, y, rows, des):
     """The obstacle sums of Eqs. (3), (4), (11) for models with any shape matrix A (exact reading;
-    :func:`_guidance`'s rotated lines) at (x, y), one pass over ``rows`` (``ObstacleSet.rows``:
+    `_guidance`'s rotated lines) at (x, y), one pass over ``rows`` (``ObstacleSet.rows``:
     (cx, cy, A11, A12, A22, R, K, 1/sigma) per obstacle, tuples or an (N, 8) array), d_e,i
     written to ``des[i]``. Returns (sum w u_x, sum w u_y, sum w A11, sum w A12, sum w A22, the
-    three w2 u u products, sum K E, min (d_e - R_o)). Numba-compilable as :func:`_sums_aligned`."""
+    three w2 u u products, sum K E, min (d_e - R_o)). Numba-compilable as `_sums_aligned`."""
     s_gx = s_gy = s_w11 = s_w12 = s_w22 = s_xx = s_xy = s_yy = 0.0
     sEK = 0.0
     clear = math.inf
@@ -393,7 +393,7 @@ _COMPILED: dict = {}
 
 
 def _compiled():
-    """(:func:`_sums_aligned`, :func:`_sums_shaped`) compiled by numba (``nopython``, cached on
+    """(`_sums_aligned`, `_sums_shaped`) compiled by numba (``nopython``, cached on
     disk), or None when numba is not installed; then many obstacles take the numpy path."""
     if "sums" not in _COMPILED:
         try:
@@ -407,7 +407,7 @@ def _compiled():
 
 
 def _row_array(obs: ObstacleSet, reading: str) -> np.ndarray:
-    """The rows of :func:`_sums_aligned` (axis-aligned) or :func:`_sums_shaped` as one float
+    """The rows of `_sums_aligned` (axis-aligned) or `_sums_shaped` as one float
     array for the compiled loops, cached on the obstacle set."""
     key = "_row_array_" + (reading if obs.axis_aligned else "shaped")
     arr = obs.__dict__.get(key)
@@ -421,11 +421,11 @@ def _row_array(obs: ObstacleSet, reading: str) -> np.ndarray:
 def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldParams,
                   compiled=None) -> PointField:
     """Eqs. (3), (4), (11) at one point with one loop over the obstacles in plain floats
-    (:func:`_sums_aligned`, :func:`_sums_shaped`): the same formulas and the same order of
-    operations as :func:`_gaussians`, :func:`_guidance` and :func:`_potential` (so with one
+    (`_sums_aligned`, `_sums_shaped`): the same formulas and the same order of
+    operations as `_gaussians`, `_guidance` and `_potential` (so with one
     obstacle the results agree to the last bit but for the exponential, libm's against numpy's,
     which differ by at most one ulp). Interpreted (``compiled=None``) it is several times faster
-    than numpy for few obstacles; ``compiled`` = :func:`_compiled`'s pair runs the same loops as
+    than numpy for few obstacles; ``compiled`` = `_compiled`'s pair runs the same loops as
     machine code for many. Tests hold the paths together (hypothesis) and against finite
     differences."""
     exT, eyT = target[0] - x, target[1] - y
@@ -476,13 +476,13 @@ def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldPar
 
 
 def _goal_point(exT, eyT, att, rep, V_att, sEK, clear, des, compiled, params) -> PointField:
-    """:func:`_point_scalar`'s result with the goal factor (issue 20, :func:`_with_goal`)."""
+    """`_point_scalar`'s result with the goal factor (issue 20, `_with_goal`)."""
     gx, gy, jxx, jxy, jyx, jyy, V = _with_goal(exT, eyT, att, rep, V_att, 0.5 * sEK, params)
     return PointField(gx, gy, jxx, jxy, jyx, jyy, V, clear, tuple(des) if compiled is None else des)
 
 
 def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
-    """The same as :func:`_point_scalar` on numpy arrays of length N (many obstacles)."""
+    """The same as `_point_scalar` on numpy arrays of length N (many obstacles)."""
     exT, eyT = target[0] - x, target[1] - y
     if len(obs):
         ex, ey = obs.cx - x, obs.cy - y
@@ -507,7 +507,7 @@ def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: Fiel
 def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
     """V (Eq. 4), the guidance vector and Jacobian (Eq. 11), d_e (Eq. 3) and the clearance at
     one point, as plain floats (what a controller step needs): the interpreted loop for up to
-    :data:`SMALL_N` obstacles, beyond the compiled loop (numpy's vectorised path without numba)."""
+    `SMALL_N` obstacles, beyond the compiled loop (numpy's vectorised path without numba)."""
     if len(obs.rows) <= SMALL_N:
         return _point_scalar(float(x), float(y), target, obs, params)
     compiled = _compiled()
@@ -518,7 +518,7 @@ def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldPa
 
 def evaluate(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> FieldState:
     """V (Eq. 4), the guidance vector and Jacobian (Eq. 11) and d_e (Eq. 3) at one point,
-    sharing the obstacle offsets and Gaussians (:func:`evaluate_point` as arrays)."""
+    sharing the obstacle offsets and Gaussians (`evaluate_point` as arrays)."""
     p = evaluate_point(x, y, target, obs, params)
     return FieldState(np.array([p.gx, p.gy]), np.array([[p.jxx, p.jxy], [p.jyx, p.jyy]]), p.V,
                       np.asarray(p.d_e, dtype=float))
@@ -539,7 +539,7 @@ def potential(x, y, target, obs: ObstacleSet, params: FieldParams) -> np.ndarray
 
 
 def guidance(x: float, y: float, target, obs: ObstacleSet, params: FieldParams):
-    """Eq. (11) at one point: (g, J) as in :func:`_guidance`."""
+    """Eq. (11) at one point: (g, J) as in `_guidance`."""
     s = evaluate(x, y, target, obs, params)
     return s.g, s.J
 
@@ -550,7 +550,7 @@ def guidance_heading_xy(gx: float, gy: float) -> tuple[float, float]:
 
 
 def guidance_heading(g) -> tuple[float, float]:
-    """:func:`guidance_heading_xy` for g = (x_G, y_G) (an array or a pair)."""
+    """`guidance_heading_xy` for g = (x_G, y_G) (an array or a pair)."""
     return guidance_heading_xy(float(g[0]), float(g[1]))
 
 
@@ -558,7 +558,7 @@ def heading_rate_xy(gx: float, gy: float, jxx: float, jxy: float, jyx: float, jy
                     v: float, psi: float) -> float:
     """Eqs. (12)-(13): psidot_G = (ydot_G x_G - y_G xdot_G) / (x_G^2 + y_G^2) with
     [xdot_G, ydot_G] = J [v cos psi, v sin psi] (the paper's v x_s, v y_s). Zero where d_G = 0.
-    Plain floats (g = (gx, gy), J = [[jxx, jxy], [jyx, jyy]]); :func:`heading_rate` takes arrays."""
+    Plain floats (g = (gx, gy), J = [[jxx, jxy], [jyx, jyy]]); `heading_rate` takes arrays."""
     d2 = gx * gx + gy * gy
     if d2 == 0.0:
         return 0.0
@@ -569,7 +569,7 @@ def heading_rate_xy(gx: float, gy: float, jxx: float, jxy: float, jyx: float, jy
 
 
 def heading_rate(g: np.ndarray, J: np.ndarray, v: float, psi: float) -> float:
-    """Eqs. (12)-(13) for g (2,) and J (2, 2): :func:`heading_rate_xy`."""
+    """Eqs. (12)-(13) for g (2,) and J (2, 2): `heading_rate_xy`."""
     return float(heading_rate_xy(float(g[0]), float(g[1]), float(J[0, 0]), float(J[0, 1]),
                                  float(J[1, 0]), float(J[1, 1]), float(v), float(psi)))
 

@@ -51,7 +51,7 @@ Choices of this implementation (not in the papers, stated where they matter):
   over the obstacles there and 0 elsewhere (the product form's limit with one such obstacle).
 * the nominal system is the linear f(p) = -k (p - P_T) (HBS19's and KZB12's examples use
   linear attractors), so |f| = k |p - P_T| plays the part of d_G in the speed law (Eq. 10).
-* the Jacobian of the modulated field is analytic (:func:`modulated_point`); the tests hold it
+* the Jacobian of the modulated field is analytic (`modulated_point`); the tests hold it
   to central finite differences.
 """
 
@@ -143,7 +143,7 @@ def basis(x: float, y: float, obs: ObstacleSet, i: int) -> np.ndarray:
 
 def modulation_matrix(x: float, y: float, obs: ObstacleSet, i: int, rho: float) -> np.ndarray:
     """M_i = E D E^-1 (KZB12, with HBS19's reference-direction basis), D = diag(lambda_r,
-    lambda_e) of :func:`eigenvalues` at Gamma_i(p). Without the tail-effect switch."""
+    lambda_e) of `eigenvalues` at Gamma_i(p). Without the tail-effect switch."""
     E = basis(x, y, obs, i)
     lr, le = eigenvalues(float(gamma(x, y, obs)[i]), rho)
     return E @ np.diag([lr, le]) @ np.linalg.inv(E)
@@ -266,7 +266,7 @@ def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSe
     """The modulated field g(p) of HBS19 at one point with psi_G = atan2(g), d_G = |g|, the
     gradient of psi_G (for the heading rate) and the Jacobian of g, all analytic.
 
-    Each model o gives xdot_o = M_o f (:func:`_one`); with weights w_o (:func:`weights`),
+    Each model o gives xdot_o = M_o f (`_one`); with weights w_o (`weights`),
     m = sum w_o |xdot_o|, theta_o = the signed angle from f to xdot_o (|theta_o| < pi: lambda_r
     >= 0 and lambda_e > 0 keep xdot_o in f's quadrant of the (r, t) basis), and
     psi_G = atan2(f) + sum w_o theta_o, g = m (cos psi_G, sin psi_G). Gradients:
@@ -349,7 +349,7 @@ def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSe
 
 def modulated_velocity(x: float, y: float, target: Sequence[float], obs: ObstacleSet,
                        params: ModulationParams) -> np.ndarray:
-    """g(p) of :func:`modulated_point` as an array (2,)."""
+    """g(p) of `modulated_point` as an array (2,)."""
     p = modulated_point(x, y, target, obs, params)
     return np.array([p.gx, p.gy])
 
@@ -360,13 +360,13 @@ def modulated_velocity(x: float, y: float, target: Sequence[float], obs: Obstacl
 @register_controller("modulation", params=ModulationParams, section="modulation", display_name="DS modulation")
 class ModulationController(ProposedController):
     """The modulated direction followed by the proposed method's heading law and speed law:
-    psi_G = the direction of g (:func:`modulated_point`), d_G = |g|, omega_G = grad psi_G .
+    psi_G = the direction of g (`modulated_point`), d_G = |g|, omega_G = grad psi_G .
     (v cos psi, v sin psi) (the heading rate of Eqs. 12-13 for this field), then Eq. (10)
-    exactly as :class:`ProposedController` (stop-and-turn for |e_psiG| >= switch, else the
+    exactly as `ProposedController` (stop-and-turn for |e_psiG| >= switch, else the
     heading MPC of Eqs. 5-9 with its fallback), so a comparison with it isolates the guidance
     field. ``params`` are the heading law's (ProposedParams), ``modulation`` this method's own.
 
-    Diagnostics are the proposed controller's (:class:`Control`); V (Eq. 4) does not exist for
+    Diagnostics are the proposed controller's (`Control`); V (Eq. 4) does not exist for
     this field and is NaN; clearance is min_i (d_e,i - R_o,i) as for the proposed field.
     The guarantee of the method (impenetrability, convergence from almost every start for
     non-intersecting convex models) is for a point that follows g; the unicycle follows it only
@@ -396,7 +396,7 @@ class ModulationController(ProposedController):
 
     @classmethod
     def from_config(cls, section, target, models, lib: dict) -> "ModulationController":
-        """``section``: k, rho, tail_effect (:class:`ModulationParams`); or, when it is empty, a
+        """``section``: k, rho, tail_effect (`ModulationParams`); or, when it is empty, a
         ModulationParams under ``lib["modulation"]``. The heading law, MPC and speed law are
         the proposed method's (lib["proposed"], lib["mpc"], lib["speed"])."""
         params = section if isinstance(section, ModulationParams) else (lib.get("modulation") if not section else None)
@@ -406,7 +406,7 @@ class ModulationController(ProposedController):
         return cls(target, models, lib["speed"], lib["proposed"], mp, params, HeadingMPC(mp))
 
     def point(self, x: float, y: float) -> ModPoint:
-        """The modulated field at (x, y), remembered for :meth:`at_rest` at the same point."""
+        """The modulated field at (x, y), remembered for `at_rest` at the same point."""
         if self._pt is not None and self._pt[0] == x and self._pt[1] == y:
             return self._pt[2]
         p = modulated_point(x, y, self.target, self.obs, self.modulation)

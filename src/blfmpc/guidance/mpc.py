@@ -10,18 +10,18 @@ held over the horizon. The applied move is the first one (Eq. 6).
 
 Structure:
 
-- :class:`CondensedQP` is the mathematics, built once from :class:`MPCParams`: the prediction
+- `CondensedQP` is the mathematics, built once from `MPCParams`: the prediction
   matrices, the Hessian, the constraint rows, and per state ``linear(eps0)`` (the linear term),
   ``bounds(eps0, omega_G)`` (the two sides of the rows) and ``accept(z, ...)`` (the check that
-  turns a returned point into an :class:`MPCStep`).
+  turns a returned point into an `MPCStep`).
 - A back-end is a plain class built from a ``CondensedQP`` with one method
-  ``solve(eps0, omega_G) -> MPCStep``, registered by name in :data:`SOLVERS` (``mpc.backend``):
+  ``solve(eps0, omega_G) -> MPCStep``, registered by name in `SOLVERS` (``mpc.backend``):
   ``daqp`` (direct: dual active set, matrices set up once, per solve only f and the bounds
   change), ``clarabel`` (direct: Clarabel's own API with in-place ``update`` of q and b),
   ``cvxpy`` (readable reference: Parameters, DPP, Clarabel). Its ``errors`` attribute names the
   exceptions that mean "the solver failed on this problem"; only those become a failed step
   (a fallback in the controller), anything else is a bug and propagates.
-- :class:`HeadingMPC` is the one stateful object the controllers use:
+- `HeadingMPC` is the one stateful object the controllers use:
   ``HeadingMPC(params).solve(eps0, omega_G) -> MPCStep``. With ``constrained=False`` the problem
   is the unconstrained least-squares one and the direct back-ends use its closed-form gain.
 """
@@ -48,7 +48,7 @@ class MPCParams:
     kappa_max: upper bound of the slack (Table 1 kappa = 10; None = unbounded);
     constrained: impose the bounds below (False gives the unconstrained MPC of Figs. 6a, 7a);
     eps_max: |eps| bound (rad); omega_max: |omega| bound (rad/s); backend: a name in
-    :data:`SOLVERS` (see module docstring); tol: feasibility tolerance used to accept a solve;
+    `SOLVERS` (see module docstring); tol: feasibility tolerance used to accept a solve;
     solver_tol_gap: Clarabel's absolute and relative duality-gap tolerance and solver_tol_feas
     its feasibility tolerance (the ``clarabel`` and ``cvxpy`` back-ends; DAQP, an active-set
     method, ends on a vertex and keeps its own defaults)."""
@@ -117,8 +117,8 @@ class CondensedQP:
     H = 2 (Xi' Q Xi + R) and 2 beta, f = 2 Xi' Q Y eps0 (J minus its constant q p eps0^2);
     A = [I; Xi -1; Xi +1]: the first n rows are the simple bounds on (Omega, kappa), then
     E - kappa <= eps_max and E + kappa >= -eps_max with E = Y eps0 + Xi Omega. An infinite side is
-    :data:`INF`. Built once; ``lo0``/``hi0`` are the bounds with their state-dependent sides at 0
-    (which sides are finite). :meth:`linear` and :meth:`bounds` write into buffers of this object
+    `INF`. Built once; ``lo0``/``hi0`` are the bounds with their state-dependent sides at 0
+    (which sides are finite). `linear` and `bounds` write into buffers of this object
     and return them: the next call overwrites what the previous one returned."""
 
     def __init__(self, params: MPCParams):
@@ -161,7 +161,7 @@ class CondensedQP:
         return f"CondensedQP(p={P.p}, c={P.c}, n={self.n}, constrained={P.constrained})"
 
     def _rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """A and the bound templates lo0, hi0 (the sides that :meth:`bounds` sets are 0)."""
+        """A and the bound templates lo0, hi0 (the sides that `bounds` sets are 0)."""
         P = self.params
         n, c, p = self.n, P.c, P.p
         A = np.zeros((n + 2 * p, n))
@@ -209,9 +209,9 @@ class CondensedQP:
 
     def accept(self, z, status: str, omega_G: float,
                bounds: Optional[tuple[np.ndarray, np.ndarray]] = None) -> MPCStep:
-        """Turn a back-end's point z and status into an :class:`MPCStep`. Accepted only if the
+        """Turn a back-end's point z and status into an `MPCStep`. Accepted only if the
         status is ``optimal``, z has n finite entries and meets every row of ``bounds`` (the
-        (lo, hi) of this state, from :meth:`bounds`; None when unconstrained) to ``tol`` scaled by
+        (lo, hi) of this state, from `bounds`; None when unconstrained) to ``tol`` scaled by
         1 + |omega_G|; otherwise a failed step (status ``inaccurate`` when only the check fails)."""
         if type(z) is not np.ndarray or z.dtype != np.float64 or z.ndim != 1:
             z = np.asarray(z, dtype=float).ravel()
@@ -253,11 +253,11 @@ def register_backend(name: str):
 
 
 class Backend:
-    """A solver of a :class:`CondensedQP`: built once, ``solve(eps0, omega_G) -> MPCStep``.
+    """A solver of a `CondensedQP`: built once, ``solve(eps0, omega_G) -> MPCStep``.
 
     ``errors``: the exception types that mean the solver failed on this problem; HeadingMPC
     turns those (and only those) into a failed step with status ``error:<type>``. The base has
-    numpy's :class:`numpy.linalg.LinAlgError` (a numerically singular or non-convergent
+    numpy's `numpy.linalg.LinAlgError` (a numerically singular or non-convergent
     factorisation), a numerical failure rather than a bug; the built-in back-ends do not
     factorise with numpy per solve, a registered one may. ``uses_closed_form``: with
     ``constrained=False`` HeadingMPC uses the closed-form gain instead of this back-end."""
@@ -426,7 +426,7 @@ class CvxpyBackend(Backend):
 # ----------------------------------------------------------------------------------------
 class HeadingMPC:
     """The one stateful object: built once, then ``solve(eps0, omega_G) -> MPCStep``.
-    ``qp`` is its :class:`CondensedQP`, ``backend`` the solver object (the closed form when
+    ``qp`` is its `CondensedQP`, ``backend`` the solver object (the closed form when
     unconstrained and the chosen back-end allows it). Compares by identity."""
 
     def __init__(self, params: MPCParams):

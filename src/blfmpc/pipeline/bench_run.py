@@ -3,25 +3,25 @@
 ``run_one(scenario, arm, params) -> dict`` simulates one arm on one scenario of the JSON form
 (``blfmpc.geometry.scenarios``) and returns its metrics:
 
-* the JSON obstacles become the physical shapes :class:`blfmpc.geometry.world.ConvexPolygon` /
-  :class:`blfmpc.geometry.world.Circle` (gains K_o, sigma, R_o: the obstacle's own, else the set's
-  defaults) in a :class:`blfmpc.geometry.world.World`;
-* the arm's ``construction`` (a name of :data:`blfmpc.geometry.obstacles.CONSTRUCTIONS`, ``mvee`` for the
+* the JSON obstacles become the physical shapes `blfmpc.geometry.world.ConvexPolygon` /
+  `blfmpc.geometry.world.Circle` (gains K_o, sigma, R_o: the obstacle's own, else the set's
+  defaults) in a `blfmpc.geometry.world.World`;
+* the arm's ``construction`` (a name of `blfmpc.geometry.obstacles.CONSTRUCTIONS`, ``mvee`` for the
   ellipse arms, ``min_circle`` for the circle arms) builds the models the controller steers with
-  (:func:`blfmpc.geometry.obstacles.build_models`);
-* the arm's ``controller`` is a name of :data:`blfmpc.guidance.controllers.CONTROLLERS` (``proposed``:
+  (`blfmpc.geometry.obstacles.build_models`);
+* the arm's ``controller`` is a name of `blfmpc.guidance.controllers.CONTROLLERS` (``proposed``:
   Eq. 10 with the heading MPC; ``baseline``: the tanh heading law of [11]; a plugin's), built
   by its ``from_config`` with its own validated config section, from Table 1
   (conf/config.yaml) plus the arm's ``overrides`` (Hydra-style ``key=value`` strings applied to
   the composed config, e.g. ``field.escape=vortex``, ``plant.name=...``, ``<section>.<key>=...``);
-* :func:`blfmpc.sim.simulate.simulate` runs the loop with the configured plant (the unicycle by
+* `blfmpc.sim.simulate.simulate` runs the loop with the configured plant (the unicycle by
   default) and judges collisions against the world (the physical shapes);
-* :func:`blfmpc.sim.metrics.run_metrics` gives the per-run metrics, plus the benchmark's own
+* `blfmpc.sim.metrics.run_metrics` gives the per-run metrics, plus the benchmark's own
   (path ratio to L*).
 
 A start or target is inadmissible when it lies in some model's safety set with a margin:
 d_e <= R_o (1 + start_margin) for the model built by any construction in use
-(:func:`safety_predicate`).
+(`safety_predicate`).
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def _shape(kind: str, geom: tuple, K: float, sigma: float, R: float):
 
 
 def world_of(scenario: Mapping, defaults: Mapping):
-    """The scenario's :class:`~blfmpc.geometry.world.World` (start (x, y, psi), target, physical shapes)."""
+    """The scenario's `blfmpc.geometry.world.World` (start (x, y, psi), target, physical shapes)."""
     from blfmpc.geometry.world import World
 
     return World(tuple(float(v) for v in scenario["start"]), tuple(float(v) for v in scenario["target"]),
@@ -109,7 +109,7 @@ def _model(shape, construction: str):
 
 
 def models_of(world, construction: str):
-    """The :class:`~blfmpc.geometry.obstacles.ModelSet` of the world's shapes by ``construction``
+    """The `blfmpc.geometry.obstacles.ModelSet` of the world's shapes by ``construction``
     (what ``blfmpc.geometry.obstacles.build_models(world, construction, defaults)`` gives, cached per shape)."""
     from blfmpc.geometry.obstacles import ModelSet
 
@@ -273,7 +273,7 @@ def run_metrics_world(res, scenario: Mapping, params: BenchParams) -> dict:
 
 
 def run_one(scenario: Mapping, arm: Mapping, params: BenchParams) -> dict:
-    """Simulate ``arm`` on ``scenario`` and return its metrics (:func:`run_metrics_world`).
+    """Simulate ``arm`` on ``scenario`` and return its metrics (`run_metrics_world`).
     Raises RuntimeError when the run was interrupted by a signal (nothing is to be recorded)."""
     res, _ = simulate_one(scenario, arm, params)
     if res.status == "interrupted":

@@ -1,6 +1,6 @@
 """Shared command-line plumbing of the entry points.
 
-- :func:`main_with` parses ``[-m] overrides...`` (``--help``; unknown options rejected), checks
+- `main_with` parses ``[-m] overrides...`` (``--help``; unknown options rejected), checks
   each override with Hydra's own parser (a parse error, a ``+`` that would add a key, names the
   key), composes each job's config (``blfmpc.pipeline.config.compose``) and calls the job.
 - Every failure is one line on stderr: ``error: <config key path> = <value>: <rule>`` (values

@@ -1,8 +1,8 @@
 """Configuration: the structured schema that Hydra validates (types, unknown keys) and
-:func:`build`, the one place where a composed config becomes library objects and where every
-value is checked (a :class:`ConfigError` names the key path, the value and the rule).
+`build`, the one place where a composed config becomes library objects and where every
+value is checked (a `ConfigError` names the key path, the value and the rule).
 
-Data flows one way: config -> :class:`RunSpec` (world + each method's obstacle models +
+Data flows one way: config -> `RunSpec` (world + each method's obstacle models +
 controller + plant + settings) -> ``simulate`` -> trajectory -> metrics and figures.
 
 Obstacles in a case: ``{center, a, b}`` is a *paper ellipse* (Tables 2-7): its physical shape
@@ -167,7 +167,7 @@ class Config:
 
 BUILTIN_SECTIONS = frozenset(Config.__dataclass_fields__)
 """The sections conf/config.yaml holds; a registered controller or plant whose ``section`` is
-none of them (a plugin's) gets one in :func:`config_schema`, filled with its dataclass defaults."""
+none of them (a plugin's) gets one in `config_schema`, filled with its dataclass defaults."""
 
 
 def _plugin_sections() -> dict:
@@ -203,7 +203,7 @@ def _section_schema(entry) -> tuple[Any, Callable[[], Any]]:
 
 
 def config_schema() -> type:
-    """The Hydra schema: :class:`Config` plus one section per registered plugin controller or
+    """The Hydra schema: `Config` plus one section per registered plugin controller or
     plant (loaded from the entry points), so ``python -m experiments.run go_to_goal.gain=2``
     works for a package that only registered ``go_to_goal``."""
     extra = _plugin_sections()
@@ -249,7 +249,7 @@ def _first_line(exc: BaseException) -> str:
 
 def compose(overrides: Sequence[str] = ()) -> dict:
     """Compose ``conf/config.yaml`` (Table 1) with Hydra overrides such as ``+exp=table5`` or
-    ``mpc.p=20``, validated against :class:`Config`; raises :class:`CompositionError` with one
+    ``mpc.p=20``, validated against `Config`; raises `CompositionError` with one
     line (unknown experiment, unknown key, wrong type, missing value)."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
@@ -282,7 +282,7 @@ UNRECORDED_WHEN_OFF = (("field", {"goal_factor": 0.0, "goal_scale": None}),)
 
 def recorded_view(cfg: Mapping, drop: Sequence[str] = ()) -> dict:
     """``cfg`` without the top-level sections ``drop`` and without the groups of
-    :data:`UNRECORDED_WHEN_OFF` that are off (``cfg`` itself is not changed)."""
+    `UNRECORDED_WHEN_OFF` that are off (``cfg`` itself is not changed)."""
     out = {k: v for k, v in cfg.items() if k not in drop}
     for section, offs in UNRECORDED_WHEN_OFF:
         sec = out.get(section)
@@ -494,7 +494,7 @@ GAINS = tuple(key for _, key in GAIN_NAMES)   # config names of the obstacle gai
 
 
 def _gains(p: str, o: Mapping, defaults: Mapping) -> tuple[float, float, float]:
-    """(K_o, sigma, R_o) of one config obstacle (:func:`blfmpc.geometry.world.resolve_gains`),
+    """(K_o, sigma, R_o) of one config obstacle (`blfmpc.geometry.world.resolve_gains`),
     each checked under the config key that set it."""
     g = resolve_gains(o, defaults)
     return tuple(require_positive(gain_key(p, o, attr), g[attr]) for attr, _ in GAIN_NAMES)
@@ -533,7 +533,7 @@ def method_model(shape, ell, who: str, lib: dict, defaults: Mapping):
     """The obstacle model that ``who`` (proposed | baseline) steers with for one obstacle:
     a paper ellipse keeps its own ellipse (proposed, construction paper) and the baseline's
     circle of circle_source/circle_form (construction min_circle), exactly as the paper's
-    tables mean them; any other shape (or construction) by :data:`CONSTRUCTIONS`."""
+    tables mean them; any other shape (or construction) by `CONSTRUCTIONS`."""
     name = lib["construction"][who]
     if ell is not None and name == "paper":
         return ell, "paper"
@@ -551,9 +551,9 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     list of runs of its experiment and a dict of warnings/notes.
 
     Runs are cases x methods x readings, in that order; ``experiment.readings`` null means the
-    single reading ``field.reading``. Each case is a :class:`World` (physical shapes); each
-    method's obstacle models come from :func:`method_model`.
-    Raises :class:`ConfigError` on any invalid value, naming its key path."""
+    single reading ``field.reading``. Each case is a `World` (physical shapes); each
+    method's obstacle models come from `method_model`.
+    Raises `ConfigError` on any invalid value, naming its key path."""
     lib = library_params(cfg)
     exp = _section(cfg, "experiment")
     _strict_keys("experiment", exp, ExperimentConf)
@@ -630,7 +630,7 @@ def _check_start_field(path: str, case: Mapping, defaults: Mapping, start, targe
     """Each obstacle's term of Eqs. (4) and (11) (the Gaussian exp(-(d_e - R_o) / sigma) times
     K_o / sigma and its derivatives) must be finite at the start: a sigma so small that 1/sigma
     overflows, or a K_o so large that K_o / sigma does, gives inf/nan in the very first step.
-    Checked with the library's own :func:`blfmpc.guidance.field.evaluate`, one obstacle at a time, so the
+    Checked with the library's own `blfmpc.guidance.field.evaluate`, one obstacle at a time, so the
     message names the obstacle's config key."""
     from blfmpc.guidance.field import evaluate
 
@@ -677,7 +677,7 @@ def _escape_arms(exp: Mapping, lib: dict) -> list:
 
 def _make_run(case: str, method: str, reading: str | None, world: World, models: ObstacleSet,
               fparams: FieldParams, lib: dict, construction: str, paper: bool, tag: str = "") -> RunSpec:
-    """One run of ``method`` (a name of :data:`METHODS` or of the controller registry) on a case;
+    """One run of ``method`` (a name of `METHODS` or of the controller registry) on a case;
     ``reading`` None for a method that does not read Eq. (11) (run id ``case__method``)."""
     name, overrides, _ = METHODS.get(method, (method, {}, "proposed"))
     entry = CONTROLLERS.entry(name)

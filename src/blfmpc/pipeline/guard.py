@@ -1,11 +1,11 @@
 """Signal guard of the entry points (standard library only, so it can be installed before any
-heavy import or Hydra): SIGINT and SIGTERM raise :class:`Interrupted` (a ``KeyboardInterrupt``,
+heavy import or Hydra): SIGINT and SIGTERM raise `Interrupted` (a ``KeyboardInterrupt``,
 so a broad ``except Exception`` in a library cannot turn it into a bogus error), the flag stays
 set so the entry point reports exit 130 even if some code swallowed the exception, and
-:func:`signals_blocked` defers both signals over a commit that must not be split.
+`signals_blocked` defers both signals over a commit that must not be split.
 
 Test hook (readiness handshake, no fixed sleeps): with ``BLFMPC_PAUSE_AT=<point>`` and
-``BLFMPC_PAUSE_FILE=<path>`` in the environment, :func:`checkpoint` at that named point writes
+``BLFMPC_PAUSE_FILE=<path>`` in the environment, `checkpoint` at that named point writes
 ``<path>`` (``{pid}`` in it is replaced by the process id) and waits there (up to 120 s, or until
 the file ``BLFMPC_PAUSE_RELEASE`` exists) so a test can act at a known moment.
 """
@@ -54,7 +54,7 @@ _previous_hook = sys.excepthook
 
 
 def install() -> None:
-    """Make SIGINT and SIGTERM raise :class:`Interrupted` from now on (main thread only), and
+    """Make SIGINT and SIGTERM raise `Interrupted` from now on (main thread only), and
     make an interruption that escapes the entry module exit 130 with one line."""
     for sig in SIGNALS:
         signal.signal(sig, _handler)
@@ -63,7 +63,7 @@ def install() -> None:
 
 
 def interrupted() -> str | None:
-    """The name of the signal received since :func:`install`, else None."""
+    """The name of the signal received since `install`, else None."""
     return _state["signal"]
 
 
@@ -105,15 +105,15 @@ def signals_blocked():
 
 
 def stop_requested() -> str | None:
-    """For a loop's ``should_stop`` poll inside :func:`signals_blocked`/:func:`deferred`: the
+    """For a loop's ``should_stop`` poll inside `signals_blocked`/`deferred`: the
     name of a signal that arrived and is waiting, else None."""
     return _state["pending"]
 
 
 @contextlib.contextmanager
 def deferred():
-    """Like :func:`signals_blocked` but without the thread mask: SIGINT/SIGTERM are recorded
-    (see :func:`stop_requested`) and raised as :class:`Interrupted` when the block ends; for a
+    """Like `signals_blocked` but without the thread mask: SIGINT/SIGTERM are recorded
+    (see `stop_requested`) and raised as `Interrupted` when the block ends; for a
     simulation loop that polls ``should_stop``."""
     _state["defer"] += 1
     try:
@@ -163,7 +163,7 @@ def run_main(main, argv=None) -> int:
 
 
 def entry(main) -> None:
-    """``if __name__ == "__main__": guard.entry(main)``: exit with :func:`run_main`'s code."""
+    """``if __name__ == "__main__": guard.entry(main)``: exit with `run_main`'s code."""
     try:
         code = run_main(main)
     except KeyboardInterrupt:  # a second signal while reporting the first

@@ -1,7 +1,7 @@
 """Atomic output: every file is written to a temporary sibling and renamed into place, so an
 interrupted run never leaves a half-written file where a good one was; a table's files are
-staged and committed together with a manifest (:class:`TableWriter`, :func:`verify_outputs`),
-and :func:`load_metrics` reads a metrics file back with one-line errors."""
+staged and committed together with a manifest (`TableWriter`, `verify_outputs`),
+and `load_metrics` reads a metrics file back with one-line errors."""
 
 from __future__ import annotations
 
@@ -117,15 +117,15 @@ def _rel_to(path: Path, base: Path) -> str:
 
 class TableWriter:
     """Collect a table's files (``add_bytes``/``add_text``/``add_json``) in
-    ``<table_dir>/.staging/`` and move them into place with :meth:`commit`.
+    ``<table_dir>/.staging/`` and move them into place with `commit`.
 
     The commit, with SIGINT and SIGTERM blocked: (1) the new manifest is written to
     ``.commit-pending``; (2) every staged file is renamed onto its destination; (3) files of the
     table directory that the previous manifest listed (and trajectory CSVs) that this run did not
     write are removed; (4) ``manifest.json`` is written; (5) ``.commit-pending`` is removed.
     SIGKILL between (1) and (5) leaves ``.commit-pending`` and files that disagree with
-    ``manifest.json``: :func:`verify_outputs` reports it. Nothing outside the staging
-    directory is touched before the commit; :meth:`discard` (or leaving the ``with`` block by an
+    ``manifest.json``: `verify_outputs` reports it. Nothing outside the staging
+    directory is touched before the commit; `discard` (or leaving the ``with`` block by an
     exception) removes the staging directory."""
 
     def __init__(self, table_dir: str | os.PathLike, meta: dict | None = None, stale_globs=("runs/*.csv",)):
@@ -351,7 +351,7 @@ def load_metrics(path: str | os.PathLike) -> dict:
 
 class table_lock:
     """``with table_lock(table_dir):`` holds ``fcntl.flock`` on ``<table_dir>/.lock``; a second
-    run of the same table fails fast with :class:`LockBusy`."""
+    run of the same table fails fast with `LockBusy`."""
 
     def __init__(self, table_dir: str | os.PathLike):
         self.path = Path(table_dir) / LOCK
@@ -380,7 +380,7 @@ class table_lock:
 
 def write_set(path: str | Path, defaults: Mapping, scenarios: Iterable[Mapping]) -> None:
     """Write a scenario set atomically as JSON (the document of
-    :func:`blfmpc.geometry.scenarios.set_document`, which :func:`~blfmpc.geometry.scenarios.load_set` reads back)."""
+    `blfmpc.geometry.scenarios.set_document`, which `blfmpc.geometry.scenarios.load_set` reads back)."""
     from blfmpc.geometry.scenarios import set_document
 
     atomic_write_json(path, set_document(defaults, scenarios))

@@ -987,7 +987,7 @@ def readme_with_summary(readme: str, text: str, name: str = "README.md") -> str:
 
 
 def readme_summary(R: dict, I: dict, search: dict | None = None, C: dict | None = None) -> str:
-    """README.md's summary: the short list of :func:`short_summary`."""
+    """README.md's summary: the short list of `short_summary`."""
     from blfmpc.analysis.stability import ranged
 
     C = load_claims() if C is None else C
@@ -996,7 +996,7 @@ def readme_summary(R: dict, I: dict, search: dict | None = None, C: dict | None 
 
 
 def docs_summary(R: dict, I: dict, search: dict | None = None, C: dict | None = None) -> str:
-    """docs/index.md's summary: the paragraph of :func:`summary`, as in REPLICATION.md."""
+    """docs/index.md's summary: the paragraph of `summary`, as in REPLICATION.md."""
     from blfmpc.analysis.stability import ranged
 
     C = load_claims() if C is None else C

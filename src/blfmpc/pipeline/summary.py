@@ -92,7 +92,7 @@ def interpretation_rows(doc: dict) -> dict[str, dict]:
 
 
 def stage_rows(writer, rows: dict[str, dict]) -> None:
-    """Stage every row as ``<table dir>/summary/<rel>.json`` in a :class:`blfmpc.pipeline.io.TableWriter`
+    """Stage every row as ``<table dir>/summary/<rel>.json`` in a `blfmpc.pipeline.io.TableWriter`
     (committed with the table's other outputs; rows of runs that are gone are removed by the
     commit, see ``STALE``)."""
     for rel, row in rows.items():

@@ -74,7 +74,7 @@ def radicals(obstacles, which: dict):
 TRANSFORMS = {"none": lambda obs, d: obs, "sigma_std": lambda obs, d: _sigma_std(obs),
               "table1_gains": _table1_gains, "ab_swapped": lambda obs, d: _ab_swapped(obs),
               "de_inverse": lambda obs, d: _de_inverse(obs),
-              "radicals": None}   # needs the alternative's `radicals` map: applied by :func:`transform`
+              "radicals": None}   # needs the alternative's `radicals` map: applied by `transform`
 
 
 def transform(alt: dict, obstacles, defaults):

@@ -1,5 +1,5 @@
-"""The vehicles: the plant protocol, the unicycle and the integrators (:mod:`.base`) and the
-Otter hull, 3-DOF, with its inner loop (:mod:`.marine`). :data:`PLANTS` maps ``plant.name`` to a
+"""The vehicles: the plant protocol, the unicycle and the integrators (`.base`) and the
+Otter hull, 3-DOF, with its inner loop (`.marine`). `PLANTS` maps ``plant.name`` to a
 plant class; both built-in plants are registered here."""
 
 from blfmpc.plants.base import (INNER_LOOPS, INTEGRATORS, PLANTS, IdentityLoop, InnerLoop, Plant, Unicycle,

@@ -5,7 +5,7 @@ and gives ``rhs(t, x, u) -> dx/dt``; the closed loop (``blfmpc.sim.simulate``) i
 the inputs held over each step. Its states include ``x``, ``y`` (inertial position, m) and
 ``psi`` (heading, rad). An optional inner loop turns the guidance command (v, omega) into the
 plant's inputs; for the unicycle it is the identity. Plants are registered by name in
-:data:`PLANTS` (config group ``plant``); the unicycle of Eq. (1) is the default.
+`PLANTS` (config group ``plant``); the unicycle of Eq. (1) is the default.
 """
 
 from __future__ import annotations
@@ -56,8 +56,8 @@ class Unicycle:
 
     @staticmethod
     def euler_step(t: float, state: np.ndarray, u: Sequence[float], dt: float) -> np.ndarray:  # noqa: ARG004
-        """One forward-Euler step of Eq. (1), written out (the generic :func:`euler` on
-        :meth:`rhs` gives the same step up to rounding; this form keeps the paper tables'
+        """One forward-Euler step of Eq. (1), written out (the generic `euler` on
+        `rhs` gives the same step up to rounding; this form keeps the paper tables'
         committed numbers to the last bit and is faster)."""
         v, omega = u[0], u[1]
         psi = state[2]
@@ -104,7 +104,7 @@ def stepper(plant, name: str) -> Callable[[float, np.ndarray, object, float], np
 
 
 PLANTS = registry("plants")
-"""``plant.name`` -> plant class (a :class:`blfmpc.registry.Registry`; ``PLANTS.entry(name)``
+"""``plant.name`` -> plant class (a `blfmpc.registry.Registry`; ``PLANTS.entry(name)``
 gives the registration with its parameters and config section)."""
 INNER_LOOPS: dict[str, Callable[..., object]] = {"identity": IdentityLoop}
 

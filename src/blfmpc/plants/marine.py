@@ -24,7 +24,7 @@ N = l (T_stbd - T_port) (more starboard thrust turns the bow to port, i.e. psi i
 Plant state (``MarinePlant.state_names``): x, y (m), psi (rad), surge u, sway v (m/s), yaw rate
 r (rad/s), shaft speeds n_port, n_stbd (rad/s). Inputs: the shaft-speed commands n_port_cmd,
 n_stbd_cmd (rad/s), passed through the dead zone, the saturation and the lag. The inner loop
-(:class:`MarineInnerLoop`) turns the guidance command (v, omega) into those two commands.
+(`MarineInnerLoop`) turns the guidance command (v, omega) into those two commands.
 
 Reduction of otter.py's 6-DOF model to 3 DOF (surge 1, sway 2, yaw 6 of Fossen's
 (u, v, w, p, q, r); the values are in conf/config.yaml, checked by tests/test_marine.py, which
@@ -270,14 +270,14 @@ class Wind:
 class InnerLoopGains:
     """Closed-loop natural frequency and damping of the surge-speed and yaw-rate error dynamics
     e_ddot + 2 zeta omega e_dot + omega^2 e = 0 (PI on the speed errors after the model-based
-    feed-forward; :class:`MarineInnerLoop`)."""
+    feed-forward; `MarineInnerLoop`)."""
 
     omega_u: float   # rad/s
     zeta_u: float    # -
     omega_r: float   # rad/s
     zeta_r: float    # -
     anti_windup: bool  # hold the integrators while the allocation cuts the demand back
-    allocation: str  # surge_priority | yaw_priority | independent (:func:`allocate`)
+    allocation: str  # surge_priority | yaw_priority | independent (`allocate`)
 
     def __post_init__(self) -> None:
         k = f"{SECTION}.inner_loop"
@@ -344,8 +344,8 @@ def _build(cls: type, section: Any, key: str):
 
 
 def marine_params(section: Mapping) -> MarineParams:
-    """Build and validate :class:`MarineParams` from the ``marine`` section of the config; every
-    bad value raises :class:`ConfigError` naming its key path (``marine.hull.mass = -1.0: must
+    """Build and validate `MarineParams` from the ``marine`` section of the config; every
+    bad value raises `ConfigError` naming its key path (``marine.hull.mass = -1.0: must
     be > 0``)."""
     if not isinstance(section, Mapping):
         raise ConfigError(SECTION, section, "must be a mapping")
@@ -358,7 +358,7 @@ def marine_params(section: Mapping) -> MarineParams:
 # Actuator maps (scalars; pure)
 # ----------------------------------------------------------------------------------------
 def dead_zone(n: float, dz: DeadZone) -> float:
-    """The piecewise-linear dead zone DZ(n) of :class:`DeadZone` (rad/s -> rad/s)."""
+    """The piecewise-linear dead zone DZ(n) of `DeadZone` (rad/s -> rad/s)."""
     if n >= dz.b_right:
         return dz.m_right * (n - dz.b_right)
     if n <= dz.b_left:
@@ -457,7 +457,7 @@ def hydro_forces(hull: Hull, cf: CrossFlow, u_r: float, v_r: float, r: float) ->
 
 
 def wind_force(u: float, v: float, psi: float, wind: Wind) -> tuple[float, float, float]:
-    """(X, Y, N) of the wind, :class:`Wind`'s formula (zero when the wind speed is zero)."""
+    """(X, Y, N) of the wind, `Wind`'s formula (zero when the wind speed is zero)."""
     if wind.speed == 0.0:
         return 0.0, 0.0, 0.0
     a = wind.direction - psi
@@ -498,8 +498,8 @@ class MarinePlant:
     # -- config (blfmpc.plants.PLANTS["marine"]: section ``marine``, parsed by marine_params) --
     @classmethod
     def from_config(cls, params: "MarineParams | Mapping") -> "MarinePlant":
-        """The plant of the validated ``marine`` section (:class:`MarineParams`, or the mapping
-        :func:`marine_params` validates)."""
+        """The plant of the validated ``marine`` section (`MarineParams`, or the mapping
+        `marine_params` validates)."""
         return cls(params if isinstance(params, MarineParams) else marine_params(params))
 
     @classmethod
@@ -636,15 +636,15 @@ class MarineInnerLoop:
 
     1. Desired accelerations from PI on the errors e_u = v_cmd - u, e_r = omega_cmd - r:
        a_u = k_pu e_u + k_iu int e_u, a_r = k_pr e_r + k_ir int e_r, with k_p = 2 zeta omega,
-       k_i = omega^2 (:class:`InnerLoopGains`).
+       k_i = omega^2 (`InnerLoopGains`).
     2. Feed-forward from the still-water model (the current is not measured): with
-       M nu_dot = (tau_X, 0, tau_N) - n(nu) and n of :func:`hydro_forces` at the measured nu,
+       M nu_dot = (tau_X, 0, tau_N) - n(nu) and n of `hydro_forces` at the measured nu,
        tau_X = m11 a_u + n_X and tau_N = n_N + (a_r - i_rv (-n_Y)) / i_rr, where i_rv, i_rr are
        the yaw row of M^{-1}. In still water without actuator limits this makes the surge and
        yaw-rate errors obey exactly e_ddot + k_p e_dot + k_i e = 0 (integral state z: z_dot = e),
        whatever the speed, i.e. pole placement holds at cruise (0.5 m/s) and everywhere else.
        The integral terms absorb the current, the neglected shaft lag and the dead zone.
-    3. Allocation (:func:`allocate`): tau_X = T_p + T_s, tau_N = l (T_s - T_p) -> T_s, T_p;
+    3. Allocation (`allocate`): tau_X = T_p + T_s, tau_N = l (T_s - T_p) -> T_s, T_p;
        n = k^{-1}(T) (forward or reverse coefficient); an unreachable demand is cut back with
        surge or yaw priority (config). With anti-windup the integrators hold while the demand
        is cut back.

@@ -1,2 +1,2 @@
-"""The closed loop (:mod:`.simulate`: plant + controller + stop rules -> trajectory and status),
-per-run metrics (:mod:`.metrics`) and the guidance field's flow lines (:mod:`.flowline`)."""
+"""The closed loop (`.simulate`: plant + controller + stop rules -> trajectory and status),
+per-run metrics (`.metrics`) and the guidance field's flow lines (`.flowline`)."""

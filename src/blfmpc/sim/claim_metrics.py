@@ -1,8 +1,8 @@
 """Small per-run metrics that single claims of the replication report read (issue 22).
 
-Kept apart from :func:`blfmpc.sim.metrics.run_metrics` so that the report's rules can ask for a
+Kept apart from `blfmpc.sim.metrics.run_metrics` so that the report's rules can ask for a
 number without touching the general metric set; ``experiments/run.py`` merges
-:func:`claim_metrics` (and, for a vortex remedy, :func:`vortex_energy`) into every run's metrics.
+`claim_metrics` (and, for a vortex remedy, `vortex_energy`) into every run's metrics.
 
 Keys (JSON-ready; None where the quantity does not exist in the run):
 
@@ -26,7 +26,7 @@ import numpy as np
 
 def _time_where(mask: np.ndarray, dt: float) -> float:
     """Seconds during which ``mask`` holds, counting each row's input interval (the last row's
-    input is never applied), as :mod:`blfmpc.sim.metrics` does."""
+    input is never applied), as `blfmpc.sim.metrics` does."""
     return float(np.count_nonzero(mask[:-1]) * dt)
 
 
@@ -76,7 +76,7 @@ def claim_metrics(data: dict, *, settle_tol: float, eps_max: float | None = None
 
 def episode_mask(t: np.ndarray, events: list) -> np.ndarray:
     """Rows inside a remedy's episodes from its events [[t, ..., ..., on(1)/off(0)], ...], as
-    :meth:`blfmpc.guidance.escape.Escape.metrics` reads them."""
+    `blfmpc.guidance.escape.Escape.metrics` reads them."""
     t = np.asarray(t, dtype=float)
     active = np.zeros(len(t), dtype=bool)
     on = None

@@ -1,6 +1,6 @@
 """Analysis of the guidance field itself, independent of any controller.
 
-:func:`flow_line` follows the direction of the guidance vector of Eq. (11) from a start point,
+`flow_line` follows the direction of the guidance vector of Eq. (11) from a start point,
 dp/ds = g(p) / |g(p)| in arc length s: the path of an ideal heading tracker that always points
 along g at constant speed (for the exact reading, a normalised steepest descent of V, Eq. 4).
 Where it ends -- at P_T, at a rest point of the field, or nowhere within a length budget -- is

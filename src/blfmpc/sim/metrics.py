@@ -93,7 +93,7 @@ def cross_track(x: np.ndarray, y: np.ndarray, start, target) -> tuple[np.ndarray
 def _plant_metrics(res: SimResult) -> dict:
     """What a plant with dynamics adds (issue 12; a plant without ``usage_metrics`` adds nothing):
     cross_track_max_m / cross_track_mean_m, the largest and the time-mean |cross-track distance|
-    from the start-target line (:func:`cross_track`), and the plant's own actuator usage
+    from the start-target line (`cross_track`), and the plant's own actuator usage
     (e.g. the marine plant's thrust integrals and saturated time)."""
     plant = res.plant
     if plant is None or not hasattr(plant, "usage_metrics"):
@@ -120,7 +120,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     (any branch); *_mpc: the same restricted to rows in the MPC branch; settle_time_e: first
     time after which |e_psiG| <= settle_tol (rad) to the end; tv_*: total variation;
     S_rest: S when the vehicle came to rest (see _s_at_rest); S_inst_median: median over the
-    run of :func:`s_instant`; theorem1_condition: V(0) < min K_o
+    run of `s_instant`; theorem1_condition: V(0) < min K_o
     (as the proof writes it), theorem1_condition_half: V(0) < min K_o / 2 (the value of V's
     barrier term at a collision with the 1/2 of Eq. 4); with ``field`` (the run's FieldParams):
     target_equilibrium_offset, the distance (m) from P_T to the field's equilibrium found by
@@ -132,7 +132,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     clearance_rect_m against the world's rectangles.
     S_speed_rest / S_speed_final: the speed term of S alone, ln of the integral of v^2 / 2 dt
     (to rest, as S_rest, / over the run): a lower bound on S from the run's own speed profile.
-    A plant with dynamics (``res.plant.usage_metrics``, issue 12) adds :func:`_plant_metrics`.
+    A plant with dynamics (``res.plant.usage_metrics``, issue 12) adds `_plant_metrics`.
 
     Each group needs only the trajectory columns it reads, so any controller gets every metric
     its diagnostics allow (the S index and the e_psiG keys need ``e_psiG``, the MPC counts

@@ -5,7 +5,7 @@ in chunks, then one aggregate step. ``python -m experiments.benchmark`` (or
 Modules, each importing only those listed after it (pyproject.toml's import-linter contracts):
 
 ============  ===============================================================================
-``runner``    :func:`~.runner.run`: plan, run the pending chunks, aggregate, write, print
+``runner``    `.runner.run`: plan, run the pending chunks, aggregate, write, print
 ``gallery``   the worst cases per arm re-simulated, drawn and animated
 ``executors`` one chunk run and written; the joblib pool (local) and submitit (slurm)
 ``aggregate`` the aggregates document, its Markdown summary, the rows per arm

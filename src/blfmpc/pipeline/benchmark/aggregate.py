@@ -1,5 +1,5 @@
 """The benchmark's aggregate step (issue 9): from the runs of every chunk
-(:func:`blfmpc.pipeline.benchmark.store.read_results`), the aggregates document (rates per arm
+(`blfmpc.pipeline.benchmark.store.read_results`), the aggregates document (rates per arm
 and level with Wilson intervals, paired comparisons with a seeded bootstrap; deterministic: no
 wall times), its Markdown summary and the compact rows per arm for ``dvc metrics show``."""
 
@@ -128,7 +128,7 @@ def benchmark_rows(runs) -> dict[str, dict]:
 
 
 def write_rows(folder: Path, df) -> None:
-    """One compact row per arm (:func:`benchmark_rows`) for ``dvc metrics show``; rows of arms
+    """One compact row per arm (`benchmark_rows`) for ``dvc metrics show``; rows of arms
     that are gone are removed."""
     from blfmpc.pipeline.io import atomic_write_json
 

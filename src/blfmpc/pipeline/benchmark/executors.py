@@ -1,4 +1,4 @@
-"""The benchmark's executors (issue 9): one chunk run and written (:func:`run_chunk`, the
+"""The benchmark's executors (issue 9): one chunk run and written (`run_chunk`, the
 picklable job), the pending chunks on a joblib process pool (``benchmark.executor = local``) or
 as a SLURM job array through submitit (``executor = slurm``)."""
 

@@ -1,6 +1,6 @@
 """The benchmark's gallery (issue 9): the worst runs per arm re-simulated (deterministic) and
 drawn as a PNG and an animated GIF each, on the local pool whatever the executor. The drawing
-is in :mod:`blfmpc.analysis.benchmark_figures`."""
+is in `blfmpc.analysis.benchmark_figures`."""
 
 from __future__ import annotations
 
@@ -71,8 +71,8 @@ def gallery_case(job: GalleryJob) -> tuple[list[str], str]:
 
 
 def gallery(plan: Plan, df, out: Path, log) -> list[str]:
-    """The worst cases per arm (:func:`worst_cases`), each drawn and animated by
-    :func:`gallery_case`, on the local pool (``benchmark.workers``) whatever the executor."""
+    """The worst cases per arm (`worst_cases`), each drawn and animated by
+    `gallery_case`, on the local pool (``benchmark.workers``) whatever the executor."""
     from joblib import Parallel, delayed
 
     spec = plan.spec

@@ -123,7 +123,7 @@ def rejection_predicates(defaults, constructions: Sequence[str], safety_margin: 
 
 @dataclass(frozen=True)
 class ChunkJob:
-    """One chunk of scenarios as a picklable job (:func:`blfmpc.pipeline.benchmark.executors.run_chunk`)."""
+    """One chunk of scenarios as a picklable job (`blfmpc.pipeline.benchmark.executors.run_chunk`)."""
 
     index: int
     indices: tuple

@@ -1,6 +1,6 @@
 """The benchmark's configuration (issue 9): Table 1 (conf/config.yaml) composed with a
 ``conf/benchmark/<name>.yaml`` group, and its ``benchmark`` section validated into a
-:class:`BenchSpec` (one-line ConfigError naming the key on bad input)."""
+`BenchSpec` (one-line ConfigError naming the key on bad input)."""
 
 from __future__ import annotations
 
