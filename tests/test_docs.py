@@ -130,3 +130,4 @@ def test_mkdocs_build_strict_renders_every_page_and_api_module(tmp_path):
     api = (site / "api" / "index.html").read_text()
     for module in modules:
         assert f'id="{module}"' in api, module
+    assert not re.search(r":(func|class|mod|data|meth|attr|exc):`", api)   # no Sphinx role printed literally

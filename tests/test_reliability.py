@@ -83,3 +83,26 @@ def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
 
     doc = load_metrics(work / "results" / "table4" / "metrics.json")  # manifest verified
     assert doc["experiment"] == "table4" and (work / "paper_figures" / "fig08.png").exists()
+    # the wheel ships the package blfmpc alone: the command-line logic is the library's
+    assert not any(n.startswith("experiments") for n in wheel_files(wheel)), wheel_files(wheel)
+    gone = subprocess.run([str(py), "-c", "import experiments"], cwd=work, env=env, capture_output=True, text=True,
+                          timeout=60)
+    assert gone.returncode != 0 and "No module named 'experiments'" in gone.stderr, gone.stderr
+    search = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=table5_search", "--help"], cwd=work, env=env,
+                            capture_output=True, text=True, timeout=120)
+    assert search.returncode == 0 and search.stdout.startswith("usage: python -m experiments.run +exp=table5_search"), \
+        search.stderr
+    for name in ("marine", "benchmark"):   # runners still in the checkout's experiments/ say so in one line
+        other = subprocess.run([str(venv / "bin" / "blfmpc"), f"+exp={name}", "--help"], cwd=work, env=env,
+                               capture_output=True, text=True, timeout=120)
+        assert (other.returncode == 0 and other.stdout.startswith("usage: ")) or (
+            other.returncode == 2 and other.stderr.count("\n") == 1 and f"experiments.{name}" in other.stderr), other
+
+
+def wheel_files(wheel) -> list:
+    """The top-level names inside a wheel (zip) file."""
+    import zipfile
+    from pathlib import PurePosixPath
+
+    with zipfile.ZipFile(wheel) as z:
+        return sorted({PurePosixPath(n).parts[0] for n in z.namelist()}, key=str)
