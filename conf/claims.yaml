@@ -1,6 +1,6 @@
-# The paper's claims as data (issue 8, item 6; issue 11). experiments/report.py renders
+# The paper's claims as data (issue 8, item 6; issue 11). blfmpc.pipeline.report renders
 # REPLICATION.md and README's summary from this file and the committed metrics; each rule is
-# stated here once (the text) and applied once (the verdict function named by `verdict`).
+# stated here once (the text) and applied once (the function of blfmpc.analysis.claims named by `verdict`).
 #
 # claim: our wording; paper: the paper's statement, paraphrased (never pasted); short: the
 # claim's name in the README summary; cases: the run sets the verdict is applied to, the first

@@ -1,5 +1,5 @@
 # Interpretation choices where the paper is open (equations.md, "Open"), each with our default
-# and the alternatives, as Hydra overrides on the named tables. experiments/interpretations.py
+# and the alternatives, as Hydra overrides on the named tables. blfmpc.pipeline.interpretations
 # runs every variant (no figures) and writes results/interpretations/metrics.json, which the
 # report turns into the "interpretation choices" section. Nothing here is tuned: every variant
 # is run and reported.

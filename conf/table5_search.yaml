@@ -24,7 +24,7 @@ sweeps:
     factors: [0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2, 1.3, 1.4, 1.5]
 
 # Other readings of Eq. (3)-(4) and Table 5 a reader may suspect. transform names a change of
-# the obstacles (experiments/table5_search.py, TRANSFORMS); overrides are Hydra overrides.
+# the obstacles (blfmpc.pipeline.table5_search, TRANSFORMS); overrides are Hydra overrides.
 stability:           # issue 18: closed loops rerun from the start moved by a few ulps (blfmpc.analysis.stability):
   draws: 4           # every alternative, and these sweep points (the whole sweep would cost 1 + draws times the stage)
   K_o1: [60, 70, 80, 90, 100, 110]

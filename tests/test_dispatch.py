@@ -23,6 +23,7 @@ TINY = ["benchmark.n_scenarios=2", "benchmark.generator.field=[8.0,8.0]", "bench
 @pytest.mark.parametrize("name, usage", [("marine", "usage: python -m experiments.marine"),
                                          ("table5_search", "usage: python -m experiments.run +exp=table5_search"),
                                          ("benchmark", "usage: python -m experiments.benchmark"),
+                                         ("interpretations", "usage: python -m experiments.interpretations"),
                                          ("table4", "usage: python -m experiments.run")])
 def test_every_experiment_name_reaches_its_runner(name, usage, capsys):
     assert run_cli.main([f"+exp={name}", "--help"]) == 0

@@ -3,12 +3,12 @@
 NAME.yaml through Hydra) and hands the experiments that have a runner of their own to it, with
 the other arguments unchanged:
 
-=========================  ==========================================================  =========================
-``+exp=marine``            conf/exp/marine.yaml's grid (Tables 4-6 on the Otter USV)   ``experiments.marine``
-``+exp=table5_search``     Table 5's trap searched (conf/table5_search.yaml)           ``blfmpc.pipeline.table5_search``
-``+exp=benchmark``         the Monte Carlo benchmark; ``benchmark=ci`` (default),      ``experiments.benchmark``
-                           ``ci_remedy`` or ``full`` picks conf/benchmark/NAME.yaml
-=========================  ==========================================================  =========================
+| argument | what | runner |
+|---|---|---|
+| ``+exp=marine`` | conf/exp/marine.yaml's grid (Tables 4-6 on the Otter USV) | ``experiments.marine`` |
+| ``+exp=table5_search`` | Table 5's trap searched (conf/table5_search.yaml) | ``blfmpc.pipeline.table5_search`` |
+| ``+exp=benchmark`` | the Monte Carlo benchmark; ``benchmark=ci`` (default), ``ci_remedy`` or ``full`` picks conf/benchmark/NAME.yaml | ``experiments.benchmark`` |
+| ``+exp=interpretations`` | every interpretation variant (conf/interpretations.yaml) | ``blfmpc.pipeline.interpretations`` |
 
 so ``python -m experiments.run +exp=benchmark benchmark=ci_remedy`` is
 ``python -m experiments.benchmark benchmark=ci_remedy`` (the module entry points stay, as
@@ -30,7 +30,8 @@ from blfmpc.pipeline.cli import EXIT_CONFIG
 # name -> (module, keep the +exp=NAME argument: the runner composes conf/exp/NAME.yaml itself)
 RUNNERS = {"marine": ("experiments.marine", True),
            "table5_search": ("blfmpc.pipeline.table5_search", False),
-           "benchmark": ("experiments.benchmark", False)}
+           "benchmark": ("experiments.benchmark", False),
+           "interpretations": ("blfmpc.pipeline.interpretations", False)}
 
 
 def _exp_args(argv: Sequence[str]) -> list[int]:

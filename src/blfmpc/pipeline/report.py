@@ -950,7 +950,7 @@ def rotation_section(doc: dict | None, B: dict | None, th: dict) -> list[str]:
 
 def beyond_sections() -> list[str]:
     """The sections beyond the paper, each generated from its own experiment's committed results:
-    the local-minimum remedies (issue 13, experiments/report_escape.py), the marine plant under
+    the local-minimum remedies (issue 13, blfmpc.analysis.escape_report), the marine plant under
     current and dead zones (issue 12, experiments/report_marine.py)."""
     from blfmpc.pipeline.io import load_json
     from blfmpc.analysis.escape_report import escape_section
