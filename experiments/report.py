@@ -1,8 +1,9 @@
 """Write ``REPLICATION.md``, README's short summary list and the summary paragraph of the docs'
 home page (``docs/index.md``): ``python -m experiments.report``.
 
-The verdict rules are ``blfmpc.analysis.claims``; loading the metrics, selecting the runs, the
-words and the Markdown are ``blfmpc.pipeline.report``, whose ``main`` this is.
+The verdict rules are ``blfmpc.analysis.claims``; the claims table's rows (the runs each claim
+reads, the verdicts, what we measured in words) ``blfmpc.pipeline.claim_rows``; loading the
+metrics and the Markdown ``blfmpc.pipeline.report``, whose ``main`` this is.
 """
 
 from __future__ import annotations

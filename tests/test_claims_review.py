@@ -12,6 +12,8 @@ import math
 import pytest
 
 from blfmpc.analysis import claims as cl
+from blfmpc.pipeline import claim_rows as cr
+from blfmpc.pipeline import report_search as rs
 from blfmpc.pipeline import report as rp
 from blfmpc.pipeline import table5_search as ts
 
@@ -45,8 +47,8 @@ def test_fig6_headline_is_the_control_cycle_reading_and_the_summary_says_so():
     assert "T = 0.2 s" in fig6["cases"][0]["name"] and fig6["cases"][0]["runs"]["constrained"].startswith("mpc_sampling=zoh_omega:")
     rows = [{"label": "6", "headline": fig6["headline"], "short": "s", "verdict": "reproduced",
              "cases": [("a", "reproduced", "")], "rests_on": [[]]}]
-    assert f"Fig. 6: {fig6['headline']}" in rp.summary(rows, None, TH)
-    assert f"Fig. 6: {fig6['headline']}" in rp.short_summary(rows, None, TH)
+    assert f"Fig. 6: {fig6['headline']}" in cr.summary(rows, None, TH)
+    assert f"Fig. 6: {fig6['headline']}" in cr.short_summary(rows, None, TH)
 
 
 # --- Figure 9 ---------------------------------------------------------------------------------
@@ -69,10 +71,10 @@ def test_a_case_naming_an_unknown_threshold_is_a_one_line_error():
 def test_a_verdict_that_differs_only_in_its_distance_is_not_another_verdict():
     rows = [{"label": "9", "short": "nine", "verdict": "partly (0.261 m from P_T)", "rests_on": [[], []],
              "cases": [("a", "partly (0.261 m from P_T)", ""), ("b", "partly (0.115 m from P_T)", "")]}]
-    assert "Another reading" not in rp.short_summary(rows, None, TH)
-    assert "Where the reading decides" not in rp.summary(rows, None, TH)
+    assert "Another reading" not in cr.short_summary(rows, None, TH)
+    assert "Where the reading decides" not in cr.summary(rows, None, TH)
     rows[0]["cases"][1] = ("b", "reproduced (0.115 m from P_T)", "")
-    assert "Another reading changes the verdict on nine: reproduced (0.115 m from P_T) (b)" in rp.short_summary(rows, None, TH)
+    assert "Another reading changes the verdict on nine: reproduced (0.115 m from P_T) (b)" in cr.short_summary(rows, None, TH)
 
 
 # --- Figure 10 --------------------------------------------------------------------------------
@@ -96,7 +98,7 @@ def test_fig12_needs_a_faster_convergence_for_reproduced():
                        "baseline": run(tv_omega=30.0, max_abs_omega=15.0, settle_time_omega=None)}, TH) == "reproduced"
     assert cl.v_fig12({"proposed": run(settle_time_omega=1.0), "baseline": run(tv_omega=30.0, settle_time_omega=18.9)}, TH) \
         == "not reproduced"                                                                          # peak not lower
-    assert "not faster" in rp.o_fig12({"proposed": run(settle_time_omega=19.71), "baseline": b}, TH)
+    assert "not faster" in cr.o_fig12({"proposed": run(settle_time_omega=19.71), "baseline": b}, TH)
 
 
 # --- Table 8: scenarios counted once ------------------------------------------------------------
@@ -114,15 +116,15 @@ def test_table7_case1_at_the_fine_step_is_table6s_scenario_and_counts_once():
             "case2__proposed__exact": run(), "case2__baseline__exact": run(time_outside_omega=1.2)}
     I = {"table7_step": {"variants": {"max_step_variable": {"tables": {"table7": fine}},
                                       "literal": {"tables": {"table7": copy.deepcopy(fine)}}}}}
-    pairs = rp.select("both_reached", ["paper", "table7_step=max_step_variable"], R, I, TH)
+    pairs = cr.select("both_reached", ["paper", "table7_step=max_step_variable"], R, I, TH)
     assert [p[0] for p in pairs] == ["table6 case1 (exact) = table7_step=max_step_variable: table7 case1 (exact)",
                                      "table7_step=max_step_variable: table7 case2 (exact)"]
     # at the 1 s step (the literal reading) Table 7 case 1 is a scenario of its own
-    assert len(rp.select("both_reached", ["paper", "table7_step=literal"], R, I, TH)) == 3
+    assert len(cr.select("both_reached", ["paper", "table7_step=literal"], R, I, TH)) == 3
     # a different reading is a different scenario
-    assert rp.scenario_key("table6", "case1", run()) != rp.scenario_key("table6", "case1", run(reading="printed"))
-    assert rp.scenario_key("table6", "case1", run()) == rp.scenario_key("table7", "case1", run(), "table7_step=max_step_variable")
-    assert rp.scenario_key("table6", "case1", run()) != rp.scenario_key("table7", "case1", run())
+    assert cr.scenario_key("table6", "case1", run()) != cr.scenario_key("table6", "case1", run(reading="printed"))
+    assert cr.scenario_key("table6", "case1", run()) == cr.scenario_key("table7", "case1", run(), "table7_step=max_step_variable")
+    assert cr.scenario_key("table6", "case1", run()) != cr.scenario_key("table7", "case1", run())
 
 
 # --- Theorem 1 ----------------------------------------------------------------------------------
@@ -130,11 +132,11 @@ def test_theorem1_counts_distinct_scenarios_and_says_when_V_never_rises():
     runs = [("table2/case1__proposed__exact", run()), ("table3/case1__proposed__exact", run()),   # one scenario
             ("table3/case1__proposed_unconstrained__exact", run()), ("table4/case1__proposed__exact", run()),
             ("table5/case1__proposed__exact", run(theorem1_condition_half=False, theorem1_condition=False))]
-    text = rp.o_thm1(runs, TH)
+    text = cr.o_thm1(runs, TH)
     assert text.startswith("4 of 5 runs meet the corrected premise")
     assert "2 distinct scenarios" in text and "3 distinct scenario and controller pairs" in text
     assert "V never rises in any of them" in text
-    assert "V never rises" not in rp.o_thm1([("table4/case1__proposed__exact", run(max_dV=1e-9))], TH)
+    assert "V never rises" not in cr.o_thm1([("table4/case1__proposed__exact", run(max_dV=1e-9))], TH)
     assert cl.v_thm1(runs, TH) == "partly"       # unchanged: no run collides anywhere
 
 
@@ -200,7 +202,7 @@ def _entry(closed: dict, flow_status="rest", end=0.0) -> dict:
 def test_escape_distances_state_each_tolerance():
     Kd = {"80": {"exact": _entry(rest(0.115))}, "81": {"exact": _entry(rest(0.115))},
           "82": {"exact": _entry(TRAPPED, end=8.5)}, "83": {"exact": _entry(run())}}
-    text = "\n".join(rp._escape_distances(Kd, TH))
+    text = "\n".join(rs._escape_distances(Kd, TH))
     assert "(2 values of K_o,1) it rests 0.115 m from P_T" in text
     assert f"within {TH['arrive_distance']} m for 0 of them and within {TH['arrive_distance_loose']} m for 2" in text
 
@@ -211,7 +213,7 @@ def test_radical_paragraph_names_the_reading_and_its_knife_edges():
     alt = lambda name: {"name": name, "what": "w", "why": "y", "contradicts_text": False,   # noqa: E731
                         "readings": {"exact": _entry(closed if name == "radicals on a and b" else trapped)}}
     S = {"alternatives": {"radicals_ab": alt("radicals on a and b"), "radicals_b": alt("radicals on b only")}}
-    text = "\n".join(rp._radical_paragraph(S, TH))
+    text = "\n".join(rs._radical_paragraph(S, TH))
     assert "**The radical reading** (radicals on a and b" in text and "exact: closed loop reaches P_T" in text
     assert "6.5e-05 m from it" in text and "*radicals on b only*: exact: closed loop stalled" in text
-    assert rp._radical_paragraph({"alternatives": {}}, TH) == []
+    assert rs._radical_paragraph({"alternatives": {}}, TH) == []

@@ -13,6 +13,8 @@ from pathlib import Path
 import pytest
 
 from blfmpc.analysis import claims as cl
+from blfmpc.pipeline import claim_rows as cr
+from blfmpc.pipeline import report_search as rs
 from blfmpc.pipeline import report as rp
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -136,11 +138,11 @@ def test_pair_selection_takes_every_scenario_where_both_reach():
                            "case1__proposed__printed": rest(0.26), "case1__baseline__printed": rest(1.01)}
     I = {"v": {"variants": {"x": {"tables": {"table7": {"case2__proposed__exact": run(), "case2__baseline__exact": run(),
                                                         "case2__proposed_unconstrained__exact": run()}}}}}}
-    reached = rp.select("both_reached", ["paper", "v=x"], R, I, TH)
+    reached = cr.select("both_reached", ["paper", "v=x"], R, I, TH)
     assert sorted(n for n, _, _ in reached) == ["table6 case1 (exact)", "v=x: table7 case2 (exact)"]
-    at_rest = rp.select("both_at_rest", ["paper"], R, I, TH)
+    at_rest = cr.select("both_at_rest", ["paper"], R, I, TH)
     assert sorted(n for n, _, _ in at_rest) == ["table5 case1 (printed)", "table6 case1 (exact)"]
-    prop = rp.select("proposed", ["paper"], R, I, TH)
+    prop = cr.select("proposed", ["paper"], R, I, TH)
     assert sorted(n for n, _ in prop) == ["table5/case1__proposed__exact", "table5/case1__proposed__printed",
                                           "table6/case1__proposed__exact"]
 
@@ -177,8 +179,8 @@ def test_counts_put_magnitude_with_not_reproduced():
 
 
 def test_intervals_text():
-    assert rp._intervals([60, 61, 62, 63], [True, True, False, False]) == "60-61 escapes, 62-63 trapped"
-    assert rp._intervals([1], [False]) == "1 trapped"
+    assert rs._intervals([60, 61, 62, 63], [True, True, False, False]) == "60-61 escapes, 62-63 trapped"
+    assert rs._intervals([1], [False]) == "1 trapped"
 
 
 # --- the claims file and the committed outputs -----------------------------------------------
@@ -194,13 +196,13 @@ def test_every_claim_names_a_rule_and_its_runs_exist():
     R, I, _ = _committed()
     for c in C["claims"]:
         assert c["verdict"] in cl.VERDICTS, c["id"]
-        assert c["id"] in rp.OURS or c["verdict"] in rp.OURS, c["id"]
+        assert c["id"] in cr.OURS or c["verdict"] in cr.OURS, c["id"]
         names = {f for _, f, _, _ in string.Formatter().parse(c["rule"]) if f}
         assert names <= set(C["thresholds"]), (c["id"], names)
         for case in c.get("cases", []):
             for ref in case["runs"].values():
-                rp.resolve(ref, R, I)   # KeyError if a run is missing
-    rows = rp.evaluate_claims(C, R, I)
+                cr.resolve(ref, R, I)   # KeyError if a run is missing
+    rows = cr.evaluate_claims(C, R, I)
     assert all(any(r["verdict"].startswith(v) for v in cl.VERDICT_WORDS) for r in rows)
 
 
@@ -216,7 +218,7 @@ def test_readme_summary_matches_the_report():
     assert block == rp.readme_summary(R, I, S)
     from blfmpc.analysis.stability import ranged
 
-    rows = rp.evaluate_claims(rp.load_claims(), ranged(R), ranged(I))   # as the report reads them (issue 18)
+    rows = cr.evaluate_claims(rp.load_claims(), ranged(R), ranged(I))   # as the report reads them (issue 18)
     n = cl.counts(rows)
     lines = block.splitlines()
     assert all(line.startswith("- ") for line in lines) and len(lines) <= 20
