@@ -14,9 +14,10 @@ The subpackages follow the data flow, each importing only those listed before it
                     MPC (Eqs. 5-9) and the controllers (Eq. 10 speed law)
 ``plants``          the vehicles: unicycle and the Otter hull (3-DOF), integrators
 ``sim``             the closed loop and its stop rules, per-run metrics, the field's flow lines
-``analysis``        statistics (intervals, paired tests) and figures
+``analysis``        statistics (intervals, paired tests), figures and the report's verdict rules
 ``pipeline``        the composition root: Hydra config -> parameters and runs, transactional
-                    outputs, signal guard, the Monte Carlo benchmark (runs, chunks, aggregates)
+                    outputs, signal guard, the Monte Carlo benchmark (runs, chunks, aggregates),
+                    the command line (``python -m blfmpc``) and the replication report
 ==================  ===========================================================================
 
 The names below are the public API; they load on first use (``import blfmpc`` stays light, so
