@@ -76,8 +76,16 @@ def test_the_plugin_is_a_third_method_on_table4_with_its_section_plant_and_const
     before = _status(ROOT)
     out = tmp / "plugin"
     first, second, _ = _recipe_commands(tmp)
-    r = _run(py, work, *first, "output.progress=false")
+    # the recipe's commands are the checkout's command-line modules (experiments/ is not installed): run
+    # there; the installed entry point `python -m blfmpc` is the same command from anywhere else
+    r = _run(py, ROOT, *first, "output.progress=false")
     assert r.returncode == 0, r.stderr
+    elsewhere = _run(py, work, "blfmpc", *[a for a in first[1:] if not a.startswith("output.")],
+                     "output.progress=false", f"output.results_dir={out}/a2",
+                     f"output.figures_dir={out}/a2/figures")
+    assert elsewhere.returncode == 0, elsewhere.stderr
+    assert (json.loads((out / "a2" / "table4" / "metrics.json").read_text())["runs"]
+            == json.loads((out / "a" / "table4" / "metrics.json").read_text())["runs"])
     doc = json.loads((out / "a" / "table4" / "metrics.json").read_text())
     assert set(doc["runs"]) == {"case1__proposed__exact", "case1__go_to_goal"}
     plug = doc["runs"]["case1__go_to_goal"]
@@ -87,7 +95,7 @@ def test_the_plugin_is_a_third_method_on_table4_with_its_section_plant_and_const
     assert re.search(r"\s-\s", row)   # the metrics it cannot have print as '-'
 
     # the plugin's plant and construction on the same table, with their own parameters
-    r = _run(py, work, *second, "output.progress=false")
+    r = _run(py, ROOT, *second, "output.progress=false")
     assert r.returncode == 0, r.stderr
     doc = json.loads((out / "b" / "table4" / "metrics.json").read_text())
     assert doc["runs"]["case1__proposed__exact"]["label"].endswith(", bounding_ellipse model (Eq. 11 exact)")
@@ -95,7 +103,7 @@ def test_the_plugin_is_a_third_method_on_table4_with_its_section_plant_and_const
     assert "u" in cols and "u_cmd" in cols            # the lagged plant's state and input were integrated
 
     # a bad value of the plugin's section is one line, exit 2
-    r = _run(py, work, "experiments.run", "+exp=table4", "experiment.methods=[go_to_goal]", "go_to_goal.gain=-1",
+    r = _run(py, work, "blfmpc", "+exp=table4", "experiment.methods=[go_to_goal]", "go_to_goal.gain=-1",
              f"output.results_dir={out}/c", "output.write_figures=false")
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1, r.stderr
@@ -108,7 +116,7 @@ def test_the_plugin_runs_as_benchmark_arms(plugin_venv):
     before = _status(ROOT)
     out = tmp / "plugin" / "bench"
     *_, bench = _recipe_commands(tmp)
-    r = _run(py, work, *bench, "benchmark.workers=1", "benchmark.gallery.per_arm=1", "output.progress=false")
+    r = _run(py, ROOT, *bench, "benchmark.workers=1", "benchmark.gallery.per_arm=1", "output.progress=false")
     assert r.returncode == 0, r.stderr[-3000:]
     doc = json.loads((out / "aggregates.json").read_text())
     assert [a["name"] for a in doc["arms"]] == ["plugin", "plugin_unicycle", "bbox_mpc"]
