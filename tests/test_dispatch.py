@@ -1,6 +1,6 @@
 """One entry point for every experiment (issue 19, item 4): ``python -m experiments.run
 +exp=NAME`` runs the tables itself and hands marine, table5_search and the benchmarks to their
-own runners (experiments/_dispatch.py); an unknown name is one line."""
+own runners (blfmpc.pipeline.entry, experiments/_dispatch.py); an unknown name is one line."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from experiments import run as run_cli
+from blfmpc.pipeline import entry as run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["benchmark.n_scenarios=2", "benchmark.generator.field=[8.0,8.0]", "benchmark.generator.level_kind=count",
@@ -23,6 +23,7 @@ TINY = ["benchmark.n_scenarios=2", "benchmark.generator.field=[8.0,8.0]", "bench
 @pytest.mark.parametrize("name, usage", [("marine", "usage: python -m experiments.marine"),
                                          ("table5_search", "usage: python -m experiments.run +exp=table5_search"),
                                          ("benchmark", "usage: python -m experiments.benchmark"),
+                                         ("interpretations", "usage: python -m experiments.interpretations"),
                                          ("table4", "usage: python -m experiments.run")])
 def test_every_experiment_name_reaches_its_runner(name, usage, capsys):
     assert run_cli.main([f"+exp={name}", "--help"]) == 0
