@@ -61,6 +61,114 @@ def _verdict(good: int, total: int) -> str:
     return "survives in part"
 
 
+# ----------------------------------------------------------------------------------------
+# issue 21: why a run ended where it did
+# ----------------------------------------------------------------------------------------
+EQ_TOL = 0.15       # m: a hull that ends this close to the field's rest point parks at it (issue 21: 0.05-0.08 m still water)
+CAUSES = ("reached", "not posed", "collision", "displaced equilibrium", "current stand-off", "trap or elsewhere")
+
+
+def speed_params() -> dict:
+    """v_max, K_u (Eq. 10) and r_o (Eq. 4) of the composed config: the grid does not change them."""
+    from blfmpc.pipeline.config import compose
+
+    c = compose()
+    return {"v_max": float(c["speed"]["v_max"]), "K_u": float(c["speed"]["K_u"]), "r_o": float(c["field"]["r_o"]),
+            "goal_tol": float(c["sim"]["goal_tol"])}
+
+
+def standoff_distance(V_c: float, v_max: float, K_u: float, r_o: float) -> float:
+    """Distance (m) from the field's rest point at which the speed law's command equals the
+    current speed V_c. With the heading on psi_G (p_L = 1, Remark 4) Eq. (10) gives
+    v = v_max tanh(K_u d_G), and near the rest point of the quadratic attraction (Eq. 4:
+    V_att = r_o d^2 / 2, the barrier negligible) d_G = |grad V| = r_o d, so v(d*) = V_c at
+
+        d* = atanh(V_c / v_max) / (K_u r_o)        (V_c < v_max; inf otherwise:
+                                                     the command never beats the current).
+
+    Closer than d* the hull is commanded slower than the water moves: a head or beam current
+    then holds it off (0.203, 0.424, 0.693 m at 0.1, 0.2, 0.3 m/s with Table 1's values)."""
+    if V_c <= 0.0:
+        return 0.0
+    if V_c >= v_max:
+        return math.inf
+    return math.atanh(V_c / v_max) / (K_u * r_o)
+
+
+def diagnose(m: dict, sp: dict) -> str:
+    """Why run ``m`` (a metrics entry of the grid) ended where it did, one of :data:`CAUSES`:
+    reached; not posed (start or P_T inside the method's hull-grown safety set); collision;
+    displaced equilibrium (timeout or stall within EQ_TOL of the field's rest point, which lies
+    more than goal_tol from P_T: growing the obstacle by the hull moved it); current stand-off
+    (under a current, ended within d* + EQ_TOL of the rest point, :func:`standoff_distance`);
+    trap or elsewhere (stalled or circling far from P_T and from the rest point: another
+    equilibrium of the field, e.g. Table 5's)."""
+    st = m.get("status")
+    if m.get("reached") or st == "reached":
+        return "reached"
+    if st == "infeasible":
+        return "not posed"
+    if st == "collision":
+        return "collision"
+    fte = m.get("final_to_target_equilibrium")
+    off = m.get("target_equilibrium_offset")
+    if fte is not None and fte <= EQ_TOL and off is not None and off > sp["goal_tol"]:
+        return "displaced equilibrium"
+    V = float(m.get("V_c") or 0.0)
+    if V > 0.0 and fte is not None and fte <= standoff_distance(V, sp["v_max"], sp["K_u"], sp["r_o"]) + EQ_TOL:
+        return "current stand-off"
+    return "trap or elsewhere"
+
+
+def diagnosis_lines(runs: dict, sp: dict, methods=("proposed", "baseline")) -> list[str]:
+    """The corrected diagnosis (issue 21): causes per table and method, the stand-off distance
+    checked against the runs, and every run's rest-point offset, end point and cause."""
+    tables = sorted({m["table"] for m in runs.values()})
+    methods = [x for x in methods if any(m["method"] == x for m in runs.values())]
+    L = ["### Why runs end where they do (issue 21)", "",
+         "Each run's cause is read from its metrics (`diagnose` in experiments/report_marine.py): "
+         f"*displaced equilibrium* = ended within {EQ_TOL:g} m of the field's rest point while that point lies more "
+         "than goal_tol from P_T (growing the obstacles by the hull moves it off P_T); *current stand-off* = under a "
+         "current, ended within d* + "
+         f"{EQ_TOL:g} m of the rest point, d* = atanh(V_c / v_max) / (K_u r_o) being where the speed law's command "
+         "equals the current; *trap or elsewhere* = far from both (another equilibrium of the field, or circling); "
+         "*not posed* = the start or P_T lies inside the method's hull-grown safety set.", "",
+         "| table | method | " + " | ".join(CAUSES) + " | rest point off P_T (m) |", "|---|---|" + "---|" * (len(CAUSES) + 1)]
+    for t in tables:
+        for meth in methods:
+            sel = [m for m in runs.values() if m["table"] == t and m["method"] == meth]
+            if not sel:
+                continue
+            cnt = {c: 0 for c in CAUSES}
+            for m in sel:
+                cnt[diagnose(m, sp)] += 1
+            offs = sorted({round(float(m["target_equilibrium_offset"]), 3) for m in sel
+                           if m.get("target_equilibrium_offset") is not None})
+            L.append(f"| {t} | {meth} | " + " | ".join(str(cnt[c]) for c in CAUSES) + " | "
+                     + (", ".join(f"{o:.3f}" for o in offs) or "-") + " |")
+    # stand-off check
+    so = [m for m in runs.values() if diagnose(m, sp) == "current stand-off"]
+    speeds = sorted({float(m["V_c"]) for m in runs.values() if float(m["V_c"]) > 0.0})
+    L += ["", "The stand-off distance against the runs (timeouts and stalls under a current that end near the rest point):", "",
+          "| V_c (m/s) | d* (m) | runs | within d* of the rest point | median distance to the rest point (m) |",
+          "|---|---|---|---|---|"]
+    for V in speeds:
+        d = standoff_distance(V, sp["v_max"], sp["K_u"], sp["r_o"])
+        sel = [float(m["final_to_target_equilibrium"]) for m in so if float(m["V_c"]) == V]
+        L.append(f"| {V:g} | {d:.3f} | {len(sel)} | {sum(1 for x in sel if x <= d)} | {_f(_median(sel), '.3f')} |")
+    # per run
+    L += ["", "<details><summary>Every run: rest point, end point and cause</summary>", "",
+          "| run | status | rest point off P_T (m) | end (x, y) (m) | end to rest point (m) | end to P_T (m) | cause |",
+          "|---|---|---|---|---|---|---|"]
+    for rid in sorted(runs):
+        m = runs[rid]
+        end = (f"({_f(m.get('final_x'))}, {_f(m.get('final_y'))})" if m.get("final_x") is not None else "-")
+        L.append(f"| {rid} | {m['status']} | {_f(m.get('target_equilibrium_offset'), '.3f')} | {end} | "
+                 f"{_f(m.get('final_to_target_equilibrium'), '.3f')} | {_f(m.get('final_distance'), '.3f')} | {diagnose(m, sp)} |")
+    L += ["", "</details>", ""]
+    return L
+
+
 def success_lines(doc: dict) -> list[str]:
     runs = doc["runs"]
     grid = doc["grid"]
@@ -168,16 +276,21 @@ def marine_section(doc: dict | None) -> list[str]:
             cells.append(f"{_f(_median(m.get('drift_vs_still_m') for m in sel))} / "
                          f"{_f(_median(m.get('cross_track_max_m') for m in sel))}")
         L.append(f"| {method} | " + " | ".join(cells) + " |")
-    tout = [m for m in runs.values() if m["status"] == "timeout" and m["V_c"] > 0]
-    near = [m for m in tout if m.get("final_distance") is not None and m["final_distance"] <= 0.5]
-    L += ["", "Reading the table: the paper's guidance commands (v, omega) for a vehicle that follows them at once. "
-          f"On the hull the yaw rate saturates (largest |r| of a still-water run, median over them: {_f(_median(m.get('max_abs_yaw_rate') for m in still))} rad/s; the propellers are at a limit for a median {_f(sat_p, '.0f')} s of a run) while the "
-          f"turn branches command up to {_f(max(m.get('max_abs_omega') or 0.0 for m in still))} rad/s (either method, still water), so runs that need a sharp turn "
-          "near an obstacle or at the target overshoot and circle until t_max: a finding about the guidance on a "
-          "real hull, not tuned away (no gain of the paper was changed). The speed law slows the vehicle as it "
-          "nears P_T, so a current stronger than the commanded speed there holds the hull off the target "
-          f"({len(near)} of the {len(tout)} timeouts under current end within 0.5 m of P_T, median "
-          f"{_f(_median(m['final_distance'] for m in near), '.2f')} m); a following current pushes it onto the obstacle before the "
-          "field turns it (collisions). The claims compare the methods on the command; only S and the heading's "
-          "smoothness depend on what the hull did.", ""]
+    sp = speed_params()
+    L += [""] + diagnosis_lines(runs, sp)
+    cause = {k: diagnose(m, sp) for k, m in runs.items()}
+    still_nr = [k for k, m in runs.items() if m["V_c"] == 0.0 and cause[k] != "reached"]
+    why = ", ".join(f"{sum(1 for k in still_nr if cause[k] == c)} {c}" for c in CAUSES[1:]
+                    if any(cause[k] == c for k in still_nr))
+    L += ["Reading the table: the hull follows the paper's guidance more slowly than a unicycle (largest |r| of a "
+          f"still-water run, median: {_f(_median(m.get('max_abs_yaw_rate') for m in still))} rad/s, while the turn "
+          f"branches command up to {_f(max(m.get('max_abs_omega') or 0.0 for m in still))} rad/s), but that is not why runs "
+          f"fail. Of the {len(still_nr)} still-water runs that do not reach P_T: {why or 'none'}. A displaced equilibrium "
+          "is the field's rest point, which growing the obstacles by the hull moved off P_T (the column above): the hull "
+          "parks there and the guidance has no reason to go further, whatever the hull's yaw rate. Runs that cannot be posed have P_T inside the method's hull-grown "
+          "set (not a timeout). A trap is an equilibrium of the field away from both (Table 5's, as for the unicycle). "
+          "Under a current the speed law slows the hull near the rest point below the current's speed, within d* of "
+          "the table above, and the current holds it off; a following current pushes it onto the obstacle before the "
+          "field turns it (collisions). No gain of the paper was changed. The claims compare the methods on the "
+          "command; only S and the heading's smoothness depend on what the hull did.", ""]
     return L

@@ -239,3 +239,44 @@ def test_marine_section_verdicts_on_a_hand_made_grid():
     assert "| proposed | 0 % | 1/2 | 1/1 |" in text and "| baseline | 0 % | 1/2 | 1/1 |" in text
     assert "Not posed: u with baseline" in text
     assert marine_section(None)[-2].startswith("Not run")
+
+
+# ----------------------------------------------------------------------------------------
+# issue 21: the diagnosis of where a run ended
+# ----------------------------------------------------------------------------------------
+SP = {"v_max": 0.5, "K_u": 1.0, "r_o": 1.0, "goal_tol": 0.05}
+
+
+@pytest.mark.parametrize("V_c, expected", [(0.1, 0.2027326), (0.2, 0.4236489), (0.3, 0.6931472)])
+def test_standoff_distance_is_where_the_speed_law_equals_the_current(V_c, expected):
+    """d* from the hand-evaluated atanh (atanh(0.2) = 0.2027326, atanh(0.6) = ln 2 = 0.6931472), and
+    Eq. (10)'s command at d* (p_L = 1, d_G = r_o d) equals the current: an independent forward check."""
+    from blfmpc.guidance.controllers import SpeedParams, speed_law
+    from experiments.report_marine import standoff_distance
+
+    d = standoff_distance(V_c, **{k: SP[k] for k in ("v_max", "K_u", "r_o")})
+    assert d == pytest.approx(expected, abs=1e-7)
+    assert speed_law(0.0, SP["r_o"] * d, SpeedParams(K_u=1.0, v_max=0.5, n=2.0, L=math.pi / 4)) == pytest.approx(V_c, rel=1e-12)
+    assert standoff_distance(0.5, 0.5, 1.0, 1.0) == math.inf and standoff_distance(0.0, 0.5, 1.0, 1.0) == 0.0
+
+
+@pytest.mark.parametrize("m, cause", [
+    ({"status": "reached", "reached": True, "V_c": 0.3}, "reached"),
+    ({"status": "infeasible", "reached": False, "V_c": 0.0}, "not posed"),
+    ({"status": "collision", "reached": False, "V_c": 0.3, "final_to_target_equilibrium": 0.0}, "collision"),
+    # Table 4 still water: the hull parks 0.05 m from a rest point 0.72 m off P_T
+    ({"status": "timeout", "reached": False, "V_c": 0.0, "final_to_target_equilibrium": 0.05,
+      "target_equilibrium_offset": 0.72}, "displaced equilibrium"),
+    # Table 6 under 0.1 m/s: rest point on P_T, the hull held 0.1 m off (< d* = 0.203 + 0.15)
+    ({"status": "timeout", "reached": False, "V_c": 0.1, "final_to_target_equilibrium": 0.1,
+      "target_equilibrium_offset": 0.02}, "current stand-off"),
+    ({"status": "timeout", "reached": False, "V_c": 0.1, "final_to_target_equilibrium": 0.36,
+      "target_equilibrium_offset": 0.02}, "trap or elsewhere"),
+    # Table 5: stalled 13 m from the rest point
+    ({"status": "stalled", "reached": False, "V_c": 0.0, "final_to_target_equilibrium": 13.4,
+      "target_equilibrium_offset": 1.81}, "trap or elsewhere"),
+])
+def test_diagnose_hand_made_runs(m, cause):
+    from experiments.report_marine import diagnose
+
+    assert diagnose(m, SP) == cause

@@ -50,13 +50,23 @@ rebuilds the 6x6 matrices from otter.py's primitives with numpy and extracts row
   gnc.py), 20 strips, C_d from Hoerner's curve at B_pont / (2T) = 0.6406 -> 1.00418 (linear
   interpolation in the simulator's table). Like otter.py it uses one pontoon's beam for C_d and
   does not double the drag for the two pontoons.
-* Dropped with heave/roll/pitch: the restoring matrix G, the payload's gravity moment g_0 and
-  all hydrostatics; eta reduces to (x, y, psi) and J(psi) to the planar rotation.
-* Differences from otter.py, on purpose: the rigid-body Coriolis term is evaluated at nu_r
-  (Fossen 2021, Ch. 10: for a constant irrotational current M_RB nu_dot + C_RB(nu) nu =
-  M_RB nu_r_dot + C_RB(nu_r) nu_r; otter.py multiplies C_RB(nu) by nu_r), and the reverse thrust
-  coefficient is used when inverting reverse thrust in the allocation (otter.py's allocation
-  uses k_forward for both signs).
+* Dropped with heave/roll/pitch: the restoring matrix G and all hydrostatics; eta reduces to
+  (x, y, psi) and J(psi) to the planar rotation. Also dropped: otter.py's payload load g_0, the
+  payload's weight m_p g = 25 x 9.81 N rotated into the body frame by the roll/pitch/yaw rotation
+  (the payload load in ``Otter.dynamics``, PythonVehicleSimulator commit c717e07, 2025). At the static trim pitch of
+  the 6-DOF model its body-x component is about +6.4 N forward, a force nothing balances on flat
+  water, so anyone running otter.py beside this plant sees a faster hull: at 70/70 rad/s on both
+  shafts the steady surge speed is 1.49 m/s in otter.py and 1.40 m/s here (6-7 %). Without that
+  term the two agree within 7 cm and 0.6 deg over 60 s of turns (issue 21's independent check;
+  cut to surge, sway and yaw, otter.py and this model agree to 1e-4 m over 60 s).
+* The rigid-body Coriolis term C_RB(nu_r) nu_r is **the same** as otter.py's, not a difference:
+  otter.py builds C_RB at the CG from the angular rates alone (m S(omega) and -S(I_g omega),
+  Fossen 2021, Ch. 3) and multiplies it by nu_r; an irrotational current leaves
+  the angular rates unchanged (nu_r and nu share r), so C_RB(nu) = C_RB(nu_r), which is also what
+  Fossen (2021, Ch. 10) shows for a constant irrotational current (M_RB nu_dot + C_RB(nu) nu =
+  M_RB nu_r_dot + C_RB(nu_r) nu_r).
+* The one difference on purpose: the reverse thrust coefficient is used when inverting reverse
+  thrust in the allocation (otter.py's allocation uses k_forward for both signs).
 
 Everything on the per-step path uses Python floats and ``math`` (no small numpy arrays), so that
 a closed-loop step costs tens of microseconds.
