@@ -178,6 +178,12 @@ marine:                # issue 12: 3-DOF Otter USV (blfmpc.plants.marine). Sourc
     zeta_r: 1.0        # critically damped
     anti_windup: true  # hold the integrators while the allocation cuts the demand back
     allocation: surge_priority  # surge_priority (keep speed/braking, cut the yaw moment) | yaw_priority | independent (clip each shaft, as otter.py)
+  robust:              # issue 21, beyond the paper (blfmpc.plants.marine.RobustParams): the robust variant's plant-side parts, all off
+    observer: false    # true: current observer in the inner loop, the guidance steers the course of a virtual unicycle and the hull
+                       # is commanded the through-water velocity that gives the guided velocity over ground (CurrentObserver)
+    observer_gain: 1.0 # l (1/s): current channel; the error poles are -l and the hull's own damping rate (surge 0.91 1/s); not tuned
+    heading_gain: 1.0  # k_psi (1/s): hull heading pulled to the through-water direction, a third of inner_loop.omega_r; not tuned
+    deadzone_inverse: false  # true: shaft commands through the inverse of marine.deadzone (Tao & Kokotovic 1994; as [11])
   footprint_radius: null  # m: collision radius; null = half the L x B diagonal, 0.5 hypot(2.0, 1.08) = 1.137 m
   safety_radius: null  # m: each obstacle's shape is enlarged by this radius (Minkowski sum with a disc, bounded by the
                        # outward offset) before a method builds its model from it; null = footprint_radius; 0 = no hull

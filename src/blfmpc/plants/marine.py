@@ -299,9 +299,37 @@ class InnerLoopGains:
 
 
 @dataclass(frozen=True)
+class RobustParams:
+    """Issue 21, beyond the paper: the robust variant's plant-side parts, each off by default.
+
+    ``observer``: the current observer (:class:`CurrentObserver`) runs in the inner loop and the
+    guidance's heading becomes the *course* of a virtual unicycle: the plant gains the state
+    ``psi`` = chi (integrated from the guidance's omega, the third input ``course_rate_cmd``) and
+    names the hull's heading ``heading``; the inner loop commands the velocity through the water
+    that gives the guided velocity over ground v (cos chi, sin chi) (:class:`MarineInnerLoop`).
+    ``observer_gain``: l (1/s) of the observer's current channel; ``heading_gain``: k_psi (1/s)
+    of the hull heading's pull towards the through-water direction.
+    ``deadzone_inverse``: the shaft commands pass through the inverse of the configured dead
+    zone (:func:`dead_zone_inverse`) before the plant's dead zone."""
+
+    observer: bool
+    observer_gain: float     # 1/s
+    heading_gain: float      # 1/s
+    deadzone_inverse: bool
+
+    def __post_init__(self) -> None:
+        k = f"{SECTION}.robust"
+        for name in ("observer", "deadzone_inverse"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{k}.{name}", getattr(self, name), "must be true or false")
+        require_positive(f"{k}.observer_gain", self.observer_gain)
+        require_positive(f"{k}.heading_gain", self.heading_gain)
+
+
+@dataclass(frozen=True)
 class MarineParams:
     """The ``marine`` section (conf/config.yaml): the groups hull, crossflow, propeller,
-    deadzone, current, wind and inner_loop (each a dataclass above), footprint_radius (the
+    deadzone, current, wind, inner_loop and robust (each a dataclass above), footprint_radius (the
     collision radius) and safety_radius (the obstacle inflation before the models are built)."""
 
     hull: Hull
@@ -311,6 +339,7 @@ class MarineParams:
     current: Current
     wind: Wind
     inner_loop: InnerLoopGains
+    robust: RobustParams
     footprint_radius: float | None   # m; None = half the diagonal of the L x B rectangle
     safety_radius: float | None      # m; obstacle shapes are enlarged by it before the models are built; None = radius
 
@@ -342,7 +371,8 @@ class MarineParams:
 
 
 _GROUPS = {"hull": Hull, "crossflow": CrossFlow, "propeller": Propellers, "deadzone": DeadZone,
-           "current": Current, "wind": Wind, "inner_loop": InnerLoopGains}
+           "current": Current, "wind": Wind, "inner_loop": InnerLoopGains,
+           "robust": RobustParams}
 
 
 def _build(cls: type, section: Any, key: str):
@@ -373,6 +403,18 @@ def dead_zone(n: float, dz: DeadZone) -> float:
         return dz.m_right * (n - dz.b_right)
     if n <= dz.b_left:
         return dz.m_left * (n - dz.b_left)
+    return 0.0
+
+
+def dead_zone_inverse(n_d: float, dz: DeadZone) -> float:
+    """The dead-zone inverse of Tao & Kokotovic (1994, IEEE TAC 39(1)) for known parameters, as
+    [11] compensates the dead zone: DZ^-1(n_d) = n_d / m_right + b_right for n_d > 0,
+    n_d / m_left + b_left for n_d < 0, 0 at n_d = 0, so that DZ(DZ^-1(n_d)) = n_d for every n_d
+    (rad/s -> rad/s)."""
+    if n_d > 0.0:
+        return n_d / dz.m_right + dz.b_right
+    if n_d < 0.0:
+        return n_d / dz.m_left + dz.b_left
     return 0.0
 
 
@@ -504,6 +546,12 @@ class MarinePlant:
         self._w = 2.0 * math.pi / c.period
         self.footprint_radius = params.radius
         self.safety_radius = params.inflation
+        self._course = params.robust.observer   # issue 21: the guidance steers a virtual course chi
+        self._o = 1 if self._course else 0      # offset of the hull states after chi
+        if self._course:
+            self.state_names = ("x", "y", "psi", "heading", "surge", "sway", "yaw_rate", "n_port", "n_stbd")
+            self.input_names = ("n_port_cmd", "n_stbd_cmd", "course_rate_cmd")
+            self.rhs = self._rhs_course
 
     # -- config (blfmpc.plants.PLANTS["marine"]: section ``marine``, parsed by marine_params) --
     @classmethod
@@ -528,9 +576,19 @@ class MarinePlant:
 
     # -- Plant protocol -------------------------------------------------------------------
     def initial_state(self, start: tuple[float, float, float]) -> np.ndarray:
-        """At rest at World.start = (x, y, psi), shafts stopped."""
+        """At rest at World.start = (x, y, psi), shafts stopped (with the observer on: the
+        virtual course chi starts on the hull's heading)."""
         x0, y0, psi0 = (float(v) for v in start)
+        if self._course:
+            return np.array([x0, y0, psi0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0])
         return np.array([x0, y0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+    def _rhs_course(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """dx/dt with the virtual course (robust.observer): chi_dot = course_rate_cmd (the
+        guidance's omega, the unicycle of Eq. 1 for the course), the hull as :meth:`rhs`."""
+        xl, ul = x.tolist(), u.tolist()
+        d = MarinePlant.rhs(self, t, np.array([xl[0], xl[1], *xl[3:]]), np.array(ul[:2]))
+        return np.insert(d, 2, ul[2])
 
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """dx/dt: eta_dot = J(psi) nu; nu_dot = nu_c_dot + M^{-1} (tau + tau_wind - n(nu_r));
@@ -569,7 +627,7 @@ class MarinePlant:
     # -- diagnostics ------------------------------------------------------------------------
     def kinetic_energy(self, x: np.ndarray) -> float:
         """0.5 nu' M nu (J) of the hull (rigid body + added mass)."""
-        nu = np.asarray(x, float)[3:6]
+        nu = np.asarray(x, float)[3 + self._o:6 + self._o]
         return float(0.5 * nu @ self.params.hull.mass_matrix() @ nu)
 
     def usage_metrics(self, data: Mapping, dt: float) -> dict:
@@ -596,7 +654,8 @@ class MarinePlant:
     def thrusts(self, x: np.ndarray) -> tuple[float, float]:
         """(T_port, T_stbd) in N at state x."""
         pr = self.params.propeller
-        return thrust(float(x[6]), pr.k_forward, pr.k_reverse), thrust(float(x[7]), pr.k_forward, pr.k_reverse)
+        o = self._o
+        return thrust(float(x[6 + o]), pr.k_forward, pr.k_reverse), thrust(float(x[7 + o]), pr.k_forward, pr.k_reverse)
 
 
 def allocate(tau_X: float, tau_N: float, pr: Propellers, priority: str) -> tuple[float, float, bool]:
@@ -679,17 +738,52 @@ class MarineInnerLoop:
         det = m22 * m33 - m23 * m23
         self._m11 = m11
         self._i_rv, self._i_rr = -m23 / det, m22 / det
+        rb = params.robust
+        self.observer = CurrentObserver(params) if rb.observer else None
+        self._dzi = rb.deadzone_inverse
         self.reset()
 
     def reset(self) -> None:
         self._z_u = 0.0
         self._z_r = 0.0
         self._t_prev: float | None = None
+        if self.observer is not None:
+            self.observer.reset()
 
     def inputs(self, t: float, x: np.ndarray, command: tuple[float, float]) -> np.ndarray:
-        """(n_port_cmd, n_stbd_cmd) in rad/s for the guidance command (v, omega)."""
+        """(n_port_cmd, n_stbd_cmd) in rad/s for the guidance command (v, omega); with the
+        observer on, (n_port_cmd, n_stbd_cmd, course_rate_cmd) (:meth:`_course_command`)."""
+        if self.observer is not None:
+            return self._course_command(t, x, command)
         _, _, _, su, sv, r, _, _ = x.tolist()
         v_cmd, w_cmd = float(command[0]), float(command[1])
+        return np.array(self._track(t, su, sv, r, v_cmd, w_cmd))
+
+    def _course_command(self, t: float, x: np.ndarray, command) -> np.ndarray:
+        """Issue 21, robust.observer: the guidance's (v, omega) drive a virtual unicycle whose
+        heading is the course chi (the plant's ``psi``), i.e. the guided velocity over ground
+        v_g = v (cos chi, sin chi). With the observer's current estimate V_c^, the hull is commanded
+        the velocity through the water w = v_g - V_c^: its heading is pulled to
+        psi_d = atan2(w) by r_cmd = omega + k_psi wrap(psi_d - psi) (psi_d = psi when |w| < 1e-6),
+        and its surge over ground to the projection of v_g on its heading,
+        u_cmd = v_g . (cos psi, sin psi) (= |w| + the current's surge component once psi = psi_d);
+        then :meth:`_track`. Near P_T (v -> 0) this heads the hull into the current at its speed:
+        it holds position instead of being held off (the stand-off of the plain method)."""
+        _, _, chi, psi, su, sv, r, n1, n2 = x.tolist()
+        v_cmd, w_cmd = float(command[0]), float(command[1])
+        dt = 0.0 if self._t_prev is None else max(0.0, t - self._t_prev)
+        cx, cy = self.observer.update(dt, psi, su, sv, r, n1, n2)
+        gx, gy = v_cmd * math.cos(chi), v_cmd * math.sin(chi)
+        wx, wy = gx - cx, gy - cy
+        psi_d = math.atan2(wy, wx) if math.hypot(wx, wy) > 1e-6 else psi
+        err = math.remainder(psi_d - psi, 2.0 * math.pi)
+        r_cmd = w_cmd + self.params.robust.heading_gain * err
+        u_cmd = gx * math.cos(psi) + gy * math.sin(psi)
+        cp, cs = self._track(t, su, sv, r, u_cmd, r_cmd)
+        return np.array([cp, cs, w_cmd])
+
+    def _track(self, t: float, su: float, sv: float, r: float, v_cmd: float, w_cmd: float) -> tuple[float, float]:
+        """Steps 1-3 of the class docstring for the surge-speed and yaw-rate references (v_cmd, w_cmd)."""
         p = self.params
         pr = p.propeller
         dt = 0.0 if self._t_prev is None else max(0.0, t - self._t_prev)
@@ -704,7 +798,70 @@ class MarineInnerLoop:
         cp, cs, limited = allocate(tau_X, tau_N, pr, p.inner_loop.allocation)
         if not (p.inner_loop.anti_windup and limited):
             self._z_u, self._z_r = z_u, z_r
-        return np.array([cp, cs])
+        if self._dzi:   # issue 21, robust.deadzone_inverse: the shaft then sees DZ(DZ^-1(n)) = n
+            cp, cs = dead_zone_inverse(cp, p.deadzone), dead_zone_inverse(cs, p.deadzone)
+        return cp, cs
+
+
+class CurrentObserver:
+    """Issue 21, beyond the paper: an extended state observer (Han 2009, *IEEE Trans. Ind.
+    Electron.* 56(3), "From PID to active disturbance rejection control": the unknown input
+    appended to the model as a state and estimated from the output) for the current.
+
+    Model: the hull's velocity through the water obeys the still-water equations exactly,
+    nu_r_dot = M^-1 (tau - n(nu_r)) (Fossen 2021, Ch. 10, relative-velocity form for an
+    irrotational current), with tau from the measured shaft speeds; the measured velocity over
+    ground (surge, sway) is y = nu_r + R(psi)' V_c, and the extended state is the inertial current
+    V_c (constant, V_c_dot = 0). Observer (discrete, forward Euler at the inner loop's step):
+
+        nu_r^ <- nu_r^ + dt M^-1 (tau - n(nu_r^))          (the model, no output injection)
+        V_c^  <- V_c^ + dt l R(psi) (y - nu_r^ - R(psi)' V_c^),
+
+    started at rest (nu_r^ = V_c^ = 0). Error dynamics on a straight run (r = 0) in the linear
+    surge channel (X_uu = 0, the Otter's), e1 = u_r - u_r^, e2 = V_c - V_c^ along the course:
+    e1_dot = -a e1 with a = -X_u / m11 (0.907 1/s), e2_dot = -l (e1 + e2): the poles are -a and
+    -l, and from e1(0) = -V_c, e2(0) = V_c (a hull at rest over ground in a moving stream)
+
+        e2(t) / V_c = e^{-l t} + l (e^{-a t} - e^{-l t}) / (l - a)      (l != a).
+
+    Whatever the observer gain, the estimate cannot converge faster than the hull's own damping
+    (a larger output injection into nu_r^ only slows the slow pole: det = a l), so nu_r^ is
+    propagated without one. Model errors (a dead zone the model does not know, wind) enter as
+    an equivalent current: the estimate is the lumped disturbance seen as a current."""
+
+    def __init__(self, params: MarineParams):
+        self.params = params
+        h = params.hull
+        m11, m22, m23, m33 = h.mass_entries
+        det = m22 * m33 - m23 * m23
+        self._i11 = 1.0 / m11
+        self._i22, self._i23 = m33 / det, -m23 / det
+        self.gain = params.robust.observer_gain
+        self.reset()
+
+    def reset(self) -> None:
+        self.u_r = self.v_r = 0.0     # m/s, estimated through-water surge and sway
+        self.c_x = self.c_y = 0.0     # m/s, estimated current (inertial frame)
+
+    def update(self, dt: float, psi: float, su: float, sv: float, r: float, n1: float, n2: float) -> tuple[float, float]:
+        """One observer step over dt (s) from the measured heading psi, velocity over ground
+        (su, sv), yaw rate r and shaft speeds (n1, n2); returns the current estimate (c_x, c_y)."""
+        p = self.params
+        pr = p.propeller
+        cp, sp = math.cos(psi), math.sin(psi)
+        cx, cy = self.c_x, self.c_y
+        ex = su - self.u_r - (cp * cx + sp * cy)
+        ey = sv - self.v_r - (-sp * cx + cp * cy)
+        T1 = thrust(n1, pr.k_forward, pr.k_reverse)
+        T2 = thrust(n2, pr.k_forward, pr.k_reverse)
+        X, Y, N = hydro_forces(p.hull, p.crossflow, self.u_r, self.v_r, r)
+        FN = pr.y * (T2 - T1) - N
+        self.u_r += dt * self._i11 * (T1 + T2 - X)
+        self.v_r += dt * (self._i22 * -Y + self._i23 * FN)
+        g = dt * self.gain
+        self.c_x = cx + g * (cp * ex - sp * ey)
+        self.c_y = cy + g * (sp * ex + cp * ey)
+        return self.c_x, self.c_y
 
 
 def build_marine(section: Mapping) -> tuple[MarinePlant, MarineInnerLoop]:
