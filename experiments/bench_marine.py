@@ -3,6 +3,7 @@
     python -m experiments.bench_marine            # Tables 4-6, both integrators
     python -m experiments.bench_marine --quick    # Table 4 only
     python -m experiments.bench_marine --current 0.2 1.5708 --deadzone 0.1 --integrators euler
+    python -m experiments.bench_marine --quick --observer --integrators euler   # issue 21: the observer on
 
 Until ``simulate(world, plant, controller, settings, inner_loop)`` exists (the core branch),
 this runs its own minimal loop: the paper's controller (built by ``blfmpc.pipeline.config.build`` from
@@ -52,7 +53,7 @@ def closed_loop(spec, marine_section: dict, integrator: str) -> dict:
     S = spec.settings
     step = STEPPERS[integrator]
     tx, ty = controller.target
-    x = plant.initial_state(spec.scenario.start)
+    x = plant.initial_state(spec.world.start)
     n_steps = int(math.floor(S.t_max / S.dt + 1e-9))
     status, clear_min, n_peak = "timeout", math.inf, 0.0
     t_ctl = t_loop = t_plant = 0.0
@@ -108,12 +109,16 @@ def main(argv=None) -> int:
                     help="constant current speed (m/s) and direction (rad)")
     ap.add_argument("--deadzone", type=float, default=0.0, metavar="W",
                     help="dead-zone width as a fraction of each side's range: b = W n_max, W n_min")
+    ap.add_argument("--observer", action="store_true",
+                    help="issue 21: marine.robust.observer = true (current observer, guidance on the course)")
     ap.add_argument("--integrators", nargs="+", choices=sorted(STEPPERS), default=sorted(STEPPERS))
     args = ap.parse_args(argv)
     base = compose()
     marine = base["marine"]
     if args.current is not None:
         marine["current"].update(speed=args.current[0], direction=args.current[1])
+    if args.observer:
+        marine["robust"]["observer"] = True
     if args.deadzone:
         pr = marine["propeller"]
         marine["deadzone"].update(b_left=args.deadzone * pr["n_min"], b_right=args.deadzone * pr["n_max"])

@@ -71,7 +71,7 @@ def grid_points(grid: dict) -> list[dict]:
 
     if not isinstance(grid, dict):
         raise ConfigError("experiment.grid", grid, "must be a mapping")
-    allowed = {"tables", "current_speed", "current_direction_deg", "deadzone_width", "jobs"}
+    allowed = {"tables", "current_speed", "current_direction_deg", "deadzone_width", "jobs", "arms"}
     for k in grid:
         if k not in allowed:
             raise ConfigError(f"experiment.grid.{k}", grid[k], f"unknown key (allowed: {', '.join(sorted(allowed))})")
@@ -120,6 +120,63 @@ def point_config(cfg: dict, table: str, case: dict, method: str, pt: dict) -> di
     return c
 
 
+def grid_arms(cfg: dict) -> dict[str, dict]:
+    """``experiment.grid.arms`` (issue 21): arm name -> {"method": a method of conf/exp, "set":
+    {dotted config key: value}}, each run like a method beside experiment.methods, with its keys
+    set on every grid point's config (the robust variant's parts). Raises ConfigError on a bad arm."""
+    from blfmpc.errors import ConfigError
+
+    arms = (cfg["experiment"].get("grid") or {}).get("arms") or {}
+    if not isinstance(arms, dict):
+        raise ConfigError("experiment.grid.arms", arms, "must be a mapping of arm name -> {method, set}")
+    methods = list(cfg["experiment"].get("methods") or [])
+    out = {}
+    for name, arm in arms.items():
+        key = f"experiment.grid.arms.{name}"
+        if not isinstance(name, str) or not name.replace("_", "").isalnum() or name in methods:
+            raise ConfigError(key, name, "must be a name of letters, digits and _ that is not one of experiment.methods")
+        if not isinstance(arm, dict) or set(arm) != {"method", "set"}:
+            raise ConfigError(key, arm, "must be a mapping with exactly the keys method and set")
+        if arm["method"] not in ("proposed", "baseline"):
+            raise ConfigError(f"{key}.method", arm["method"], "must be proposed or baseline")
+        if not isinstance(arm["set"], dict):
+            raise ConfigError(f"{key}.set", arm["set"], "must be a mapping of dotted config keys to values")
+        for path in arm["set"]:
+            node = cfg
+            parts = str(path).split(".")
+            for part in parts[:-1]:
+                node = node.get(part) if isinstance(node, dict) else None
+            if not isinstance(node, dict) or parts[-1] not in node or parts[0] in ("experiment", "plant"):
+                raise ConfigError(f"{key}.set.{path}", arm["set"][path], "must name an existing config key outside experiment and plant")
+        out[name] = {"method": arm["method"], "set": dict(arm["set"])}
+    return out
+
+
+def apply_set(c: dict, changes: dict) -> dict:
+    """``c`` with each dotted key of ``changes`` set (in place; returns c)."""
+    for path, value in changes.items():
+        node = c
+        parts = path.split(".")
+        for part in parts[:-1]:
+            node = node[part]
+        node[parts[-1]] = copy.deepcopy(value)
+    return c
+
+
+def check_grid_config(cfg: dict) -> None:
+    """Issue 23 item 2: the grid runs on the hull only, and the marine section it starts from
+    must be valid even where the grid overwrites it (a NaN current speed is refused, not hidden
+    by the grid's values). Raises ConfigError (exit 2) before anything is locked or written."""
+    from blfmpc.errors import ConfigError
+    from blfmpc.plants.marine import marine_params
+
+    name = (cfg.get("plant") or {}).get("name")
+    if name != "marine":
+        raise ConfigError("plant.name", name, "must be marine: experiments.marine runs its grid on the 3-DOF hull "
+                          "(the unicycle's tables are experiments.run)")
+    marine_params(cfg["marine"])
+
+
 def tasks(cfg: dict) -> list[tuple[str, str, str, dict, dict]]:
     """(run id, table, method, grid point, point config) for every run, in a fixed order."""
     from blfmpc.pipeline.config import compose
@@ -132,8 +189,9 @@ def tasks(cfg: dict) -> list[tuple[str, str, str, dict, dict]]:
     if not isinstance(tables, list) or not tables:
         raise ConfigError("experiment.grid.tables", tables, "must name at least one table of conf/exp/")
     methods = list(exp.get("methods") or [])
-    if not methods:
-        raise ConfigError("experiment.methods", methods, "must name at least one method")
+    arms = grid_arms(cfg)
+    if not methods and not arms:
+        raise ConfigError("experiment.methods", methods, "must name at least one method (or experiment.grid.arms one arm)")
     out = []
     for i, table in enumerate(tables):
         if not isinstance(table, str) or table in ("marine", "table1"):
@@ -144,6 +202,10 @@ def tasks(cfg: dict) -> list[tuple[str, str, str, dict, dict]]:
         for method in methods:
             for pt in pts:
                 out.append((run_id(table, method, pt), table, method, pt, point_config(cfg, table, cases[0], method, pt)))
+        for arm, spec in arms.items():   # issue 21: the robust variant's arms
+            for pt in pts:
+                c = apply_set(point_config(cfg, table, cases[0], spec["method"], pt), spec["set"])
+                out.append((run_id(table, arm, pt), table, arm, pt, c))
     return out
 
 
@@ -343,6 +405,7 @@ def execute(cfg: dict, log) -> dict:
     from experiments.run import stability_draws
 
     stability_draws(cfg)   # a bad output.stability_draws is one line here, not in a worker
+    check_grid_config(cfg)
     todo = tasks(cfg)
     jobs = cfg["experiment"]["grid"]["jobs"]
     from blfmpc.pipeline.config import build
@@ -389,6 +452,8 @@ def run(cfg: dict) -> dict:
 
     exp, opt = cfg["experiment"], cfg["output"]
     log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if opt["progress"] else (lambda *_: None)
+    check_grid_config(cfg)   # before the lock: a wrong plant or a bad marine value overwrites nothing
+    grid_arms(cfg)
     _, table_dir, _ = output_dirs(cfg)
     with table_lock(table_dir):
         out = execute(cfg, log)
@@ -397,7 +462,7 @@ def run(cfg: dict) -> dict:
             return {"interrupted": out["interrupted"]}
         results = out["results"]
         grid = exp["grid"]
-        methods = list(exp["methods"])
+        methods = list(exp["methods"]) + list(grid_arms(cfg))
         speeds = [float(v) for v in grid["current_speed"]]
         widths = [float(w) for w in grid["deadzone_width"]]
         runs = summarise(results)
@@ -406,6 +471,8 @@ def run(cfg: dict) -> dict:
             if table not in worlds:
                 c2 = copy.deepcopy(c)
                 c2["experiment"]["methods"] = ["proposed"]
+                c2["field"]["goal_factor"] = 0.0   # the world only (an arm's options are irrelevant here)
+                c2["marine"]["robust"]["observer"] = False
                 worlds[table] = build(c2)[0][0].world
         tab = success_table(runs, methods, speeds, widths)
         doc = {"experiment": "marine", "title": exp["title"], "grid": grid,
@@ -415,7 +482,8 @@ def run(cfg: dict) -> dict:
             w.add_json(table_dir / "metrics.json", doc)
             stage_rows(w, summary_rows(runs, methods, speeds, widths))
             if opt["write_figures"]:
-                fig = fig_traj(results, worlds, methods, max(speeds), min(widths))
+                shown = list(exp["methods"]) + [a for a in grid_arms(cfg)][-1:]   # the paper's, [11] and the last arm
+                fig = fig_traj(results, worlds, shown, max(speeds), min(widths))
                 w.add_figure(fig, table_dir / "fig_marine_traj")
                 plt.close(fig)
                 fig = fig_success(runs, methods, speeds, widths, list(worlds))

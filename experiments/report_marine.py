@@ -169,6 +169,39 @@ def diagnosis_lines(runs: dict, sp: dict, methods=("proposed", "baseline")) -> l
     return L
 
 
+ARM_NOTES = {"proposed": "the paper's method", "baseline": "[11]",
+             "robust_observer": "current observer, guidance on the course over ground",
+             "robust_deadzone": "dead-zone inverse", "robust_yaw": "turn commands limited to the hull's yaw rate",
+             "robust_goal": "P_T kept the rest point (field.goal_factor)", "robust_all": "every part together"}
+
+
+def arm_lines(runs: dict, sp: dict) -> list[str]:
+    """Issue 21: reach rate and collisions per arm (the paper's method, [11] and each arm of
+    experiment.grid.arms) over the posed grid runs, against the issue's target (>= 90 % of the
+    posed runs reach P_T with 0 collisions), and the causes of the rest."""
+    arms = sorted({m["method"] for m in runs.values()}, key=lambda a: (list(ARM_NOTES).index(a) if a in ARM_NOTES else 99, a))
+    L = ["### The robust variant (issue 21)", "",
+         "Each part of the robust variant alone and all together, beside the paper's method and [11], on the same grid "
+         "(a run that cannot be posed is left out of the rate; the issue's target: >= 90 % of the posed runs reach P_T "
+         "with 0 collisions). The parts: a current observer whose estimate turns the guided velocity over ground into "
+         "the velocity commanded through the water (`marine.robust.observer`), the inverse of the shaft dead zone "
+         "(`marine.robust.deadzone_inverse`), turn commands limited to the yaw rate the hull holds "
+         "(`heading.clip_turn`, `mpc.omega_max`), and P_T kept the field's rest point (`field.goal_factor`).", "",
+         "| arm | what | runs | not posed | reached / posed | collisions | target met | " + " | ".join(CAUSES[2:]) + " |",
+         "|---|---|---|---|---|---|---|" + "---|" * len(CAUSES[2:])]
+    for a in arms:
+        sel = [m for m in runs.values() if m["method"] == a]
+        posed = [m for m in sel if m["status"] != "infeasible"]
+        reached = sum(bool(m.get("reached")) for m in posed)
+        coll = sum(1 for m in posed if m["status"] == "collision")
+        rate = reached / len(posed) if posed else float("nan")
+        cnt = {c: sum(1 for m in sel if diagnose(m, sp) == c) for c in CAUSES}
+        met = "yes" if posed and rate >= 0.9 and coll == 0 else "no"
+        L.append(f"| {a} | {ARM_NOTES.get(a, '')} | {len(sel)} | {len(sel) - len(posed)} | {reached}/{len(posed)} "
+                 f"({_f(100 * rate, '.0f')} %) | {coll} | {met} | " + " | ".join(str(cnt[c]) for c in CAUSES[2:]) + " |")
+    return L + [""]
+
+
 def success_lines(doc: dict) -> list[str]:
     runs = doc["runs"]
     grid = doc["grid"]
@@ -278,6 +311,8 @@ def marine_section(doc: dict | None) -> list[str]:
         L.append(f"| {method} | " + " | ".join(cells) + " |")
     sp = speed_params()
     L += [""] + diagnosis_lines(runs, sp)
+    if any(m["method"] not in ("proposed", "baseline") for m in runs.values()):
+        L += arm_lines(runs, sp)
     cause = {k: diagnose(m, sp) for k, m in runs.items()}
     still_nr = [k for k, m in runs.items() if m["V_c"] == 0.0 and cause[k] != "reached"]
     why = ", ".join(f"{sum(1 for k in still_nr if cause[k] == c)} {c}" for c in CAUSES[1:]

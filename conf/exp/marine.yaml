@@ -12,7 +12,7 @@ experiment:
   figures: []            # drawn by experiments/marine.py into results/marine/
   cases: []              # the cases of grid.tables (conf/exp/<table>.yaml), not repeated here
   grid:                  # every combination is one run per case and method; V_c = 0 once (no direction):
-                         # 3 tables x 2 methods x (1 + 3 x 4) currents x 3 dead zones = 234 runs
+                         # 3 tables x (2 methods + 5 arms) x (1 + 3 x 4) currents x 3 dead zones = 819 runs
     tables: [table4, table5, table6]
     current_speed: [0.0, 0.1, 0.2, 0.3]      # V_c (m/s), issue 12
     current_direction_deg: [0.0, 90.0, 180.0, 270.0]   # beta_c relative to the start->target bearing (deg):
@@ -21,5 +21,25 @@ experiment:
                          # b_right = w n_max, b_left = w n_min, slopes n_max/(n_max - b_right), n_min/(n_min - b_left),
                          # so the full command range still reaches the full shaft-speed range (only small commands are lost)
     jobs: 2              # worker processes (joblib); 1 = in this process
+    arms:                # issue 21: the robust variant of the paper's method beside it and [11], each part alone and all together
+                         # (experiments/marine.py grid_arms: method + the config keys it sets on every grid point); 5 x 117 more runs
+      robust_observer:   # current observer, guidance on the course over ground (blfmpc.plants.marine.CurrentObserver)
+        method: proposed
+        set: {marine.robust.observer: true}
+      robust_deadzone:   # inverse of the shaft dead zone (blfmpc.plants.marine.dead_zone_inverse)
+        method: proposed
+        set: {marine.robust.deadzone_inverse: true}
+      robust_yaw:        # turn commands the hull can follow: the stop-and-turn branch clipped to the MPC bound, and the bound set
+                         # to 0.28 rad/s, the steady pure turn the surge-priority allocation holds at zero surge (both shafts at the
+                         # reverse thrust limit, 52.7 N m against hydro_forces: r = 0.288 rad/s; full differential thrust gives 0.347)
+        method: proposed
+        set: {heading.clip_turn: true, mpc.omega_max: 0.28}
+      robust_goal:       # P_T kept the field's rest point when the sets are grown by the hull: field.goal_factor (issue 20, Ge & Cui 2000)
+        method: proposed
+        set: {field.goal_factor: 2.0}
+      robust_all:        # every part together
+        method: proposed
+        set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
+              mpc.omega_max: 0.28, field.goal_factor: 2.0}
 sim:
   t_max: 120.0           # s: the hull needs longer than the unicycle's 60 s (its still-water Table 6 run takes ~41 s)
