@@ -5,16 +5,11 @@
     python -m experiments.bench_marine --current 0.2 1.5708 --deadzone 0.1 --integrators euler
     python -m experiments.bench_marine --quick --observer --integrators euler   # issue 21: the observer on
 
-Until ``simulate(world, plant, controller, settings, inner_loop)`` exists (the core branch),
-this runs its own minimal loop: the paper's controller (built by ``blfmpc.pipeline.config.build`` from
-``+exp=tableN``) called every step on the plant's (x, y, psi), the marine inner loop turning
-(v, omega) into shaft-speed commands, and one fixed step of the marine plant (inputs held over
-the step). Stop rules: goal (sim.goal_tol), the controller's own clearance d_e - R_o <= 0,
-t_max. The hull footprint is not yet used for collisions (the integration adds it).
-Prints one line per run: status, time, steps per second (wall, this process, one core), the
-minimum clearance of the controller's model, the peak shaft-speed command and the microseconds
-per step spent in the controller, the inner loop and the plant step. Timing lives here,
-never in a test; on a shared machine the rates are noisy.
+Each run is the project's closed loop (``blfmpc.pipeline.config.build`` of ``+exp=tableN
+plant=marine sim.t_max=120``, then ``RunSpec.simulate``: hull-grown models, footprint
+collisions, the marine inner loop). Prints one line per run: status, time, steps per second
+(wall, this process, one core), the peak shaft-speed command and the microseconds per step.
+Timing lives here, never in a test; on a shared machine the rates are noisy.
 """
 
 from __future__ import annotations
@@ -44,49 +39,19 @@ def _rk4(plant, t, x, u, dt):
 STEPPERS = {"euler": _euler, "rk4": _rk4}
 
 
-def closed_loop(spec, marine_section: dict, integrator: str) -> dict:
-    """One run of the paper's controller on the marine plant; returns a summary dict."""
-    plant, loop = build_marine(marine_section)
-    controller = spec.make_controller()
-    controller.reset()
-    loop.reset()
-    S = spec.settings
-    step = STEPPERS[integrator]
-    tx, ty = controller.target
-    x = plant.initial_state(spec.world.start)
-    n_steps = int(math.floor(S.t_max / S.dt + 1e-9))
-    status, clear_min, n_peak = "timeout", math.inf, 0.0
-    t_ctl = t_loop = t_plant = 0.0
+def closed_loop(spec, integrator: str) -> dict:
+    """One run of a RunSpec built with ``plant=marine`` through the project's closed loop
+    (``RunSpec.simulate``: hull-grown models, footprint collisions, the marine inner loop);
+    returns a summary dict with the wall-clock steps per second."""
     pc = time.perf_counter
     t0 = pc()
-    k = 0
-    for k in range(n_steps):
-        t = k * S.dt
-        if not np.all(np.isfinite(x)):
-            status = "diverged"
-            break
-        a = pc()
-        ctl = controller.control(t, x[:3])
-        b = pc()
-        t_ctl += b - a
-        clear_min = min(clear_min, ctl.clearance)
-        if ctl.clearance <= 0.0:
-            status = "collision"
-            break
-        if math.hypot(tx - x[0], ty - x[1]) <= S.goal_tol:
-            status = "reached"
-            break
-        u = loop.inputs(t, x, (ctl.v, ctl.omega))
-        c = pc()
-        x = step(plant, t, x, u, S.dt)
-        t_loop += c - b
-        t_plant += pc() - c
-        n_peak = max(n_peak, float(np.max(np.abs(u))))
+    res = spec.simulate()
     wall = pc() - t0
-    n = k + 1
-    return {"run": spec.run_id, "integrator": integrator, "status": status, "t": n * S.dt,
-            "steps": n, "steps_per_s": n / wall, "clearance_min": clear_min, "n_cmd_peak": n_peak,
-            "us_controller": 1e6 * t_ctl / n, "us_inner_loop": 1e6 * t_loop / n, "us_plant": 1e6 * t_plant / n}
+    n = len(res.data["t"])
+    d = res.data
+    n_peak = max(float(np.max(np.abs(d["n_port_cmd"]))), float(np.max(np.abs(d["n_stbd_cmd"]))))
+    return {"run": spec.run_id, "integrator": integrator, "status": res.status, "t": float(d["t"][-1]),
+            "steps": n, "steps_per_s": n / wall, "n_cmd_peak": n_peak, "us_step": 1e6 * wall / n}
 
 
 def plant_only(marine_section: dict, integrator: str, steps: int = 20000, dt: float = 0.01) -> float:
@@ -127,16 +92,17 @@ def main(argv=None) -> int:
     for integ in args.integrators:
         print(f"plant + inner loop alone, {integ}: {plant_only(marine, integ):,.0f} steps/s")
     tables = ["table4"] if args.quick else ["table4", "table5", "table6"]
-    print(f"{'run':40s} {'int':5s} {'status':9s} {'t (s)':>6s} {'steps/s':>8s} {'clr_de':>7s} {'|n|max':>7s} "
-          f"{'us ctl':>7s} {'us loop':>7s} {'us plant':>8s}")
+    over = [f"marine.current.speed={marine['current']['speed']!r}", f"marine.current.direction={marine['current']['direction']!r}",
+            *(f"marine.deadzone.{k}={v!r}" for k, v in marine["deadzone"].items()),
+            f"marine.robust.observer={'true' if args.observer else 'false'}"]
+    print(f"{'run':40s} {'int':5s} {'status':9s} {'t (s)':>6s} {'steps/s':>8s} {'|n|max':>7s} {'us/step':>8s}")
     for name in tables:
-        runs, _ = build(compose([f"+exp={name}"]))
-        for spec in runs:
-            for integ in args.integrators:
-                r = closed_loop(spec, marine, integ)
+        for integ in args.integrators:
+            runs, _ = build(compose([f"+exp={name}", "plant=marine", "sim.t_max=120", f"sim.integrator={integ}", *over]))
+            for spec in runs:
+                r = closed_loop(spec, integ)
                 print(f"{r['run']:40s} {integ:5s} {r['status']:9s} {r['t']:6.2f} {r['steps_per_s']:8,.0f} "
-                      f"{r['clearance_min']:7.3f} {r['n_cmd_peak']:7.1f} {r['us_controller']:7.1f} "
-                      f"{r['us_inner_loop']:7.1f} {r['us_plant']:8.1f}")
+                      f"{r['n_cmd_peak']:7.1f} {r['us_step']:8.1f}")
     return 0
 
 

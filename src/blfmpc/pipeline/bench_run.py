@@ -116,6 +116,17 @@ def models_of(world, construction: str):
     return ModelSet.of([_model(o, construction) for o in world.obstacles])
 
 
+def hull_models_of(world, construction: str, radius: float):
+    """Issue 21: the models of the world's shapes grown by the hull's ``radius`` (m) first, as the
+    tables build them for ``plant=marine`` (``blfmpc.pipeline.config.inflated``: a circle grows to
+    radius + r, a polygon is offset outward with mitred corners, so a rectangle's sqrt 2 ellipse
+    is the one the tables grow); collisions are still judged against the physical shapes."""
+    from blfmpc.geometry.obstacles import ModelSet
+    from blfmpc.pipeline.config import inflated
+
+    return ModelSet.of([_model(inflated(o, None, radius)[0], construction) for o in world.obstacles])
+
+
 def safety_predicate(construction: str, defaults: Mapping, margin: float = 0.0):
     """``pred(obstacle, point)``: the point lies in the model's safety set grown by ``margin``,
     d_e <= R_o (1 + margin), d_e the model's own measure (``blfmpc.geometry.obstacles.elliptic_measure``)
@@ -240,10 +251,11 @@ def simulate_one(scenario: Mapping, arm: Mapping, params: BenchParams):
     from blfmpc.sim.simulate import simulate
 
     world = world_of(scenario, params.defaults)
-    models = models_of(world, arm["construction"])
+    plant, loop = plant_factory(params.lib)()
+    grow = float(getattr(plant, "safety_radius", 0.0) or 0.0)   # issue 21: the hull (0 for the unicycle)
+    models = models_of(world, arm["construction"]) if grow <= 0.0 else hull_models_of(world, arm["construction"], grow)
     own = params.lib.get("controllers", {}).get(arm["controller"])   # its own validated section
     ctl = CONTROLLERS[arm["controller"]].from_config({} if own is None else own, world.target, models, params.lib)
-    plant, loop = plant_factory(params.lib)()
     return simulate(world, plant, ctl, params.lib["sim"], inner_loop=loop), models
 
 

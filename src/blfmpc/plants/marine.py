@@ -586,15 +586,21 @@ class MarinePlant:
     def _rhs_course(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """dx/dt with the virtual course (robust.observer): chi_dot = course_rate_cmd (the
         guidance's omega, the unicycle of Eq. 1 for the course), the hull as :meth:`rhs`."""
-        xl, ul = x.tolist(), u.tolist()
-        d = MarinePlant.rhs(self, t, np.array([xl[0], xl[1], *xl[3:]]), np.array(ul[:2]))
-        return np.insert(d, 2, ul[2])
+        _, _, _, psi, su, sv, r, n1, n2 = x.tolist()
+        c1, c2, w = u.tolist()
+        dx, dy, dpsi, du, dv, dr, dn1, dn2 = self._deriv(t, psi, su, sv, r, n1, n2, c1, c2)
+        return np.array([dx, dy, w, dpsi, du, dv, dr, dn1, dn2])
 
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """dx/dt: eta_dot = J(psi) nu; nu_dot = nu_c_dot + M^{-1} (tau + tau_wind - n(nu_r));
         n_dot = (sat(DZ(n_cmd)) - n) / T_n."""
         _, _, psi, su, sv, r, n1, n2 = x.tolist()
         c1, c2 = u.tolist()
+        return np.array(self._deriv(t, psi, su, sv, r, n1, n2, c1, c2))
+
+    def _deriv(self, t: float, psi: float, su: float, sv: float, r: float, n1: float, n2: float,
+               c1: float, c2: float) -> tuple:
+        """dx/dt as a tuple (:meth:`rhs`'s formulas) from the scalars of the state and inputs."""
         p = self.params
         pr = p.propeller
         cp, sp = math.cos(psi), math.sin(psi)
@@ -622,7 +628,7 @@ class MarinePlant:
         Tn = pr.time_constant
         dn1 = (shaft_reference(c1, p.deadzone, pr) - n1) / Tn
         dn2 = (shaft_reference(c2, p.deadzone, pr) - n2) / Tn
-        return np.array([su * cp - sv * sp, su * sp + sv * cp, r, du, dv, dr, dn1, dn2])
+        return (su * cp - sv * sp, su * sp + sv * cp, r, du, dv, dr, dn1, dn2)
 
     # -- diagnostics ------------------------------------------------------------------------
     def kinetic_energy(self, x: np.ndarray) -> float:
