@@ -7,7 +7,12 @@ widths. Each grid point is the composed config with the ``marine`` section chang
 (current.speed, current.direction, deadzone.*) and built by ``blfmpc.pipeline.config.build`` like any
 table, so the safety inflation, the collision rule and the metrics are the core's. A start or
 target inside a method's (hull-inflated) safety set cannot be posed: that run is recorded as
-``infeasible`` (not a failure of the loop, counted as not reached).
+``infeasible`` (not a failure of the loop, counted as not reached). ``experiment.grid.arms``
+(issue 21) adds arms beside the methods: a method with config keys set on every grid point
+(the robust variant's parts, :func:`grid_arms`). The grid runs on the hull only: another
+``plant`` and a bad value in the ``marine`` section it starts from (even one the grid then
+overwrites, e.g. ``marine.current.speed=nan``) are refused with the one-line error and exit 2
+before anything is locked or written (:func:`check_grid_config`, issue 23).
 
 Writes, through ``blfmpc.pipeline.io.TableWriter`` (all at once, under the table lock), ``results/marine/``:
 ``metrics.json`` (every run's metrics plus the grid values and ``drift_vs_still_m``, the largest

@@ -34,12 +34,14 @@ experiment:
                          # reverse thrust limit, 52.7 N m against hydro_forces: r = 0.288 rad/s; full differential thrust gives 0.347)
         method: proposed
         set: {heading.clip_turn: true, mpc.omega_max: 0.28}
-      robust_goal:       # P_T kept the field's rest point when the sets are grown by the hull: field.goal_factor (issue 20, Ge & Cui 2000)
+      robust_goal:       # P_T kept the field's rest point when the sets are grown by the hull: field.goal_factor (issue 20, after Ge &
+                         # Cui 2000), the bounded f = d_T^2 / (d_T^2 + c^2) with c = 1 m (docs/escape.md's example): the paper's field
+                         # far from P_T (Ge & Cui's unbounded d_T^2 multiplies the barrier by ~100 at 10 m and swings psi_G there)
         method: proposed
-        set: {field.goal_factor: 2.0}
+        set: {field.goal_factor: 2.0, field.goal_scale: 1.0}
       robust_all:        # every part together
         method: proposed
         set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
-              mpc.omega_max: 0.28, field.goal_factor: 2.0}
+              mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 1.0}
 sim:
   t_max: 120.0           # s: the hull needs longer than the unicycle's 60 s (its still-water Table 6 run takes ~41 s)

@@ -1,0 +1,21 @@
+# Issue 21: a benchmark set on the 3-DOF hull (plant=marine), the paper's arm beside the robust variant.
+#   python -m experiments.benchmark benchmark=hull plant=marine sim.t_max=120
+# The models are built around the physical shapes grown by the hull's safety radius (1.137 m), as the tables
+# build them (blfmpc.pipeline.bench_run.hull_models_of); collisions are the hull's footprint touching a shape.
+# Sparser than benchmark=ci and its starts and targets kept 1.4 m from every shape (the hull's radius + 0.26 m),
+# so the hull fits at both ends; 40 scenarios (a CI-sized measurement, not the 200 of benchmark=ci: a hull
+# step costs about 4x a unicycle's).
+defaults:
+  - ci
+  - _self_
+name: hull
+n_scenarios: 40
+generator:
+  levels: [0.03, 0.06]    # fractions of the 12 x 12 m field covered by obstacles (scenario i gets levels[i mod 2])
+  safety_margin: 1.4      # m: start/target this far from the physical shapes (the hull's footprint radius 1.137 m + 0.26 m)
+arms:
+  - {name: ellipse_mpc, construction: mvee, controller: proposed, overrides: []}
+  - {name: robust_all, construction: mvee, controller: proposed,
+     overrides: [marine.robust.observer=true, marine.robust.deadzone_inverse=true, heading.clip_turn=true,
+                 mpc.omega_max=0.28, field.goal_factor=2.0, field.goal_scale=1.0]}
+out_dir: results/benchmark_hull
