@@ -477,6 +477,7 @@ def run(cfg: dict) -> dict:
                 c2 = copy.deepcopy(c)
                 c2["experiment"]["methods"] = ["proposed"]
                 c2["field"]["goal_factor"] = 0.0   # the world only (an arm's options are irrelevant here)
+                c2["field"]["goal_scale"] = None
                 c2["marine"]["robust"]["observer"] = False
                 worlds[table] = build(c2)[0][0].world
         tab = success_table(runs, methods, speeds, widths)

@@ -117,3 +117,31 @@ def test_grid_refuses_another_plant_and_bad_overwritten_values_writing_nothing(t
     assert rc == 2
     assert key in err and len(err.strip().splitlines()) == 1
     assert not (ROOT / out).exists()
+
+
+@pytest.mark.slow   # a few seconds: two short runs and the two figures
+def test_grid_with_arms_runs_end_to_end_and_records_each_arm(monkeypatch):
+    """A one-point grid with an arm that sets the goal factor and the observer: both runs are
+    recorded under their names, the arm's keys reached its run (the rest point is P_T), and the
+    figures' world is built without the arm's options (a goal_scale left over once goal_factor
+    is reset was refused there)."""
+    import shutil
+
+    import experiments.marine as em
+
+    monkeypatch.chdir(ROOT)
+    out = ROOT / "tmp_arms_test"
+    shutil.rmtree(out, ignore_errors=True)
+    cfg = compose(["+exp=marine", "experiment.grid.tables=[table6]", "experiment.grid.current_speed=[0.0]",
+                   "experiment.grid.deadzone_width=[0.0]", "experiment.methods=[proposed]", "experiment.grid.jobs=1",
+                   "sim.t_max=0.5", "output.progress=false", f"output.results_dir={out.name}"])
+    cfg["experiment"]["grid"]["arms"] = {"r": {"method": "proposed", "set": {"field.goal_factor": 2.0, "field.goal_scale": 1.0,
+                                                                            "marine.robust.observer": True}}}
+    try:
+        doc = em.run(cfg)
+        runs = doc["runs"]
+        assert set(runs) == {"table6__proposed__Vc0.0__dz00", "table6__r__Vc0.0__dz00"}
+        assert runs["table6__r__Vc0.0__dz00"]["target_equilibrium_offset"] < 1e-6 < runs["table6__proposed__Vc0.0__dz00"]["target_equilibrium_offset"]
+        assert (out / "marine" / "fig_marine_success.png").exists()
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
