@@ -98,7 +98,8 @@ def main(argv=None) -> int:
     print(f"{'run':40s} {'int':5s} {'status':9s} {'t (s)':>6s} {'steps/s':>8s} {'|n|max':>7s} {'us/step':>8s}")
     for name in tables:
         for integ in args.integrators:
-            runs, _ = build(compose([f"+exp={name}", "plant=marine", "sim.t_max=120", f"sim.integrator={integ}", *over]))
+            runs, _ = build(compose([f"+exp={name}", "plant=marine", "sim.t_max=120", f"sim.integrator={integ}",
+                                         "experiment.methods=[proposed]", *over]))
             for spec in runs:
                 r = closed_loop(spec, integ)
                 print(f"{r['run']:40s} {integ:5s} {r['status']:9s} {r['t']:6.2f} {r['steps_per_s']:8,.0f} "
