@@ -199,6 +199,23 @@ def arm_lines(runs: dict, sp: dict) -> list[str]:
         met = "yes" if posed and rate >= 0.9 and coll == 0 else "no"
         L.append(f"| {a} | {ARM_NOTES.get(a, '')} | {len(sel)} | {len(sel) - len(posed)} | {reached}/{len(posed)} "
                  f"({_f(100 * rate, '.0f')} %) | {coll} | {met} | " + " | ".join(str(cnt[c]) for c in CAUSES[2:]) + " |")
+    tables = sorted({m["table"] for m in runs.values()})
+    L += ["", "Reached / posed per table:", "", "| arm | " + " | ".join(tables) + " |", "|---|" + "---|" * len(tables)]
+    for a in arms:
+        cells = []
+        for t in tables:
+            posed = [m for m in runs.values() if m["method"] == a and m["table"] == t and m["status"] != "infeasible"]
+            cells.append(f"{sum(bool(m.get('reached')) for m in posed)}/{len(posed)}")
+        L.append(f"| {a} | " + " | ".join(cells) + " |")
+    hits = [m for m in runs.values() if m["method"] not in ("proposed", "baseline") and m["status"] == "collision"]
+    if hits:
+        speeds = ", ".join(sorted({format(m["V_c"], "g") for m in hits}))
+        dirs = ", ".join(sorted({format(m["dir_deg"], "g") for m in hits if m["dir_deg"] is not None}))
+        L += ["", f"Collisions of the robust arms: {len(hits)}, at t = {_f(min(m['duration'] for m in hits), '.1f')}-"
+              f"{_f(max(m['duration'] for m in hits), '.1f')} s, under currents of {speeds} m/s from {dirs} deg (relative to the "
+              "start-target line): the hull starts at rest over ground in the moving water and the current carries it onto "
+              "an obstacle before the guidance has turned it (the observer's estimate needs about 6 s to come within 2 % "
+              "of a constant current, tests/test_marine_robust.py, so it cannot help in those first seconds either)."]
     return L + [""]
 
 

@@ -280,3 +280,25 @@ def test_diagnose_hand_made_runs(m, cause):
     from experiments.report_marine import diagnose
 
     assert diagnose(m, SP) == cause
+
+
+def test_arm_lines_count_reach_collisions_and_the_target_on_a_hand_made_grid():
+    """Two arms on two tables: rates over the posed runs only, collisions counted, the >= 90 %,
+    0-collision target judged, and the per-table cells."""
+    from experiments.report_marine import arm_lines
+
+    def run(method, table, status, t=120.0):
+        return {"method": method, "table": table, "status": status, "reached": status == "reached", "V_c": 0.3,
+                "dir_deg": 0.0, "dz": 0.0, "duration": t, "final_to_target_equilibrium": 5.0, "target_equilibrium_offset": 0.0}
+    runs = {f"r{i}": run("robust_all", "table6", "reached") for i in range(9)}
+    runs["x"] = run("robust_all", "table4", "infeasible")
+    runs["y"] = run("robust_all", "table4", "reached")
+    runs.update({f"p{i}": run("proposed", "table6", "reached") for i in range(9)})
+    runs["c"] = run("proposed", "table4", "collision", 6.5)
+    L = arm_lines(runs, SP)
+    rows = [line for line in L if line.startswith("| robust_all |")]
+    assert "| 11 | 1 | 10/10 (100 %) | 0 | yes |" in rows[0]
+    prow = [line for line in L if line.startswith("| proposed |")][0]
+    assert "| 10 | 0 | 9/10 (90 %) | 1 | no |" in prow
+    assert "| robust_all | 1/1 | 9/9 |" in rows[1]
+    assert not any(line.startswith("Collisions of the robust arms") for line in L)   # the paper's method's collision is not one
