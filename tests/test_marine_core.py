@@ -239,3 +239,66 @@ def test_marine_section_verdicts_on_a_hand_made_grid():
     assert "| proposed | 0 % | 1/2 | 1/1 |" in text and "| baseline | 0 % | 1/2 | 1/1 |" in text
     assert "Not posed: u with baseline" in text
     assert marine_section(None)[-2].startswith("Not run")
+
+
+# ----------------------------------------------------------------------------------------
+# issue 21: the diagnosis of where a run ended
+# ----------------------------------------------------------------------------------------
+SP = {"v_max": 0.5, "K_u": 1.0, "r_o": 1.0, "goal_tol": 0.05}
+
+
+@pytest.mark.parametrize("V_c, expected", [(0.1, 0.2027326), (0.2, 0.4236489), (0.3, 0.6931472)])
+def test_standoff_distance_is_where_the_speed_law_equals_the_current(V_c, expected):
+    """d* from the hand-evaluated atanh (atanh(0.2) = 0.2027326, atanh(0.6) = ln 2 = 0.6931472), and
+    Eq. (10)'s command at d* (p_L = 1, d_G = r_o d) equals the current: an independent forward check."""
+    from blfmpc.guidance.controllers import SpeedParams, speed_law
+    from experiments.report_marine import standoff_distance
+
+    d = standoff_distance(V_c, **{k: SP[k] for k in ("v_max", "K_u", "r_o")})
+    assert d == pytest.approx(expected, abs=1e-7)
+    assert speed_law(0.0, SP["r_o"] * d, SpeedParams(K_u=1.0, v_max=0.5, n=2.0, L=math.pi / 4)) == pytest.approx(V_c, rel=1e-12)
+    assert standoff_distance(0.5, 0.5, 1.0, 1.0) == math.inf and standoff_distance(0.0, 0.5, 1.0, 1.0) == 0.0
+
+
+@pytest.mark.parametrize("m, cause", [
+    ({"status": "reached", "reached": True, "V_c": 0.3}, "reached"),
+    ({"status": "infeasible", "reached": False, "V_c": 0.0}, "not posed"),
+    ({"status": "collision", "reached": False, "V_c": 0.3, "final_to_target_equilibrium": 0.0}, "collision"),
+    # Table 4 still water: the hull parks 0.05 m from a rest point 0.72 m off P_T
+    ({"status": "timeout", "reached": False, "V_c": 0.0, "final_to_target_equilibrium": 0.05,
+      "target_equilibrium_offset": 0.72}, "displaced equilibrium"),
+    # Table 6 under 0.1 m/s: rest point on P_T, the hull held 0.1 m off (< d* = 0.203 + 0.15)
+    ({"status": "timeout", "reached": False, "V_c": 0.1, "final_to_target_equilibrium": 0.1,
+      "target_equilibrium_offset": 0.02}, "current stand-off"),
+    ({"status": "timeout", "reached": False, "V_c": 0.1, "final_to_target_equilibrium": 0.36,
+      "target_equilibrium_offset": 0.02}, "trap or elsewhere"),
+    # Table 5: stalled 13 m from the rest point
+    ({"status": "stalled", "reached": False, "V_c": 0.0, "final_to_target_equilibrium": 13.4,
+      "target_equilibrium_offset": 1.81}, "trap or elsewhere"),
+])
+def test_diagnose_hand_made_runs(m, cause):
+    from experiments.report_marine import diagnose
+
+    assert diagnose(m, SP) == cause
+
+
+def test_arm_lines_count_reach_collisions_and_the_target_on_a_hand_made_grid():
+    """Two arms on two tables: rates over the posed runs only, collisions counted, the >= 90 %,
+    0-collision target judged, and the per-table cells."""
+    from experiments.report_marine import arm_lines
+
+    def run(method, table, status, t=120.0):
+        return {"method": method, "table": table, "status": status, "reached": status == "reached", "V_c": 0.3,
+                "dir_deg": 0.0, "dz": 0.0, "duration": t, "final_to_target_equilibrium": 5.0, "target_equilibrium_offset": 0.0}
+    runs = {f"r{i}": run("robust_all", "table6", "reached") for i in range(9)}
+    runs["x"] = run("robust_all", "table4", "infeasible")
+    runs["y"] = run("robust_all", "table4", "reached")
+    runs.update({f"p{i}": run("proposed", "table6", "reached") for i in range(9)})
+    runs["c"] = run("proposed", "table4", "collision", 6.5)
+    L = arm_lines(runs, SP)
+    rows = [line for line in L if line.startswith("| robust_all |")]
+    assert "| 11 | 1 | 10/10 (100 %) | 0 | yes |" in rows[0]
+    prow = [line for line in L if line.startswith("| proposed |")][0]
+    assert "| 10 | 0 | 9/10 (90 %) | 1 | no |" in prow
+    assert "| robust_all | 1/1 | 9/9 |" in rows[1]
+    assert not any(line.startswith("Collisions of the robust arms") for line in L)   # the paper's method's collision is not one
