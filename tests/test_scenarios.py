@@ -68,10 +68,13 @@ def _with(**kw):
 @pytest.mark.parametrize("scenario, key, rule", [
     (_with(obstacles=[square(4, 2, 0.5), {"type": "polygon", "vertices": [[0, 5], [2, 5], [1, 6], [2, 7], [0, 7]]}]),
      "scenarios[1](id=foo).obstacles[1].vertices", "not convex"),
+    # the one obstacle parser (issue 19) words these as the library and the config do: a bow tie
+    # "intersects itself" (was "not simple"), three points on a line "zero area" (was "not
+    # simple" here, "zero area" in the config for the same polygon)
     (_with(obstacles=[{"type": "polygon", "vertices": [[0, 5], [2, 7], [2, 5], [0, 7]]}]),
-     "scenarios[1](id=foo).obstacles[0].vertices", "not simple"),
+     "scenarios[1](id=foo).obstacles[0].vertices", "intersects itself"),
     (_with(obstacles=[{"type": "polygon", "vertices": [[0, 5], [1, 5], [2, 5]]}]),
-     "scenarios[1](id=foo).obstacles[0].vertices", "not simple"),
+     "scenarios[1](id=foo).obstacles[0].vertices", "zero area"),
     (_with(start=[4.0, 2.0, 0.0]), "scenarios[1](id=foo).start", "inside obstacles[0]"),
     (_with(target=[4.2, 2.1]), "scenarios[1](id=foo).target", "inside obstacles[0]"),
     (_with(obstacles=[{"type": "circle", "center": [1, 1], "radius": 2.0}]), "scenarios[1](id=foo).start", "inside obstacles[0]"),

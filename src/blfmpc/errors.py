@@ -90,8 +90,26 @@ def require_angle(key: str, value: Any, limit: float = ANGLE_LIMIT, unit: str = 
     return x
 
 
+# A coordinate farther than this from the origin (m) is refused: the geometry (squared
+# distances, polygon areas, the Gaussian's exponent) overflows or loses every digit of a
+# metre-scale obstacle long before 1e308 (a vertex of 1e308 made shapely's area an
+# OverflowError); 1e6 m (1000 km) keeps float64 at ~1e-10 m resolution.
+COORD_LIMIT = 1e6
+
+
+def require_coordinate(key: str, value: Any, limit: float = COORD_LIMIT) -> float:
+    """Return ``float(value)`` or raise :class:`ConfigError` unless it is finite and within
+    ``limit`` metres of 0."""
+    x = require_finite(key, value)
+    if abs(x) > limit:
+        raise ConfigError(key, value, f"must be within +/-{limit:.6g} m (farther, squared distances lose "
+                                      "the precision of a metre-scale obstacle)")
+    return x
+
+
 def require_point(key: str, value: Any) -> tuple[float, float]:
-    """Return a finite 2-tuple or raise :class:`ConfigError`."""
+    """Return a finite 2-tuple (each coordinate within +/- :data:`COORD_LIMIT` m) or raise
+    :class:`ConfigError`."""
     if value is None or isinstance(value, (str, bytes)):
         raise ConfigError(key, value, "must be a pair (x, y) in metres")
     try:
@@ -100,7 +118,7 @@ def require_point(key: str, value: Any) -> tuple[float, float]:
         raise ConfigError(key, value, "must be a pair (x, y) in metres") from None
     if len(seq) != 2:
         raise ConfigError(key, value, "must be a pair (x, y) in metres")
-    return (require_finite(f"{key}[0]", seq[0]), require_finite(f"{key}[1]", seq[1]))
+    return (require_coordinate(f"{key}[0]", seq[0]), require_coordinate(f"{key}[1]", seq[1]))
 
 
 def require_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:

@@ -11,7 +11,7 @@ import math
 import warnings
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Iterable, Sequence
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -543,3 +543,77 @@ def build_model(shape, construction: str, defaults) -> "Ellipse | EllipseModel":
 def build_models(world, construction: str, defaults) -> ObstacleSet:
     """The :class:`ModelSet` of every physical obstacle of ``world`` by one construction."""
     return ObstacleSet.of([build_model(o, construction, defaults) for o in world.obstacles])
+
+
+# ----------------------------------------------------------------------------------------
+# The one obstacle parser: a config obstacle and a JSON scenario obstacle -> physical shape
+# ----------------------------------------------------------------------------------------
+OBSTACLE_GAIN_KEYS = ("K_o", "sigma", "R_o")
+OBSTACLE_KEYS = {"polygon": ("vertices",), "circle": ("center", "radius"),
+                 "rectangle": ("center", "half_width", "half_height", "angle_deg"), None: ("center", "a", "b")}
+"""The keys of each obstacle type (None: a paper ellipse, the config's obstacle without a type);
+``angle_deg`` of a rectangle is optional (0)."""
+
+
+def _kind_name(kind) -> str:
+    return kind or "paper ellipse"
+
+
+def parse_obstacle(key: str, o, defaults=None, kinds=("polygon", "circle"), default_key: str = "defaults"):
+    """One obstacle mapping -> ``(shape, paper_ellipse)``: the physical shape
+    (:class:`~blfmpc.geometry.world.ConvexPolygon` / :class:`~blfmpc.geometry.world.Circle`,
+    a rectangle as a polygon) and, for the config's paper ellipse (no type), its
+    :class:`Ellipse` (else None). The one parser of every path: a config obstacle
+    (``experiment.cases[i].obstacles[j]``, ``kinds`` with ``rectangle`` and None), a JSON
+    scenario's (:func:`blfmpc.geometry.scenarios.validate_obstacle`) and the benchmark's
+    (``blfmpc.pipeline.bench_run.shape_of``). Keys whose value is None are absent. Gains: the
+    obstacle's own ``K_o``, ``sigma``, ``R_o``, else ``defaults`` (a mapping; a missing
+    default stays None on the shape); each checked under the key that set it
+    (``<default_key>.<name>`` for a default). Polygons: :func:`~blfmpc.geometry.world.clean_polygon`.
+    Raises :class:`ConfigError` naming ``key`` and the field."""
+    from blfmpc.errors import ANGLE_LIMIT, require_angle
+    from blfmpc.geometry.world import Circle, ConvexPolygon, rectangle
+
+    if not isinstance(o, Mapping):
+        raise ConfigError(key, o, "must be an object with a type")
+    kind = o.get("type")
+    if kind not in kinds or (kind is not None and not isinstance(kind, str)):
+        names = ", ".join(k for k in kinds if k is not None)
+        raise ConfigError(f"{key}.type", kind, f"must be one of {names}" + (" (or absent: a paper ellipse)" if None in kinds else ""))
+    known = {"type", *OBSTACLE_GAIN_KEYS, *(k for ks in OBSTACLE_KEYS.values() for k in ks)}
+    allowed = {"type", *OBSTACLE_GAIN_KEYS, *OBSTACLE_KEYS[kind]}
+    for k in o:
+        if k not in allowed and (k not in known or o[k] is not None):
+            raise ConfigError(f"{key}.{k}", o[k], f"unknown key for a {_kind_name(kind)} obstacle "
+                                                   f"(allowed: {', '.join(sorted(allowed - {'type'} if kind is None else allowed))})")
+    for k in OBSTACLE_KEYS[kind]:
+        if o.get(k) is None and k != "angle_deg":
+            raise ConfigError(f"{key}.{k}", None, f"missing (required for a {_kind_name(kind)} obstacle)")
+    gains = {}
+    for attr, name in (("K", "K_o"), ("sigma", "sigma"), ("R", "R_o")):
+        if o.get(name) is not None:
+            gains[attr] = require_positive(f"{key}.{name}", o[name])
+        elif defaults is not None and defaults.get(name) is not None:
+            gains[attr] = require_positive(f"{default_key}.{name}", defaults[name])
+        else:
+            gains[attr] = None
+
+    def scoped(fn, *args, **kw):
+        try:
+            return fn(*args, **kw)
+        except ConfigError as exc:
+            raise ConfigError(f"{key}.{exc.key}" if exc.key else key, exc.value, exc.rule) from None
+
+    if kind == "polygon":
+        from blfmpc.geometry.world import clean_polygon
+
+        return ConvexPolygon(tuple(clean_polygon(f"{key}.vertices", o["vertices"])), **gains), None
+    if kind == "circle":
+        return scoped(Circle, o["center"], o["radius"], **gains), None
+    if kind == "rectangle":
+        ang = o.get("angle_deg")
+        ang = 0.0 if ang is None else require_angle(f"{key}.angle_deg", ang, limit=math.degrees(ANGLE_LIMIT), unit="deg")
+        return scoped(rectangle, o["center"], o["half_width"], o["half_height"], math.radians(ang), **gains), None
+    ell = scoped(Ellipse, o["center"], o["a"], o["b"], R=gains["R"], K=gains["K"], sigma=gains["sigma"])
+    r = rectangle_of(ell)
+    return scoped(rectangle, r.center, r.half_width, r.half_height, 0.0, **gains), ell

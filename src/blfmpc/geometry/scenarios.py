@@ -60,49 +60,33 @@ def _positive(key: str, v: Any) -> float:
 
 
 def validate_polygon(key: str, vertices: Any) -> list[list[float]]:
-    """A convex, simple polygon with at least 3 vertices and positive area (either orientation;
-    returned as given). Raises ConfigError naming ``key``."""
-    if not isinstance(vertices, (list, tuple)) or len(vertices) < 3:
-        raise ConfigError(key, vertices, "must be a list of at least 3 [x, y] vertices")
-    pts = [_vec(f"{key}[{i}]", p, 2, "[x, y] in metres") for i, p in enumerate(vertices)]
-    poly = Polygon(pts)
-    if not poly.is_valid:
-        raise ConfigError(key, vertices, f"polygon is not simple ({shapely.is_valid_reason(poly)})")
-    if poly.area <= 0.0:
-        raise ConfigError(key, vertices, "polygon has zero area")
-    # convex: every turn has the same sign (collinear vertices allowed)
-    p = np.asarray(pts)
-    e = np.roll(p, -1, axis=0) - p
-    cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
-    tol = 1e-12 * float(np.max(np.abs(p)) + 1.0) ** 2
-    if np.any(cross > tol) and np.any(cross < -tol):
-        raise ConfigError(key, vertices, "polygon is not convex")
-    return pts
+    """A convex, simple polygon with at least 3 vertices and positive area, repeated and
+    collinear vertices removed (:func:`blfmpc.geometry.world.clean_polygon`, the rule of every
+    obstacle path), in the given orientation. Raises ConfigError naming ``key``."""
+    from blfmpc.geometry.world import clean_polygon
+
+    return [[x, y] for x, y in clean_polygon(key, vertices)]
 
 
 def validate_obstacle(key: str, o: Any) -> dict:
-    """One obstacle of the JSON form; returns a normalised copy (floats, lists)."""
-    if not isinstance(o, Mapping):
-        raise ConfigError(key, o, "must be an object with a type")
-    kind = o.get("type")
-    allowed = {"polygon": {"type", "vertices"}, "circle": {"type", "center", "radius"}}
-    if kind not in allowed:
-        raise ConfigError(f"{key}.type", kind, "must be one of polygon, circle")
-    for k in o:
-        if k not in allowed[kind] and k not in OBSTACLE_GAIN_KEYS:
-            raise ConfigError(f"{key}.{k}", o[k], f"unknown key (allowed: {', '.join(sorted(allowed[kind] | set(OBSTACLE_GAIN_KEYS)))})")
-    for k in allowed[kind]:
-        if k not in o:
-            raise ConfigError(f"{key}.{k}", None, "missing")
-    out: dict = {"type": kind}
-    if kind == "polygon":
-        out["vertices"] = validate_polygon(f"{key}.vertices", o["vertices"])
+    """One obstacle of the JSON form, checked by the one obstacle parser
+    (:func:`blfmpc.geometry.obstacles.parse_obstacle`); returns a normalised copy (floats,
+    lists; a polygon's vertices cleaned, in the given orientation)."""
+    from blfmpc.geometry.obstacles import parse_obstacle
+    from blfmpc.geometry.world import _signed_area
+
+    shape, _ = parse_obstacle(key, o, None, kinds=("polygon", "circle"))
+    out: dict = {"type": o["type"]}
+    if o["type"] == "polygon":
+        ccw = [[x, y] for x, y in shape.vertices]
+        given = [[float(x), float(y)] for x, y in o["vertices"]]
+        out["vertices"] = ccw if _signed_area(given) > 0.0 else ccw[::-1]
     else:
-        out["center"] = _vec(f"{key}.center", o["center"], 2, "[x, y] in metres")
-        out["radius"] = _positive(f"{key}.radius", o["radius"])
-    for k in OBSTACLE_GAIN_KEYS:
-        if k in o and o[k] is not None:
-            out[k] = _positive(f"{key}.{k}", o[k])
+        out["center"] = [shape.center[0], shape.center[1]]
+        out["radius"] = shape.radius
+    for k, attr in zip(OBSTACLE_GAIN_KEYS, ("K", "sigma", "R")):
+        if getattr(shape, attr) is not None:
+            out[k] = getattr(shape, attr)
     return out
 
 

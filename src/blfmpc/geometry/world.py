@@ -68,6 +68,8 @@ class Circle:
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", require_point("center", self.center))
         object.__setattr__(self, "radius", require_positive("radius", self.radius))
+        if self.radius < MIN_SIZE:
+            raise ConfigError("radius", self.radius, f"must be >= {MIN_SIZE:g} m")
         _gains(self)
 
     @property
@@ -99,22 +101,8 @@ class ConvexPolygon:
     R: Optional[float] = None
 
     def __post_init__(self) -> None:
-        try:
-            raw = list(self.vertices)
-        except TypeError:
-            raise ConfigError("vertices", self.vertices, "must be a list of (x, y) points") from None
-        if len(raw) < 3:
-            raise ConfigError("vertices", self.vertices, "a polygon needs at least 3 vertices")
-        pts = [require_point(f"vertices[{i}]", p) for i, p in enumerate(raw)]
-        poly = Polygon(pts)
-        hull = poly.convex_hull
-        if not hull.area > 1e-12 * max(1.0, hull.length) ** 2:
-            raise ConfigError("vertices", self.vertices, "the polygon has zero area")
-        if not poly.is_valid:
-            raise ConfigError("vertices", self.vertices, "the polygon intersects itself")
-        if not poly.convex_hull.equals(poly) or _has_reflex(pts):
-            raise ConfigError("vertices", self.vertices, "the polygon must be convex")
-        if Polygon(pts).exterior.is_ccw is False:
+        pts = clean_polygon("vertices", self.vertices)
+        if _signed_area(pts) < 0.0:
             pts = pts[::-1]
         object.__setattr__(self, "vertices", tuple(pts))
         _gains(self)
@@ -159,6 +147,82 @@ def _has_reflex(pts: Sequence[tuple[float, float]]) -> bool:
     cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
     scale = np.max(np.abs(cross)) if cross.size else 0.0
     return bool(np.any(cross > 1e-12 * scale) and np.any(cross < -1e-12 * scale))
+
+
+MAX_VERTICES = 10_000
+"""Most vertices a polygon may have (a bound on the work of every check and of L*)."""
+MIN_SIZE = 1e-6
+"""Least size (m) of an obstacle (a circle's radius, a polygon's extent): 1 micrometre, what
+the JSON scenarios keep; below it the models' 1 / a^2 overflow (a radius of 1e-300 was a
+ZeroDivisionError)."""
+
+
+def _signed_area(pts) -> float:
+    v = np.asarray(pts, float)
+    c = v - v.mean(axis=0)
+    return 0.5 * float(np.sum(c[:, 0] * np.roll(c[:, 1], -1) - np.roll(c[:, 0], -1) * c[:, 1]))
+
+
+def clean_polygon(key: str, vertices) -> list[tuple[float, float]]:
+    """The one polygon rule of every obstacle path (a config obstacle, a JSON scenario, a
+    library :class:`ConvexPolygon`): the vertices of a convex, simple polygon of positive area,
+    in the given orientation, with repeated vertices (consecutive, the ring closed or not) and
+    collinear ones (on a straight edge) removed, since each would give an edge without a
+    direction (a NaN normal that hid the obstacle from :meth:`World.collides`) or a
+    redundant one. A vertex is repeated when it lies within 1e-12 of the polygon's size of the
+    previous one, collinear when the turn there has |sin| <= 1e-12 and goes straight on;
+    a turn back (a zero-width spike) is refused. What is left must have >= 3 vertices and
+    area > 0, be simple and turn one way only. Raises :class:`ConfigError` naming ``key``."""
+    if vertices is None or isinstance(vertices, (str, bytes)) or isinstance(vertices, dict):
+        raise ConfigError(key, vertices, "must be a list of [x, y] points with at least 3 vertices")
+    try:
+        raw = list(vertices)
+    except TypeError:
+        raise ConfigError(key, vertices, "must be a list of [x, y] points with at least 3 vertices") from None
+    if len(raw) > MAX_VERTICES:
+        raise ConfigError(key, f"<{len(raw)} vertices>", f"a polygon may have at most {MAX_VERTICES} vertices")
+    pts = [require_point(f"{key}[{i}]", p) for i, p in enumerate(raw)]
+    if len(pts) < 3:
+        raise ConfigError(key, vertices, "must be a list of [x, y] points with at least 3 vertices")
+    v = np.asarray(pts, float)
+    size = float(np.max(np.ptp(v, axis=0)))
+    if size < MIN_SIZE:
+        raise ConfigError(key, vertices, f"the polygon is smaller than {MIN_SIZE:g} m")
+    tol = 1e-12 * size
+    # repeated vertices (including a closing copy of the first)
+    keep: list[int] = []
+    for i in range(len(v)):
+        if not keep or np.hypot(*(v[i] - v[keep[-1]])) > tol:
+            keep.append(i)
+    while len(keep) > 1 and np.hypot(*(v[keep[-1]] - v[keep[0]])) <= tol:
+        keep.pop()
+    # collinear vertices, until none is left (removing one can make its neighbour collinear)
+    changed = True
+    while changed and len(keep) >= 3:
+        changed = False
+        for j in range(len(keep)):
+            a, b, c = v[keep[j - 1]], v[keep[j]], v[keep[(j + 1) % len(keep)]]
+            e1, e2 = b - a, c - b
+            n1, n2 = math.hypot(*e1), math.hypot(*e2)
+            cross = e1[0] * e2[1] - e1[1] * e2[0]
+            if abs(cross) <= 1e-12 * n1 * n2:
+                if float(e1 @ e2) < 0.0 and len(keep) > 3:
+                    raise ConfigError(key, vertices, f"vertex {keep[j]} turns straight back (a zero-width spike): "
+                                                     "the polygon intersects itself")
+                del keep[j]
+                changed = True
+                break
+    if len(keep) < 3:
+        raise ConfigError(key, vertices, "the polygon has zero area (its vertices lie on one line)")
+    out = [pts[i] for i in keep]
+    poly = Polygon(out)
+    if not poly.is_valid:
+        raise ConfigError(key, vertices, f"the polygon intersects itself ({shapely.is_valid_reason(poly)})")
+    if not abs(_signed_area(out)) > 1e-12 * size * size:
+        raise ConfigError(key, vertices, "the polygon has zero area")
+    if _has_reflex(out) or not poly.convex_hull.equals(poly):
+        raise ConfigError(key, vertices, "the polygon is not convex")
+    return out
 
 
 Shape = Union[Circle, ConvexPolygon]

@@ -72,7 +72,8 @@ def _gains(o: Mapping, defaults: Mapping) -> dict:
 
 
 def shape_of(o: Mapping, defaults: Mapping):
-    """A (validated) JSON obstacle as its physical shape, gains its own or the set's defaults.
+    """A (validated) JSON obstacle as its physical shape, gains its own or the set's defaults,
+    by the one obstacle parser (:func:`blfmpc.geometry.obstacles.parse_obstacle`).
     Cached by the obstacle's values: the generator's rejection test asks about one obstacle at
     every draw and every arm builds the world again, and a polygon's checks (convex, simple)
     cost more than a run's step."""
@@ -84,11 +85,12 @@ def shape_of(o: Mapping, defaults: Mapping):
 
 @lru_cache(maxsize=8192)
 def _shape(kind: str, geom: tuple, K: float, sigma: float, R: float):
-    from blfmpc.geometry.world import Circle, ConvexPolygon
+    from blfmpc.geometry.obstacles import parse_obstacle
 
-    if kind == "circle":
-        return Circle(center=geom[0], radius=geom[1], K=K, sigma=sigma, R=R)
-    return ConvexPolygon(vertices=geom, K=K, sigma=sigma, R=R)
+    o = ({"type": "polygon", "vertices": geom} if kind == "polygon" else
+         {"type": kind, "center": geom[0] if kind == "circle" else None, "radius": geom[1] if kind == "circle" else None})
+    o.update({"K_o": K, "sigma": sigma, "R_o": R})
+    return parse_obstacle("obstacle", o, None, kinds=("polygon", "circle"))[0]
 
 
 def world_of(scenario: Mapping, defaults: Mapping):

@@ -493,40 +493,13 @@ def inflated(shape, ell, r: float):
 GAINS = tuple(key for _, key in GAIN_NAMES)   # config names of the obstacle gains (library: K, sigma, R)
 
 
-def _gains(p: str, o: Mapping, defaults: Mapping) -> tuple[float, float, float]:
-    """(K_o, sigma, R_o) of one config obstacle (:func:`blfmpc.geometry.world.resolve_gains`),
-    each checked under the config key that set it."""
-    g = resolve_gains(o, defaults)
-    return tuple(require_positive(gain_key(p, o, attr), g[attr]) for attr, _ in GAIN_NAMES)
-
-
 def _obstacle(p: str, o: Mapping, defaults: Mapping):
-    """One config obstacle -> (physical shape, the paper ellipse when it is one, else None)."""
+    """One config obstacle -> (physical shape, the paper ellipse when it is one, else None), by
+    the one obstacle parser :func:`blfmpc.geometry.obstacles.parse_obstacle`."""
+    from blfmpc.geometry.obstacles import parse_obstacle
+
     _strict_keys(p, o, ObstacleConf)
-    K, sig, R = _gains(p, o, defaults)
-    kind = o.get("type")
-    keys = {"polygon": ("vertices",), "rectangle": ("center", "half_width", "half_height", "angle_deg"),
-            "circle": ("center", "radius"), None: ("center", "a", "b")}
-    if kind not in keys:
-        raise ConfigError(f"{p}.type", kind, "must be one of polygon, rectangle, circle (or absent: a paper ellipse)")
-    for k in ("center", "a", "b", "vertices", "half_width", "half_height", "angle_deg", "radius"):
-        if o.get(k) is not None and k not in keys[kind]:
-            raise ConfigError(f"{p}.{k}", o.get(k), f"is not a key of a {kind or 'paper ellipse'} obstacle")
-    for k in keys[kind]:
-        if o.get(k) is None and not (kind == "rectangle" and k == "angle_deg"):
-            raise ConfigError(f"{p}.{k}", None, f"is required for a {kind or 'paper ellipse'} obstacle")
-    own = {lib: (None if o.get(k) is None else v) for lib, k, v in zip(("K", "sigma", "R"), GAINS, (K, sig, R))}
-    if kind is None:
-        ell = _scoped(p, Ellipse, tuple(o.get("center") or ()), o.get("a"), o.get("b"), R=R, K=K, sigma=sig)
-        r = rectangle_of(ell)
-        return _scoped(p, rectangle, r.center, r.half_width, r.half_height, 0.0, **own), ell
-    if kind == "polygon":
-        return _scoped(p, ConvexPolygon, tuple(tuple(v) for v in o["vertices"]), **own), None
-    if kind == "circle":
-        return _scoped(p, Circle, tuple(o["center"]), o["radius"], **own), None
-    ang = o.get("angle_deg")
-    ang = 0.0 if ang is None else require_angle(f"{p}.angle_deg", ang, limit=math.degrees(ANGLE_LIMIT), unit="deg")
-    return _scoped(p, rectangle, tuple(o["center"]), o["half_width"], o["half_height"], math.radians(ang), **own), None
+    return parse_obstacle(p, o, defaults, kinds=("polygon", "rectangle", "circle", None), default_key="obstacle")
 
 
 def method_model(shape, ell, who: str, lib: dict, defaults: Mapping):
