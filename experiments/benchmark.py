@@ -43,10 +43,21 @@ from experiments._cli import EXIT_CONFIG, EXIT_INTERRUPTED
 USAGE = "usage: python -m experiments.benchmark [benchmark=ci] key=value ..."
 
 
+STALE = ("gallery/*", "summary/*.json")
+"""Aggregate outputs that a commit removes when this run did not write them (a gallery case or
+an arm of an earlier config); the previous manifest's files too."""
+
+
 def main(argv=None) -> int:
     """Parse ``argv`` (Hydra-style overrides; ``-h``/``--help`` prints this module's text), run
     :func:`blfmpc.pipeline.benchmark.runner.run` on the composed config, map errors to exit
-    codes (2 with one line on stderr, 130 interrupted)."""
+    codes (2 with one line on stderr, 1 for output and worker failures, 130 interrupted).
+
+    The whole run holds ``<out_dir>/.lock`` (a second run on the same folder fails at once), and
+    its aggregate outputs (aggregates.json, summary, figures, gallery, scenarios.json) are staged
+    and committed together with ``<out_dir>/manifest.json`` (:class:`blfmpc.pipeline.io.staged_outputs`):
+    an error, a signal or a full disk leaves the previous outputs untouched; chunk files are
+    kept as they finish (resume)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if any(a in ("-h", "--help") for a in argv):
         print(f"{USAGE}\n\n{__doc__.strip()}")
@@ -55,19 +66,29 @@ def main(argv=None) -> int:
     if bad:
         print(f"error: unknown option {bad[0]!r} ({USAGE})", file=sys.stderr)
         return EXIT_CONFIG
-    from blfmpc.errors import CompositionError, ConfigError
+    from blfmpc.pipeline.benchmark.plan import make_plan
     from blfmpc.pipeline.benchmark.runner import run
     from blfmpc.pipeline.benchmark.spec import compose_benchmark
+    from blfmpc.pipeline.io import staged_outputs, table_lock
+    from experiments._cli import report
 
     try:
-        run(compose_benchmark(argv))
+        cfg = compose_benchmark(argv)
+        plan = make_plan(cfg)   # every check before anything is created
+        with table_lock(plan.out_dir), staged_outputs(plan.out_dir, {"benchmark": plan.spec.name,
+                                                                     "results_id": plan.results_id}, STALE):
+            run(cfg)
         return 0
-    except (CompositionError, ConfigError) as exc:
-        print(f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
-        return EXIT_CONFIG
     except KeyboardInterrupt:  # blfmpc.pipeline.guard.Interrupted is one
-        print("interrupted: finished chunks are kept; rerun the same command to resume", file=sys.stderr)
+        print("interrupted: finished chunks are kept, the previous aggregates are untouched; rerun the same "
+              "command to resume", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Exception as exc:
+        if type(exc).__name__ in ("TerminatedWorkerError", "BrokenProcessPool"):
+            print("error: a benchmark worker process died (killed, or out of memory); finished chunks are "
+                  "kept, rerun the same command to resume", file=sys.stderr)
+            return 1
+        return report(exc)
 
 
 if __name__ == "__main__":

@@ -34,6 +34,28 @@ OBSTACLE_GAIN_KEYS = ("K_o", "sigma", "R_o")
 CIRCLE_SIDES = 32   # circles become circumscribed regular 32-gons in L* (length error <= 1/cos(pi/32) - 1 = 0.48 %)
 
 
+MAX_FILE_BYTES = 256 * 2 ** 20
+"""Largest scenario file read (bytes; the full 10,000-scenario set is ~70 MB): read no further
+(``/dev/zero`` read until MemoryError)."""
+MAX_SCENARIOS = 1_000_000
+"""Most scenarios in a set (a file or a generator's ``n_scenarios``)."""
+MAX_OBSTACLES = 1_000
+"""Most obstacles in one scenario (a count level of the generator too)."""
+MAX_GRAPH_NODES = 5_000
+"""Most vertices of a scenario's obstacles, a circle counting CIRCLE_SIDES: the nodes of L*'s
+visibility graph, whose n^2 / 2 candidate edges are allocated at once (10,000 circles asked
+for 95 GiB)."""
+ID_RULE = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}"
+"""A scenario id names files (the gallery's ``<arm>__<id>.png``): 1 to 100 letters, digits,
+``_``, ``.``, ``-``, the first a letter or digit (no ``/``, ``..``, NUL)."""
+
+
+def graph_nodes(obstacles: Sequence[Mapping]) -> int:
+    """The nodes of L*'s visibility graph: start, target and every obstacle vertex (a circle
+    is a CIRCLE_SIDES-gon)."""
+    return 2 + sum(len(o["vertices"]) if o["type"] == "polygon" else CIRCLE_SIDES for o in obstacles)
+
+
 # ----------------------------------------------------------------------------------------
 # Validation of the JSON form
 # ----------------------------------------------------------------------------------------
@@ -112,13 +134,26 @@ def _inside_physical(o: Mapping, p: Sequence[float]) -> bool:
     return bool(shapely.intersects(Polygon(o["vertices"]), Point(p[0], p[1])))
 
 
-def validate_scenario(key: str, s: Any) -> dict:
-    """One scenario of the JSON form; errors name ``key(id=...)`` and the field."""
+def validate_scenario(key: str, s: Any, goal_tol: float | None = None) -> dict:
+    """One scenario of the JSON form; errors name ``key(id=...)`` and the field. The id follows
+    :data:`ID_RULE`; psi0 is within +/-1e6 rad (the tables' rule, ``errors.require_angle``);
+    at most :data:`MAX_OBSTACLES` obstacles and :data:`MAX_GRAPH_NODES` graph nodes; with
+    ``goal_tol`` (m, ``sim.goal_tol``) the target must lie farther than it from the start (else
+    the run is ``reached`` at t = 0); a ``meta.L_star`` given must be null or a finite number
+    at least the straight-line distance (less 1 um, the JSON's rounding) and ``meta.path_exists``
+    a boolean (:func:`check_l_star` compares it with the recomputed one)."""
+    import re
+
+    from blfmpc.errors import require_angle
+
     if not isinstance(s, Mapping):
         raise ConfigError(key, s, "must be an object with id, start, target, obstacles")
     sid = s.get("id")
     if not isinstance(sid, str) or not sid:
         raise ConfigError(f"{key}.id", sid, "must be a non-empty string")
+    if not re.fullmatch(ID_RULE, sid):
+        raise ConfigError(f"{key}.id", sid, "must be 1 to 100 letters, digits, '_', '.', '-', the first a letter or "
+                                           "digit (it names output files)")
     k = f"{key}(id={sid})"
     allowed = ("id", "start", "target", "obstacles", "meta")
     for name in s:
@@ -129,9 +164,24 @@ def validate_scenario(key: str, s: Any) -> dict:
             raise ConfigError(f"{k}.{name}", None, "missing")
     start = _vec(f"{k}.start", s["start"], 3, "[x, y, psi] (m, m, rad)")
     target = _vec(f"{k}.target", s["target"], 2, "[x, y] in metres")
+    from blfmpc.errors import require_coordinate
+
+    for name, v in (("start", start[:2]), ("target", target)):
+        for j, x in enumerate(v):
+            require_coordinate(f"{k}.{name}[{j}]", x)
+    require_angle(f"{k}.start[2]", start[2])
+    if goal_tol is not None and math.hypot(target[0] - start[0], target[1] - start[1]) <= goal_tol:
+        raise ConfigError(f"{k}.target", s["target"], f"lies within sim.goal_tol = {goal_tol:g} m of the start: "
+                                                      "the run would be 'reached' at t = 0")
     if not isinstance(s["obstacles"], (list, tuple)):
         raise ConfigError(f"{k}.obstacles", s["obstacles"], "must be a list")
+    if len(s["obstacles"]) > MAX_OBSTACLES:
+        raise ConfigError(f"{k}.obstacles", f"<{len(s['obstacles'])} obstacles>", f"at most {MAX_OBSTACLES} per scenario")
     obstacles = [validate_obstacle(f"{k}.obstacles[{i}]", o) for i, o in enumerate(s["obstacles"])]
+    if graph_nodes(obstacles) > MAX_GRAPH_NODES:
+        raise ConfigError(f"{k}.obstacles", f"<{graph_nodes(obstacles)} vertices>",
+                          f"at most {MAX_GRAPH_NODES} vertices per scenario (a circle counts {CIRCLE_SIDES}): "
+                          "the shortest-path graph L* grows as their square")
     for i, o in enumerate(obstacles):
         for name, p in (("start", start), ("target", target)):
             if _inside_physical(o, p):
@@ -139,6 +189,16 @@ def validate_scenario(key: str, s: Any) -> dict:
     meta = s.get("meta", {})
     if not isinstance(meta, Mapping):
         raise ConfigError(f"{k}.meta", meta, "must be an object")
+    if "path_exists" in meta and not isinstance(meta["path_exists"], bool):
+        raise ConfigError(f"{k}.meta.path_exists", meta["path_exists"], "must be true or false")
+    if meta.get("L_star") is not None:
+        L = _num(f"{k}.meta.L_star", meta["L_star"])
+        straight = math.hypot(target[0] - start[0], target[1] - start[1])
+        if L < straight - 1e-6:
+            raise ConfigError(f"{k}.meta.L_star", meta["L_star"], f"is shorter than the straight line from start to "
+                                                                  f"target ({straight:.6g} m)")
+        if meta.get("path_exists") is False:
+            raise ConfigError(f"{k}.meta.L_star", meta["L_star"], "must be null when meta.path_exists is false")
     return {"id": sid, "start": start, "target": target, "obstacles": obstacles, "meta": dict(meta)}
 
 
@@ -163,8 +223,9 @@ class ScenarioSet:
     scenarios: tuple
 
 
-def parse_set(doc: Any, fallback_defaults: Mapping) -> ScenarioSet:
-    """Validate a decoded JSON document: ``{"defaults": {...}, "scenarios": [...]}`` or a bare list."""
+def parse_set(doc: Any, fallback_defaults: Mapping, goal_tol: float | None = None) -> ScenarioSet:
+    """Validate a decoded JSON document: ``{"defaults": {...}, "scenarios": [...]}`` or a bare
+    list, at most :data:`MAX_SCENARIOS` scenarios (``goal_tol``: see :func:`validate_scenario`)."""
     if isinstance(doc, list):
         defaults, items = validate_defaults(None, fallback_defaults), doc
     elif isinstance(doc, Mapping):
@@ -178,7 +239,9 @@ def parse_set(doc: Any, fallback_defaults: Mapping) -> ScenarioSet:
             raise ConfigError("scenarios", items, "must be a list")
     else:
         raise ConfigError("<document>", type(doc).__name__, "must be an object {defaults, scenarios} or a list of scenarios")
-    scen = tuple(validate_scenario(f"scenarios[{i}]", s) for i, s in enumerate(items))
+    if len(items) > MAX_SCENARIOS:
+        raise ConfigError("scenarios", f"<{len(items)} scenarios>", f"at most {MAX_SCENARIOS} in a set")
+    scen = tuple(validate_scenario(f"scenarios[{i}]", s, goal_tol) for i, s in enumerate(items))
     seen: dict[str, int] = {}
     for i, s in enumerate(scen):
         if s["id"] in seen:
@@ -187,19 +250,53 @@ def parse_set(doc: Any, fallback_defaults: Mapping) -> ScenarioSet:
     return ScenarioSet(defaults, scen)
 
 
-def load_set(path: str | Path, fallback_defaults: Mapping) -> ScenarioSet:
+def load_set(path: str | Path, fallback_defaults: Mapping, goal_tol: float | None = None) -> ScenarioSet:
     """Read and validate a JSON scenario file; ConfigError (key ``benchmark.scenarios``) when it
-    cannot be read or is not JSON."""
+    cannot be read, is larger than :data:`MAX_FILE_BYTES`, is not UTF-8 text, is not JSON or is
+    nested too deeply."""
     p = Path(path)
+    key = "benchmark.scenarios"
     try:
-        text = p.read_text(encoding="utf-8")
+        if p.is_dir():
+            raise ConfigError(key, str(path), "is a directory, not a JSON file")
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise ConfigError("benchmark.scenarios", str(path), f"cannot be read ({exc.strerror or exc})") from None
+        raise ConfigError(key, str(path), f"cannot be read ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ConfigError(key, str(path), f"is larger than {MAX_FILE_BYTES // 2 ** 20} MiB")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(key, str(path), f"is not UTF-8 text (byte {exc.start}: {data[exc.start:exc.start + 1]!r}; "
+                                          "save it as UTF-8)") from None
+    if text.startswith("\ufeff"):
+        raise ConfigError(key, str(path), "starts with a byte-order mark; save it as UTF-8 without one")
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ConfigError("benchmark.scenarios", str(path), f"is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
-    return parse_set(doc, fallback_defaults)
+        raise ConfigError(key, str(path), f"is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
+    except RecursionError:
+        raise ConfigError(key, str(path), "is nested too deeply to be a scenario set") from None
+    return parse_set(doc, fallback_defaults, goal_tol)
+
+
+def check_l_star(key: str, scenario: Mapping) -> tuple[bool, float | None]:
+    """(path exists, L* in m rounded to 1 um) recomputed (:func:`shortest_path`); a
+    ``meta.L_star`` / ``meta.path_exists`` the scenario gives must agree with it to 1e-6 m
+    (plus 1e-9 relative), else ConfigError naming ``key.meta.L_star``: a file's L* is never
+    trusted (0.001 gave a path ratio of 2950)."""
+    ok, length, _ = shortest_path(scenario["start"][:2], scenario["target"], scenario["obstacles"])
+    L = round(length, 6) if ok else None
+    meta = scenario.get("meta", {})
+    if "path_exists" in meta and bool(meta["path_exists"]) != bool(ok):
+        raise ConfigError(f"{key}.meta.path_exists", meta["path_exists"], f"disagrees with the shortest path ({bool(ok)})")
+    if "L_star" in meta:
+        given = meta["L_star"]
+        if (given is None) != (L is None) or (L is not None and abs(given - L) > 1e-6 + 1e-9 * L):
+            raise ConfigError(f"{key}.meta.L_star", given, f"disagrees with the shortest path recomputed "
+                                                           f"({L if L is None else f'{L:.6f} m'})")
+    return bool(ok), L
 
 
 def set_document(defaults: Mapping, scenarios: Iterable[Mapping]) -> dict:
@@ -307,6 +404,9 @@ def shortest_path(start: Sequence[float], target: Sequence[float], obstacles: Se
 
     s = (float(start[0]), float(start[1]))
     g = (float(target[0]), float(target[1]))
+    if graph_nodes(obstacles) > MAX_GRAPH_NODES:
+        raise ConfigError("obstacles", f"<{graph_nodes(obstacles)} vertices>",
+                          f"at most {MAX_GRAPH_NODES} vertices for L* (a circle counts {CIRCLE_SIDES})")
     polys = [_blocking_polygon(o) for o in obstacles]
     if not polys:
         return True, math.hypot(g[0] - s[0], g[1] - s[1]), [s, g]
@@ -410,6 +510,12 @@ class GeneratorSpec:
                 raise ConfigError(f"{key}.{name}", v, f"must be >= {lo}")
             return v
 
+        def bounded(name, lo, hi):
+            v = integer(name, lo)
+            if v > hi:
+                raise ConfigError(f"{key}.{name}", v, f"must be <= {hi}")
+            return v
+
         def pair(name, positive=True, lo_le_hi=True):
             v = g[name]
             vals = _vec(f"{key}.{name}", v, 2, "[min, max]")
@@ -421,6 +527,8 @@ class GeneratorSpec:
 
         seed = integer("seed", 0)
         n = integer("n_scenarios", 1)
+        if n > MAX_SCENARIOS:
+            raise ConfigError(f"{key}.n_scenarios", n, f"must be <= {MAX_SCENARIOS}")
         fld = pair("field", lo_le_hi=False)
         if g["level_kind"] not in ("coverage", "count"):
             raise ConfigError(f"{key}.level_kind", g["level_kind"], "must be one of coverage, count")
@@ -434,8 +542,8 @@ class GeneratorSpec:
                 if not 0.0 <= x < 0.6:
                     raise ConfigError(f"{key}.levels[{i}]", v, "a coverage fraction must be in [0, 0.6)")
             else:
-                if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                    raise ConfigError(f"{key}.levels[{i}]", v, "an obstacle count must be an integer >= 0")
+                if isinstance(v, bool) or not isinstance(v, int) or v < 0 or v > MAX_OBSTACLES:
+                    raise ConfigError(f"{key}.levels[{i}]", v, f"an obstacle count must be an integer in [0, {MAX_OBSTACLES}]")
                 x = v
             lv.append(x)
         size = pair("size")
@@ -447,8 +555,8 @@ class GeneratorSpec:
             raise ConfigError(f"{key}.aspect", g["aspect"], "must be >= 1")
         pv = g["polygon_vertices"]
         if (not isinstance(pv, (list, tuple)) or len(pv) != 2 or any(isinstance(v, bool) or not isinstance(v, int) for v in pv)
-                or pv[0] < 3 or pv[0] > pv[1]):
-            raise ConfigError(f"{key}.polygon_vertices", pv, "must be [min, max] integers with 3 <= min <= max")
+                or pv[0] < 3 or pv[0] > pv[1] or pv[1] > 100):
+            raise ConfigError(f"{key}.polygon_vertices", pv, "must be [min, max] integers with 3 <= min <= max <= 100")
         gap = _num(f"{key}.min_gap", g["min_gap"])
         margin = _num(f"{key}.margin", g["margin"])
         strip = _positive(f"{key}.start_strip", g["start_strip"])
@@ -468,7 +576,7 @@ class GeneratorSpec:
         if mm < 0:
             raise ConfigError(f"{key}.model_margin", mm, "must be >= 0")
         return cls(seed, n, fld, g["level_kind"], tuple(lv), size, p_rect, aspect, tuple(pv), gap, margin, strip,
-                   g["heading"], jit, sm, mm, integer("max_attempts", 1), integer("max_redraws", 0))
+                   g["heading"], jit, sm, mm, bounded("max_attempts", 1, 10 ** 6), bounded("max_redraws", 0, 10 ** 4))
 
 
 def scenario_rng(seed: int, index: int) -> np.random.Generator:
@@ -566,6 +674,9 @@ def generate_scenario(spec: GeneratorSpec, index: int, predicates: Sequence[Safe
             obstacles.append(o)
             geoms.append(g)
             covered += g.area
+            if len(obstacles) >= MAX_OBSTACLES and not done():
+                raise ConfigError("benchmark.generator.levels", level, f"scenario {index}: needs more than "
+                                  f"{MAX_OBSTACLES} obstacles (raise benchmark.generator.size)")
         if done():
             break
     else:

@@ -28,7 +28,14 @@ def _tmp_sibling(path: Path) -> Path:
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to a temporary sibling and rename it onto ``path``; inside
+    :class:`staged_outputs` (in this process or a worker it started) a file under the staged
+    folder goes to its staging directory instead, for the commit to move into place."""
     path = Path(path)
+    staged = _staged_path(path)
+    if staged is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)   # a writer may put its own temporary beside it
+        path = staged
     tmp = _tmp_sibling(path)
     try:
         with open(tmp, "wb") as fh:
@@ -347,6 +354,70 @@ def load_metrics(path: str | os.PathLike) -> dict:
     if not isinstance(doc, dict) or not isinstance(doc.get("runs", {}), dict):
         raise OutputError(f"{_show(path)}: not a metrics file (expected a mapping with a 'runs' mapping)")
     return doc
+
+
+STAGE_ENV = "BLFMPC_STAGED_OUT"
+"""The folder whose writes :class:`staged_outputs` stages (an environment variable, so a pool
+worker started inside the block stages its files too)."""
+UNSTAGED = ("chunks", "timings", "submitit")
+"""Subfolders of a benchmark's ``out_dir`` written as they finish (resume), never staged."""
+
+
+def _staged_path(path: Path) -> Path | None:
+    root = os.environ.get(STAGE_ENV)
+    if not root:
+        return None
+    r, p = _norm(root), _norm(path)
+    if r not in p.parents:
+        return None
+    rel = p.relative_to(r)
+    if rel.parts[0] in UNSTAGED or rel.parts[0] in (STAGING, MANIFEST, PENDING, LOCK):
+        return None
+    return r / STAGING / rel
+
+
+class staged_outputs:
+    """``with staged_outputs(out_dir, meta):`` every file written by :func:`atomic_write_bytes`
+    (and so ``atomic_write_json``/``_text``, ``save_figure``) under ``out_dir`` -- outside its
+    :data:`UNSTAGED` subfolders -- in this process or in a pool worker started inside the block
+    goes to ``<out_dir>/.staging/``; leaving the block normally commits them all at once as
+    :meth:`TableWriter.commit` does (signals blocked, manifest last; files of the previous
+    manifest and ``stale_globs`` matches this run did not write are removed); leaving it by an
+    exception (an error, SIGINT/SIGTERM, a full disk) discards the staging directory and leaves
+    the previous outputs as they were. The benchmark's aggregation step is one such block."""
+
+    def __init__(self, out_dir: str | os.PathLike, meta: dict | None = None, stale_globs=()):
+        self.out_dir = Path(out_dir)
+        self.meta = dict(meta or {})
+        self.stale_globs = tuple(stale_globs)
+        self._prev = None
+
+    def __enter__(self):
+        import shutil
+
+        shutil.rmtree(self.out_dir / STAGING, ignore_errors=True)   # left by a killed run
+        self._prev = os.environ.get(STAGE_ENV)
+        os.environ[STAGE_ENV] = str(_norm(self.out_dir))
+        return self
+
+    def _restore(self) -> None:
+        if self._prev is None:
+            os.environ.pop(STAGE_ENV, None)
+        else:
+            os.environ[STAGE_ENV] = self._prev
+
+    def __exit__(self, exc_type, exc, tb):
+        self._restore()
+        writer = TableWriter(self.out_dir, self.meta, self.stale_globs)
+        if exc_type is not None:
+            writer.discard()
+            return False
+        staging = self.out_dir / STAGING
+        for f in sorted(staging.rglob("*")) if staging.exists() else ():
+            if f.is_file() and not f.name.endswith(".tmp"):
+                writer._files[_norm(self.out_dir / f.relative_to(staging))] = (f, sha256_file(f))
+        writer.commit()
+        return False
 
 
 class table_lock:

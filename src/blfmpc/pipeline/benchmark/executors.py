@@ -14,11 +14,44 @@ from blfmpc.pipeline.benchmark.spec import BenchSpec
 from blfmpc.pipeline.benchmark.store import sidecar, timing_path, write_parquet
 
 
+_WATCH: dict = {}
+
+
+def _orphaned(parent_pid: int) -> bool:
+    import os
+
+    return bool(parent_pid) and os.getpid() != parent_pid and os.getppid() != parent_pid
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """In a pool worker: a daemon thread that ends the process (exit 1) within 0.2 s of its
+    parent's death (a SIGKILLed benchmark left its loky workers writing chunks)."""
+    import os
+    import threading
+
+    if not parent_pid or os.getpid() == parent_pid or _WATCH.get("pid") == parent_pid:
+        return
+    if _orphaned(parent_pid):
+        os._exit(1)
+
+    def loop():
+        while True:
+            time.sleep(0.2)
+            if _orphaned(parent_pid):
+                os._exit(1)
+    threading.Thread(target=loop, name="blfmpc-parent-watch", daemon=True).start()
+    _WATCH["pid"] = parent_pid
+
+
 def run_chunk(job: ChunkJob) -> str:
     """Run every arm on every scenario of the chunk and write its Parquet file (atomically,
-    with the config hash in the file's metadata). Returns the path."""
+    with the config hash in the file's metadata). Returns the path. A worker of the local pool
+    (``job.parent_pid``) stops as soon as its parent is gone, and writes nothing then."""
+    import os
+
     import pandas as pd
 
+    _watch_parent(job.parent_pid)
     from blfmpc.pipeline.bench_run import METRIC_KEYS, BenchParams, run_one
 
     params = {a["name"]: BenchParams.for_arm(job.cfg, a, job.defaults) for a in job.arms}
@@ -39,6 +72,8 @@ def run_chunk(job: ChunkJob) -> str:
     df["level"] = df["level"].astype(str)
     from blfmpc.pipeline.io import atomic_write_json
 
+    if _orphaned(job.parent_pid):
+        os._exit(1)
     atomic_write_json(sidecar(Path(job.path)), scen)   # first: a chunk with a Parquet file has its scenarios
     write_parquet(Path(job.path), df, job.config_hash)
     atomic_write_json(timing_path(Path(job.path)), {"wall_s": walls})   # outside the results: not deterministic
@@ -46,10 +81,17 @@ def run_chunk(job: ChunkJob) -> str:
 
 
 def run_local(jobs: Sequence[ChunkJob], workers: int, progress: bool) -> None:
-    """joblib process pool (loky), results as they finish, a tqdm bar with an ETA."""
+    """joblib process pool (loky) of at most one worker per chunk, results as they finish, a
+    tqdm bar with an ETA; each worker watches this process and ends with it."""
+    import dataclasses
+    import os
+
     from joblib import Parallel, delayed
     from tqdm import tqdm
 
+    workers = max(1, min(int(workers), len(jobs)))
+    if workers > 1:
+        jobs = [dataclasses.replace(j, parent_pid=os.getpid()) for j in jobs]
     bar = tqdm(total=len(jobs), unit="chunk", desc="benchmark", disable=not progress, file=sys.stderr)
     try:
         if workers == 1:

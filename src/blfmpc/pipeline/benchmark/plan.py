@@ -58,7 +58,7 @@ def make_plan(cfg: dict) -> Plan:
     from blfmpc.errors import ConfigError
     from blfmpc.pipeline.io import dumps_json
     from blfmpc.pipeline.paths import work_tree
-    from blfmpc.geometry.scenarios import admissible, load_set
+    from blfmpc.geometry.scenarios import admissible, check_l_star, load_set
 
     spec = BenchSpec.from_config(cfg.get("benchmark"))
     library_params(cfg)   # validate the Table 1 sections
@@ -79,9 +79,11 @@ def make_plan(cfg: dict) -> Plan:
                                           "benchmark.generator.p_rectangle = 1 (or use mvee)")
     if spec.scenarios is not None:
         path = Path(spec.scenarios)
-        sset = load_set(path, fallback)
+        sset = load_set(path, fallback, goal_tol=float(cfg["sim"]["goal_tol"]))
         preds = {c: safety_predicate(c, sset.defaults) for c in constructions}
         for i, s in enumerate(sset.scenarios):
+            if "L_star" in s["meta"] or "path_exists" in s["meta"]:
+                check_l_star(f"scenarios[{i}](id={s['id']})", s)   # a file's L* is recomputed, never trusted
             if "paper" in constructions:
                 from blfmpc.geometry.world import rectangle_params
 
@@ -135,6 +137,7 @@ class ChunkJob:
     gen: Any
     scenarios: tuple     # given scenarios (loaded sets); empty: generate ``indices``
     constructions: tuple  # BenchSpec.constructions: the models a generated start must avoid
+    parent_pid: int = 0   # the local pool's parent: its worker stops when that process is gone (0: no watch)
 
 
 def chunk_scenarios(job: ChunkJob) -> list[dict]:

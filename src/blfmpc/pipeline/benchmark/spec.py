@@ -6,7 +6,75 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
+
+
+MAX_SCENARIOS = 1_000_000
+"""Most scenarios of a benchmark (generated or in a file): the plan lists every index and the
+aggregation holds every row in memory (10^8 took 2.7 GB before failing)."""
+NAME_RULE = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}"
+"""Arm names and scenario ids name files (``gallery/<arm>__<id>.png``): 1 to 100 letters,
+digits, ``_``, ``.``, ``-``, not starting with ``.`` or ``-`` (no ``/``, no ``..``, no NUL)."""
+
+
+def require_name(key: str, value) -> str:
+    """``value`` when it is a string of :data:`NAME_RULE`, else ConfigError (it names a file)."""
+    import re
+
+    from blfmpc.errors import ConfigError
+
+    if not isinstance(value, str) or not re.fullmatch(NAME_RULE, value):
+        raise ConfigError(key, value, "must be 1 to 100 letters, digits, '_', '.', '-' (not first: '.', '-'); "
+                                      "it names output files")
+    return value
+
+
+def resolve_out_dir(value, key: str = "benchmark.out_dir") -> Path:
+    """The benchmark's output folder, absolute: a relative ``value`` is taken under the work tree
+    (``blfmpc.pipeline.paths.work_tree``) and must stay inside it (no ``..`` out of it); any
+    folder must not be the work tree or one of its ancestors, lie under a plain file, be a
+    table's output folder (a ``manifest.json`` of an experiment in it or above it) or hold
+    tables' folders. ConfigError naming ``key`` otherwise; nothing is created."""
+    import os
+
+    from blfmpc.errors import ConfigError
+    from blfmpc.pipeline.paths import work_tree
+
+    if not isinstance(value, str) or not value or "\0" in value:
+        raise ConfigError(key, value, "must be a directory path")
+    wt = work_tree().resolve()
+    raw = Path(value)
+    out = Path(os.path.normpath(raw if raw.is_absolute() else wt / raw))
+    real = out.resolve()
+    if not raw.is_absolute() and wt not in real.parents:
+        raise ConfigError(key, value, f"a relative out_dir must stay inside the work tree {wt} (give an absolute "
+                                      "path to write elsewhere)")
+    if real == wt or real in wt.parents or real == Path(real.anchor):
+        raise ConfigError(key, value, "must be a folder of its own, not the work tree, one of its parents or /")
+    for d in (real, *real.parents):
+        if d.exists() and not d.is_dir():
+            raise ConfigError(key, value, f"lies under {d}, which is a file, not a directory")
+    for d in (real, *real.parents):
+        if d == wt.parent:
+            break
+        m = d / "manifest.json"
+        if m.is_file():
+            try:
+                import json
+
+                doc = json.loads(m.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                doc = {}
+            if isinstance(doc, dict) and "experiment" in doc:
+                raise ConfigError(key, value, f"is (inside) the output folder of the table {doc['experiment']!r} "
+                                              f"({m} exists): the benchmark would overwrite it; choose another out_dir")
+    if real.is_dir():
+        for child in real.iterdir():
+            m = child / "manifest.json"
+            if child.is_dir() and m.is_file() and '"experiment"' in m.read_text(encoding="utf-8", errors="replace"):
+                raise ConfigError(key, value, f"holds the output folder of a table ({m}); choose a folder of its own")
+    return real
 
 
 def available_benchmarks() -> list[str]:
@@ -36,6 +104,13 @@ def compose_benchmark(overrides: Sequence[str] = ()) -> dict:
     group = [o for o in ov if o.lstrip("+").startswith("benchmark=")]
     rest = [o for o in ov if o not in group]
     name = group[-1].split("=", 1)[1] if group else "ci"
+    given = {o.lstrip("+").split("=", 1)[0]: o.split("=", 1)[1] for o in rest if "=" in o}
+    if given.get("benchmark.scenarios", "null") not in ("null", "None", "") and "benchmark.n_scenarios" in given:
+        from blfmpc.errors import ConfigError
+
+        raise ConfigError("benchmark.n_scenarios", given["benchmark.n_scenarios"],
+                          "does not apply to a scenario file (benchmark.scenarios): every scenario of the file runs; "
+                          "drop one of the two")
     if name not in available_benchmarks():
         raise CompositionError(f"benchmark = {name!r}: unknown benchmark (available: {', '.join(available_benchmarks())})")
     GlobalHydra.instance().clear()
@@ -102,12 +177,16 @@ class BenchSpec:
 
         seed = integer("seed", 0)
         n = integer("n_scenarios", 1)
+        if n > MAX_SCENARIOS:
+            raise ConfigError(f"{K}.n_scenarios", n, f"must be <= {MAX_SCENARIOS}")
         scen = b["scenarios"]
         if scen is not None and (not isinstance(scen, str) or not scen):
             raise ConfigError(f"{K}.scenarios", scen, "must be a path to a JSON set or null")
         if not isinstance(b["generator"], Mapping):
             raise ConfigError(f"{K}.generator", b["generator"], "must be a mapping")
         arms = validate_arms(b["arms"], f"{K}.arms")
+        for i, a in enumerate(arms):
+            require_name(f"{K}.arms[{i}].name", a["name"])
         cmp_ = b["compare"]
         if not isinstance(cmp_, Mapping) or not cmp_:
             raise ConfigError(f"{K}.compare", cmp_, "must map metric names to lower | higher")
@@ -138,8 +217,7 @@ class BenchSpec:
         integer("", 0, gal["per_arm"], f"{K}.gallery.per_arm")
         integer("", 2, gal["frames"], f"{K}.gallery.frames")
         integer("", 10, gal["dpi"], f"{K}.gallery.dpi")
-        if not isinstance(b["out_dir"], str) or not b["out_dir"]:
-            raise ConfigError(f"{K}.out_dir", b["out_dir"], "must be a directory path")
+        resolve_out_dir(b["out_dir"], f"{K}.out_dir")
         if not isinstance(b["name"], str) or not b["name"]:
             raise ConfigError(f"{K}.name", b["name"], "must be a non-empty string")
         from blfmpc.geometry.obstacles import CONSTRUCTIONS
@@ -149,6 +227,9 @@ class BenchSpec:
             raise ConfigError(f"{K}.admissible_for", adm, f"must be a list of constructions (available: {', '.join(CONSTRUCTIONS)})")
         boot, chunk, workers = integer("bootstrap_resamples", 100), integer("chunk_size", 1), integer("workers", 1)
         write_set, figures = boolean("write_set"), boolean("figures")
+        if figures and len(arms) < 2:
+            raise ConfigError(f"{K}.figures", True, "the paired-differences figure needs at least 2 arms "
+                                                    "(set benchmark.figures=false for one arm)")
         from blfmpc.pipeline.extras import require   # the optional packages a run needs, before it writes
 
         require("pyarrow", K, b["name"], "for its chunk files (Parquet)")

@@ -25,8 +25,32 @@ def sidecar(path: Path) -> Path:
     return path.with_suffix(".scenarios.json")
 
 
+def checksum_path(path: Path) -> Path:
+    """The chunk's checksums (sha256 of its Parquet file and of its scenarios), written last:
+    a chunk is done only when both files match them (a flipped byte in the Parquet data, which
+    the footer check does not see, makes the chunk run again)."""
+    return path.with_suffix(".sha256.json")
+
+
+def write_checksums(path: Path) -> None:
+    from blfmpc.pipeline.io import atomic_write_json, sha256_file
+
+    atomic_write_json(checksum_path(path), {"parquet": sha256_file(path), "scenarios": sha256_file(sidecar(path))})
+
+
+def _checksums_match(path: Path) -> bool:
+    from blfmpc.pipeline.io import sha256_file
+
+    try:
+        doc = json.loads(checksum_path(path).read_text(encoding="utf-8"))
+        return doc == {"parquet": sha256_file(path), "scenarios": sha256_file(sidecar(path))}
+    except (OSError, ValueError):
+        return False
+
+
 def write_parquet(path: Path, df, config_hash: str) -> None:
-    """``df`` as Parquet at ``path`` (atomically), the config hash in the schema's metadata."""
+    """``df`` as Parquet at ``path`` (atomically), the config hash in the schema's metadata,
+    then the chunk's checksums (:func:`checksum_path`)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -39,13 +63,15 @@ def write_parquet(path: Path, df, config_hash: str) -> None:
     buf = io.BytesIO()
     pq.write_table(table, buf)
     atomic_write_bytes(path, buf.getvalue())
+    write_checksums(path)
 
 
 def chunk_done(path: Path, config_hash: str) -> bool:
-    """The chunk's file exists, is readable Parquet and carries ``config_hash``."""
+    """The chunk's file exists, is readable Parquet, carries ``config_hash`` and matches its
+    checksums together with its scenarios."""
     import pyarrow.parquet as pq
 
-    if not path.exists() or not sidecar(path).exists():
+    if not path.exists() or not sidecar(path).exists() or not _checksums_match(path):
         return False
     try:
         meta = pq.read_schema(path).metadata or {}
@@ -89,7 +115,8 @@ def prune_stale(plan: Plan) -> int:
     chunk folder, a DVC output, then holds exactly this run's files). Returns the count."""
     n = 0
     keep = {plan.chunk_path(c).name for c in range(len(plan.chunks()))}
-    keep |= {sidecar(Path(k)).name for k in keep} | {timing_path(plan.out_dir / "chunks" / k).name for k in keep}
+    keep |= ({sidecar(Path(k)).name for k in keep} | {checksum_path(Path(k)).name for k in keep}
+             | {timing_path(plan.out_dir / "chunks" / k).name for k in keep})
     for folder in (plan.out_dir / "chunks", plan.out_dir / "timings"):
         for f in folder.glob("chunk-*") if folder.exists() else ():
             if f.name not in keep:
