@@ -59,6 +59,10 @@ def write(tables: list[str], root: Path = ROOT) -> list[Path]:
 
 
 def main(argv=None) -> int:
+    from experiments._help import answer_help
+
+    if answer_help(argv, __doc__, "usage: python -m experiments.plot_data [TABLE ...]"):
+        return 0
     from blfmpc.errors import ConfigError
 
     tables = sys.argv[1:] if argv is None else list(argv)

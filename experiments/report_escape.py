@@ -197,6 +197,10 @@ def escape_section(metrics: dict, timing: dict | None = None) -> list[str]:
 
 
 def main(argv=None) -> int:
+    from experiments._help import answer_help
+
+    if answer_help(argv, __doc__, "usage: python -m experiments.report_escape"):
+        return 0
     path = ROOT / "results" / "table5_escape" / "metrics.json"
     if not path.exists():
         print(f"error: {path.relative_to(ROOT)}: missing: run python -m experiments.run +exp=table5_escape", file=sys.stderr)

@@ -181,3 +181,11 @@ def marine_section(doc: dict | None) -> list[str]:
           "field turns it (collisions). The claims compare the methods on the command; only S and the heading's "
           "smoothness depend on what the hull did.", ""]
     return L
+
+
+if __name__ == "__main__":
+    import sys
+
+    from experiments._help import library_module
+
+    sys.exit(library_module(sys.argv[1:], __doc__, "experiments.report_marine"))

@@ -100,3 +100,11 @@ def stage_rows(writer, rows: dict[str, dict]) -> None:
 
 
 STALE = ("runs/*.csv", "summary/**/*.json")   # TableWriter stale_globs of a table with rows
+
+
+if __name__ == "__main__":
+    import sys
+
+    from experiments._help import library_module
+
+    sys.exit(library_module(sys.argv[1:], __doc__, "experiments.summary"))

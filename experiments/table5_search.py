@@ -290,6 +290,10 @@ def figure_sweep(doc: dict):
 
 
 def main(argv=None) -> int:
+    from experiments._help import answer_help
+
+    if answer_help(argv, __doc__, "usage: python -m experiments.table5_search [path/to/search.yaml]"):
+        return 0
     from blfmpc.errors import CompositionError, ConfigError
     from blfmpc.pipeline.io import atomic_write_json, save_figure
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from blfmpc.errors import ConfigError, require_finite
-from blfmpc.geometry.obstacles import Ellipse, ObstacleSet, Rectangle, check_outside, rectangle_of
+from blfmpc.errors import ConfigError, require_angle
+from blfmpc.geometry.obstacles import Ellipse, EllipseModel, ObstacleSet, Rectangle, check_outside, rectangle_of
 from blfmpc.geometry.world import World, rectangle
 
 
@@ -26,16 +26,33 @@ class Scenario:
     name: str = ""
 
     def __post_init__(self) -> None:
-        if len(self.start) != 3:
+        from blfmpc.errors import require_point
+
+        def seq(key, v, what):
+            if v is None or isinstance(v, (str, bytes, dict)) or not hasattr(v, "__iter__"):
+                raise ConfigError(key, v, f"must be {what}")
+            return tuple(v)
+
+        start = seq("start", self.start, "(x0, y0, psi0)")
+        if len(start) != 3:
             raise ConfigError("start", self.start, "must be (x0, y0, psi0)")
-        start = tuple(require_finite(f"start[{i}]", v) for i, v in enumerate(self.start))
+        xy = require_point("start", start[:2])
+        start = (*xy, require_angle("start[2]", start[2]))
         object.__setattr__(self, "start", start)
-        object.__setattr__(self, "target", tuple(require_finite(f"target[{i}]", v)
-                                                 for i, v in enumerate(self.target)))
-        if len(self.target) != 2:
-            raise ConfigError("target", self.target, "must be (x, y)")
-        object.__setattr__(self, "obstacles", tuple(self.obstacles))
-        object.__setattr__(self, "rectangles", tuple(self.rectangles))
+        object.__setattr__(self, "target", require_point("target", self.target))
+        obstacles = seq("obstacles", self.obstacles, "a sequence of Ellipse / EllipseModel obstacle models")
+        for i, o in enumerate(obstacles):
+            if not isinstance(o, (Ellipse, EllipseModel)):
+                raise ConfigError(f"obstacles[{i}]", o, "must be an Ellipse or EllipseModel (an obstacle model; "
+                                                        "physical shapes go in a World)")
+        rects = seq("rectangles", self.rectangles, "a sequence of Rectangle shapes")
+        for i, r in enumerate(rects):
+            if not isinstance(r, Rectangle):
+                raise ConfigError(f"rectangles[{i}]", r, "must be a Rectangle")
+        if not isinstance(self.name, str):
+            raise ConfigError("name", self.name, "must be a string")
+        object.__setattr__(self, "obstacles", obstacles)
+        object.__setattr__(self, "rectangles", rects)
         check_outside(start[:2], self.obstacles, "start")
         check_outside(self.target, self.obstacles, "target")
 

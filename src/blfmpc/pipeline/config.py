@@ -296,7 +296,10 @@ def paper_params(overrides: Sequence[str] = ()) -> dict:
     """The library parameter objects of conf/config.yaml (Table 1), with optional overrides:
     ``field``, ``speed``, ``proposed``, ``mpc``, ``sim``, ``baseline`` (dataclasses), the
     ``obstacle`` defaults (dict K_o, sigma, R_o), ``settle_tol`` and the baseline's circle
-    construction (``circle_source``, ``circle_form``)."""
+    construction (``circle_source``, ``circle_form``). ``overrides``: a list of ``key=value``
+    strings (one string alone is refused: it would be read as its characters)."""
+    if isinstance(overrides, (str, bytes)) or not all(isinstance(o, str) for o in overrides):
+        raise ConfigError("overrides", overrides, 'must be a list of "key=value" strings, e.g. ["mpc.p=20"]')
     cfg = compose(overrides)
     lib = library_params(cfg)
     lib["obstacle"] = dict(cfg["obstacle"])
