@@ -195,9 +195,10 @@ def test_item2_n_scenarios_with_a_file_is_refused(tmp_path):
     """benchmark.n_scenarios=1 with a scenario file ran all of them."""
     from blfmpc.pipeline.benchmark.spec import compose_benchmark
 
-    path = _set_file(tmp_path, _scenario())
-    with pytest.raises(ConfigError, match="benchmark.n_scenarios = '1': does not apply to a scenario file"):
+    path = _set_file(tmp_path, _scenario(), _scenario(id="s2"))
+    with pytest.raises(ConfigError, match="benchmark.n_scenarios = 1: is below the 2 scenarios of benchmark.scenarios"):
         compose_benchmark([f"benchmark.scenarios={path}", "benchmark.n_scenarios=1"])
+    assert compose_benchmark([f"benchmark.scenarios={path}", "benchmark.n_scenarios=2"])["benchmark"]["n_scenarios"] == 2
 
 
 def test_item10_sizes_are_bounded_before_allocating(tmp_path):
@@ -228,7 +229,7 @@ def test_item10_sizes_are_bounded_before_allocating(tmp_path):
     ('{"scenarios": []}'.encode("utf-16"), "not UTF-8"),
     (b"\xef\xbb\xbf{}", "byte-order mark"),
     (b"[" * 5000 + b"]" * 5000, "nested too deeply"),
-])
+], ids=["latin-1", "utf-16", "bom", "nested-5000"])
 def test_item11_undecodable_files_are_one_line(tmp_path, content, rule):
     from blfmpc.geometry.scenarios import load_set
 

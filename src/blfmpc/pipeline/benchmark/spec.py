@@ -105,14 +105,6 @@ def compose_benchmark(overrides: Sequence[str] = ()) -> dict:
     rest = [o for o in ov if o not in group]
     name = group[-1].split("=", 1)[1] if group else "ci"
     given = {o.lstrip("+").split("=", 1)[0]: o.split("=", 1)[1] for o in rest if "=" in o}
-    if given.get("benchmark.scenarios", "null") not in ("null", "None", "") and "benchmark.n_scenarios" in given:
-        from blfmpc.errors import ConfigError
-
-        raise ConfigError("benchmark.n_scenarios", given["benchmark.n_scenarios"],
-                          "does not apply to a scenario file (benchmark.scenarios): every scenario of the file runs; "
-                          "drop one of the two")
-    if name not in available_benchmarks():
-        raise CompositionError(f"benchmark = {name!r}: unknown benchmark (available: {', '.join(available_benchmarks())})")
     GlobalHydra.instance().clear()
     try:
         with warnings.catch_warnings():
@@ -123,11 +115,39 @@ def compose_benchmark(overrides: Sequence[str] = ()) -> dict:
             ConfigStore.instance().store(name="base_schema", node=BenchRoot)
             with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
                 cfg = hydra_compose(config_name="config", overrides=[f"+benchmark={name}", *rest])
-        return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+        out = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
     except Exception as exc:  # Hydra and OmegaConf raise many types; all are config errors here
         raise CompositionError(_first_line(exc)) from None
     finally:
         GlobalHydra.instance().clear()   # blfmpc.pipeline.config.compose stores its own schema again
+    _check_count(out.get("benchmark"), "benchmark.n_scenarios" in given)
+    return out
+
+
+def _check_count(b, n_given: bool) -> None:
+    """A ``benchmark.n_scenarios`` given on the command line with a scenario file must not be
+    below the file's count: every scenario of a file runs (``n_scenarios=1`` ran all of them
+    silently). Unreadable files are left to :func:`blfmpc.geometry.scenarios.load_set`."""
+    import json
+
+    from blfmpc.errors import ConfigError
+    from blfmpc.geometry.scenarios import MAX_FILE_BYTES
+
+    if not n_given or not isinstance(b, Mapping) or not isinstance(b.get("scenarios"), str):
+        return
+    try:
+        p = Path(b["scenarios"])
+        if not p.is_file() or p.stat().st_size > MAX_FILE_BYTES:
+            return
+        doc = json.loads(p.read_text(encoding="utf-8"))
+        items = doc.get("scenarios") if isinstance(doc, dict) else doc
+        count = len(items) if isinstance(items, list) else None
+    except (OSError, ValueError, RecursionError):
+        return
+    n = b.get("n_scenarios")
+    if count is not None and isinstance(n, int) and not isinstance(n, bool) and n < count:
+        raise ConfigError("benchmark.n_scenarios", n, f"is below the {count} scenarios of benchmark.scenarios, which all "
+                                                      "run (a file sets the count); drop n_scenarios or shorten the file")
 
 
 @dataclass(frozen=True)
