@@ -456,20 +456,20 @@ def test_item8_workers_die_with_a_killed_parent(tmp_path):
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         for _ in range(600):   # until the first chunk exists
-            if list((out / "chunks").glob("*.sha256.json")) if (out / "chunks").exists() else []:
+            if list((out / "chunks").glob("*.parquet")) if (out / "chunks").exists() else []:
                 break
             time.sleep(0.1)
         kids = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        n = len(list((out / "chunks").glob("*.sha256.json")))
+        n = len(list((out / "chunks").glob("*.parquet")))
         for _ in range(50):
             alive = [k for k in kids if Path(f"/proc/{k}").exists() and "Z" not in Path(f"/proc/{k}/stat").read_text().split()[2]]
             if not alive:
                 break
             time.sleep(0.1)
         assert not alive, alive
-        assert len(list((out / "chunks").glob("*.sha256.json"))) == n
+        assert len(list((out / "chunks").glob("*.parquet"))) == n
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -373,6 +373,8 @@ def _staged_path(path: Path) -> Path | None:
     rel = p.relative_to(r)
     if rel.parts[0] in UNSTAGED or rel.parts[0] in (STAGING, MANIFEST, PENDING, LOCK):
         return None
+    if not (r / STAGING).is_dir():   # committed or discarded: a pool worker reused later writes in place
+        return None
     return r / STAGING / rel
 
 
@@ -396,6 +398,7 @@ class staged_outputs:
         import shutil
 
         shutil.rmtree(self.out_dir / STAGING, ignore_errors=True)   # left by a killed run
+        (self.out_dir / STAGING).mkdir(parents=True)
         self._prev = os.environ.get(STAGE_ENV)
         os.environ[STAGE_ENV] = str(_norm(self.out_dir))
         return self

@@ -62,6 +62,9 @@ def make_plan(cfg: dict) -> Plan:
 
     spec = BenchSpec.from_config(cfg.get("benchmark"))
     library_params(cfg)   # validate the Table 1 sections
+    from blfmpc.errors import require_angle
+
+    require_angle("vehicle.psi0", cfg["vehicle"]["psi0"])   # unused by the benchmark (scenarios give psi0), checked as the tables do
     for i, arm in enumerate(spec.arms):   # and each arm's overrides of them
         acfg = arm_config(cfg, arm, "benchmark.arms")
         try:
