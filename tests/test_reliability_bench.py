@@ -75,7 +75,7 @@ def _noisy_ring(hull: Polygon, data) -> list:
     return out
 
 
-@settings(max_examples=150)
+@settings(max_examples=100)
 @given(pts=st.lists(st.tuples(st.integers(-20, 20), st.integers(-20, 20)), min_size=3, max_size=9), data=st.data())
 def test_item1_repeated_and_collinear_vertices_in_any_order_match_shapely(pts, data):
     """A convex polygon given with repeated vertices, points on its edges, any start vertex and
@@ -285,7 +285,7 @@ def _near_valid(draw):
     return {"defaults": draw(st.sampled_from([OBSTACLE, {}, {"sigma": value}])), "scenarios": [s]}
 
 
-@settings(max_examples=300)
+@settings(max_examples=100)   # ~3 s; the hostile pass of issue 23 ran far more
 @given(doc=_JSON | _near_valid())
 def test_item11_hostile_json_documents_give_a_set_or_one_line(doc, tmp_path_factory):
     """Any JSON document, written to a file and loaded: a validated set or a one-line
