@@ -549,3 +549,25 @@ def test_existing_scenario_file_format_still_loads_and_plans(tmp_path):
     cfg = compose_benchmark([*[a for a in TINY if "n_scenarios" not in a], f"benchmark.out_dir={tmp_path / 'o'}"])
     cfg["benchmark"]["scenarios"] = str(src)
     assert make_plan(cfg).n == len(doc["scenarios"])
+
+
+def test_item3_goal_tol_beyond_a_generated_sets_distances_is_refused(tmp_path):
+    """Found by the hostile pass: sim.goal_tol = 1e9 made every generated run 'reached' at t = 0."""
+    from blfmpc.pipeline.benchmark.plan import make_plan
+    from blfmpc.pipeline.benchmark.spec import compose_benchmark
+
+    cfg = compose_benchmark([*TINY, "sim.goal_tol=1e9", f"benchmark.out_dir={tmp_path / 'o'}"])
+    with pytest.raises(ConfigError, match=r"^sim.goal_tol = 1000000000.0: must be below the least start-target distance"):
+        make_plan(cfg)
+
+
+def test_the_committed_benchmarks_keep_their_results_id():
+    """The plan's digest of the set and config (what names the results) is unchanged by the
+    one obstacle parser and the new checks: the committed aggregates' results_id."""
+    from blfmpc.pipeline.benchmark.plan import make_plan
+    from blfmpc.pipeline.benchmark.spec import compose_benchmark
+
+    for name in ("benchmark", "benchmark_remedy"):
+        doc = json.loads((ROOT / "results" / name / "aggregates.json").read_text())
+        cfg = compose_benchmark([f"benchmark={'ci' if name == 'benchmark' else 'ci_remedy'}"])
+        assert make_plan(cfg).results_id == doc["results_id"], name

@@ -106,6 +106,11 @@ def make_plan(cfg: dict) -> Plan:
         plan = Plan(spec, cfg, out_dir, "", len(sset.scenarios), sset.defaults, None, sset.scenarios, f"file {path}")
     else:
         gen = spec.generator_spec()
+        gap = gen.field[0] - 2.0 * (gen.margin + gen.start_strip)   # least start-target distance (x alone)
+        if float(cfg["sim"]["goal_tol"]) >= gap:
+            raise ConfigError("sim.goal_tol", cfg["sim"]["goal_tol"], f"must be below the least start-target distance "
+                                                                      f"of the generated set ({gap:g} m): a run would be "
+                                                                      "'reached' at t = 0")
         set_key = {"generator": asdict(gen), "defaults": fallback}
         plan = Plan(spec, cfg, out_dir, "", gen.n_scenarios, fallback, gen, (), f"generated, seed {gen.seed}")
     key = {"version": BENCH_VERSION, "library": _library_view(cfg), "set": set_key, "arms": spec.arms,
