@@ -25,8 +25,10 @@ SLURM job array through submitit (``executor=slurm``, the extra ``blfmpc[cluster
 scenario's random stream depends on its index alone, rows are sorted before aggregation and the
 bootstrap is seeded, so any number of workers or chunks gives the same aggregates.
 
-Exit codes: 0 done, 2 configuration error (one line on stderr, nothing written), 130 interrupted
-(finished chunks are kept; rerun to resume).
+Exit codes: 0 done, 2 configuration error (one line on stderr, nothing written), 1 an output
+error, a second run on the same ``out_dir`` (``<out_dir>/.lock``) or a dead worker (one line),
+130 interrupted (finished chunks are kept; rerun to resume). The aggregate outputs are committed
+all at once with ``<out_dir>/manifest.json`` (docs/reliability.md).
 """
 
 from __future__ import annotations
