@@ -571,3 +571,19 @@ def test_the_committed_benchmarks_keep_their_results_id():
         doc = json.loads((ROOT / "results" / name / "aggregates.json").read_text())
         cfg = compose_benchmark([f"benchmark={'ci' if name == 'benchmark' else 'ci_remedy'}"])
         assert make_plan(cfg).results_id == doc["results_id"], name
+
+
+def test_item11_huge_integers_are_one_line(tmp_path):
+    """Found by the hostile pass: a 5,001-digit integer literal (Python's int-string limit) and
+    an integer beyond the float range."""
+    from blfmpc.errors import require_finite
+    from blfmpc.geometry.scenarios import load_set, parse_set
+
+    p = tmp_path / "big.json"
+    p.write_text('[{"id": "a", "start": [0, 0, 0], "target": [1' + "0" * 5000 + ', 1], "obstacles": []}]')
+    with pytest.raises(ConfigError, match="benchmark.scenarios = .*: is not JSON that can be read"):
+        load_set(p, OBSTACLE)
+    with pytest.raises(ConfigError, match=r"target\[0\] = .*: must be finite"):
+        parse_set([{"id": "a", "start": [0, 0, 0], "target": [10 ** 400, 1], "obstacles": []}], OBSTACLE)
+    with pytest.raises(ConfigError, match="must be finite"):
+        require_finite("k", 10 ** 400)

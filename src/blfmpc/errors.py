@@ -42,6 +42,8 @@ def require_finite(key: str, value: float) -> float:
         raise ConfigError(key, value, "must be a number")
     try:
         x = float(value)
+    except OverflowError:   # an integer beyond the float range (10**400)
+        raise ConfigError(key, value, "must be finite") from None
     except (TypeError, ValueError):
         raise ConfigError(key, value, "must be a number") from None
     if not math.isfinite(x):

@@ -62,7 +62,10 @@ def graph_nodes(obstacles: Sequence[Mapping]) -> int:
 def _num(key: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ConfigError(key, v, "must be a number")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:   # an integer beyond the float range
+        raise ConfigError(key, v, "must be finite") from None
     if not math.isfinite(x):
         raise ConfigError(key, v, "must be finite")
     return x
@@ -278,6 +281,8 @@ def load_set(path: str | Path, fallback_defaults: Mapping, goal_tol: float | Non
         raise ConfigError(key, str(path), f"is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
     except RecursionError:
         raise ConfigError(key, str(path), "is nested too deeply to be a scenario set") from None
+    except ValueError as exc:   # an integer literal of more than sys.get_int_max_str_digits() digits
+        raise ConfigError(key, str(path), f"is not JSON that can be read ({str(exc).split(';')[0]})") from None
     return parse_set(doc, fallback_defaults, goal_tol)
 
 
