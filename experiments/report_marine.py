@@ -346,3 +346,11 @@ def marine_section(doc: dict | None) -> list[str]:
           "field turns it (collisions). No gain of the paper was changed. The claims compare the methods on the "
           "command; only S and the heading's smoothness depend on what the hull did.", ""]
     return L
+
+
+if __name__ == "__main__":
+    import sys
+
+    from experiments._help import library_module
+
+    sys.exit(library_module(sys.argv[1:], __doc__, "experiments.report_marine"))

@@ -4,3 +4,11 @@ experiments/ import it by."""
 
 from blfmpc.pipeline.summary import (COLUMNS, STALE, interpretation_rows, run_row, stage_rows,  # noqa: F401
                                      table_row, table_rows)
+
+
+if __name__ == "__main__":
+    import sys
+
+    from blfmpc.pipeline.helptext import library_module
+
+    sys.exit(library_module(sys.argv[1:], __doc__, "experiments.summary"))

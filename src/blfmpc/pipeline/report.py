@@ -412,6 +412,10 @@ def main(argv=None) -> int:
 def escape_main(argv=None) -> int:
     """``python -m experiments.report_escape``: print the section "Escaping local minima" alone
     (``blfmpc.analysis.escape_report.escape_section``) from results/table5_escape/."""
+    from blfmpc.pipeline.helptext import answer_help
+
+    if answer_help(argv, escape_main.__doc__, "usage: python -m experiments.report_escape"):
+        return 0
     from blfmpc.analysis.escape_report import escape_section
 
     path = ROOT / "results" / "table5_escape" / "metrics.json"

@@ -302,15 +302,15 @@ class InnerLoopGains:
 class RobustParams:
     """Issue 21, beyond the paper: the robust variant's plant-side parts, each off by default.
 
-    ``observer``: the current observer (:class:`CurrentObserver`) runs in the inner loop and the
+    ``observer``: the current observer (`CurrentObserver`) runs in the inner loop and the
     guidance's heading becomes the *course* of a virtual unicycle: the plant gains the state
     ``psi`` = chi (integrated from the guidance's omega, the third input ``course_rate_cmd``) and
     names the hull's heading ``heading``; the inner loop commands the velocity through the water
-    that gives the guided velocity over ground v (cos chi, sin chi) (:class:`MarineInnerLoop`).
+    that gives the guided velocity over ground v (cos chi, sin chi) (`MarineInnerLoop`).
     ``observer_gain``: l (1/s) of the observer's current channel; ``heading_gain``: k_psi (1/s)
     of the hull heading's pull towards the through-water direction.
     ``deadzone_inverse``: the shaft commands pass through the inverse of the configured dead
-    zone (:func:`dead_zone_inverse`) before the plant's dead zone."""
+    zone (`dead_zone_inverse`) before the plant's dead zone."""
 
     observer: bool
     observer_gain: float     # 1/s
@@ -585,7 +585,7 @@ class MarinePlant:
 
     def _rhs_course(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """dx/dt with the virtual course (robust.observer): chi_dot = course_rate_cmd (the
-        guidance's omega, the unicycle of Eq. 1 for the course), the hull as :meth:`rhs`."""
+        guidance's omega, the unicycle of Eq. 1 for the course), the hull as `rhs`."""
         _, _, _, psi, su, sv, r, n1, n2 = x.tolist()
         c1, c2, w = u.tolist()
         dx, dy, dpsi, du, dv, dr, dn1, dn2 = self._deriv(t, psi, su, sv, r, n1, n2, c1, c2)
@@ -600,7 +600,7 @@ class MarinePlant:
 
     def _deriv(self, t: float, psi: float, su: float, sv: float, r: float, n1: float, n2: float,
                c1: float, c2: float) -> tuple:
-        """dx/dt as a tuple (:meth:`rhs`'s formulas) from the scalars of the state and inputs."""
+        """dx/dt as a tuple (`rhs`'s formulas) from the scalars of the state and inputs."""
         p = self.params
         pr = p.propeller
         cp, sp = math.cos(psi), math.sin(psi)
@@ -758,7 +758,7 @@ class MarineInnerLoop:
 
     def inputs(self, t: float, x: np.ndarray, command: tuple[float, float]) -> np.ndarray:
         """(n_port_cmd, n_stbd_cmd) in rad/s for the guidance command (v, omega); with the
-        observer on, (n_port_cmd, n_stbd_cmd, course_rate_cmd) (:meth:`_course_command`)."""
+        observer on, (n_port_cmd, n_stbd_cmd, course_rate_cmd) (`_course_command`)."""
         if self.observer is not None:
             return self._course_command(t, x, command)
         _, _, _, su, sv, r, _, _ = x.tolist()
@@ -773,7 +773,7 @@ class MarineInnerLoop:
         psi_d = atan2(w) by r_cmd = omega + k_psi wrap(psi_d - psi) (psi_d = psi when |w| < 1e-6),
         and its surge over ground to the projection of v_g on its heading,
         u_cmd = v_g . (cos psi, sin psi) (= |w| + the current's surge component once psi = psi_d);
-        then :meth:`_track`. Near P_T (v -> 0) this heads the hull into the current at its speed:
+        then `_track`. Near P_T (v -> 0) this heads the hull into the current at its speed:
         it holds position instead of being held off (the stand-off of the plain method)."""
         _, _, chi, psi, su, sv, r, n1, n2 = x.tolist()
         v_cmd, w_cmd = float(command[0]), float(command[1])

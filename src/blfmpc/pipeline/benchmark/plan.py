@@ -58,10 +58,13 @@ def make_plan(cfg: dict) -> Plan:
     from blfmpc.errors import ConfigError
     from blfmpc.pipeline.io import dumps_json
     from blfmpc.pipeline.paths import work_tree
-    from blfmpc.geometry.scenarios import admissible, load_set
+    from blfmpc.geometry.scenarios import admissible, check_l_star, load_set
 
     spec = BenchSpec.from_config(cfg.get("benchmark"))
     library_params(cfg)   # validate the Table 1 sections
+    from blfmpc.errors import require_angle
+
+    require_angle("vehicle.psi0", cfg["vehicle"]["psi0"])   # unused by the benchmark (scenarios give psi0), checked as the tables do
     for i, arm in enumerate(spec.arms):   # and each arm's overrides of them
         acfg = arm_config(cfg, arm, "benchmark.arms")
         try:
@@ -79,9 +82,11 @@ def make_plan(cfg: dict) -> Plan:
                                           "benchmark.generator.p_rectangle = 1 (or use mvee)")
     if spec.scenarios is not None:
         path = Path(spec.scenarios)
-        sset = load_set(path, fallback)
+        sset = load_set(path, fallback, goal_tol=float(cfg["sim"]["goal_tol"]))
         preds = {c: safety_predicate(c, sset.defaults) for c in constructions}
         for i, s in enumerate(sset.scenarios):
+            if "L_star" in s["meta"] or "path_exists" in s["meta"]:
+                check_l_star(f"scenarios[{i}](id={s['id']})", s)   # a file's L* is recomputed, never trusted
             if "paper" in constructions:
                 from blfmpc.geometry.world import rectangle_params
 
@@ -101,6 +106,11 @@ def make_plan(cfg: dict) -> Plan:
         plan = Plan(spec, cfg, out_dir, "", len(sset.scenarios), sset.defaults, None, sset.scenarios, f"file {path}")
     else:
         gen = spec.generator_spec()
+        gap = gen.field[0] - 2.0 * (gen.margin + gen.start_strip)   # least start-target distance (x alone)
+        if float(cfg["sim"]["goal_tol"]) >= gap:
+            raise ConfigError("sim.goal_tol", cfg["sim"]["goal_tol"], f"must be below the least start-target distance "
+                                                                      f"of the generated set ({gap:g} m): a run would be "
+                                                                      "'reached' at t = 0")
         set_key = {"generator": asdict(gen), "defaults": fallback}
         plan = Plan(spec, cfg, out_dir, "", gen.n_scenarios, fallback, gen, (), f"generated, seed {gen.seed}")
     key = {"version": BENCH_VERSION, "library": _library_view(cfg), "set": set_key, "arms": spec.arms,
@@ -135,6 +145,7 @@ class ChunkJob:
     gen: Any
     scenarios: tuple     # given scenarios (loaded sets); empty: generate ``indices``
     constructions: tuple  # BenchSpec.constructions: the models a generated start must avoid
+    parent_pid: int = 0   # the local pool's parent: its worker stops when that process is gone (0: no watch)
 
 
 def chunk_scenarios(job: ChunkJob) -> list[dict]:
