@@ -182,7 +182,7 @@ stages:
   # (a rerun with the same config hash resumes from them; DVC keeps them when the stage reruns);
   # the aggregates, summary, rows per arm and figures are committed.
   benchmark:
-    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci output.progress=false
+    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci output.progress=false benchmark.stability_draws=2
     deps:
       - src/blfmpc
       - experiments/_cli.py
@@ -216,7 +216,7 @@ stages:
   # ci_remedy.yaml extends ci.yaml) draws the same 200 scenarios and runs the MVEE + MPC arm with
   # field.escape none | vortex | random_walk; REPLICATION.md's remedy verdicts come from it.
   benchmark_remedy:
-    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci_remedy output.progress=false
+    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci_remedy output.progress=false benchmark.stability_draws=2
     deps:
       - src/blfmpc
       - experiments/_cli.py

@@ -44,6 +44,8 @@ compare:                  # metrics of the paired comparisons and which directio
   tv_omega: lower
   time_outside_omega: lower
 bootstrap_resamples: 2000
+stability_draws: 0        # reruns of every run from starts/targets moved by a few ulps (issue 18; the dvc stages pass 2):
+                          # aggregates.json then holds a stability block (ranges of every rate and statistic)
 chunk_size: 5             # scenarios per job (one Parquet file each); small chunks balance 2 workers
 executor: local           # local: joblib process pool | slurm: submitit job array
 workers: 2                # local pool size

@@ -61,7 +61,173 @@ def verdict(classes: list[str]) -> str:
 
 
 def claim_rows(doc: dict) -> list[dict]:
-    """One row per claim: the comparisons it rests on, their classes and the verdict."""
+    """One row per claim: the comparisons it rests on, their classes and the verdict. With a
+    stability block (benchmark.stability_draws > 0), a verdict or class that is not the same
+    for the nominal run, every draw and every statistic at either end of its stored range is
+    every one seen, worst first, joined by "or" (:func:`stable_text`; counted as the worst)."""
+    rows = _claim_rows(doc)
+    if not doc.get("stability"):
+        return rows
+    ends = [_claim_rows(at_end(doc, e)) for e in ("lo", "hi")]
+    seen = doc["stability"].get("verdicts", {})
+    for i, row in enumerate(rows):
+        vs = set(seen.get("claims", {}).get(row["id"], [])) | {e[i]["verdict"] for e in ends}
+        row["verdict"] = stable_text(vs, CLAIM_WORST_FIRST)
+        stored = seen.get("classes", {}).get(row["id"], [[] for _ in row["classes"]])
+        row["classes"] = [stable_text(set(stored[k] if k < len(stored) else []) | {e[i]["classes"][k] for e in ends},
+                                      CLASS_WORST_FIRST) for k in range(len(row["classes"]))]
+    return rows
+
+
+CLAIM_WORST_FIRST = ("does not hold", "mixed", "inconclusive", "not checkable", "partly", "holds")
+CLASS_WORST_FIRST = ("contradicts", "inconclusive", "no data", "supports")
+REMEDY_WORST_FIRST = ("RAISES", "no clear change", "become timeouts", "reaches P_T more often")
+
+
+def stable_text(seen, worst_first) -> str:
+    """The verdicts ``seen`` (a set) as one text: the single one, or all of them worst first
+    (the first name of ``worst_first`` each contains), joined by " or "."""
+    rank = lambda v: next((i for i, w in enumerate(worst_first) if w in v), len(worst_first))  # noqa: E731
+    return " or ".join(sorted(set(seen), key=lambda v: (rank(v), v)))
+
+
+def worst(text: str) -> str:
+    """The verdict a stable text counts as: its first (the worst)."""
+    return text.split(" or ")[0]
+
+
+def reached_verdicts(docs) -> dict:
+    """Every verdict the aggregates ``docs`` (the nominal run's and each perturbed draw's)
+    reach, for the stability block: claims, the classes of each claim's comparisons, remedies."""
+    claims, classes, remedies = {}, {}, {}
+    for d in docs:
+        for r in _claim_rows(d):
+            claims.setdefault(r["id"], set()).add(r["verdict"])
+            cl = classes.setdefault(r["id"], [set() for _ in r["classes"]])
+            for k, c in enumerate(r["classes"]):
+                if k < len(cl):
+                    cl[k].add(c)
+        for r in _remedy_rows(d):
+            remedies.setdefault(f"{r['remedy']} vs {r['base']}", set()).add(r["verdict"])
+    return {"claims": {k: sorted(v) for k, v in claims.items()},
+            "classes": {k: [sorted(c) for c in v] for k, v in classes.items()},
+            "remedies": {k: sorted(v) for k, v in remedies.items()}}
+
+
+# ----------------------------------------------------------------------------------------
+# the stored ranges (issue 18): statistics at either end, and as ranges to print
+# ----------------------------------------------------------------------------------------
+def _pairs(doc: dict):
+    """(nominal entry, stability entry) of every rate row and comparison that has both."""
+    st = doc.get("stability") or {}
+    key_r = lambda r: (r["arm"], r["level"])  # noqa: E731
+    key_c = lambda c: (c.get("factor"), c["a"], c["b"], c["metric"])  # noqa: E731
+    for part, key in (("rates", key_r), ("comparisons", key_c)):
+        ranges = {key(x): x for x in st.get(part, [])}
+        for x in doc.get(part, []):
+            if key(x) in ranges:
+                yield part, x, ranges[key(x)]
+
+
+def _ranged_fields(nominal: dict, rng: dict):
+    """(container, key, [lo, hi]) of every number of ``nominal`` with a stored range in ``rng``."""
+    for k, r in rng.items():
+        if k not in nominal:
+            continue
+        v = nominal[k]
+        if isinstance(v, dict) and isinstance(r, dict):
+            yield from _ranged_fields(v, r)
+        elif k == "ci" and isinstance(v, list) and isinstance(r, list):
+            for i, ri in enumerate(r):
+                if ri is not None and i < len(v) and v[i] is not None:
+                    yield v, i, ri
+        elif isinstance(r, list) and len(r) == 2 and v is not None and not isinstance(r[0], list):
+            yield nominal, k, r
+
+
+def at_end(doc: dict, end: str) -> dict:
+    """A copy of the aggregates ``doc`` with every statistic that has a stored range (its
+    ``stability`` block) at the ``lo`` or ``hi`` end of it."""
+    import copy
+
+    out = copy.deepcopy(doc)
+    i = 0 if end == "lo" else 1
+    for _, x, r in _pairs(out):
+        for cont, k, rng in list(_ranged_fields(x, {kk: vv for kk, vv in r.items() if kk not in ("arm", "level", "a", "b", "metric", "factor")})):
+            cont[k] = rng[i]
+    return out
+
+
+def ranged(doc: dict) -> dict:
+    """A copy of the aggregates ``doc`` in which every statistic with a stored range is a
+    :class:`blfmpc.analysis.stability.Ranged` (an integer: ``RangedInt``) over it: it prints as
+    one number when both ends print alike, else as [lo, hi]."""
+    import copy
+
+    from blfmpc.analysis.stability import Ranged, RangedInt
+
+    out = copy.deepcopy(doc)
+    for _, x, r in _pairs(out):
+        for cont, k, (lo, hi) in list(_ranged_fields(x, {kk: vv for kk, vv in r.items() if kk not in ("arm", "level", "a", "b", "metric", "factor")})):
+            v = cont[k]
+            cont[k] = RangedInt(v, lo, hi) if isinstance(v, int) and not isinstance(v, bool) else Ranged(v, lo, hi)
+    return out
+
+
+def num(x, spec: str, scale: float = 1.0) -> str:
+    """``x`` (a number or a Ranged one) times ``scale`` in the format ``spec``; a range whose
+    ends print alike prints once, else as [lo, hi]; '-0' prints as 0."""
+    from blfmpc.analysis.stability import Ranged, RangedInt
+
+    def f(v):
+        v = v if scale == 1.0 else scale * v
+        return format(v + 0.0 if isinstance(v, float) else v, spec)
+
+    if isinstance(x, (Ranged, RangedInt)):
+        lo, hi = (int(x.lo), int(x.hi)) if isinstance(x, RangedInt) else (float(x.lo), float(x.hi))
+        a, b = (f(lo), f(hi)) if scale >= 0 else (f(hi), f(lo))
+        return a if a == b else f"[{a}, {b}]"
+    return f(x)
+
+
+def ci_text(lo, hi, spec: str, scale: float = 1.0) -> str:
+    """An interval ``[lo, hi]`` whose ends may be Ranged: the widest over their ranges (the
+    lower end's minimum, the upper end's maximum), in the format ``spec``."""
+    a = lo.lo if hasattr(lo, "lo") else lo
+    b = hi.hi if hasattr(hi, "hi") else hi
+    return f"[{num(a, spec, scale)}, {num(b, spec, scale)}]"
+
+
+def neg(x):
+    """-x, a Ranged one's range mirrored."""
+    from blfmpc.analysis.stability import Ranged
+
+    if isinstance(x, Ranged):
+        return Ranged(0.0 - float(x) + 0.0, -x.hi + 0.0, -x.lo + 0.0)
+    return 0.0 - x + 0.0
+
+
+def sensitivity_note(doc: dict) -> str:
+    """One sentence on what the stability block found (empty without one): the probe, how many
+    runs flip status per arm, that ranges print as [min, max] and 'X or Y' verdicts count as X."""
+    st = doc.get("stability")
+    if not st:
+        return ""
+    flips = st.get("flips", {})
+    n_flip = sum(flips.values())
+    fl = (", ".join(f"`{a}` {n}" for a, n in sorted(flips.items()) if n) or "none")
+    wide = sum(1 for _, x, r in _pairs(doc) for _c, _k, (lo, hi) in
+               _ranged_fields(x, {k: v for k, v in r.items() if k not in ("arm", "level", "a", "b", "metric", "factor")})
+               if lo != hi)
+    return (f"Rounding sensitivity: every run was rerun {st['draws']} times with its start and target moved by 1-4 ulps "
+            f"and each rerun aggregated alone; {n_flip} runs change status under it ({fl}), and {wide} of the statistics "
+            "move. A number printed as [min, max] is one whose ends print differently at the precision shown (an "
+            "interval is printed the widest over the draws), a "
+            "verdict printed as 'X or Y' is reached by some draw or at either end of those ranges and counts as X, "
+            "the worse.")
+
+
+def _claim_rows(doc: dict) -> list[dict]:
     rows = []
     for c in CLAIMS:
         comps = [x for x in doc["comparisons"] if x.get("factor") == c["factor"] and x["metric"] == c["metric"]]
@@ -73,12 +239,15 @@ def claim_rows(doc: dict) -> list[dict]:
 def _cmp_text(x: dict, cls: str) -> str:
     if not x["n"]:
         return f"{x['a']} vs {x['b']}: no scenario with both values"
-    return (f"{x['a']} - {x['b']}: median {x['median_diff']:.3g} [{x['ci'][0]:.3g}, {x['ci'][1]:.3g}], "
-            f"n = {x['n']}, p = {x['wilcoxon_p']:.2g} ({cls})")
+    return (f"{x['a']} - {x['b']}: median {num(x['median_diff'], '.3g')} "
+            f"{ci_text(x['ci'][0], x['ci'][1], '.3g')}, n = {num(x['n'], 'd')}, p = {num(x['wilcoxon_p'], '.2g')} ({cls})")
 
 
 def section(doc: dict) -> str:
-    """The Markdown section (rates per arm, then the claims table)."""
+    """The Markdown section (rates per arm, then the claims table); with a stability block, its
+    ranges and every verdict reached (:func:`claim_rows`, :func:`sensitivity_note`)."""
+    rows = claim_rows(doc)
+    raw, doc = doc, ranged(doc)
     lines = ["## Beyond the paper's scenarios", "",
              f"{doc['n_scenarios']} scenarios ({doc['set']}; {doc['scenarios_with_path']} with a collision-free path "
              f"for a point vehicle), every arm on each, judged against the physical obstacles. Obstacle models: "
@@ -91,22 +260,42 @@ def section(doc: dict) -> str:
              "| arm | reached | collision | stalled | timeout |", "|---|---|---|---|---|"]
     for r in doc["rates"]:
         if r["level"] == "all":
-            cell = lambda s: f"{100 * r[s]['rate']:.1f} % [{100 * r[s]['ci'][0]:.1f}, {100 * r[s]['ci'][1]:.1f}]"  # noqa: E731
+            cell = lambda s: f"{num(r[s]['rate'], '.1f', 100)} % {ci_text(r[s]['ci'][0], r[s]['ci'][1], '.1f', 100)}"  # noqa: E731
             lines.append(f"| {r['arm']} | " + " | ".join(cell(s) for s in ("reached", "collision", "stalled", "timeout")) + " |")
     lines += ["", "| claim | paired comparisons (median of a - b, bootstrap 95 % CI) | verdict in general |", "|---|---|---|"]
-    for row in claim_rows(doc):
-        body = "; ".join(_cmp_text(x, k) for x, k in zip(row["comparisons"], row["classes"])) or "not in the benchmark's comparisons"
+    comps = {(x.get("factor"), x["a"], x["b"], x["metric"]): x for x in doc["comparisons"]}
+    for row in rows:
+        body = "; ".join(_cmp_text(comps[(x.get("factor"), x["a"], x["b"], x["metric"])], k)
+                         for x, k in zip(row["comparisons"], row["classes"])) or "not in the benchmark's comparisons"
         lines.append(f"| {row['claim']} | {body} | **{row['verdict']}** |")
     lines += ["", "A comparison is paired on the scenarios where both arms have the metric (the path ratio: both reached); "
               "p is the Wilcoxon signed-rank test. It supports a claim when its bootstrap interval lies entirely on the "
               "claimed side of 0; 'holds' needs every comparison (each level of the other factor) to support it. "
               "Rates by density level, the paired distributions and the worst cases per arm: results/benchmark/ "
               "(summary.md, rates_vs_density.png, paired_differences.png, gallery/)."]
-    extra = remedy_section(doc)
+    note = sensitivity_note(raw)
+    if note:
+        lines += ["", note]
+    extra = remedy_section(raw)
     return "\n".join(lines) + "\n" + ("\n" + extra if extra else "")
 
 
 def remedy_rows(doc: dict) -> list[dict]:
+    """:func:`_remedy_rows`; with a stability block, a verdict that is not the same for the
+    nominal run, every draw and every statistic at either end of its range is every one seen,
+    worst first, joined by "or" (counted as the worst)."""
+    rows = _remedy_rows(doc)
+    if not doc.get("stability"):
+        return rows
+    ends = [_remedy_rows(at_end(doc, e)) for e in ("lo", "hi")]
+    seen = doc["stability"].get("verdicts", {}).get("remedies", {})
+    for i, row in enumerate(rows):
+        vs = set(seen.get(f"{row['remedy']} vs {row['base']}", [])) | {e[i]["verdict"] for e in ends}
+        row["verdict"] = stable_text(vs, REMEDY_WORST_FIRST)
+    return rows
+
+
+def _remedy_rows(doc: dict) -> list[dict]:
     """Issue 13 on the benchmark: for every arm that differs from another arm by its overrides
     only (a remedy such as ``field.escape=vortex``), the stall, collision and reached rates of
     both over all levels (Wilson 95 %), the paired path-ratio and S costs on the scenarios both
@@ -146,7 +335,14 @@ def remedy_section(doc: dict, folder: str | None = None, other: dict | None = No
     rows = remedy_rows(doc)
     if not rows:
         return ""
-    pct = lambda r, s: f"{100 * r[s]['rate']:.1f} % [{100 * r[s]['ci'][0]:.1f}, {100 * r[s]['ci'][1]:.1f}]"  # noqa: E731
+    note = sensitivity_note(doc)
+    rg = ranged(doc)
+    rates = {r["arm"]: r for r in rg["rates"] if r["level"] == "all"}
+    comps = {(c.get("factor"), c["a"], c["b"], c["metric"]): c for c in rg["comparisons"]}
+    for r in rows:   # the printed statistics from their ranges; the verdicts are remedy_rows'
+        r["base_rates"], r["remedy_rates"] = rates[r["base"]], rates[r["remedy"]]
+        r["costs"] = {m: comps[(c.get("factor"), c["a"], c["b"], c["metric"])] for m, c in r["costs"].items()}
+    pct = lambda r, s: f"{num(r[s]['rate'], '.1f', 100)} % {ci_text(r[s]['ci'][0], r[s]['ci'][1], '.1f', 100)}"  # noqa: E731
     source = ""
     if "benchmark" in doc:   # which run, and on which set
         same = other is not None and doc.get("set_id") is not None and doc.get("set_id") == other.get("set_id")
@@ -162,13 +358,15 @@ def remedy_section(doc: dict, folder: str | None = None, other: dict | None = No
              "| remedy vs base | stalled | timeout | collision | reached | path ratio cost | S_rest cost | verdict |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        neg = lambda v: 0.0 - v + 0.0  # noqa: E731  (remedy - base; + 0.0 prints no '-0')
-        cost = lambda m: (f"{neg(r['costs'][m]['median_diff']):.3g} [{neg(r['costs'][m]['ci'][1]):.3g}, "  # noqa: E731
-                          f"{neg(r['costs'][m]['ci'][0]):.3g}], n = {r['costs'][m]['n']}") \
+        cost = lambda m: (f"{num(neg(r['costs'][m]['median_diff']), '.3g')} "  # noqa: E731
+                          f"{ci_text(neg(r['costs'][m]['ci'][1]), neg(r['costs'][m]['ci'][0]), '.3g')}, "
+                          f"n = {num(r['costs'][m]['n'], 'd')}") \
             if m in r["costs"] and r["costs"][m]["n"] else "no pair"
         b, m = r["base_rates"], r["remedy_rates"]
         lines.append(f"| `{r['remedy']}` vs `{r['base']}` | {pct(m, 'stalled')} vs {pct(b, 'stalled')} | "
                      f"{pct(m, 'timeout')} vs {pct(b, 'timeout')} | "
                      f"{pct(m, 'collision')} vs {pct(b, 'collision')} | {pct(m, 'reached')} vs {pct(b, 'reached')} | "
                      f"{cost('path_ratio')} | {cost('S_rest')} | **{r['verdict']}** |")
+    if note:
+        lines += ["", note]
     return "\n".join(lines) + "\n"

@@ -71,11 +71,24 @@ def _is_num(v) -> bool:
 
 
 def _pct(x):
-    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
+    from blfmpc.analysis.benchmark_claims import num
+
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else num(x, ".1f", 100)
+
+
+def _end(x, end: str):
+    """An interval end that may be Ranged at its ``lo`` or ``hi`` end (the widest interval)."""
+    return getattr(x, end) if hasattr(x, end) else x
 
 
 def summary_md(doc: dict) -> str:
-    """A compact Markdown summary of the aggregates."""
+    """A compact Markdown summary of the aggregates; with a stability block, every statistic
+    whose stored range prints differently at its two ends as [min, max], and a sentence on the
+    probe (:func:`blfmpc.analysis.benchmark_claims.sensitivity_note`)."""
+    from blfmpc.analysis.benchmark_claims import ci_text, num, ranged, sensitivity_note
+
+    note = sensitivity_note(doc)
+    doc = ranged(doc)
     lines = [f"# Benchmark `{doc['benchmark']}` ({doc['set']}, results id {doc['results_id']})", "",
              f"{doc['n_scenarios']} scenarios ({doc['scenarios_with_path']} with a collision-free path), "
              f"{doc['n_runs']} runs. Constructions: " + "; ".join(f"{k}: {v}" for k, v in doc["constructions"].items()) + ".", "",
@@ -84,16 +97,19 @@ def summary_md(doc: dict) -> str:
     for r in doc["rates"]:
         if r["level"] != "all":
             continue
-        cells = [f"{_pct(r[s]['rate'])} [{_pct(r[s]['ci'][0])}, {_pct(r[s]['ci'][1])}]" for s in doc["statuses"]]
+        cells = [f"{_pct(r[s]['rate'])} [{_pct(_end(r[s]['ci'][0], 'lo'))}, {_pct(_end(r[s]['ci'][1], 'hi'))}]"
+                 for s in doc["statuses"]]
         lines.append(f"| {r['arm']} | {r['n']} | " + " | ".join(cells) + " |")
     lines += ["", "| a vs b | metric | n | median(a - b) [95 % CI] | Wilcoxon p | a wins | b wins |", "|---|---|---|---|---|---|---|"]
     for c in doc["comparisons"]:
         if c["n"] == 0:
             lines.append(f"| {c['a']} vs {c['b']} | {c['metric']} | 0 | - | - | - | - |")
             continue
-        lines.append(f"| {c['a']} vs {c['b']} | {c['metric']} ({c['better']} better) | {c['n']} | "
-                     f"{c['median_diff']:.4g} [{c['ci'][0]:.4g}, {c['ci'][1]:.4g}] | {c['wilcoxon_p']:.3g} | "
-                     f"{_pct(c['a_wins'])} % | {_pct(c['b_wins'])} % |")
+        lines.append(f"| {c['a']} vs {c['b']} | {c['metric']} ({c['better']} better) | {num(c['n'], 'd')} | "
+                     f"{num(c['median_diff'], '.4g')} {ci_text(c['ci'][0], c['ci'][1], '.4g')} | "
+                     f"{num(c['wilcoxon_p'], '.3g')} | {_pct(c['a_wins'])} % | {_pct(c['b_wins'])} % |")
+    if note:
+        lines += ["", note]
     return "\n".join(lines) + "\n"
 
 
@@ -139,3 +155,89 @@ def write_rows(folder: Path, df) -> None:
     for p in folder.glob("*.json"):
         if p.stem not in rows:
             p.unlink()
+
+
+# ----------------------------------------------------------------------------------------
+# the rounding-level probe of the benchmark (issue 18)
+# ----------------------------------------------------------------------------------------
+def _span(values) -> list:
+    """[min, max] of the values that are numbers (None when none is)."""
+    vals = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool) and v == v]
+    if not vals:
+        return None
+    lo, hi = min(vals), max(vals)
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in values if v is not None):
+        return [int(lo), int(hi)]
+    return [lo, hi]
+
+
+def stability_of(doc: dict, df, draws: list) -> dict:
+    """The ``stability`` block of the aggregates ``doc`` (runs ``df``) from the aggregates and
+    runs of its perturbed reruns ``draws`` (a list of (doc_k, df_k), each aggregated by
+    :func:`aggregate` from the same scenarios with start and target moved by a few ulps,
+    :func:`blfmpc.pipeline.benchmark.runner.perturbed_scenario`):
+
+    * ``rates``: per arm and level, each status's ``count``, ``rate`` and Wilson ``ci`` ends as
+      [min, max] over the nominal run and the draws, and ``flips``: the runs (scenarios of the
+      arm at the level) whose status is that status in some but not all of them;
+    * ``flips``: per arm, the scenarios whose status is not the same in all of them;
+    * ``comparisons``: per paired comparison, ``n``, ``median_diff``, the ``ci`` ends,
+      ``wilcoxon_p`` and the win shares as [min, max];
+    * ``steps_total`` [min, max] and ``verdicts``: every verdict of
+      :mod:`blfmpc.analysis.benchmark_claims` (claims, their comparisons' classes, remedies)
+      reached by the nominal run or a draw.
+
+    The ranges are what a report prints (:func:`blfmpc.analysis.benchmark_claims.ranged`) and
+    what ``experiments.check_outputs`` compares within."""
+    docs = [doc] + [d for d, _ in draws]
+    frames = [df] + [f for _, f in draws]
+    st_of = [f.set_index(["arm", "scenario"])["status"] for f in frames]
+    status = st_of[0].to_frame("s0")
+    for i, s in enumerate(st_of[1:], 1):
+        status[f"s{i}"] = s.reindex(status.index)
+    cols = list(status.columns)
+    varies = status[cols].nunique(axis=1, dropna=False) > 1
+    level = df.set_index(["arm", "scenario"])["level"].reindex(status.index)
+    out = doc_ranges(docs)
+    for r in out["rates"]:
+        sel = varies & (status.index.get_level_values("arm") == r["arm"])
+        if r["level"] != "all":
+            sel &= level == r["level"]
+        sub = status[sel]
+        for s in doc["statuses"]:
+            has = (sub[cols] == s)
+            r[s]["flips"] = int((has.any(axis=1) & ~has.all(axis=1)).sum())
+    out["flips"] = {str(a): int(v) for a, v in varies.groupby(level=0).sum().items()}
+    return out
+
+
+def doc_ranges(docs: list) -> dict:
+    """The ranges part of :func:`stability_of` from the aggregates of the nominal run (first)
+    and of each draw: the same entries (rates per arm and level, comparisons), each statistic
+    as [min, max], and every verdict reached; no status flips (those need the runs)."""
+    from blfmpc.analysis.benchmark_claims import reached_verdicts
+    from blfmpc.analysis.stability import PERTURBATION
+
+    doc = docs[0]
+    rates = []
+    for j, r in enumerate(doc["rates"]):
+        rows = [d["rates"][j] for d in docs]
+        if any((x["arm"], x["level"]) != (r["arm"], r["level"]) for x in rows):
+            raise ValueError(f"draws disagree on the rate rows at {j}: {r['arm']}, {r['level']}")
+        out = {"arm": r["arm"], "level": r["level"], "n": _span([x["n"] for x in rows])}
+        for s in doc["statuses"]:
+            out[s] = {"count": _span([x[s]["count"] for x in rows]), "rate": _span([x[s]["rate"] for x in rows]),
+                      "ci": [_span([x[s]["ci"][0] for x in rows]), _span([x[s]["ci"][1] for x in rows])]}
+        rates.append(out)
+    comps = []
+    for j, c in enumerate(doc["comparisons"]):
+        cs = [d["comparisons"][j] for d in docs]
+        comps.append({"factor": c.get("factor"), "a": c["a"], "b": c["b"], "metric": c["metric"],
+                      "n": _span([x["n"] for x in cs]), "median_diff": _span([x["median_diff"] for x in cs]),
+                      "ci": [_span([(x["ci"] or [None, None])[0] for x in cs]), _span([(x["ci"] or [None, None])[1] for x in cs])],
+                      "wilcoxon_p": _span([x["wilcoxon_p"] for x in cs]),
+                      **{w: _span([x.get(w) for x in cs]) for w in ("a_wins", "b_wins", "ties")}})
+    return {"perturbation": PERTURBATION.replace("experiment/run", "benchmark/scenario id") +
+            "; one draw per scenario and rerun of every arm, each aggregated alone",
+            "draws": len(docs) - 1, "rates": rates, "flips": {}, "comparisons": comps,
+            "steps_total": _span([d["steps_total"] for d in docs]), "verdicts": reached_verdicts(docs)}

@@ -9,11 +9,68 @@ import sys
 import time
 from pathlib import Path
 
-from blfmpc.pipeline.benchmark.aggregate import aggregate, summary_md, write_rows
+from blfmpc.pipeline.benchmark.aggregate import aggregate, stability_of, summary_md, write_rows
 from blfmpc.pipeline.benchmark.executors import run_local, run_slurm
 from blfmpc.pipeline.benchmark.gallery import gallery
 from blfmpc.pipeline.benchmark.plan import jobs_of, make_plan
 from blfmpc.pipeline.benchmark.store import chunk_done, prune_stale, ran_scenarios, read_results
+
+
+def perturbed_scenario(scenario: dict, k: int, draws: int) -> dict:
+    """Scenario (JSON form) with its start (x0, y0, psi0) and target moved by a few ulps: draw
+    ``k`` of :func:`blfmpc.analysis.stability.perturbed_starts` seeded from
+    ``benchmark/<scenario id>`` (so every arm and every benchmark of the same set reruns the
+    same perturbed scenario; draws come in antithetic pairs)."""
+    import copy
+
+    from blfmpc.analysis.stability import perturbed_starts
+
+    n = len(scenario["start"])
+    v = perturbed_starts(tuple(scenario["start"]) + tuple(scenario["target"]), f"benchmark/{scenario['id']}", draws)[k]
+    out = copy.deepcopy(scenario)
+    out["start"], out["target"] = list(v[:n]), list(v[n:])
+    return out
+
+
+def draw_plan(plan, k: int):
+    """The plan of perturbed draw ``k`` (1-based): the same chunks and config hash, its files in
+    ``<out_dir>/chunks/draw-<k>/`` (inside the chunk folder, the stage's persistent output)."""
+    import dataclasses
+
+    return dataclasses.replace(plan, out_dir=plan.out_dir / "chunks" / f"draw-{k}")
+
+
+def run_draws(plan, jobs, log, progress: bool) -> list:
+    """Rerun every chunk ``benchmark.stability_draws`` times from its scenarios (as the
+    nominal chunks ran them) perturbed by :func:`perturbed_scenario`, on the same executor,
+    resuming like the nominal chunks; returns [(aggregates, runs)] per draw."""
+    import dataclasses
+
+    spec = plan.spec
+    K = spec.stability_draws
+    nominal = list(ran_scenarios(plan))
+    plans = [draw_plan(plan, k) for k in range(1, K + 1)]
+    todo = []
+    for k, dp in enumerate(plans):
+        for j in jobs:
+            dj = dataclasses.replace(j, path=str(dp.chunk_path(j.index)),
+                                     scenarios=tuple(perturbed_scenario(nominal[i], k, K) for i in j.indices))
+            if not chunk_done(Path(dj.path), plan.config_hash):
+                todo.append(dj)
+    for dp in plans:
+        (dp.out_dir / "chunks").mkdir(parents=True, exist_ok=True)
+    log(f"stability probe: {K} perturbed reruns of {len(jobs)} chunks; {len(jobs) * K - len(todo)} done, {len(todo)} to run")
+    if todo:
+        if spec.executor == "local":
+            run_local(todo, spec.workers, progress)
+        else:
+            run_slurm(todo, spec, plan.out_dir / "submitit", progress)
+    out = []
+    for dp in plans:
+        ddf = read_results(dp)
+        out.append((aggregate(dp, ddf), ddf))
+        prune_stale(dp)
+    return out
 
 
 def run(cfg: dict, log=None) -> dict:
@@ -41,6 +98,11 @@ def run(cfg: dict, log=None) -> dict:
     wall = time.perf_counter() - t0
     df = read_results(plan)
     doc = aggregate(plan, df)
+    draw_wall = None
+    if spec.stability_draws:
+        t1 = time.perf_counter()
+        doc["stability"] = stability_of(doc, df, run_draws(plan, jobs, log, progress))
+        draw_wall = time.perf_counter() - t1
     atomic_write_json(plan.out_dir / "aggregates.json", doc)
     write_rows(plan.out_dir / "summary", df)
     atomic_write_text(plan.out_dir / "summary.md", summary_md(doc))
@@ -71,5 +133,7 @@ def run(cfg: dict, log=None) -> dict:
     print(summary_md(doc), end="")
     print(f"  chunks: {len(jobs) - len(pending)} skipped, {len(pending)} run in {wall:.1f} s wall; "
           f"{steps} simulated steps, {rate:.0f} steps/s per worker (runs timed on this machine)")
+    if draw_wall is not None:
+        print(f"  stability probe: {spec.stability_draws} perturbed reruns of every run in {draw_wall:.1f} s wall")
     print(f"  wrote {plan.out_dir}/aggregates.json, summary.md" + (", figures" if spec.figures else ""))
     return {**doc, "ran": len(pending), "skipped": len(jobs) - len(pending)}

@@ -76,6 +76,7 @@ class BenchSpec:
     figures: bool
     gallery: dict
     admissible_for: tuple = ()
+    stability_draws: int = 0     # reruns of every run from ulp-perturbed starts/targets (issue 18); 0: none
 
     @classmethod
     def from_config(cls, b: Any) -> "BenchSpec":
@@ -148,6 +149,7 @@ class BenchSpec:
         if not isinstance(adm, (list, tuple)) or any(not isinstance(c, str) or c not in CONSTRUCTIONS for c in adm):
             raise ConfigError(f"{K}.admissible_for", adm, f"must be a list of constructions (available: {', '.join(CONSTRUCTIONS)})")
         boot, chunk, workers = integer("bootstrap_resamples", 100), integer("chunk_size", 1), integer("workers", 1)
+        draws = integer("stability_draws", 0)
         write_set, figures = boolean("write_set"), boolean("figures")
         from blfmpc.pipeline.extras import require   # the optional packages a run needs, before it writes
 
@@ -158,7 +160,7 @@ class BenchSpec:
         if workers > 1:
             require("joblib", f"{K}.workers", workers, "for its process pool")
         return cls(b["name"], seed, n, scen, dict(b["generator"]), arms, dict(cmp_), boot, chunk, b["executor"], workers,
-                   dict(sl), b["out_dir"], write_set, figures, dict(gal), tuple(sorted(set(adm))))
+                   dict(sl), b["out_dir"], write_set, figures, dict(gal), tuple(sorted(set(adm))), draws)
 
     @property
     def constructions(self) -> list[str]:

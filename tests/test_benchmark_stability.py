@@ -1,0 +1,224 @@
+"""The benchmark's rounding-level probe (issue 18): ``benchmark.stability_draws`` reruns every
+run from ulp-perturbed starts and targets, the aggregates store the ranges, and the sections
+rendered from them (summary.md, REPLICATION.md's benchmark sections) do not move when each
+statistic moves within its stored range."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blfmpc.analysis.benchmark_claims import (CLAIM_WORST_FIRST, claim_rows, remedy_rows, remedy_section, section,
+                                              stable_text, worst)
+from blfmpc.analysis.stats import wilson_interval
+from blfmpc.pipeline.benchmark.aggregate import doc_ranges, summary_md
+from blfmpc.pipeline.benchmark.runner import perturbed_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _committed(folder):
+    return json.loads((ROOT / "results" / folder / "aggregates.json").read_text())
+
+
+def _drawn(doc: dict, k: int) -> dict:
+    """A made-up perturbed draw of the aggregates ``doc``: one run of every arm moves from its
+    first non-empty status to the next (counts, rates and Wilson intervals recomputed), every
+    median and interval end moves by a fifth of the interval's width (sign by draw), every
+    p-value by a factor 1.5 up or down, every win share by one pair."""
+    d = copy.deepcopy(doc)
+    sign = 1 if k % 2 == 0 else -1
+    moved = {}
+    for r in d["rates"]:
+        if r["level"] != "all" or r["n"] == 0:
+            continue
+        have = [s for s in d["statuses"] if r[s]["count"] > 0]
+        if len(have) < 1:
+            continue
+        a, b = have[0], next(s for s in d["statuses"] if s != have[0])
+        if sign < 0:
+            a, b = (b, a) if r[b]["count"] > 0 else (a, b)
+        moved[r["arm"]] = (a, b)
+    for r in d["rates"]:
+        if r["arm"] not in moved:
+            continue
+        a, b = moved[r["arm"]]
+        if r[a]["count"] == 0:
+            continue
+        for s, dk in ((a, -1), (b, 1)):
+            r[s]["count"] += dk
+            r[s]["rate"] = r[s]["count"] / r["n"]
+            r[s]["ci"] = list(wilson_interval(r[s]["count"], r["n"]))
+    for c in d["comparisons"]:
+        if not c["n"]:
+            continue
+        w = (c["ci"][1] - c["ci"][0]) or 1e-3
+        c["median_diff"] += sign * 0.2 * w
+        c["ci"] = [c["ci"][0] + sign * 0.2 * w, c["ci"][1] + sign * 0.2 * w]
+        c["wilcoxon_p"] = min(1.0, c["wilcoxon_p"] * 1.5 ** sign)
+        for key in ("a_wins", "b_wins"):
+            c[key] = min(1.0, max(0.0, c[key] + sign / c["n"]))
+    d["steps_total"] += 17 * sign
+    return d
+
+
+def _with_block(doc: dict) -> dict:
+    out = copy.deepcopy(doc)
+    out["stability"] = doc_ranges([doc, _drawn(doc, 0), _drawn(doc, 1)])
+    out["stability"]["flips"] = {r["arm"]: 1 for r in doc["rates"] if r["level"] == "all"}
+    return out
+
+
+def _move(doc: dict, where: float) -> tuple[dict, int]:
+    """``doc`` with every statistic that has a stored range at ``lo + where (hi - lo)``
+    (integers rounded), written out here independently of the code's own at_end."""
+    d = copy.deepcopy(doc)
+    st = d["stability"]
+    n = 0
+
+    def put(cont, key, rng):
+        nonlocal n
+        if rng is None or cont.get(key) is None if isinstance(cont, dict) else rng is None:
+            return
+        lo, hi = rng
+        v = lo + where * (hi - lo)
+        cont[key] = int(round(v)) if isinstance(lo, int) and not isinstance(lo, bool) else v
+        n += lo != hi
+
+    rates = {(r["arm"], r["level"]): r for r in st["rates"]}
+    for r in d["rates"]:
+        s = rates[(r["arm"], r["level"])]
+        for status in d["statuses"]:
+            put(r[status], "count", s[status]["count"])
+            put(r[status], "rate", s[status]["rate"])
+            for i in (0, 1):
+                if s[status]["ci"][i] is not None:
+                    lo, hi = s[status]["ci"][i]
+                    r[status]["ci"][i] = lo + where * (hi - lo)
+                    n += lo != hi
+    comps = {(c["factor"], c["a"], c["b"], c["metric"]): c for c in st["comparisons"]}
+    for c in d["comparisons"]:
+        s = comps[(c["factor"], c["a"], c["b"], c["metric"])]
+        for key in ("n", "median_diff", "wilcoxon_p", "a_wins", "b_wins", "ties"):
+            if s[key] is not None and c.get(key) is not None:
+                put(c, key, s[key])
+        for i in (0, 1):
+            if s["ci"][i] is not None and c["ci"][i] is not None:
+                lo, hi = s["ci"][i]
+                c["ci"][i] = lo + where * (hi - lo)
+                n += lo != hi
+    return d, n
+
+
+def _render(ci: dict, rem: dict) -> str:
+    return summary_md(ci) + summary_md(rem) + section(ci) + remedy_section(rem, "results/benchmark_remedy/", ci)
+
+
+def test_sections_do_not_move_when_each_statistic_moves_to_either_end_of_its_range():
+    """summary.md of both benchmarks and REPLICATION.md's benchmark sections, rendered from the
+    committed aggregates with a stability block (two made-up draws around them), and again
+    with every statistic at the low and at the high end of its stored range: byte-identical.
+    The same moves without the block do change the text (the ranges are what holds it)."""
+    ci, rem = (_with_block(_committed(f)) for f in ("benchmark", "benchmark_remedy"))
+    text = _render(ci, rem)
+    assert "[" in text and " or " in text   # some numbers print as ranges, some verdict as 'X or Y'
+    assert text.count("Rounding sensitivity:") == 4   # once per section
+    total = 0
+    for where in (0.0, 1.0):
+        (ci2, n1), (rem2, n2) = _move(ci, where), _move(rem, where)
+        total += n1 + n2
+        assert _render(ci2, rem2) == text
+        bare = {k: v for k, v in ci2.items() if k != "stability"}, {k: v for k, v in rem2.items() if k != "stability"}
+        assert _render(*bare) != _render({k: v for k, v in ci.items() if k != "stability"},
+                                         {k: v for k, v in rem.items() if k != "stability"})
+    assert total > 100
+
+
+def test_without_a_stability_block_nothing_changes():
+    """The committed aggregates (no block) render exactly the committed summaries."""
+    for f in ("benchmark", "benchmark_remedy"):
+        assert summary_md(_committed(f)) == (ROOT / "results" / f / "summary.md").read_text()
+
+
+def test_a_verdict_reached_by_one_draw_only_prints_as_x_or_y_counted_as_the_worse():
+    c = lambda lo, hi: {"a": "ellipse_mpc", "b": "circle_mpc", "factor": "construction", "metric": "path_ratio",  # noqa: E731
+                        "n": 40, "median_diff": (lo + hi) / 2, "ci": [lo, hi], "wilcoxon_p": 0.04,
+                        "a_wins": 0.5, "b_wins": 0.5, "ties": 0.0}
+    nominal = {"rates": [], "statuses": [], "comparisons": [c(-0.3, -0.01)], "steps_total": 1}
+    draw = {**nominal, "comparisons": [c(-0.29, 0.001)]}   # the interval now touches 0: inconclusive
+    doc = {**nominal, "stability": doc_ranges([nominal, draw])}
+    (row,) = [r for r in claim_rows(doc) if r["id"] == "path"]
+    assert row["verdict"] == "inconclusive or holds" and worst(row["verdict"]) == "inconclusive"
+    assert row["classes"] == ["inconclusive or supports"]
+    assert [r["verdict"] for r in claim_rows(nominal) if r["id"] == "path"] == ["holds"]
+    # a range that straddles 0 only at its ends (no draw is inconclusive): the ends are tried too
+    lo_end = {**nominal, "comparisons": [c(-0.3, -0.05)]}
+    doc = {**nominal, "stability": doc_ranges([nominal, lo_end])}
+    doc["stability"]["comparisons"][0]["ci"][1] = [-0.05, 0.002]
+    assert [r["verdict"] for r in claim_rows(doc) if r["id"] == "path"] == ["inconclusive or holds"]
+    assert stable_text({"holds", "partly", "does not hold"}, CLAIM_WORST_FIRST) == "does not hold or partly or holds"
+
+
+def test_remedy_verdict_reached_at_one_end_of_the_counts():
+    from tests.test_benchmark_remedy import _doc
+
+    base = _doc(57, 0)
+    base["statuses"], base["steps_total"] = ["reached", "collision", "stalled", "timeout", "diverged"], 1
+    raised = copy.deepcopy(base)   # a draw with 5 collisions: beyond the base's Wilson upper bound
+    r = raised["rates"][1]
+    r["collision"] = {"count": 5, "rate": 5 / 200, "ci": list(wilson_interval(5, 200))}
+    doc = {**base, "stability": doc_ranges([base, raised])}
+    (row,) = remedy_rows(doc)
+    assert row["verdict"].startswith("lowers the stall rate but RAISES the collision rate") and " or " in row["verdict"]
+    assert "[0.0, 2.5] %" in remedy_section(doc)
+
+
+def test_perturbed_scenario_moves_start_and_target_by_a_few_ulps_in_antithetic_pairs():
+    s = {"id": "s00007", "start": [0.75, -3.2, 1.1], "target": [11.0, 5.5], "obstacles": [{"type": "circle"}],
+         "meta": {"L_star": 12.0}}
+    a, b = perturbed_scenario(s, 0, 2), perturbed_scenario(s, 1, 2)
+    assert a == perturbed_scenario(s, 0, 2) and a["obstacles"] == s["obstacles"] and a["meta"] == s["meta"]
+    nom = np.array(s["start"] + s["target"])
+    da, db = np.array(a["start"] + a["target"]) - nom, np.array(b["start"] + b["target"]) - nom
+    ulp = np.spacing(np.maximum(np.abs(nom), 1.0))
+    ka, kb = da / ulp, db / ulp
+    assert np.all(np.abs(ka) >= 1) and np.all(np.abs(ka) <= 4) and np.allclose(ka, np.round(ka))
+    assert np.array_equal(kb, -ka)   # draw 1 mirrors draw 0
+    assert s["start"] == [0.75, -3.2, 1.1]   # the input is not changed
+    other = perturbed_scenario({**s, "id": "s00008"}, 0, 2)
+    assert other["start"] != a["start"] or other["target"] != a["target"]   # seeded by the scenario id
+
+
+@pytest.mark.slow
+def test_probe_on_a_tiny_benchmark_stores_ranges_around_the_nominal_aggregates(tmp_path):
+    """A tiny benchmark with 2 draws: the nominal aggregates are those of the same run without
+    draws (the block is the only new key), every stored range contains the nominal value, the
+    draws' chunk files sit inside the chunk folder; a rerun resumes every draw."""
+    from tests.test_benchmark import run_in
+
+    extra = ["benchmark.n_scenarios=6", "sim.t_max=12.0"]
+    plain = run_in(tmp_path / "a", *extra)
+    probed = run_in(tmp_path / "b", *extra, "benchmark.stability_draws=2")
+    st = probed.pop("stability")
+    strip = lambda d: {k: v for k, v in d.items() if k not in ("ran", "skipped")}  # noqa: E731
+    assert strip(probed) == strip(plain)
+    assert st["draws"] == 2 and set(st["flips"]) == {a["name"] for a in probed["arms"]}
+    for r, s in zip(probed["rates"], st["rates"]):
+        for status in probed["statuses"]:
+            lo, hi = s[status]["count"]
+            assert lo <= r[status]["count"] <= hi and s[status]["flips"] <= r["n"]
+    for c, s in zip(probed["comparisons"], st["comparisons"]):
+        if c["median_diff"] is not None:
+            assert s["median_diff"][0] <= c["median_diff"] <= s["median_diff"][1]
+            assert s["wilcoxon_p"][0] <= c["wilcoxon_p"] <= s["wilcoxon_p"][1]
+    for k in (1, 2):
+        assert len(list((tmp_path / "b" / "chunks" / f"draw-{k}" / "chunks").glob("chunk-*.parquet"))) == 2
+    again = run_in(tmp_path / "b", *extra, "benchmark.stability_draws=2")
+    assert again["ran"] == 0 and again["stability"] == st
+    assert json.loads((tmp_path / "b" / "aggregates.json").read_text())["stability"] == json.loads(json.dumps(st))
+    assert all(math.isfinite(v) for s in st["comparisons"] for v in (s["wilcoxon_p"] or []))
