@@ -6,7 +6,8 @@ Compares the working tree's committed outputs with those at ``REV`` (default HEA
 * ``results/*/metrics.json``: every number within its stored spread (blfmpc.analysis.stability.compare_docs:
   max(rel 1e-6, abs 1e-9, 4 x the spread of the baseline's stability block), statuses exactly);
 * ``results/benchmark*/aggregates.json``: :func:`compare_aggregates` (rates, counts, statuses
-  and verdicts exactly; medians, bootstrap intervals and p-values at the level that is stable);
+  and verdicts exactly; medians, bootstrap intervals and p-values at the level that is stable:
+  within the baseline's stored ranges when it has a stability block, benchmark.stability_draws);
 * ``REPLICATION.md`` and ``README.md`` must not change at all;
 * every other changed file (figures, manifests, summary rows, thinned trajectories) is derived
   from a table's runs: accepted when that table's metrics file is within spread, else reported.
@@ -42,13 +43,115 @@ def _close(a, b, tol) -> bool:
 
 
 def compare_aggregates(new: dict, old: dict) -> list[str]:
-    """Differences between two benchmark aggregates documents beyond the stable level (module
-    constants), one line each. Rates, counts, n, statuses, arms, levels and every verdict of
-    experiments.benchmark_report exactly (the Wilson intervals, functions of the counts, to 1e-9)."""
+    """Differences between two benchmark aggregates documents beyond the stable level, one line
+    each. When the baseline ``old`` has a stability block (benchmark.stability_draws > 0):
+    :func:`compare_within_stored`. Without one, the module constants: rates, counts, n,
+    statuses, arms, levels and every verdict of experiments.benchmark_report exactly (the Wilson
+    intervals, functions of the counts, to 1e-9)."""
+    if old.get("stability"):
+        return compare_within_stored(new, old)
+    return _compare_fixed(new, old)
+
+
+# With a stored stability block: each median, bootstrap end and win share within
+# max(floor, SPREAD_FACTOR x its stored range's width) of the baseline; p in log10 the same way.
+# The floors cover what a rerun moves when no draw moved it (the stored range is a point):
+STORED_FLOOR_CI = 0.05      # medians and CI ends: 5 % of the baseline CI's width
+STORED_FLOOR_P_LOG10 = 0.01  # p-values: 0.01 in log10 (2.3 %)
+SPREAD_FACTOR = 4.0         # as blfmpc.analysis.stability.SPREAD_FACTOR for the tables
+
+
+def _in_range(v, rng, slack: float) -> bool:
+    return isinstance(v, (int, float)) and rng is not None and rng[0] - slack <= v <= rng[1] + slack
+
+
+def compare_within_stored(new: dict, old: dict) -> list[str]:
+    """Differences beyond the baseline's stored ranges (its ``stability`` block): rates, counts,
+    n and Wilson ends exactly where the stored range is one value, within it where the draws
+    moved it (a status that flips under an ulp); every verdict (the stable 'X or Y' texts of
+    blfmpc.analysis.benchmark_claims) exactly; medians, CI ends and win shares within
+    max(STORED_FLOOR_CI x the baseline CI's width, SPREAD_FACTOR x the stored range's width) of
+    the baseline; p within max(STORED_FLOOR_P_LOG10, SPREAD_FACTOR x the range's width) in log10
+    and on the same side of ALPHA unless the stored range straddles it. The stability blocks
+    themselves are not compared (a spread is machine-dependent)."""
+    from blfmpc.analysis.benchmark_claims import claim_rows, remedy_rows
+
+    st = old["stability"]
+    out = _compare_fixed({k: v for k, v in new.items() if k != "stability"},
+                         {k: v for k, v in old.items() if k != "stability"}, counts=False, stats=False, verdicts=False)
+    srates = {(r["arm"], r["level"]): r for r in st.get("rates", [])}
+    rn = {(r["arm"], r["level"]): r for r in new.get("rates", [])}
+    for r in old.get("rates", []):
+        k = (r["arm"], r["level"])
+        w, s = rn.get(k), srates.get(k, {})
+        if w is None:
+            continue
+        if not _in_range(w["n"], s.get("n") or [r["n"], r["n"]], 0):
+            out.append(f"rates {k} n: {w['n']} vs {r['n']} (stored {s.get('n')})")
+        for status, v in r.items():
+            if not isinstance(v, dict):
+                continue
+            x, sr = w.get(status) or {}, s.get(status) or {}
+            rng = sr.get("count") or [v["count"], v["count"]]
+            ok = _in_range(x.get("count"), rng, 0) and all(
+                _in_range(a, (sr.get("ci") or [None, None])[i] or [b, b], 1e-9) for i, (a, b) in enumerate(zip(x.get("ci", []), v["ci"])))
+            if not ok:
+                out.append(f"rates {k} {status}: count {x.get('count')} vs {v['count']} (stored {rng})")
+    scomps = {(c.get("factor"), c["a"], c["b"], c["metric"]): c for c in st.get("comparisons", [])}
+    cn = {(c.get("factor"), c["a"], c["b"], c["metric"]): c for c in new.get("comparisons", [])}
+    for b in old.get("comparisons", []):
+        k = (b.get("factor"), b["a"], b["b"], b["metric"])
+        a, s = cn.get(k), scomps.get(k, {})
+        if a is None:
+            continue
+        if not _in_range(a["n"], s.get("n") or [b["n"], b["n"]], 0):
+            out.append(f"comparison {k}: n {a['n']} vs {b['n']} (stored {s.get('n')})")
+            continue
+        if b.get("median_diff") is None:
+            if a.get("median_diff") is not None and not s.get("median_diff"):
+                out.append(f"comparison {k}: median {a.get('median_diff')} vs None")
+            continue
+        width = (b["ci"][1] - b["ci"][0]) if b.get("ci") and None not in b["ci"] else 0.0
+        floor = max(STORED_FLOOR_CI * width, 1e-6 * abs(b["median_diff"]), 1e-9)
+
+        def tol(rng):
+            return max(floor, SPREAD_FACTOR * ((rng[1] - rng[0]) if rng else 0.0))
+        pairs = [("median", a.get("median_diff"), b["median_diff"], s.get("median_diff"))]
+        pairs += [(f"ci[{i}]", (a.get("ci") or [None, None])[i], b["ci"][i], (s.get("ci") or [None, None])[i]) for i in (0, 1)]
+        for name, x, y, rng in pairs:
+            if not _close(x, y, tol(rng)):
+                out.append(f"comparison {k}: {name} {x} vs {y} (tolerance {tol(rng):.3g}, stored {rng})")
+        for w in ("a_wins", "b_wins", "ties"):
+            rng = s.get(w)
+            t = max(1.0 / max(b["n"], 1) + 1e-12, SPREAD_FACTOR * ((rng[1] - rng[0]) if rng else 0.0))
+            if b.get(w) is not None and not _close(a.get(w), b[w], t):
+                out.append(f"comparison {k}: {w} {a.get(w)} vs {b[w]} (tolerance {t:.3g})")
+        p, q, rng = a.get("wilcoxon_p"), b.get("wilcoxon_p"), s.get("wilcoxon_p")
+        if q is None:
+            continue
+        lw = (math.log10(rng[1]) - math.log10(rng[0])) if rng and rng[0] > 0 else 0.0
+        t = max(STORED_FLOOR_P_LOG10, SPREAD_FACTOR * lw)
+        straddles = bool(rng) and rng[0] < ALPHA <= rng[1]
+        if p is None or (not straddles and (p < ALPHA) != (q < ALPHA)) or (
+                min(p, q) > 1e-12 and abs(math.log10(p) - math.log10(q)) > t):
+            out.append(f"comparison {k}: p {p} vs {q} (log10 tolerance {t:.3g}, stored {rng})")
+    vn = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(new)]
+    vo = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(old)]
+    if vn != vo:
+        out.append(f"benchmark verdicts: {vn} vs {vo}")
+    rn_, ro_ = ([(r["base"], r["remedy"], r["verdict"]) for r in remedy_rows(d)] for d in (new, old))
+    if rn_ != ro_:
+        out.append(f"remedy verdicts: {rn_} vs {ro_}")
+    return out
+
+
+def _compare_fixed(new: dict, old: dict, counts: bool = True, stats: bool = True, verdicts: bool = True) -> list[str]:
+    """:func:`compare_aggregates` without a stored stability block (``counts``, ``stats``,
+    ``verdicts``: which parts to compare besides the top-level keys)."""
     from blfmpc.analysis.benchmark_claims import claim_rows, remedy_rows
 
     out: list[str] = []
-    for key in sorted((set(new) | set(old)) - {"rates", "comparisons", *NOT_COMPARED}):
+    for key in sorted((set(new) | set(old)) - {"rates", "comparisons", "stability", *NOT_COMPARED}):
         a, b = new.get(key), old.get(key)
         if key == "steps_total":
             if not _close(a, b, STEPS_REL * abs(b or 0)):
@@ -59,7 +162,7 @@ def compare_aggregates(new: dict, old: dict) -> list[str]:
     rn, ro = rates(new), rates(old)
     if set(rn) != set(ro):
         out.append(f"rates: arms x levels {sorted(set(rn) ^ set(ro))} in one only")
-    for k in sorted(set(rn) & set(ro)):
+    for k in sorted(set(rn) & set(ro)) if counts else ():
         for st, v in ro[k].items():
             w = rn[k].get(st)
             if isinstance(v, dict):
@@ -72,7 +175,7 @@ def compare_aggregates(new: dict, old: dict) -> list[str]:
     cn, co = comps(new), comps(old)
     if set(cn) != set(co):
         out.append(f"comparisons: {sorted(set(cn) ^ set(co))} in one only")
-    for k in sorted(set(cn) & set(co), key=str):
+    for k in sorted(set(cn) & set(co), key=str) if stats else ():
         a, b = cn[k], co[k]
         if a["n"] != b["n"] or a.get("better") != b.get("better"):
             out.append(f"comparison {k}: n / better {a['n']}, {a.get('better')} vs {b['n']}, {b.get('better')}")
@@ -90,6 +193,8 @@ def compare_aggregates(new: dict, old: dict) -> list[str]:
         for w in ("a_wins", "b_wins", "ties"):
             if b.get(w) is not None and not _close(a.get(w), b[w], WIN_PAIRS / max(b["n"], 1) + 1e-12):
                 out.append(f"comparison {k}: {w} {a.get(w)} vs {b[w]}")
+    if not verdicts:
+        return out
     vn = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(new)]
     vo = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(old)]
     if vn != vo:

@@ -222,3 +222,35 @@ def test_probe_on_a_tiny_benchmark_stores_ranges_around_the_nominal_aggregates(t
     assert again["ran"] == 0 and again["stability"] == st
     assert json.loads((tmp_path / "b" / "aggregates.json").read_text())["stability"] == json.loads(json.dumps(st))
     assert all(math.isfinite(v) for s in st["comparisons"] for v in (s["wilcoxon_p"] or []))
+
+
+def test_check_outputs_compares_within_the_stored_ranges():
+    """experiments.check_outputs with a baseline that has a stability block: itself and a draw
+    inside the stored ranges pass; a count beyond its range, a median beyond 4 x its range
+    (and the floor), a p beyond its log10 range and a verdict that changes are reported."""
+    from experiments.check_outputs import STORED_FLOOR_CI, compare_aggregates
+
+    old = _with_block(_committed("benchmark"))
+    assert compare_aggregates(old, old) == []
+    inside, _ = _move(old, 1.0)
+    assert compare_aggregates(inside, old) == []
+    bad = copy.deepcopy(old)   # a status that no draw flipped moves
+    r = next(r for r in bad["rates"] if r["arm"] == "ellipse_mpc" and r["level"] == "all")
+    lo, hi = next(s for s in old["stability"]["rates"] if s["arm"] == "ellipse_mpc" and s["level"] == "all")["stalled"]["count"]
+    r["stalled"]["count"] = hi + 1
+    assert any("stalled" in line for line in compare_aggregates(bad, old))
+    bad = copy.deepcopy(old)
+    c = next(c for c in bad["comparisons"] if c["metric"] == "tv_omega" and c["a"] == "ellipse_mpc" and c["b"] == "ellipse_tanh")
+    s = next(x for x in old["stability"]["comparisons"] if (x["a"], x["b"], x["metric"]) == (c["a"], c["b"], c["metric"]))
+    width = s["median_diff"][1] - s["median_diff"][0]
+    c["median_diff"] += 4.0 * width * 1.01 + STORED_FLOOR_CI * (c["ci"][1] - c["ci"][0])
+    assert any("median" in line for line in compare_aggregates(bad, old))
+    bad = copy.deepcopy(old)
+    c = next(c for c in bad["comparisons"] if c["metric"] == "tv_omega" and c["a"] == "ellipse_tanh")   # p 1.7e-4
+    c["wilcoxon_p"] *= 10.0   # the stored range spans a factor 1.5 ** 2 (0.35 in log10): 4 x that is 1.4 > 1
+    assert not any(" p " in line for line in compare_aggregates(bad, old))
+    c["wilcoxon_p"] *= 1e2
+    assert any(" p " in line for line in compare_aggregates(bad, old))
+    bad = copy.deepcopy(old)   # a rerun whose own draws reach another verdict (its block says so)
+    bad["stability"]["verdicts"]["claims"]["path"] = ["does not hold"]
+    assert any("benchmark verdicts" in line for line in compare_aggregates(bad, old))
