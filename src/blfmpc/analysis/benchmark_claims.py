@@ -81,7 +81,8 @@ def claim_rows(doc: dict) -> list[dict]:
 
 CLAIM_WORST_FIRST = ("does not hold", "mixed", "inconclusive", "not checkable", "partly", "holds")
 CLASS_WORST_FIRST = ("contradicts", "inconclusive", "no data", "supports")
-REMEDY_WORST_FIRST = ("RAISES", "no clear change", "become timeouts", "reaches P_T more often")
+REMEDY_WORST_FIRST = ("RAISES", "no clear change", "no paired change", "become timeouts", "reaches P_T more often")
+ALPHA = 0.05   # the level of the paired exact McNemar tests (issue 20)
 
 
 def stable_text(seen, worst_first) -> str:
@@ -99,7 +100,7 @@ def worst(text: str) -> str:
 def reached_verdicts(docs) -> dict:
     """Every verdict the aggregates ``docs`` (the nominal run's and each perturbed draw's)
     reach, for the stability block: claims, the classes of each claim's comparisons, remedies."""
-    claims, classes, remedies = {}, {}, {}
+    claims, classes, remedies, paired = {}, {}, {}, {}
     for d in docs:
         for r in _claim_rows(d):
             claims.setdefault(r["id"], set()).add(r["verdict"])
@@ -109,9 +110,12 @@ def reached_verdicts(docs) -> dict:
                     cl[k].add(c)
         for r in _remedy_rows(d):
             remedies.setdefault(f"{r['remedy']} vs {r['base']}", set()).add(r["verdict"])
+        for r in paired_reach_rows({k: v for k, v in d.items() if k != "stability"}):
+            paired.setdefault(f"{r['a']} vs {r['b']}", set()).add(r["reading"])
     return {"claims": {k: sorted(v) for k, v in claims.items()},
             "classes": {k: [sorted(c) for c in v] for k, v in classes.items()},
-            "remedies": {k: sorted(v) for k, v in remedies.items()}}
+            "remedies": {k: sorted(v) for k, v in remedies.items()},
+            **({"paired": {k: sorted(v) for k, v in paired.items()}} if paired else {})}
 
 
 # ----------------------------------------------------------------------------------------
@@ -122,11 +126,15 @@ def _pairs(doc: dict):
     st = doc.get("stability") or {}
     key_r = lambda r: (r["arm"], r["level"])  # noqa: E731
     key_c = lambda c: (c.get("factor"), c["a"], c["b"], c["metric"])  # noqa: E731
-    for part, key in (("rates", key_r), ("comparisons", key_c)):
+    key_o = lambda c: (c.get("factor"), c["a"], c["b"], c["outcome"])  # noqa: E731
+    for part, key in (("rates", key_r), ("comparisons", key_c), ("paired_outcomes", key_o)):
         ranges = {key(x): x for x in st.get(part, [])}
         for x in doc.get(part, []):
             if key(x) in ranges:
                 yield part, x, ranges[key(x)]
+
+
+_NAMES = ("arm", "level", "a", "b", "metric", "factor", "outcome")   # what names an entry (not a statistic)
 
 
 def _ranged_fields(nominal: dict, rng: dict):
@@ -153,7 +161,7 @@ def at_end(doc: dict, end: str) -> dict:
     out = copy.deepcopy(doc)
     i = 0 if end == "lo" else 1
     for _, x, r in _pairs(out):
-        for cont, k, rng in list(_ranged_fields(x, {kk: vv for kk, vv in r.items() if kk not in ("arm", "level", "a", "b", "metric", "factor")})):
+        for cont, k, rng in list(_ranged_fields(x, {kk: vv for kk, vv in r.items() if kk not in _NAMES})):
             cont[k] = rng[i]
     return out
 
@@ -168,7 +176,7 @@ def ranged(doc: dict) -> dict:
 
     out = copy.deepcopy(doc)
     for _, x, r in _pairs(out):
-        for cont, k, (lo, hi) in list(_ranged_fields(x, {kk: vv for kk, vv in r.items() if kk not in ("arm", "level", "a", "b", "metric", "factor")})):
+        for cont, k, (lo, hi) in list(_ranged_fields(x, {kk: vv for kk, vv in r.items() if kk not in _NAMES})):
             v = cont[k]
             cont[k] = RangedInt(v, lo, hi) if isinstance(v, int) and not isinstance(v, bool) else Ranged(v, lo, hi)
     return out
@@ -217,7 +225,7 @@ def sensitivity_note(doc: dict) -> str:
     n_flip = sum(flips.values())
     fl = (", ".join(f"`{a}` {n}" for a, n in sorted(flips.items()) if n) or "none")
     wide = sum(1 for _, x, r in _pairs(doc) for _c, _k, (lo, hi) in
-               _ranged_fields(x, {k: v for k, v in r.items() if k not in ("arm", "level", "a", "b", "metric", "factor")})
+               _ranged_fields(x, {k: v for k, v in r.items() if k not in _NAMES})
                if lo != hi)
     return (f"Rounding sensitivity: every run was rerun {st['draws']} times with its start and target moved by 1-4 ulps "
             f"and each rerun aggregated alone; {n_flip} runs change status under it ({fl}), and {wide} of the statistics "
@@ -262,6 +270,7 @@ def section(doc: dict) -> str:
         if r["level"] == "all":
             cell = lambda s: f"{num(r[s]['rate'], '.1f', 100)} % {ci_text(r[s]['ci'][0], r[s]['ci'][1], '.1f', 100)}"  # noqa: E731
             lines.append(f"| {r['arm']} | " + " | ".join(cell(s) for s in ("reached", "collision", "stalled", "timeout")) + " |")
+    lines += paired_reach_lines(raw)
     lines += ["", "| claim | paired comparisons (median of a - b, bootstrap 95 % CI) | verdict in general |", "|---|---|---|"]
     comps = {(x.get("factor"), x["a"], x["b"], x["metric"]): x for x in doc["comparisons"]}
     for row in rows:
@@ -278,6 +287,46 @@ def section(doc: dict) -> str:
         lines += ["", note]
     extra = remedy_section(raw)
     return "\n".join(lines) + "\n" + ("\n" + extra if extra else "")
+
+
+def paired_reach_rows(doc: dict) -> list[dict]:
+    """Reach outcomes paired per scenario for every factor pair other than a remedy's (the
+    model and heading factors): the discordant counts, the exact McNemar p and the reading
+    ('a reaches P_T more often', 'b ...', 'no paired difference' at the 5 % level); with a
+    stability block, every reading reached, worst first."""
+    def rows_of(d):
+        out = []
+        for c in d.get("paired_outcomes", []):
+            if c["outcome"] != "reached" or c.get("factor") == "overrides":
+                continue
+            more = c["mcnemar_p"] < ALPHA and c["a_only"] != c["b_only"]
+            who = c["a"] if c["a_only"] > c["b_only"] else c["b"]
+            out.append({**c, "reading": f"`{who}` reaches P_T more often" if more else "no paired difference"})
+        return out
+    rows = rows_of(doc)
+    if doc.get("stability"):
+        ends = [rows_of(at_end(doc, e)) for e in ("lo", "hi")]
+        seen = doc["stability"].get("verdicts", {}).get("paired", {})
+        for i, r in enumerate(rows):
+            vs = set(seen.get(f"{r['a']} vs {r['b']}", [])) | {e[i]["reading"] for e in ends}
+            r["reading"] = stable_text(vs, ("no paired difference",))
+    return rows
+
+
+def paired_reach_lines(doc: dict) -> list[str]:
+    """Markdown lines of :func:`paired_reach_rows` (none without paired outcomes)."""
+    rows = paired_reach_rows(doc)
+    if not rows:
+        return []
+    rg = {(c["a"], c["b"], c["outcome"]): c for c in ranged(doc).get("paired_outcomes", [])}
+    lines = ["", "Reach outcomes paired per scenario (exact McNemar test of the discordant scenarios, "
+                 "scipy.stats.binomtest; beside the unpaired Wilson intervals above):", "",
+             "| a vs b | factor | both reach | a only | b only | neither | McNemar p | reading |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        c = rg[(r["a"], r["b"], "reached")]
+        lines.append(f"| `{r['a']}` vs `{r['b']}` | {r['factor']} | {num(c['both'], 'd')} | {num(c['a_only'], 'd')} | "
+                     f"{num(c['b_only'], 'd')} | {num(c['neither'], 'd')} | {num(c['mcnemar_p'], '.2g')} | {r['reading']} |")
+    return lines
 
 
 def remedy_rows(doc: dict) -> list[dict]:
@@ -313,16 +362,28 @@ def _remedy_rows(doc: dict) -> list[dict]:
             continue
         costs = {c["metric"]: c for c in doc["comparisons"]
                  if c.get("factor") == "overrides" and c["a"] == x["a"] and c["b"] == x["b"]}
-        lower_stall = rem["stalled"]["ci"][1] < base["stalled"]["ci"][0]
-        collision_ok = rem["collision"]["rate"] <= base["collision"]["ci"][1]
-        more_reached = rem["reached"]["ci"][0] > base["reached"]["ci"][1]
+        po = {c["outcome"]: c for c in doc.get("paired_outcomes", []) if (c["a"], c["b"]) == (x["a"], x["b"])}
+        if po:   # paired (issue 20): exact McNemar on the discordant scenarios (a = base, b = remedy)
+            sig = lambda o, more: po[o]["mcnemar_p"] < ALPHA and (po[o]["b_only"] > po[o]["a_only"]) == more  # noqa: E731
+            lower_stall = sig("stalled", False)
+            collision_ok = rem["collision"]["rate"] <= base["collision"]["ci"][1] and not sig("collision", True)
+            more_reached = sig("reached", True)
+        else:    # aggregates written before the paired outcomes: the Wilson intervals alone
+            lower_stall = rem["stalled"]["ci"][1] < base["stalled"]["ci"][0]
+            collision_ok = rem["collision"]["rate"] <= base["collision"]["ci"][1]
+            more_reached = rem["reached"]["ci"][0] > base["reached"]["ci"][1]
         verdict = ("lowers the stall rate, collisions within the interval" if lower_stall and collision_ok else
                    "lowers the stall rate but RAISES the collision rate" if lower_stall else
                    "no clear change in the stall rate" + ("" if collision_ok else "; RAISES the collision rate"))
-        verdict += ("; reaches P_T more often beyond the intervals" if more_reached else
-                    "; the reached rate is not higher beyond the intervals (the stalls become timeouts)"
-                    if lower_stall else "")
-        rows.append({"base": x["a"], "remedy": x["b"], "base_rates": base, "remedy_rates": rem, "costs": costs,
+        if po:
+            verdict = verdict.replace("no clear change in the stall rate", "no paired change in the stall rate")
+            verdict += ("; reaches P_T more often (paired)" if more_reached else
+                        "; reaches P_T no more often (paired; the stalls become timeouts)" if lower_stall else "")
+        else:
+            verdict += ("; reaches P_T more often beyond the intervals" if more_reached else
+                        "; the reached rate is not higher beyond the intervals (the stalls become timeouts)"
+                        if lower_stall else "")
+        rows.append({"base": x["a"], "remedy": x["b"], "base_rates": base, "remedy_rates": rem, "costs": costs, "paired": po,
                      "lower_stall": lower_stall, "collision_ok": collision_ok, "more_reached": more_reached,
                      "verdict": verdict})
     return rows
@@ -349,14 +410,27 @@ def remedy_section(doc: dict, folder: str | None = None, other: dict | None = No
         source = (f"Benchmark `{doc['benchmark']}`: {doc['n_scenarios']} scenarios ({doc['set']}"
                   + (f"; the same scenarios as `{other['benchmark']}` above" if same else "")
                   + ")" + (f", {folder}" if folder else "") + ". ")
+    paired = all(r["paired"] for r in rows)
+    rule = ("Rule (paired on the scenarios, exact McNemar test of the discordant ones at the 5 % level): it lowers "
+            "the stall rate when significantly more scenarios stall with the base arm only than with the remedy only; "
+            "it reaches P_T more often when significantly more scenarios are reached by the remedy only; its collision "
+            "rate must not exceed the base arm's Wilson upper bound nor be significantly higher (paired). "
+            if paired else
+            "Rule: it lowers the stall rate when its Wilson interval lies entirely below the base arm's; its collision "
+            "rate must not exceed the base arm's Wilson upper bound; it reaches P_T more often when its reached-rate "
+            "interval lies entirely above the base arm's. ")
     lines = ["### Escaping local minima on the benchmark", "",
-             source + "Each remedy arm is the arm it modifies plus its overrides, run on the same scenarios. Rule: it lowers "
-             "the stall rate when its Wilson interval lies entirely below the base arm's; its collision rate must "
-             "not exceed the base arm's Wilson upper bound; it reaches P_T more often when its reached-rate interval "
-             "lies entirely above the base arm's. Costs: paired medians (remedy - base) on the scenarios "
-             "both reach.", "",
-             "| remedy vs base | stalled | timeout | collision | reached | path ratio cost | S_rest cost | verdict |",
-             "|---|---|---|---|---|---|---|---|"]
+             source + "Each remedy arm is the arm it modifies plus its overrides, run on the same scenarios. " + rule
+             + "Costs: paired medians (remedy - base) on the scenarios both reach.", "",
+             "| remedy vs base | stalled | timeout | collision | reached | "
+             + ("paired: reached by remedy only / base only (p) | stalled with base only / remedy only (p) | " if paired else "")
+             + "path ratio cost | S_rest cost | verdict |",
+             "|---|---|---|---|---|---|---|" + ("---|---|" if paired else "") + "---|"]
+    po = {(c["a"], c["b"], c["outcome"]): c for c in rg.get("paired_outcomes", [])}
+
+    def disc(r, o, first, second):
+        c = po[(r["base"], r["remedy"], o)]
+        return f"{num(c[first], 'd')} / {num(c[second], 'd')} ({num(c['mcnemar_p'], '.2g')})"
     for r in rows:
         cost = lambda m: (f"{num(neg(r['costs'][m]['median_diff']), '.3g')} "  # noqa: E731
                           f"{ci_text(neg(r['costs'][m]['ci'][1]), neg(r['costs'][m]['ci'][0]), '.3g')}, "
@@ -366,7 +440,8 @@ def remedy_section(doc: dict, folder: str | None = None, other: dict | None = No
         lines.append(f"| `{r['remedy']}` vs `{r['base']}` | {pct(m, 'stalled')} vs {pct(b, 'stalled')} | "
                      f"{pct(m, 'timeout')} vs {pct(b, 'timeout')} | "
                      f"{pct(m, 'collision')} vs {pct(b, 'collision')} | {pct(m, 'reached')} vs {pct(b, 'reached')} | "
-                     f"{cost('path_ratio')} | {cost('S_rest')} | **{r['verdict']}** |")
+                     + (f"{disc(r, 'reached', 'b_only', 'a_only')} | {disc(r, 'stalled', 'a_only', 'b_only')} | " if paired else "")
+                     + f"{cost('path_ratio')} | {cost('S_rest')} | **{r['verdict']}** |")
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"

@@ -162,3 +162,27 @@ def mcnemar_exact(a_only: int, b_only: int) -> float:
     if n == 0:
         return 1.0
     return float(binomtest(counts[0], n, 0.5, alternative="two-sided").pvalue)
+
+
+def paired_outcome(df: pd.DataFrame, arm_a: str, arm_b: str, outcome: str) -> dict:
+    """Paired binary outcome (status == ``outcome``) of two arms on the scenarios both ran: the
+    2 x 2 table (``both``, ``a_only``, ``b_only``, ``neither``) and the exact McNemar p of its
+    discordant pairs (:func:`mcnemar_exact`)."""
+    df = _sorted(df)
+    a = df[df["arm"] == arm_a].set_index("scenario")["status"] == outcome
+    b = df[df["arm"] == arm_b].set_index("scenario")["status"] == outcome
+    both = pd.concat([a.rename("a"), b.rename("b")], axis=1, join="inner").sort_index()
+    ka, kb = both["a"].to_numpy(bool), both["b"].to_numpy(bool)
+    a_only, b_only = int(np.sum(ka & ~kb)), int(np.sum(~ka & kb))
+    return {"a": arm_a, "b": arm_b, "outcome": outcome, "n": int(len(both)), "both": int(np.sum(ka & kb)),
+            "a_only": a_only, "b_only": b_only, "neither": int(np.sum(~ka & ~kb)), "mcnemar_p": mcnemar_exact(a_only, b_only)}
+
+
+def paired_outcomes(df: pd.DataFrame, arms: Sequence[Mapping], outcomes: Sequence[str] = ("reached", "stalled", "collision")) -> list[dict]:
+    """:func:`paired_outcome` for every factor pair of ``arms`` (:func:`factor_pairs`) and every
+    outcome, each with its ``factor``."""
+    out = []
+    for a, b, factor in factor_pairs(arms):
+        for o in outcomes:
+            out.append({**paired_outcome(df, a, b, o), "factor": factor})
+    return out

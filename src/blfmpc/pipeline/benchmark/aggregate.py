@@ -29,7 +29,7 @@ def set_digest(scenarios) -> str:
 def aggregate(plan: Plan, df) -> dict:
     """The aggregates document (deterministic: no wall times)."""
     from blfmpc.pipeline.bench_run import STATUSES, construction_notes
-    from blfmpc.analysis.stats import comparisons, rates
+    from blfmpc.analysis.stats import comparisons, paired_outcomes, rates
 
     spec = plan.spec
     levels = sorted(df["level"].unique(), key=lambda v: (not _is_num(v), float(v) if _is_num(v) else 0.0, v))
@@ -48,6 +48,7 @@ def aggregate(plan: Plan, df) -> dict:
         "rates": rates(df, STATUSES),
         "comparisons": comparisons(df, spec.arms, spec.compare, seed=spec.seed, n_resamples=spec.bootstrap_resamples),
         "steps_total": int(df["steps"].sum()),
+        "paired_outcomes": paired_outcomes(df, spec.arms),   # exact McNemar per factor pair (issue 20)
     }
     if plan.gen is not None:
         g = plan.gen
@@ -237,7 +238,13 @@ def doc_ranges(docs: list) -> dict:
                       "ci": [_span([(x["ci"] or [None, None])[0] for x in cs]), _span([(x["ci"] or [None, None])[1] for x in cs])],
                       "wilcoxon_p": _span([x["wilcoxon_p"] for x in cs]),
                       **{w: _span([x.get(w) for x in cs]) for w in ("a_wins", "b_wins", "ties")}})
+    po = []
+    for j, c in enumerate(doc.get("paired_outcomes", [])):
+        cs = [d["paired_outcomes"][j] for d in docs]
+        po.append({"factor": c.get("factor"), "a": c["a"], "b": c["b"], "outcome": c["outcome"],
+                   **{k: _span([x[k] for x in cs]) for k in ("n", "both", "a_only", "b_only", "neither", "mcnemar_p")}})
     return {"perturbation": PERTURBATION.replace("experiment/run", "benchmark/scenario id") +
             "; one draw per scenario and rerun of every arm, each aggregated alone",
             "draws": len(docs) - 1, "rates": rates, "flips": {}, "comparisons": comps,
-            "steps_total": _span([d["steps_total"] for d in docs]), "verdicts": reached_verdicts(docs)}
+            "steps_total": _span([d["steps_total"] for d in docs]), "verdicts": reached_verdicts(docs),
+            **({"paired_outcomes": po} if po else {})}

@@ -1,0 +1,75 @@
+"""Paired reach outcomes (issue 20, item 4): the 2 x 2 table per factor pair from a hand-made
+run table, the exact McNemar p against hand values, and the remedy verdict that uses it."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from blfmpc.analysis.benchmark_claims import paired_reach_rows, remedy_rows, remedy_section, section
+from blfmpc.analysis.stats import paired_outcome, paired_outcomes
+from blfmpc.analysis.stats import wilson_interval
+from tests.test_benchmark_remedy import _doc
+
+
+def test_paired_table_from_a_hand_made_run_table():
+    # scenario: s1 both reach, s2 a only, s3 a only, s4 b only, s5 neither; s6 only a ran (not paired)
+    st = {"a": ["reached", "reached", "reached", "stalled", "timeout", "reached"],
+          "b": ["reached", "stalled", "collision", "reached", "stalled"]}
+    rows = [{"scenario": f"s{i + 1}", "arm": arm, "status": s} for arm, ss in st.items() for i, s in enumerate(ss)]
+    df = pd.DataFrame(rows).sample(frac=1.0, random_state=3)   # order does not matter
+    c = paired_outcome(df, "a", "b", "reached")
+    assert (c["n"], c["both"], c["a_only"], c["b_only"], c["neither"]) == (5, 1, 2, 1, 1)
+    assert c["mcnemar_p"] == 1.0   # binomial(2 of 3, 1/2), two-sided: 2 * (3/8 + 1/8) = 1
+    s = paired_outcome(df, "a", "b", "stalled")
+    assert (s["a_only"], s["b_only"]) == (1, 2)
+    arms = [{"name": "a", "construction": "mvee", "controller": "proposed", "overrides": []},
+            {"name": "b", "construction": "min_circle", "controller": "proposed", "overrides": []}]
+    out = paired_outcomes(df, arms)
+    assert [(o["outcome"], o["factor"]) for o in out] == [("reached", "construction"), ("stalled", "construction"),
+                                                          ("collision", "construction")]
+
+
+def _paired(doc, reached, stalled, collision=(0, 0)):
+    """Add the paired outcomes base (a = e) vs remedy (b = e_vortex): (a_only, b_only) each."""
+    from blfmpc.analysis.stats import mcnemar_exact
+
+    doc["paired_outcomes"] = [{"a": "e", "b": "e_vortex", "factor": "overrides", "outcome": o, "n": 200, "both": 0,
+                               "a_only": ab[0], "b_only": ab[1], "neither": 200 - sum(ab), "mcnemar_p": mcnemar_exact(*ab)}
+                              for o, ab in (("reached", reached), ("stalled", stalled), ("collision", collision))]
+    return doc
+
+
+def test_the_paired_test_sees_what_overlapping_intervals_miss():
+    """The issue's case: the vortex reaches P_T where the base does not in 22 scenarios and the
+    reverse in 0. Unpaired, 108/200 vs 86/200 reached overlap (54.0 % [47.1, 60.8] vs 43.0 %
+    [36.3, 49.9]); paired, p = 2 * 0.5**22 = 4.8e-07: reaches P_T more often."""
+    doc = _doc(57, 0)
+    doc["rates"][1]["reached"] = {"count": 108, "rate": 0.54, "ci": list(wilson_interval(108, 200))}
+    doc["rates"][0]["reached"] = {"count": 86, "rate": 0.43, "ci": list(wilson_interval(86, 200))}
+    (row,) = remedy_rows(doc)
+    assert not row["more_reached"]   # the Wilson rule
+    (row,) = remedy_rows(_paired(doc, reached=(0, 22), stalled=(60, 3)))
+    assert row["more_reached"] and row["lower_stall"] and row["collision_ok"]
+    assert row["verdict"] == "lowers the stall rate, collisions within the interval; reaches P_T more often (paired)"
+    text = remedy_section(doc)
+    assert "22 / 0 (4.8e-07)" in text and "60 / 3 (" in text and "exact McNemar" in text
+    # 5 discordant collisions, none the other way: p = 0.0625, not significant, but the rate 2.5 % exceeds the
+    # base's Wilson upper bound 1.9 % (0/200): still flagged
+    doc["rates"][1]["collision"] = {"count": 5, "rate": 0.025, "ci": list(wilson_interval(5, 200))}
+    (row,) = remedy_rows(_paired(doc, reached=(0, 22), stalled=(60, 3), collision=(0, 5)))
+    assert not row["collision_ok"] and "RAISES" in row["verdict"]
+    # 8 stalls with the base only vs 2 with the remedy only: p = 0.109, no paired change
+    (row,) = remedy_rows(_paired(_doc(57, 0), reached=(0, 3), stalled=(8, 2)))
+    assert not row["lower_stall"] and not row["more_reached"] and "no paired change" in row["verdict"]
+
+
+def test_model_pairs_get_a_paired_reach_reading_in_the_section():
+    doc = {"n_scenarios": 200, "set": "generated, seed 1", "scenarios_with_path": 200, "constructions": {"mvee": "x"},
+           "rates": [], "comparisons": [],
+           "paired_outcomes": [{"a": "ellipse_mpc", "b": "circle_mpc", "factor": "construction", "outcome": "reached",
+                                "n": 200, "both": 60, "a_only": 25, "b_only": 10, "neither": 105, "mcnemar_p": 0.0167},
+                               {"a": "ellipse_mpc", "b": "ellipse_tanh", "factor": "controller", "outcome": "reached",
+                                "n": 200, "both": 80, "a_only": 5, "b_only": 5, "neither": 110, "mcnemar_p": 1.0}]}
+    rows = paired_reach_rows(doc)
+    assert [r["reading"] for r in rows] == ["`ellipse_mpc` reaches P_T more often", "no paired difference"]
+    assert "| `ellipse_mpc` vs `circle_mpc` | construction | 60 | 25 | 10 | 105 | 0.017 |" in section(doc)
