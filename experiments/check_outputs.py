@@ -77,8 +77,29 @@ def compare_within_stored(new: dict, old: dict) -> list[str]:
     from blfmpc.analysis.benchmark_claims import claim_rows, remedy_rows
 
     st = old["stability"]
-    out = _compare_fixed({k: v for k, v in new.items() if k != "stability"},
-                         {k: v for k, v in old.items() if k != "stability"}, counts=False, stats=False, verdicts=False)
+    ranged_parts = ("stability", "failures", "paired_outcomes")
+    out = _compare_fixed({k: v for k, v in new.items() if k not in ranged_parts},
+                         {k: v for k, v in old.items() if k not in ranged_parts}, counts=False, stats=False, verdicts=False)
+    # counts of the failure classes and of the paired outcomes (p is a function of them): within the stored ranges
+    for part, key, fields in (("failures", lambda f: f["arm"], None),
+                              ("paired_outcomes", lambda c: (c.get("factor"), c["a"], c["b"], c["outcome"]),
+                               ("n", "both", "a_only", "b_only", "neither"))):
+        if part not in old:
+            continue
+        stored = {key(x): x for x in st.get(part, [])}
+        got = {key(x): x for x in new.get(part, [])}
+        if set(got) != {key(x) for x in old[part]}:
+            out.append(f"{part}: entries {sorted(map(str, set(got) ^ {key(x) for x in old[part]}))} in one only")
+        for x in old[part]:
+            k, y, sx = key(x), got.get(key(x)), stored.get(key(x), {})
+            if y is None:
+                continue
+            pairs = ([(c, y["classes"].get(c), v, (sx.get("classes") or {}).get(c)) for c, v in x["classes"].items()]
+                     + [("failed", y.get("failed"), x["failed"], sx.get("failed"))]) if fields is None else [
+                (f, y.get(f), x[f], sx.get(f)) for f in fields]
+            for name, a, b, rng in pairs:
+                if not _in_range(a, rng or [b, b], 0):
+                    out.append(f"{part} {k} {name}: {a} vs {b} (stored {rng})")
     srates = {(r["arm"], r["level"]): r for r in st.get("rates", [])}
     rn = {(r["arm"], r["level"]): r for r in new.get("rates", [])}
     for r in old.get("rates", []):

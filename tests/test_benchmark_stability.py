@@ -64,10 +64,46 @@ def _drawn(doc: dict, k: int) -> dict:
         for key in ("a_wins", "b_wins"):
             c[key] = min(1.0, max(0.0, c[key] + sign / c["n"]))
     d["steps_total"] += 17 * sign
+    from blfmpc.analysis.stats import mcnemar_exact
+
+    for f in d.get("failures", []):
+        f["classes"]["local_minimum"] = max(0, f["classes"]["local_minimum"] + sign)
+    for c in d.get("paired_outcomes", []):
+        c["a_only"] = max(0, c["a_only"] + sign)
+        c["mcnemar_p"] = mcnemar_exact(c["a_only"], c["b_only"])
+    return d
+
+
+def _with_new_fields(doc: dict) -> dict:
+    """The committed aggregates (written before the paired outcomes and the failure classes)
+    with both made up from their rates, as a rerun now writes them."""
+    from blfmpc.analysis.failures import CLASSES
+    from blfmpc.analysis.stats import factor_pairs, mcnemar_exact
+
+    d = copy.deepcopy(doc)
+    rates = {r["arm"]: r for r in d["rates"] if r["level"] == "all"}
+    if "failures" not in d:
+        d["failures"] = []
+        for arm, r in rates.items():
+            cl = {c: 0 for c in CLASSES}
+            cl["local_minimum"], cl["oscillating"], cl["collision"] = (r["stalled"]["count"], r["timeout"]["count"],
+                                                                       r["collision"]["count"])
+            d["failures"].append({"arm": arm, "n": r["n"], "failed": r["n"] - r["reached"]["count"], "classes": cl})
+    if "paired_outcomes" not in d:
+        d["paired_outcomes"] = []
+        for a, b, factor in factor_pairs(d["arms"]):
+            for o in ("reached", "stalled", "collision"):
+                ka, kb = rates[a][o]["count"], rates[b][o]["count"]
+                both = max(0, min(ka, kb) - 5)
+                d["paired_outcomes"].append({"a": a, "b": b, "factor": factor, "outcome": o, "n": rates[a]["n"],
+                                             "both": both, "a_only": ka - both, "b_only": kb - both,
+                                             "neither": rates[a]["n"] - ka - kb + both,
+                                             "mcnemar_p": mcnemar_exact(ka - both, kb - both)})
     return d
 
 
 def _with_block(doc: dict) -> dict:
+    doc = _with_new_fields(doc)
     out = copy.deepcopy(doc)
     out["stability"] = doc_ranges([doc, _drawn(doc, 0), _drawn(doc, 1)])
     out["stability"]["flips"] = {r["arm"]: 1 for r in doc["rates"] if r["level"] == "all"}
@@ -101,6 +137,16 @@ def _move(doc: dict, where: float) -> tuple[dict, int]:
                     lo, hi = s[status]["ci"][i]
                     r[status]["ci"][i] = lo + where * (hi - lo)
                     n += lo != hi
+    fails = {f["arm"]: f for f in st.get("failures", [])}
+    for f in d.get("failures", []):
+        put(f, "failed", fails[f["arm"]]["failed"])
+        for c, rng in fails[f["arm"]]["classes"].items():
+            put(f["classes"], c, rng)
+    pos = {(c["factor"], c["a"], c["b"], c["outcome"]): c for c in st.get("paired_outcomes", [])}
+    for c in d.get("paired_outcomes", []):
+        sp = pos[(c["factor"], c["a"], c["b"], c["outcome"])]
+        for key in ("both", "a_only", "b_only", "neither", "mcnemar_p"):
+            put(c, key, sp[key])
     comps = {(c["factor"], c["a"], c["b"], c["metric"]): c for c in st["comparisons"]}
     for c in d["comparisons"]:
         s = comps[(c["factor"], c["a"], c["b"], c["metric"])]
@@ -128,6 +174,7 @@ def test_sections_do_not_move_when_each_statistic_moves_to_either_end_of_its_ran
     text = _render(ci, rem)
     assert "[" in text and " or " in text   # some numbers print as ranges, some verdict as 'X or Y'
     assert text.count("Rounding sensitivity:") == 4   # once per section
+    assert "local minimum far from P_T" in text and "McNemar p" in text
     total = 0
     for where in (0.0, 1.0):
         (ci2, n1), (rem2, n2) = _move(ci, where), _move(rem, where)

@@ -127,7 +127,8 @@ def _pairs(doc: dict):
     key_r = lambda r: (r["arm"], r["level"])  # noqa: E731
     key_c = lambda c: (c.get("factor"), c["a"], c["b"], c["metric"])  # noqa: E731
     key_o = lambda c: (c.get("factor"), c["a"], c["b"], c["outcome"])  # noqa: E731
-    for part, key in (("rates", key_r), ("comparisons", key_c), ("paired_outcomes", key_o)):
+    key_f = lambda c: c["arm"]  # noqa: E731
+    for part, key in (("rates", key_r), ("comparisons", key_c), ("paired_outcomes", key_o), ("failures", key_f)):
         ranges = {key(x): x for x in st.get(part, [])}
         for x in doc.get(part, []):
             if key(x) in ranges:
@@ -271,6 +272,7 @@ def section(doc: dict) -> str:
             cell = lambda s: f"{num(r[s]['rate'], '.1f', 100)} % {ci_text(r[s]['ci'][0], r[s]['ci'][1], '.1f', 100)}"  # noqa: E731
             lines.append(f"| {r['arm']} | " + " | ".join(cell(s) for s in ("reached", "collision", "stalled", "timeout")) + " |")
     lines += paired_reach_lines(raw)
+    lines += failure_lines(doc)
     lines += ["", "| claim | paired comparisons (median of a - b, bootstrap 95 % CI) | verdict in general |", "|---|---|---|"]
     comps = {(x.get("factor"), x["a"], x["b"], x["metric"]): x for x in doc["comparisons"]}
     for row in rows:
@@ -287,6 +289,26 @@ def section(doc: dict) -> str:
         lines += ["", note]
     extra = remedy_section(raw)
     return "\n".join(lines) + "\n" + ("\n" + extra if extra else "")
+
+
+def failure_lines(doc: dict) -> list[str]:
+    """Markdown lines of the failure classes per arm (:mod:`blfmpc.analysis.failures`; none
+    when the aggregates have no ``failures``); ``doc`` may be :func:`ranged` or not."""
+    from blfmpc.analysis.failures import CLASSES, LABELS, NEAR_M, PROGRESS
+
+    rows = doc.get("failures")
+    if not rows:
+        return []
+    used = [c for c in CLASSES if any((getattr(r["classes"][c], "hi", r["classes"][c])) for r in rows)]
+    lines = ["", f"Why runs did not reach P_T (blfmpc.analysis.failures: stalled within {NEAR_M:g} m of P_T is a "
+                 f"displaced rest point, farther a local minimum; a timeout is progressing when at least "
+                 f"{100 * PROGRESS:.0f} % of its path went toward P_T, else oscillating or circling):", "",
+             "| arm | not reached | " + " | ".join(LABELS[c] for c in used) + " |",
+             "|---|---|" + "---|" * len(used)]
+    for r in rows:
+        lines.append(f"| {r['arm']} | {num(r['failed'], 'd')} of {num(r['n'], 'd')} | "
+                     + " | ".join(num(r["classes"][c], "d") for c in used) + " |")
+    return lines
 
 
 def paired_reach_rows(doc: dict) -> list[dict]:
@@ -363,6 +385,7 @@ def _remedy_rows(doc: dict) -> list[dict]:
         costs = {c["metric"]: c for c in doc["comparisons"]
                  if c.get("factor") == "overrides" and c["a"] == x["a"] and c["b"] == x["b"]}
         po = {c["outcome"]: c for c in doc.get("paired_outcomes", []) if (c["a"], c["b"]) == (x["a"], x["b"])}
+        po = po if all(o in po for o in ("reached", "stalled", "collision")) else {}
         if po:   # paired (issue 20): exact McNemar on the discordant scenarios (a = base, b = remedy)
             sig = lambda o, more: po[o]["mcnemar_p"] < ALPHA and (po[o]["b_only"] > po[o]["a_only"]) == more  # noqa: E731
             lower_stall = sig("stalled", False)
@@ -442,6 +465,7 @@ def remedy_section(doc: dict, folder: str | None = None, other: dict | None = No
                      f"{pct(m, 'collision')} vs {pct(b, 'collision')} | {pct(m, 'reached')} vs {pct(b, 'reached')} | "
                      + (f"{disc(r, 'reached', 'b_only', 'a_only')} | {disc(r, 'stalled', 'a_only', 'b_only')} | " if paired else "")
                      + f"{cost('path_ratio')} | {cost('S_rest')} | **{r['verdict']}** |")
+    lines += failure_lines(rg)
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"

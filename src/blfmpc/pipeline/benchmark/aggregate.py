@@ -31,11 +31,21 @@ def aggregate(plan: Plan, df) -> dict:
     from blfmpc.pipeline.bench_run import STATUSES, construction_notes
     from blfmpc.analysis.stats import comparisons, paired_outcomes, rates
 
+    from blfmpc.analysis.failures import failure_table
+
     spec = plan.spec
+    d0: dict = {}
+
+    def note_d0(scenarios):   # the start's distance to P_T per scenario, as the digest streams the set
+        for sc in scenarios:
+            d0[sc["id"]] = math.hypot(float(sc["start"][0]) - float(sc["target"][0]),
+                                      float(sc["start"][1]) - float(sc["target"][1]))
+            yield sc
+    digest = set_digest(note_d0(ran_scenarios(plan)))
     levels = sorted(df["level"].unique(), key=lambda v: (not _is_num(v), float(v) if _is_num(v) else 0.0, v))
     doc = {
         "benchmark": spec.name,
-        "set_id": set_digest(ran_scenarios(plan)),
+        "set_id": digest,
         "results_id": plan.results_id,
         "set": plan.set_note if plan.gen is None else f"generated, seed {spec.seed}",
         "n_scenarios": int(df["scenario"].nunique()),
@@ -49,6 +59,7 @@ def aggregate(plan: Plan, df) -> dict:
         "comparisons": comparisons(df, spec.arms, spec.compare, seed=spec.seed, n_resamples=spec.bootstrap_resamples),
         "steps_total": int(df["steps"].sum()),
         "paired_outcomes": paired_outcomes(df, spec.arms),   # exact McNemar per factor pair (issue 20)
+        "failures": failure_table(df, d0, [a["name"] for a in spec.arms]),   # why a run did not reach P_T (issue 20)
     }
     if plan.gen is not None:
         g = plan.gen
@@ -86,7 +97,7 @@ def summary_md(doc: dict) -> str:
     """A compact Markdown summary of the aggregates; with a stability block, every statistic
     whose stored range prints differently at its two ends as [min, max], and a sentence on the
     probe (:func:`blfmpc.analysis.benchmark_claims.sensitivity_note`)."""
-    from blfmpc.analysis.benchmark_claims import ci_text, num, ranged, sensitivity_note
+    from blfmpc.analysis.benchmark_claims import ci_text, failure_lines, num, ranged, sensitivity_note
 
     note = sensitivity_note(doc)
     doc = ranged(doc)
@@ -109,6 +120,7 @@ def summary_md(doc: dict) -> str:
         lines.append(f"| {c['a']} vs {c['b']} | {c['metric']} ({c['better']} better) | {num(c['n'], 'd')} | "
                      f"{num(c['median_diff'], '.4g')} {ci_text(c['ci'][0], c['ci'][1], '.4g')} | "
                      f"{num(c['wilcoxon_p'], '.3g')} | {_pct(c['a_wins'])} % | {_pct(c['b_wins'])} % |")
+    lines += failure_lines(doc)
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"
@@ -243,8 +255,13 @@ def doc_ranges(docs: list) -> dict:
         cs = [d["paired_outcomes"][j] for d in docs]
         po.append({"factor": c.get("factor"), "a": c["a"], "b": c["b"], "outcome": c["outcome"],
                    **{k: _span([x[k] for x in cs]) for k in ("n", "both", "a_only", "b_only", "neither", "mcnemar_p")}})
+    fails = []
+    for j, f in enumerate(doc.get("failures", [])):
+        fs = [d["failures"][j] for d in docs]
+        fails.append({"arm": f["arm"], "n": _span([x["n"] for x in fs]), "failed": _span([x["failed"] for x in fs]),
+                      "classes": {c: _span([x["classes"][c] for x in fs]) for c in f["classes"]}})
     return {"perturbation": PERTURBATION.replace("experiment/run", "benchmark/scenario id") +
             "; one draw per scenario and rerun of every arm, each aggregated alone",
             "draws": len(docs) - 1, "rates": rates, "flips": {}, "comparisons": comps,
             "steps_total": _span([d["steps_total"] for d in docs]), "verdicts": reached_verdicts(docs),
-            **({"paired_outcomes": po} if po else {})}
+            **({"paired_outcomes": po} if po else {}), **({"failures": fails} if fails else {})}
