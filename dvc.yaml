@@ -247,6 +247,42 @@ stages:
       - results/benchmark_remedy/paired_differences.png:
           cache: false
 
+  # Beyond the paper (issue 20): the peer guidance laws beside the paper's on the CI set:
+  # benchmark=ci_peers (conf/benchmark/ci_peers.yaml extends ci.yaml) draws the same 200 scenarios and
+  # runs the 2 x 2 factorial, DS modulation and the CBF-QP filter with both models, and the paper's
+  # field with field.goal_factor=2 (Ge & Cui 2000); summary.md holds its paired tests and failure classes.
+  benchmark_peers:
+    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci_peers output.progress=false
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/benchmark.py
+      - experiments/summary.py
+    params:
+      - conf/config.yaml: [defaults, vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed,
+          escape, modulation, cbf_qp, marine, output]   # the results id hashes every section but experiment and output
+      - conf/benchmark/ci.yaml: [seed, n_scenarios, scenarios, generator, admissible_for, compare, bootstrap_resamples,
+          chunk_size, write_set, figures, gallery, stability_draws]
+      - conf/benchmark/ci_peers.yaml: [name, arms, out_dir]
+    outs:
+      - results/benchmark_peers/chunks:
+          persist: true
+      - results/benchmark_peers/aggregates.json:
+          cache: false
+      - results/benchmark_peers/summary.md:
+          cache: false
+      - results/benchmark_peers/scenarios.json   # the CI set again: cached, not committed
+      - results/benchmark_peers/gallery:
+          cache: false
+    metrics:
+      - results/benchmark_peers/summary:
+          cache: false
+    plots:
+      - results/benchmark_peers/rates_vs_density.png:
+          cache: false
+      - results/benchmark_peers/paired_differences.png:
+          cache: false
+
   # Beyond the paper (issue 13): Table 5 with the local-minimum remedies of blfmpc.guidance.escape.
   table5_escape:
     cmd: PYTHONPATH=src python -m experiments.run +exp=table5_escape output.progress=false output.stability_draws=4

@@ -49,7 +49,8 @@ def test_configs_compose():
         cfg = compose_benchmark([f"benchmark={name}"])
         spec = specs[name] = BenchSpec.from_config(cfg["benchmark"])
         spec.generator_spec()
-        assert all("field.escape" in o for a in spec.arms for o in a.get("overrides") or [])  # remedy arms
+        # remedy arms (field.escape) and the goal-factor arm of the peers' benchmark
+        assert all(o.startswith(("field.escape=", "field.goal_factor=")) for a in spec.arms for o in a.get("overrides") or [])
         bases = {(a["construction"], a["controller"]) for a in spec.arms if not a.get("overrides")}
         assert all((a["construction"], a["controller"]) in bases for a in spec.arms)   # each remedy has its base
     full, ci, remedy = specs["full"], specs["ci"], specs["ci_remedy"]
@@ -61,6 +62,13 @@ def test_configs_compose():
     assert (remedy.seed, remedy.n_scenarios, remedy.generator, remedy.constructions) == (
         ci.seed, ci.n_scenarios, ci.generator, ci.constructions)
     assert [a["name"] for a in remedy.arms] == ["ellipse_mpc", "ellipse_mpc_vortex", "ellipse_mpc_walk"]
+    peers, tune = specs["ci_peers"], specs["tune_peers"]
+    assert (peers.seed, peers.n_scenarios, peers.generator, peers.constructions) == (
+        ci.seed, ci.n_scenarios, ci.generator, ci.constructions)          # the CI set
+    assert peers.arms[:4] == ci.arms                                     # beside the factorial
+    assert {(a["construction"], a["controller"]) for a in peers.arms if a["controller"] in ("modulation", "cbf_qp")} == {
+        (c, m) for c in ("mvee", "min_circle") for m in ("modulation", "cbf_qp")}   # each peer with both models
+    assert tune.seed != ci.seed and tune.arms == peers.arms              # tuned on another set, never on ci
 
 
 def test_the_remedy_benchmark_draws_the_ci_scenarios():
