@@ -4,6 +4,7 @@ run table, the exact McNemar p against hand values, and the remedy verdict that 
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from blfmpc.analysis.benchmark_claims import paired_reach_rows, remedy_rows, remedy_section, section
 from blfmpc.analysis.stats import paired_outcome, paired_outcomes
@@ -73,3 +74,22 @@ def test_model_pairs_get_a_paired_reach_reading_in_the_section():
     rows = paired_reach_rows(doc)
     assert [r["reading"] for r in rows] == ["`ellipse_mpc` reaches P_T more often", "no paired difference"]
     assert "| `ellipse_mpc` vs `circle_mpc` | construction | 60 | 25 | 10 | 105 | 0.017 |" in section(doc)
+
+
+def test_remedy_cost_where_the_remedy_acts():
+    """s1, s2: both reach, the remedy changed s2 only; s3: the remedy rescues a stall (its path
+    ratio 1.6, S_rest 0.2); s4: both stall. The base's medians are over s1, s2."""
+    from blfmpc.analysis.stats import remedy_cost
+
+    rows = [("s1", "e", "reached", 1.10, 0.0), ("s1", "v", "reached", 1.10, 0.0),
+            ("s2", "e", "reached", 1.20, 0.1), ("s2", "v", "reached", 1.25, 0.1),
+            ("s3", "e", "stalled", None, 0.9), ("s3", "v", "reached", 1.60, 0.2),
+            ("s4", "e", "stalled", None, 0.8), ("s4", "v", "timeout", None, 0.7)]
+    df = pd.DataFrame(rows, columns=["scenario", "arm", "status", "path_ratio", "S_rest"])
+    c = remedy_cost(df, "e", "v")
+    assert (c["both_reached"], c["acted_where_both"], c["rescued"]) == (2, 1, 1)
+    assert (c["rescued_path_ratio"], c["rescued_S_rest"]) == (1.6, 0.2)
+    assert c["base_path_ratio"] == pytest.approx(1.15) and c["base_S_rest"] == pytest.approx(0.05)
+    doc = _doc(57, 0)
+    doc["remedy_costs"] = [{**c, "base": "e", "remedy": "e_vortex"}]
+    assert "| `e_vortex` vs `e` | 2 | 1 | 1 | 1.6 / 1.15 | 0.2 / 0.05 |" in remedy_section(doc)

@@ -128,14 +128,16 @@ def _pairs(doc: dict):
     key_c = lambda c: (c.get("factor"), c["a"], c["b"], c["metric"])  # noqa: E731
     key_o = lambda c: (c.get("factor"), c["a"], c["b"], c["outcome"])  # noqa: E731
     key_f = lambda c: c["arm"]  # noqa: E731
-    for part, key in (("rates", key_r), ("comparisons", key_c), ("paired_outcomes", key_o), ("failures", key_f)):
+    key_m = lambda c: (c["base"], c["remedy"])  # noqa: E731
+    for part, key in (("rates", key_r), ("comparisons", key_c), ("paired_outcomes", key_o), ("failures", key_f),
+                      ("remedy_costs", key_m)):
         ranges = {key(x): x for x in st.get(part, [])}
         for x in doc.get(part, []):
             if key(x) in ranges:
                 yield part, x, ranges[key(x)]
 
 
-_NAMES = ("arm", "level", "a", "b", "metric", "factor", "outcome")   # what names an entry (not a statistic)
+_NAMES = ("arm", "level", "a", "b", "metric", "factor", "outcome", "base", "remedy")   # what names an entry (not a statistic)
 
 
 def _ranged_fields(nominal: dict, rng: dict):
@@ -289,6 +291,26 @@ def section(doc: dict) -> str:
         lines += ["", note]
     extra = remedy_section(raw)
     return "\n".join(lines) + "\n" + ("\n" + extra if extra else "")
+
+
+def remedy_cost_lines(doc: dict) -> list[str]:
+    """Where each remedy acts (``remedy_costs``; none without them): on the scenarios both arms
+    reach, how many runs the remedy changed at all (0: the paired costs above are 0 by
+    construction), and its path ratio and S_rest on the scenarios only it reaches."""
+    rows = doc.get("remedy_costs")
+    if not rows:
+        return []
+    f = lambda v: "-" if v is None else num(v, ".3g")  # noqa: E731
+    lines = ["", "Where the remedy acts: the paired costs are taken on the scenarios both reach, where a remedy "
+                 "changes a run only if it acted there; its own cost shows on the scenarios it reaches and the base "
+                 "does not (rescued), against the base arm's medians over the scenarios the base reaches:", "",
+             "| remedy vs base | both reach | runs changed there | rescued | path ratio (rescued / base) | "
+             "S_rest (rescued / base) |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| `{r['remedy']}` vs `{r['base']}` | {num(r['both_reached'], 'd')} | {num(r['acted_where_both'], 'd')} | "
+                     f"{num(r['rescued'], 'd')} | {f(r['rescued_path_ratio'])} / {f(r['base_path_ratio'])} | "
+                     f"{f(r['rescued_S_rest'])} / {f(r['base_S_rest'])} |")
+    return lines
 
 
 def failure_lines(doc: dict) -> list[str]:
@@ -465,6 +487,7 @@ def remedy_section(doc: dict, folder: str | None = None, other: dict | None = No
                      f"{pct(m, 'collision')} vs {pct(b, 'collision')} | {pct(m, 'reached')} vs {pct(b, 'reached')} | "
                      + (f"{disc(r, 'reached', 'b_only', 'a_only')} | {disc(r, 'stalled', 'a_only', 'b_only')} | " if paired else "")
                      + f"{cost('path_ratio')} | {cost('S_rest')} | **{r['verdict']}** |")
+    lines += remedy_cost_lines(rg)
     lines += failure_lines(rg)
     if note:
         lines += ["", note]

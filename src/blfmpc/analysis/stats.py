@@ -186,3 +186,30 @@ def paired_outcomes(df: pd.DataFrame, arms: Sequence[Mapping], outcomes: Sequenc
         for o in outcomes:
             out.append({**paired_outcome(df, a, b, o), "factor": factor})
     return out
+
+
+def remedy_cost(df: pd.DataFrame, base: str, remedy: str) -> dict:
+    """Where a remedy arm acts (issue 20, item 5). On the scenarios both arms reach, the remedy
+    acts only where its run differs from the base's: ``acted_where_both`` counts those (path
+    ratio different by more than 1e-9; 0 means the paired costs there are 0 by construction).
+    Its own cost is where it changes the outcome: on the scenarios it reaches and the base does
+    not (``rescued``), the median path ratio (path / L*) and S_rest of the remedy's runs, beside
+    the base arm's medians over the scenarios the base reaches."""
+    df = _sorted(df)
+    a = df[df["arm"] == base].set_index("scenario")
+    b = df[df["arm"] == remedy].set_index("scenario")
+    j = a.add_suffix("_a").join(b.add_suffix("_b"), how="inner")
+    ra, rb = j["status_a"] == "reached", j["status_b"] == "reached"
+    both = j[ra & rb]
+    pa, pb = both["path_ratio_a"].astype(float), both["path_ratio_b"].astype(float)
+    acted = int(((pa - pb).abs() > 1e-9).sum() + (pa.isna() != pb.isna()).sum())
+    resc = j[rb & ~ra]
+
+    def med(s):
+        s = s.astype(float)
+        s = s[np.isfinite(s)]
+        return float(np.median(s)) if len(s) else None
+    return {"base": base, "remedy": remedy, "both_reached": int(len(both)), "acted_where_both": acted,
+            "rescued": int(len(resc)), "rescued_path_ratio": med(resc["path_ratio_b"]),
+            "rescued_S_rest": med(resc["S_rest_b"]), "base_path_ratio": med(j.loc[ra, "path_ratio_a"]),
+            "base_S_rest": med(j.loc[ra, "S_rest_a"])}

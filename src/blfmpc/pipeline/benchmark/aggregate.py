@@ -29,7 +29,7 @@ def set_digest(scenarios) -> str:
 def aggregate(plan: Plan, df) -> dict:
     """The aggregates document (deterministic: no wall times)."""
     from blfmpc.pipeline.bench_run import STATUSES, construction_notes
-    from blfmpc.analysis.stats import comparisons, paired_outcomes, rates
+    from blfmpc.analysis.stats import comparisons, factor_pairs, paired_outcomes, rates, remedy_cost
 
     from blfmpc.analysis.failures import failure_table
 
@@ -61,6 +61,9 @@ def aggregate(plan: Plan, df) -> dict:
         "paired_outcomes": paired_outcomes(df, spec.arms),   # exact McNemar per factor pair (issue 20)
         "failures": failure_table(df, d0, [a["name"] for a in spec.arms]),   # why a run did not reach P_T (issue 20)
     }
+    costs = [remedy_cost(df, a, b) for a, b, f in factor_pairs(spec.arms) if f == "overrides"]
+    if costs:   # where a remedy arm acts (issue 20, item 5)
+        doc["remedy_costs"] = costs
     if plan.gen is not None:
         g = plan.gen
         doc["rejection"] = (f"start and target at least {g.safety_margin:g} m from every physical shape, outside its "
@@ -260,8 +263,14 @@ def doc_ranges(docs: list) -> dict:
         fs = [d["failures"][j] for d in docs]
         fails.append({"arm": f["arm"], "n": _span([x["n"] for x in fs]), "failed": _span([x["failed"] for x in fs]),
                       "classes": {c: _span([x["classes"][c] for x in fs]) for c in f["classes"]}})
+    rc = []
+    for j, c in enumerate(doc.get("remedy_costs", [])):
+        cs = [d["remedy_costs"][j] for d in docs]
+        rc.append({"base": c["base"], "remedy": c["remedy"],
+                   **{k: _span([x[k] for x in cs]) for k in c if k not in ("base", "remedy")}})
     return {"perturbation": PERTURBATION.replace("experiment/run", "benchmark/scenario id") +
             "; one draw per scenario and rerun of every arm, each aggregated alone",
             "draws": len(docs) - 1, "rates": rates, "flips": {}, "comparisons": comps,
             "steps_total": _span([d["steps_total"] for d in docs]), "verdicts": reached_verdicts(docs),
-            **({"paired_outcomes": po} if po else {}), **({"failures": fails} if fails else {})}
+            **({"paired_outcomes": po} if po else {}), **({"failures": fails} if fails else {}),
+            **({"remedy_costs": rc} if rc else {})}
