@@ -44,6 +44,8 @@ compare:                  # metrics of the paired comparisons and which directio
   tv_omega: lower
   time_outside_omega: lower
 bootstrap_resamples: 2000
+time_budget: null         # null: every run gets sim.t_max | {floor: s, factor: x, v_ref: m/s or null (the arm's speed.v_max)}:
+                          # t_max = max(floor, factor x L* / v_ref) per scenario, recorded per run (issue 20)
 stability_draws: 0        # reruns of every run from starts/targets moved by a few ulps (issue 18; the dvc stages pass 2):
                           # aggregates.json then holds a stability block (ranges of every rate and statistic)
 chunk_size: 5             # scenarios per job (one Parquet file each); small chunks balance 2 workers

@@ -313,6 +313,36 @@ def remedy_cost_lines(doc: dict) -> list[str]:
     return lines
 
 
+def budget_lines(doc: dict) -> list[str]:
+    """Markdown lines of the reached-by-budget curve per arm (``reached_by_budget``; none
+    without it): the share of runs that reached P_T within x L* / v_ref, x in columns; a share
+    beyond an arm's ``valid_to`` (some runs were cut off earlier) is marked with '>='. With a
+    stability block, a share whose range prints differently prints as [min, max]."""
+    rb = doc.get("reached_by_budget")
+    if not rb or not rb.get("arms"):
+        return []
+    from blfmpc.analysis.stability import Ranged
+
+    st = {r["arm"]: r for r in (doc.get("stability") or {}).get("reached_by_budget", [])}
+    xs = rb["arms"][0]["x"]
+    lines = ["", f"Reached by budget: the share of runs at P_T within x L* / v_ref (v_ref = {rb['v_ref']:g} m/s; "
+                 + (f"t_max = max({doc['time_budget']['floor']:g} s, {doc['time_budget']['factor']:g} L* / v_ref) per scenario"
+                    if doc.get("time_budget") else "every run's t_max the same")
+                 + "; '>=' where some runs had less time than that):", "",
+             "| arm | " + " | ".join(f"x = {x:g}" for x in xs) + " |", "|---|" + "---|" * len(xs)]
+    for r in rb["arms"]:
+        rng = st.get(r["arm"], {}).get("share") or [None] * len(xs)
+        cells = []
+        for i, (x, v) in enumerate(zip(xs, r["share"])):
+            if v is None:
+                cells.append("-")
+                continue
+            v = Ranged(v, *rng[i]) if rng[i] else v
+            cells.append((">= " if r["valid_to"] is not None and x > r["valid_to"] + 1e-12 else "") + num(v, ".1f", 100) + " %")
+        lines.append(f"| {r['arm']} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def failure_lines(doc: dict) -> list[str]:
     """Markdown lines of the failure classes per arm (:mod:`blfmpc.analysis.failures`; none
     when the aggregates have no ``failures``); ``doc`` may be :func:`ranged` or not."""

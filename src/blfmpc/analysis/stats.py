@@ -213,3 +213,25 @@ def remedy_cost(df: pd.DataFrame, base: str, remedy: str) -> dict:
             "rescued": int(len(resc)), "rescued_path_ratio": med(resc["path_ratio_b"]),
             "rescued_S_rest": med(resc["S_rest_b"]), "base_path_ratio": med(j.loc[ra, "path_ratio_a"]),
             "base_S_rest": med(j.loc[ra, "S_rest_a"])}
+
+
+BUDGET_GRID = (0.5, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0, 8.0)
+"""Budgets of the reached-by-budget curve, in units of the scenario's L* / v_ref."""
+
+
+def reached_by_budget(df: pd.DataFrame, arms: Sequence[str], v_ref: float, grid: Sequence[float] = BUDGET_GRID) -> list[dict]:
+    """Per arm, the share of its runs that reached P_T within x L* / v_ref for each x of
+    ``grid`` (issue 20: a slow arm's curve keeps rising, a stuck arm's flattens). Columns used:
+    arm, status, time_to_goal, L_star and t_max (the run's budget; a scenario without L* is
+    left out). ``valid_to``: the largest x every run of the arm had the time for (min of
+    t_max / (L* / v_ref)); beyond it the curve is a lower bound (runs were cut off)."""
+    out = []
+    for arm in arms:
+        g = df[(df["arm"] == arm) & df["L_star"].notna()]
+        ref = g["L_star"].astype(float).to_numpy() / float(v_ref)
+        t = np.where(g["status"].to_numpy() == "reached", g["time_to_goal"].astype(float).to_numpy(), np.inf)
+        t = np.where(np.isnan(t), np.inf, t)
+        share = [float(np.mean(t <= x * ref)) if len(g) else None for x in grid]
+        valid = float(np.min(g["t_max"].astype(float).to_numpy() / ref)) if len(g) else None
+        out.append({"arm": arm, "n": int(len(g)), "x": list(grid), "share": share, "valid_to": valid})
+    return out

@@ -61,6 +61,13 @@ def aggregate(plan: Plan, df) -> dict:
         "paired_outcomes": paired_outcomes(df, spec.arms),   # exact McNemar per factor pair (issue 20)
         "failures": failure_table(df, d0, [a["name"] for a in spec.arms]),   # why a run did not reach P_T (issue 20)
     }
+    from blfmpc.analysis.stats import reached_by_budget
+
+    v_ref = (spec.time_budget or {}).get("v_ref") or float(plan.cfg["speed"]["v_max"])
+    runs = df if "t_max" in df.columns else df.assign(t_max=float(plan.cfg["sim"]["t_max"]))
+    doc["reached_by_budget"] = {"v_ref": v_ref, "arms": reached_by_budget(runs, [a["name"] for a in spec.arms], v_ref)}
+    if spec.time_budget is not None:
+        doc["time_budget"] = dict(spec.time_budget)
     costs = [remedy_cost(df, a, b) for a, b, f in factor_pairs(spec.arms) if f == "overrides"]
     if costs:   # where a remedy arm acts (issue 20, item 5)
         doc["remedy_costs"] = costs
@@ -100,10 +107,11 @@ def summary_md(doc: dict) -> str:
     """A compact Markdown summary of the aggregates; with a stability block, every statistic
     whose stored range prints differently at its two ends as [min, max], and a sentence on the
     probe (:func:`blfmpc.analysis.benchmark_claims.sensitivity_note`)."""
-    from blfmpc.analysis.benchmark_claims import ci_text, failure_lines, num, ranged, sensitivity_note
+    from blfmpc.analysis.benchmark_claims import (budget_lines, ci_text, failure_lines, num, paired_reach_lines, ranged,
+                                                  sensitivity_note)
 
     note = sensitivity_note(doc)
-    doc = ranged(doc)
+    raw, doc = doc, ranged(doc)
     lines = [f"# Benchmark `{doc['benchmark']}` ({doc['set']}, results id {doc['results_id']})", "",
              f"{doc['n_scenarios']} scenarios ({doc['scenarios_with_path']} with a collision-free path), "
              f"{doc['n_runs']} runs. Constructions: " + "; ".join(f"{k}: {v}" for k, v in doc["constructions"].items()) + ".", "",
@@ -123,7 +131,9 @@ def summary_md(doc: dict) -> str:
         lines.append(f"| {c['a']} vs {c['b']} | {c['metric']} ({c['better']} better) | {num(c['n'], 'd')} | "
                      f"{num(c['median_diff'], '.4g')} {ci_text(c['ci'][0], c['ci'][1], '.4g')} | "
                      f"{num(c['wilcoxon_p'], '.3g')} | {_pct(c['a_wins'])} % | {_pct(c['b_wins'])} % |")
+    lines += paired_reach_lines(raw)
     lines += failure_lines(doc)
+    lines += budget_lines(raw)
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"
@@ -263,6 +273,10 @@ def doc_ranges(docs: list) -> dict:
         fs = [d["failures"][j] for d in docs]
         fails.append({"arm": f["arm"], "n": _span([x["n"] for x in fs]), "failed": _span([x["failed"] for x in fs]),
                       "classes": {c: _span([x["classes"][c] for x in fs]) for c in f["classes"]}})
+    rb = []
+    for j, c in enumerate((doc.get("reached_by_budget") or {}).get("arms", [])):
+        cs = [d["reached_by_budget"]["arms"][j] for d in docs]
+        rb.append({"arm": c["arm"], "share": [_span([x["share"][i] for x in cs]) for i in range(len(c["share"]))]})
     rc = []
     for j, c in enumerate(doc.get("remedy_costs", [])):
         cs = [d["remedy_costs"][j] for d in docs]
@@ -273,4 +287,4 @@ def doc_ranges(docs: list) -> dict:
             "draws": len(docs) - 1, "rates": rates, "flips": {}, "comparisons": comps,
             "steps_total": _span([d["steps_total"] for d in docs]), "verdicts": reached_verdicts(docs),
             **({"paired_outcomes": po} if po else {}), **({"failures": fails} if fails else {}),
-            **({"remedy_costs": rc} if rc else {})}
+            **({"remedy_costs": rc} if rc else {}), **({"reached_by_budget": rb} if rb else {})}

@@ -4,13 +4,14 @@ as a SLURM job array through submitit (``executor = slurm``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from pathlib import Path
 from typing import Sequence
 
 from blfmpc.pipeline.benchmark.plan import ChunkJob, chunk_scenarios
-from blfmpc.pipeline.benchmark.spec import BenchSpec
+from blfmpc.pipeline.benchmark.spec import BenchSpec, budget_t_max
 from blfmpc.pipeline.benchmark.store import sidecar, timing_path, write_parquet
 
 
@@ -22,6 +23,7 @@ def run_chunk(job: ChunkJob) -> str:
     from blfmpc.pipeline.bench_run import METRIC_KEYS, BenchParams, run_one
 
     params = {a["name"]: BenchParams.for_arm(job.cfg, a, job.defaults) for a in job.arms}
+    budget = (job.cfg.get("benchmark") or {}).get("time_budget")   # issue 20: t_max per scenario, recorded per run
     rows, walls = [], []
     scen = chunk_scenarios(job)
     for s in scen:
@@ -30,10 +32,14 @@ def run_chunk(job: ChunkJob) -> str:
                 "coverage": meta.get("coverage"), "n_obstacles": len(s["obstacles"]),
                 "path_exists": bool(meta.get("path_exists")), "L_star": meta.get("L_star")}
         for arm in job.arms:
+            p, extra = params[arm["name"]], {}
+            if budget:
+                extra["t_max"] = budget_t_max(budget, base["L_star"], p.lib["speed"].v_max)
+                p = dataclasses.replace(p, lib={**p.lib, "sim": dataclasses.replace(p.lib["sim"], t_max=extra["t_max"])})
             t0 = time.perf_counter()
-            m = run_one(s, arm, params[arm["name"]])
+            m = run_one(s, arm, p)
             rows.append({**base, "arm": arm["name"], "construction": arm["construction"], "controller": arm["controller"],
-                         **{k: m[k] for k in METRIC_KEYS}})
+                         **{k: m[k] for k in METRIC_KEYS}, **extra})
             walls.append(time.perf_counter() - t0)
     df = pd.DataFrame(rows)
     df["level"] = df["level"].astype(str)

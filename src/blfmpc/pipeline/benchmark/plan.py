@@ -105,6 +105,8 @@ def make_plan(cfg: dict) -> Plan:
         plan = Plan(spec, cfg, out_dir, "", gen.n_scenarios, fallback, gen, (), f"generated, seed {gen.seed}")
     key = {"version": BENCH_VERSION, "library": _library_view(cfg), "set": set_key, "arms": spec.arms,
            "constructions": constructions}
+    if spec.time_budget is not None:   # only when set, so the hashes of the benchmarks without one stay
+        key["time_budget"] = spec.time_budget
     plan.results_id = hashlib.sha256(dumps_json(key).encode()).hexdigest()[:12]
     key["chunk_size"] = spec.chunk_size   # a chunk index names other scenarios under another chunk size
     plan.config_hash = hashlib.sha256(dumps_json(key).encode()).hexdigest()[:12]

@@ -77,6 +77,7 @@ class BenchSpec:
     gallery: dict
     admissible_for: tuple = ()
     stability_draws: int = 0     # reruns of every run from ulp-perturbed starts/targets (issue 18); 0: none
+    time_budget: Optional[dict] = None   # {floor, factor, v_ref}: t_max per scenario (issue 20); None: sim.t_max
 
     @classmethod
     def from_config(cls, b: Any) -> "BenchSpec":
@@ -150,6 +151,19 @@ class BenchSpec:
             raise ConfigError(f"{K}.admissible_for", adm, f"must be a list of constructions (available: {', '.join(CONSTRUCTIONS)})")
         boot, chunk, workers = integer("bootstrap_resamples", 100), integer("chunk_size", 1), integer("workers", 1)
         draws = integer("stability_draws", 0)
+        tb = b["time_budget"]
+        if tb is not None:
+            keys = ("floor", "factor", "v_ref")
+            if not isinstance(tb, Mapping) or set(tb) != set(keys):
+                raise ConfigError(f"{K}.time_budget", tb, "must be null or {floor, factor, v_ref}")
+            for k in ("floor", "factor"):
+                v = tb[k]
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+                    raise ConfigError(f"{K}.time_budget.{k}", v, "must be a number > 0")
+            v = tb["v_ref"]
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0):
+                raise ConfigError(f"{K}.time_budget.v_ref", v, "must be null (the arm's speed.v_max) or a speed > 0 (m/s)")
+            tb = {k: (None if tb[k] is None else float(tb[k])) for k in keys}
         write_set, figures = boolean("write_set"), boolean("figures")
         from blfmpc.pipeline.extras import require   # the optional packages a run needs, before it writes
 
@@ -160,7 +174,7 @@ class BenchSpec:
         if workers > 1:
             require("joblib", f"{K}.workers", workers, "for its process pool")
         return cls(b["name"], seed, n, scen, dict(b["generator"]), arms, dict(cmp_), boot, chunk, b["executor"], workers,
-                   dict(sl), b["out_dir"], write_set, figures, dict(gal), tuple(sorted(set(adm))), draws)
+                   dict(sl), b["out_dir"], write_set, figures, dict(gal), tuple(sorted(set(adm))), draws, tb)
 
     @property
     def constructions(self) -> list[str]:
@@ -175,3 +189,11 @@ class BenchSpec:
                                          key="benchmark.generator")
 
 
+def budget_t_max(budget: Mapping, L_star, v_max: float) -> float:
+    """A scenario's time budget (issue 20): t_max = max(floor, factor x L* / v_ref), L* the
+    shortest collision-free path of the scenario (m), v_ref ``budget["v_ref"]`` or the arm's
+    speed.v_max (m/s); ``floor`` alone when the scenario has no path (L* None)."""
+    v = budget["v_ref"] or float(v_max)
+    if L_star is None or not L_star == L_star:
+        return float(budget["floor"])
+    return max(float(budget["floor"]), float(budget["factor"]) * float(L_star) / v)
