@@ -93,3 +93,20 @@ def test_remedy_cost_where_the_remedy_acts():
     doc = _doc(57, 0)
     doc["remedy_costs"] = [{**c, "base": "e", "remedy": "e_vortex"}]
     assert "| `e_vortex` vs `e` | 2 | 1 | 1 | 1.6 / 1.15 | 0.2 / 0.05 |" in remedy_section(doc)
+
+
+def test_a_peers_own_gains_belong_to_its_method_not_to_the_overrides_factor():
+    """A modulation arm tuned by an override of its own section (modulation.rho) still pairs with
+    the MPC arm of the same model (controller factor) and with its other-model twin; a field
+    override (a remedy) stays a factor of its own."""
+    from blfmpc.analysis.stats import factor_pairs
+
+    arm = lambda n, c, ctl, ov=(): {"name": n, "construction": c, "controller": ctl, "overrides": list(ov)}  # noqa: E731
+    arms = [arm("e", "mvee", "proposed"), arm("c", "min_circle", "proposed"),
+            arm("em", "mvee", "modulation", ["modulation.rho=2.0"]), arm("cm", "min_circle", "modulation", ["modulation.rho=2.0"]),
+            arm("cm1", "min_circle", "modulation", ["modulation.rho=1.0"]), arm("ev", "mvee", "proposed", ["field.escape=vortex"])]
+    pairs = factor_pairs(arms)
+    assert ("e", "em", "controller") in pairs and ("em", "cm", "construction") in pairs
+    assert ("cm", "cm1", "controller") in pairs          # other gains: another level of the method
+    assert ("em", "cm1", "construction") not in pairs    # differs in model and gains
+    assert [p for p in pairs if "ev" in p] == [("e", "ev", "overrides")]

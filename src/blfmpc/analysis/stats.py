@@ -116,9 +116,18 @@ def factor_pairs(arms: Sequence[Mapping]) -> list[tuple[str, str, str]]:
     one of (construction, controller, overrides), as (arm_a, arm_b, factor); arm_a is the earlier
     one in the list (so list the ellipse before the circle, MPC before tanh, the paper's method
     before a variant of it). An arm's overrides (e.g. ``field.escape=vortex``) are a factor of
-    their own, so a remedy arm is paired with the arm it modifies and with nothing else."""
+    their own, so a remedy arm is paired with the arm it modifies and with nothing else; an
+    override of the arm's own controller section (``modulation.rho=2`` on a ``modulation`` arm:
+    its gains) belongs to its controller level instead."""
+    def own(arm: Mapping, o: str) -> bool:   # a change of the arm's own controller section: part of its method
+        return o.startswith(f"{arm['controller']}.")
+
     def level(arm: Mapping, f: str):
-        return tuple(sorted(arm.get("overrides") or ())) if f == "overrides" else arm[f]
+        if f == "overrides":
+            return tuple(sorted(o for o in arm.get("overrides") or () if not own(arm, o)))
+        if f == "controller":
+            return (arm["controller"], tuple(sorted(o for o in arm.get("overrides") or () if own(arm, o))))
+        return arm[f]
 
     out = []
     for i, a in enumerate(arms):
