@@ -49,8 +49,9 @@ def test_configs_compose():
         cfg = compose_benchmark([f"benchmark={name}"])
         spec = specs[name] = BenchSpec.from_config(cfg["benchmark"])
         spec.generator_spec()
-        # remedy arms (field.escape) and the goal-factor arm of the peers' benchmark
-        assert all(o.startswith(("field.escape=", "field.goal_factor=")) for a in spec.arms for o in a.get("overrides") or [])
+        # remedy arms (field.escape), the goal-factor arm of the peers' benchmark and a peer's own gains
+        assert all(o.startswith(("field.escape=", "field.goal_factor=", f"{a['controller']}."))
+                   for a in spec.arms for o in a.get("overrides") or [])
         bases = {(a["construction"], a["controller"]) for a in spec.arms if not a.get("overrides")}
         assert all((a["construction"], a["controller"]) in bases for a in spec.arms)   # each remedy has its base
     full, ci, remedy = specs["full"], specs["ci"], specs["ci_remedy"]
