@@ -52,7 +52,8 @@ def test_configs_compose():
         # remedy arms (field.escape), the goal-factor arm of the peers' benchmark and a peer's own gains
         assert all(o.startswith(("field.escape=", "field.goal_factor=", f"{a['controller']}."))
                    for a in spec.arms for o in a.get("overrides") or [])
-        bases = {(a["construction"], a["controller"]) for a in spec.arms if not a.get("overrides")}
+        field = lambda a: [o for o in a.get("overrides") or [] if o.startswith("field.")]  # noqa: E731
+        bases = {(a["construction"], a["controller"]) for a in spec.arms if not field(a)}
         assert all((a["construction"], a["controller"]) in bases for a in spec.arms)   # each remedy has its base
     full, ci, remedy = specs["full"], specs["ci"], specs["ci_remedy"]
     for s in (ci, full):   # the issue's 2 x 2 factorial
