@@ -3,6 +3,7 @@ benchmark's ``aggregates.json``; the claims and verdict rules are the library's
 :mod:`blfmpc.analysis.benchmark_claims`.
 
     python -m experiments.benchmark_report [results/benchmark/aggregates.json]   # prints the section
+    python -m experiments.benchmark_report results/benchmark_peers/aggregates.json  # the peer methods' section
 
 Exit codes: 0 printed, 2 the file cannot be read as JSON (one line).
 """
@@ -13,14 +14,15 @@ import json
 import sys
 from pathlib import Path
 
-from blfmpc.analysis.benchmark_claims import section
+from blfmpc.analysis.benchmark_claims import peers_section, section
 
 USAGE = "usage: python -m experiments.benchmark_report [path/to/aggregates.json]"
 
 
 def main(argv=None) -> int:
     """Read the aggregates document (default: results/benchmark/aggregates.json) and print
-    :func:`blfmpc.analysis.benchmark_claims.section` of it."""
+    :func:`blfmpc.analysis.benchmark_claims.section` of it (and ``peers_section`` when it has
+    peer arms)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if any(a in ("-h", "--help") for a in argv):
         print(f"{USAGE}\n\n{__doc__.strip()}")
@@ -37,6 +39,9 @@ def main(argv=None) -> int:
         print(f"error: aggregates = {str(path)!r}: cannot be read as JSON ({exc})", file=sys.stderr)
         return 2
     print(section(doc), end="")
+    peers = peers_section(doc)
+    if peers:
+        print("\n" + peers, end="")
     return 0
 
 

@@ -110,3 +110,26 @@ def test_a_peers_own_gains_belong_to_its_method_not_to_the_overrides_factor():
     assert ("cm", "cm1", "controller") in pairs          # other gains: another level of the method
     assert ("em", "cm1", "construction") not in pairs    # differs in model and gains
     assert [p for p in pairs if "ev" in p] == [("e", "ev", "overrides")]
+
+
+def test_peers_section_names_the_arms_that_meet_the_target_or_says_none_does():
+    from blfmpc.analysis.benchmark_claims import peers_section
+
+    def rates(arm, level, n, reached, collision=0):
+        r = {"arm": arm, "level": level, "n": n}
+        for s, k in (("reached", reached), ("collision", collision), ("stalled", n - reached - collision),
+                     ("timeout", 0), ("diverged", 0)):
+            r[s] = {"count": k, "rate": k / n, "ci": list(wilson_interval(k, n))}
+        return r
+    arms = [{"name": "e", "construction": "mvee", "controller": "proposed", "overrides": []},
+            {"name": "m", "construction": "mvee", "controller": "modulation", "overrides": []}]
+    doc = {"benchmark": "p", "n_scenarios": 40, "set": "generated, seed 1", "arms": arms, "comparisons": [],
+           "rates": [rates("e", "0.05", 20, 15), rates("e", "0.2", 20, 5), rates("e", "all", 40, 20),
+                     rates("m", "0.05", 20, 20), rates("m", "0.2", 20, 19), rates("m", "all", 40, 39)]}
+    text = peers_section(doc)
+    assert "at every density level with no collision: `m`." in text
+    assert "| e | 50.0 % [35.2, 64.8] | 0.0 % [0.0, 8.8] | 50.0 % [35.2, 64.8] | 0.0 % [0.0, 8.8] | 25.0 % (level 0.2) |" in text
+    doc["rates"][4] = rates("m", "0.2", 20, 18, collision=1)   # 90 % at the densest level and a collision
+    doc["rates"][5] = rates("m", "all", 40, 38, collision=1)
+    assert "No arm reaches P_T in at least 95 %" in peers_section(doc)
+    assert peers_section({**doc, "arms": arms[:1]}) == ""   # the paper's arms only: no section

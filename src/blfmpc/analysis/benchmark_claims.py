@@ -522,3 +522,53 @@ def remedy_section(doc: dict, folder: str | None = None, other: dict | None = No
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"
+
+
+def peers_section(doc: dict, folder: str | None = None, other: dict | None = None) -> str:
+    """Markdown for a benchmark with peer methods (issue 20; ``benchmark=ci_peers``): every
+    arm's outcome rates (Wilson 95 %), whether some arm reaches P_T in at least 95 % of the
+    scenarios at every density level with no collision (the issue's target) or why none does
+    (the failure classes), the paired reach outcomes (exact McNemar) and the reached-by-budget
+    curve. Empty when the benchmark has no arm with a controller other than the paper's two."""
+    arms = doc.get("arms", [])
+    if not any(a["controller"] not in ("proposed", "baseline") for a in arms):
+        return ""
+    rg = ranged(doc)
+    same = other is not None and doc.get("set_id") is not None and doc.get("set_id") == other.get("set_id")
+    lines = ["### Peer methods on the benchmark", "",
+             f"Benchmark `{doc['benchmark']}`: {doc['n_scenarios']} scenarios ({doc['set']}"
+             + (f"; the same scenarios as `{other['benchmark']}` above" if same else "") + ")"
+             + (f", {folder}" if folder else "") + ". Arms: "
+             + "; ".join(f"`{a['name']}` = {a['construction']} model + {a['controller']}"
+                         + (f" with {', '.join(a['overrides'])}" if a.get("overrides") else "") for a in arms)
+             + ". Rates over all density levels, Wilson 95 % intervals:", "",
+             "| arm | reached | collision | stalled | timeout | reached at the worst level |", "|---|---|---|---|---|---|"]
+    pct = lambda r, s: f"{num(r[s]['rate'], '.1f', 100)} % {ci_text(r[s]['ci'][0], r[s]['ci'][1], '.1f', 100)}"  # noqa: E731
+    by_arm: dict = {}
+    for r in rg["rates"]:
+        by_arm.setdefault(r["arm"], {})[r["level"]] = r
+    target = []
+    for a in arms:
+        levels = by_arm.get(a["name"], {})
+        r = levels.get("all")
+        if r is None:
+            continue
+        per = [(lv, x) for lv, x in levels.items() if lv != "all"]
+        worst_lv, worst = min(per, key=lambda t: getattr(t[1]["reached"]["rate"], "lo", t[1]["reached"]["rate"])) if per else ("all", r)
+        lo = lambda x: getattr(x, "lo", x)  # noqa: E731
+        hi = lambda x: getattr(x, "hi", x)  # noqa: E731
+        if all(lo(x["reached"]["rate"]) >= 0.95 for _, x in per) and hi(r["collision"]["count"]) == 0:
+            target.append(a["name"])
+        lines.append(f"| {a['name']} | {pct(r, 'reached')} | {pct(r, 'collision')} | {pct(r, 'stalled')} | "
+                     f"{pct(r, 'timeout')} | {num(worst['reached']['rate'], '.1f', 100)} % (level {worst_lv}) |")
+    lines += ["", ("Arms that reach P_T in at least 95 % of the scenarios at every density level with no collision: "
+                   + ", ".join(f"`{t}`" for t in target) + ".") if target else
+              "No arm reaches P_T in at least 95 % of the scenarios at every density level with no collision; the "
+              "classes below say why each falls short."]
+    lines += paired_reach_lines(doc)
+    lines += failure_lines(rg)
+    lines += budget_lines(doc)
+    note = sensitivity_note(doc)
+    if note:
+        lines += ["", note]
+    return "\n".join(lines) + "\n"
