@@ -59,6 +59,9 @@ def test_the_paired_test_sees_what_overlapping_intervals_miss():
     doc["rates"][1]["collision"] = {"count": 5, "rate": 0.025, "ci": list(wilson_interval(5, 200))}
     (row,) = remedy_rows(_paired(doc, reached=(0, 22), stalled=(60, 3), collision=(0, 5)))
     assert not row["collision_ok"] and "RAISES" in row["verdict"]
+    # reached by the base only in 19 scenarios, by the remedy only in 3 (p = 0.00086): it reaches P_T less often
+    (row,) = remedy_rows(_paired(_doc(57, 0), reached=(19, 3), stalled=(1, 0)))
+    assert row["verdict"] == "no paired change in the stall rate; reaches P_T LESS often (paired)"
     # 8 stalls with the base only vs 2 with the remedy only: p = 0.109, no paired change
     (row,) = remedy_rows(_paired(_doc(57, 0), reached=(0, 3), stalled=(8, 2)))
     assert not row["lower_stall"] and not row["more_reached"] and "no paired change" in row["verdict"]

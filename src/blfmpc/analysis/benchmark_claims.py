@@ -81,7 +81,7 @@ def claim_rows(doc: dict) -> list[dict]:
 
 CLAIM_WORST_FIRST = ("does not hold", "mixed", "inconclusive", "not checkable", "partly", "holds")
 CLASS_WORST_FIRST = ("contradicts", "inconclusive", "no data", "supports")
-REMEDY_WORST_FIRST = ("RAISES", "no clear change", "no paired change", "become timeouts", "reaches P_T more often")
+REMEDY_WORST_FIRST = ("RAISES", "LESS often", "no clear change", "no paired change", "become timeouts", "reaches P_T more often")
 ALPHA = 0.05   # the level of the paired exact McNemar tests (issue 20)
 
 
@@ -453,6 +453,7 @@ def _remedy_rows(doc: dict) -> list[dict]:
         if po:
             verdict = verdict.replace("no clear change in the stall rate", "no paired change in the stall rate")
             verdict += ("; reaches P_T more often (paired)" if more_reached else
+                        "; reaches P_T LESS often (paired)" if sig("reached", False) else
                         "; reaches P_T no more often (paired; the stalls become timeouts)" if lower_stall else "")
         else:
             verdict += ("; reaches P_T more often beyond the intervals" if more_reached else
