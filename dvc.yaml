@@ -262,7 +262,7 @@ stages:
       - conf/config.yaml: [defaults, vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed,
           escape, modulation, cbf_qp, marine, output]   # the results id hashes every section but experiment and output
       - conf/benchmark/ci.yaml: [seed, n_scenarios, scenarios, generator, admissible_for, compare, bootstrap_resamples,
-          chunk_size, write_set, figures, gallery, stability_draws]
+          chunk_size, write_set, figures, gallery, stability_draws, time_budget]
       - conf/benchmark/ci_peers.yaml: [name, arms, out_dir]
     outs:
       - results/benchmark_peers/chunks:
