@@ -11,7 +11,10 @@ other side, and is *inconclusive* otherwise (or when no scenario has both values
 if none is decided, ``not checkable`` without data.
 
 ``remedy_rows`` / ``remedy_section``: the local-minimum remedies (issue 13) judged on the
-benchmark by the rules in :func:`remedy_rows`. The command line is
+benchmark by the rules in :func:`remedy_rows` (paired, exact McNemar, when the aggregates have
+``paired_outcomes``); ``peers_section``: the peer methods (issue 20). With a ``stability`` block
+(issue 18) every statistic prints from its stored range (:func:`ranged`, :func:`num`) and every
+verdict is each one reached by a draw or at either end of the ranges (:func:`stable_text`). The command line is
 ``python -m experiments.benchmark_report [results/benchmark/aggregates.json]``; REPLICATION.md's
 section comes from ``experiments/report.py``.
 """
