@@ -116,9 +116,18 @@ def factor_pairs(arms: Sequence[Mapping]) -> list[tuple[str, str, str]]:
     one of (construction, controller, overrides), as (arm_a, arm_b, factor); arm_a is the earlier
     one in the list (so list the ellipse before the circle, MPC before tanh, the paper's method
     before a variant of it). An arm's overrides (e.g. ``field.escape=vortex``) are a factor of
-    their own, so a remedy arm is paired with the arm it modifies and with nothing else."""
+    their own, so a remedy arm is paired with the arm it modifies and with nothing else; an
+    override of the arm's own controller section (``modulation.rho=2`` on a ``modulation`` arm:
+    its gains) belongs to its controller level instead."""
+    def own(arm: Mapping, o: str) -> bool:   # a change of the arm's own controller section: part of its method
+        return o.startswith(f"{arm['controller']}.")
+
     def level(arm: Mapping, f: str):
-        return tuple(sorted(arm.get("overrides") or ())) if f == "overrides" else arm[f]
+        if f == "overrides":
+            return tuple(sorted(o for o in arm.get("overrides") or () if not own(arm, o)))
+        if f == "controller":
+            return (arm["controller"], tuple(sorted(o for o in arm.get("overrides") or () if own(arm, o))))
+        return arm[f]
 
     out = []
     for i, a in enumerate(arms):
@@ -162,3 +171,76 @@ def mcnemar_exact(a_only: int, b_only: int) -> float:
     if n == 0:
         return 1.0
     return float(binomtest(counts[0], n, 0.5, alternative="two-sided").pvalue)
+
+
+def paired_outcome(df: pd.DataFrame, arm_a: str, arm_b: str, outcome: str) -> dict:
+    """Paired binary outcome (status == ``outcome``) of two arms on the scenarios both ran: the
+    2 x 2 table (``both``, ``a_only``, ``b_only``, ``neither``) and the exact McNemar p of its
+    discordant pairs (`mcnemar_exact`)."""
+    df = _sorted(df)
+    a = df[df["arm"] == arm_a].set_index("scenario")["status"] == outcome
+    b = df[df["arm"] == arm_b].set_index("scenario")["status"] == outcome
+    both = pd.concat([a.rename("a"), b.rename("b")], axis=1, join="inner").sort_index()
+    ka, kb = both["a"].to_numpy(bool), both["b"].to_numpy(bool)
+    a_only, b_only = int(np.sum(ka & ~kb)), int(np.sum(~ka & kb))
+    return {"a": arm_a, "b": arm_b, "outcome": outcome, "n": int(len(both)), "both": int(np.sum(ka & kb)),
+            "a_only": a_only, "b_only": b_only, "neither": int(np.sum(~ka & ~kb)), "mcnemar_p": mcnemar_exact(a_only, b_only)}
+
+
+def paired_outcomes(df: pd.DataFrame, arms: Sequence[Mapping], outcomes: Sequence[str] = ("reached", "stalled", "collision")) -> list[dict]:
+    """`paired_outcome` for every factor pair of ``arms`` (`factor_pairs`) and every
+    outcome, each with its ``factor``."""
+    out = []
+    for a, b, factor in factor_pairs(arms):
+        for o in outcomes:
+            out.append({**paired_outcome(df, a, b, o), "factor": factor})
+    return out
+
+
+def remedy_cost(df: pd.DataFrame, base: str, remedy: str) -> dict:
+    """Where a remedy arm acts (issue 20, item 5). On the scenarios both arms reach, the remedy
+    acts only where its run differs from the base's: ``acted_where_both`` counts those (path
+    ratio different by more than 1e-9; 0 means the paired costs there are 0 by construction).
+    Its own cost is where it changes the outcome: on the scenarios it reaches and the base does
+    not (``rescued``), the median path ratio (path / L*) and S_rest of the remedy's runs, beside
+    the base arm's medians over the scenarios the base reaches."""
+    df = _sorted(df)
+    a = df[df["arm"] == base].set_index("scenario")
+    b = df[df["arm"] == remedy].set_index("scenario")
+    j = a.add_suffix("_a").join(b.add_suffix("_b"), how="inner")
+    ra, rb = j["status_a"] == "reached", j["status_b"] == "reached"
+    both = j[ra & rb]
+    pa, pb = both["path_ratio_a"].astype(float), both["path_ratio_b"].astype(float)
+    acted = int(((pa - pb).abs() > 1e-9).sum() + (pa.isna() != pb.isna()).sum())
+    resc = j[rb & ~ra]
+
+    def med(s):
+        s = s.astype(float)
+        s = s[np.isfinite(s)]
+        return float(np.median(s)) if len(s) else None
+    return {"base": base, "remedy": remedy, "both_reached": int(len(both)), "acted_where_both": acted,
+            "rescued": int(len(resc)), "rescued_path_ratio": med(resc["path_ratio_b"]),
+            "rescued_S_rest": med(resc["S_rest_b"]), "base_path_ratio": med(j.loc[ra, "path_ratio_a"]),
+            "base_S_rest": med(j.loc[ra, "S_rest_a"])}
+
+
+BUDGET_GRID = (0.5, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0, 8.0)
+"""Budgets of the reached-by-budget curve, in units of the scenario's L* / v_ref."""
+
+
+def reached_by_budget(df: pd.DataFrame, arms: Sequence[str], v_ref: float, grid: Sequence[float] = BUDGET_GRID) -> list[dict]:
+    """Per arm, the share of its runs that reached P_T within x L* / v_ref for each x of
+    ``grid`` (issue 20: a slow arm's curve keeps rising, a stuck arm's flattens). Columns used:
+    arm, status, time_to_goal, L_star and t_max (the run's budget; a scenario without L* is
+    left out). ``valid_to``: the largest x every run of the arm had the time for (min of
+    t_max / (L* / v_ref)); beyond it the curve is a lower bound (runs were cut off)."""
+    out = []
+    for arm in arms:
+        g = df[(df["arm"] == arm) & df["L_star"].notna()]
+        ref = g["L_star"].astype(float).to_numpy() / float(v_ref)
+        t = np.where(g["status"].to_numpy() == "reached", g["time_to_goal"].astype(float).to_numpy(), np.inf)
+        t = np.where(np.isnan(t), np.inf, t)
+        share = [float(np.mean(t <= x * ref)) if len(g) else None for x in grid]
+        valid = float(np.min(g["t_max"].astype(float).to_numpy() / ref)) if len(g) else None
+        out.append({"arm": arm, "n": int(len(g)), "x": list(grid), "share": share, "valid_to": valid})
+    return out

@@ -168,20 +168,22 @@ def load_benchmark(folder: str = "benchmark") -> dict | None:
 
 
 def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, B: dict | None = None,
-           BR: dict | None = None, RS: dict | None = None) -> str:
+           BR: dict | None = None, RS: dict | None = None, BP: dict | None = None) -> str:
     """REPLICATION.md from the table metrics ``R``, the interpretation metrics ``I``, the Table 5
     search (read from results/ when None), the claims (conf/claims.yaml when None) and the
     benchmark's aggregates ``B`` (results/benchmark/aggregates.json when None; the section
     "Beyond the paper's scenarios" is left out when the benchmark has not been run) and the
     remedy benchmark's ``BR`` (results/benchmark_remedy/aggregates.json when None) and the rotation
-    sweep ``RS`` (results/rotation_sweep/metrics.json when None; its section is left out when not run)."""
-    from blfmpc.analysis.benchmark_claims import remedy_section
+    sweep ``RS`` (results/rotation_sweep/metrics.json when None; its section is left out when not run)
+    and the peers' benchmark ``BP`` (results/benchmark_peers/aggregates.json when None; issue 20)."""
+    from blfmpc.analysis.benchmark_claims import peers_section, remedy_section
     from blfmpc.analysis.benchmark_claims import section as benchmark_section
 
     from blfmpc.analysis.stability import ranged
 
     B = load_benchmark() if B is None else B
     BR = load_benchmark("benchmark_remedy") if BR is None else BR
+    BP = load_benchmark("benchmark_peers") if BP is None else BP
     C = load_claims() if C is None else C
     search = ranged(_load("table5_search") if search is None else search)
     R, I = ranged(R), ranged(I)   # issue 18: a rounding-sensitive number prints as its stored range
@@ -236,6 +238,8 @@ def render(R: dict, I: dict, search: dict | None = None, C: dict | None = None, 
     L += rotation_section(ranged(load_rotation_sweep() if RS is None else RS), B, th)
     if BR and remedy_section(BR):
         L += ["", remedy_section(BR, "results/benchmark_remedy/", B).rstrip("\n")]
+    if BP and peers_section(BP):
+        L += ["", peers_section(BP, "results/benchmark_peers/", B).rstrip("\n")]
     return "\n".join(L) + "\n"
 
 
