@@ -49,8 +49,10 @@ def test_configs_compose():
         cfg = compose_benchmark([f"benchmark={name}"])
         spec = specs[name] = BenchSpec.from_config(cfg["benchmark"])
         spec.generator_spec()
-        # remedy arms (field.escape), the goal-factor arm of the peers' benchmark and a peer's own gains
-        assert all(o.startswith(("field.escape=", "field.goal_factor=", f"{a['controller']}."))
+        # remedy arms (field.escape), the goal-factor arm of the peers' benchmark, a peer's own gains
+        # and the hull benchmark's robust variant (issue 21: marine.robust, the turn limit, the goal factor)
+        robust = ("marine.robust.", "heading.clip_turn=", "mpc.omega_max=", "field.goal_scale=") if name == "hull" else ()
+        assert all(o.startswith(("field.escape=", "field.goal_factor=", f"{a['controller']}.") + robust)
                    for a in spec.arms for o in a.get("overrides") or [])
         field = lambda a: [o for o in a.get("overrides") or [] if o.startswith("field.")]  # noqa: E731
         bases = {(a["construction"], a["controller"]) for a in spec.arms if not field(a)}
