@@ -347,6 +347,7 @@ stages:
       - results/table5_escape/timing.json
       - experiments/report_escape.py
       - experiments/report_marine.py
+      - src/blfmpc/pipeline/report_marine.py
       - results/marine/metrics.json
     params:
       - conf/config.yaml: [speed, sim]

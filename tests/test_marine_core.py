@@ -18,7 +18,7 @@ from blfmpc.sim.metrics import cross_track, run_metrics
 from blfmpc.plants import PLANTS
 from blfmpc.sim.simulate import SimResult, simulate
 from blfmpc.geometry.world import Circle, World, rectangle
-from experiments.marine import deadzone_section, grid_points, run_id
+from blfmpc.pipeline.marine_grid import deadzone_section, grid_points, run_id
 from tests.paper import paper_sim
 
 CFG = compose(["plant=marine"])
@@ -222,7 +222,7 @@ def test_marine_section_verdicts_on_a_hand_made_grid():
     """Two reached pairs where the proposed method has the shorter path, lower S and smoother
     omega, and one grid point only the ellipse can pose: every Table 8 row is decided from
     these numbers."""
-    from experiments.report_marine import marine_section
+    from blfmpc.pipeline.report_marine import marine_section
 
     runs = {"a": _row("t", "proposed", 0.0, None, "reached", path_length=9.0, S_rest=0.5, tv_omega=2.0),
             "b": _row("t", "baseline", 0.0, None, "reached"),
@@ -252,7 +252,7 @@ def test_standoff_distance_is_where_the_speed_law_equals_the_current(V_c, expect
     """d* from the hand-evaluated atanh (atanh(0.2) = 0.2027326, atanh(0.6) = ln 2 = 0.6931472), and
     Eq. (10)'s command at d* (p_L = 1, d_G = r_o d) equals the current: an independent forward check."""
     from blfmpc.guidance.controllers import SpeedParams, speed_law
-    from experiments.report_marine import standoff_distance
+    from blfmpc.pipeline.report_marine import standoff_distance
 
     d = standoff_distance(V_c, **{k: SP[k] for k in ("v_max", "K_u", "r_o")})
     assert d == pytest.approx(expected, abs=1e-7)
@@ -277,7 +277,7 @@ def test_standoff_distance_is_where_the_speed_law_equals_the_current(V_c, expect
       "target_equilibrium_offset": 1.81}, "trap or elsewhere"),
 ])
 def test_diagnose_hand_made_runs(m, cause):
-    from experiments.report_marine import diagnose
+    from blfmpc.pipeline.report_marine import diagnose
 
     assert diagnose(m, SP) == cause
 
@@ -285,7 +285,7 @@ def test_diagnose_hand_made_runs(m, cause):
 def test_arm_lines_count_reach_collisions_and_the_target_on_a_hand_made_grid():
     """Two arms on two tables: rates over the posed runs only, collisions counted, the >= 90 %,
     0-collision target judged, and the per-table cells."""
-    from experiments.report_marine import arm_lines
+    from blfmpc.pipeline.report_marine import arm_lines
 
     def run(method, table, status, t=120.0):
         return {"method": method, "table": table, "status": status, "reached": status == "reached", "V_c": 0.3,

@@ -1,6 +1,6 @@
 """Issue 21's robust variant on the marine plant (blfmpc.plants.marine: CurrentObserver,
 dead_zone_inverse, the course mode of MarinePlant / MarineInnerLoop) and issue 23 item 2's
-refusals of experiments.marine.
+refusals of the marine grid (blfmpc.pipeline.marine_grid, ``python -m experiments.marine``).
 
 What is checked against what:
 - the observer's current estimate on a straight run against the hand-derived error dynamics
@@ -9,7 +9,7 @@ What is checked against what:
 - the dead-zone inverse composed with the dead zone: the identity (hypothesis, any break points
   and slopes), and DZ^-1(DZ(n)) = n outside the zone;
 - with every robust option off, a marine run gives the committed grid's numbers bit for bit;
-- experiments.marine refuses plant=unicycle and a NaN current speed with exit 2, writing nothing.
+- the grid refuses plant=unicycle and a NaN current speed with exit 2, writing nothing.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ def test_dead_zone_inverse_composed_with_the_dead_zone_is_the_identity(b_l, b_r,
 def test_robust_options_are_off_by_default_and_off_gives_the_committed_numbers():
     """Every robust part off (the config's defaults) = the committed marine grid's run, bit for bit."""
     assert SECTION["robust"] == {"observer": False, "observer_gain": 1.0, "heading_gain": 1.0, "deadzone_inverse": False}
-    from experiments.marine import point_config, grid_points, run_task
+    from blfmpc.pipeline.marine_grid import point_config, grid_points, run_task
 
     doc = json.loads((ROOT / "results" / "marine" / "metrics.json").read_text())
     ref = doc["runs"]["table6__proposed__Vc0.2_dir090__dz10"]
@@ -108,7 +108,7 @@ def test_robust_options_are_off_by_default_and_off_gives_the_committed_numbers()
 @pytest.mark.parametrize("override, key", [("plant=unicycle", "plant.name"), ("marine.current.speed=nan", "marine.current.speed"),
                                             ("marine.deadzone.m_left=-1", "marine.deadzone.m_left")])
 def test_grid_refuses_another_plant_and_bad_overwritten_values_writing_nothing(tmp_path, monkeypatch, capsys, override, key):
-    import experiments.marine as em
+    import blfmpc.pipeline.marine_grid as em
 
     monkeypatch.chdir(ROOT)
     out = "tmp_refusal_test"
@@ -127,7 +127,7 @@ def test_grid_with_arms_runs_end_to_end_and_records_each_arm(monkeypatch):
     is reset was refused there)."""
     import shutil
 
-    import experiments.marine as em
+    import blfmpc.pipeline.marine_grid as em
 
     monkeypatch.chdir(ROOT)
     out = ROOT / "tmp_arms_test"

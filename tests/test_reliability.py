@@ -93,7 +93,14 @@ def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
                             capture_output=True, text=True, timeout=120)
     assert search.returncode == 0 and search.stdout.startswith("usage: python -m experiments.run +exp=table5_search"), \
         search.stderr
-    for name in ("marine", "benchmark"):   # runners still in the checkout's experiments/ say so in one line
+    marine = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=marine", "--help"], cwd=work, env=env,
+                            capture_output=True, text=True, timeout=120)   # the grid's runner is the library's
+    assert marine.returncode == 0 and marine.stdout.startswith("usage: python -m experiments.marine"), marine
+    bad = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=marine", "plant=unicycle"], cwd=work, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stderr.startswith("error: plant.name = 'unicycle': must be marine"), bad
+    assert not (work / "results" / "marine").exists()
+    for name in ("benchmark",):   # a runner still in the checkout's experiments/ says so in one line
         other = subprocess.run([str(venv / "bin" / "blfmpc"), f"+exp={name}", "--help"], cwd=work, env=env,
                                capture_output=True, text=True, timeout=120)
         assert (other.returncode == 0 and other.stdout.startswith("usage: ")) or (

@@ -321,9 +321,10 @@ def rotation_section(doc: dict | None, B: dict | None, th: dict) -> list[str]:
 def beyond_sections() -> list[str]:
     """The sections beyond the paper, each generated from its own experiment's committed results:
     the local-minimum remedies (issue 13, blfmpc.analysis.escape_report), the marine plant under
-    current and dead zones (issue 12, experiments/report_marine.py)."""
+    current and dead zones (issue 12, blfmpc.pipeline.report_marine)."""
     from blfmpc.pipeline.io import load_json
     from blfmpc.analysis.escape_report import escape_section
+    from blfmpc.pipeline.report_marine import load_marine, marine_section
 
     timing = ROOT / "results" / "table5_escape" / "timing.json"
     from blfmpc.analysis.stability import ranged
@@ -331,13 +332,7 @@ def beyond_sections() -> list[str]:
     esc = ranged(_load("table5_escape"))
     L = [""] + escape_section(esc, load_json(timing, "timing") if timing.exists() else None)
     L += sensitivity_sentence(list(esc["runs"].items()), "this section")
-    import importlib
-
-    # issue 12: dynamics and disturbances. The marine section is still the checkout's command-line module
-    # experiments/report_marine.py (the marine work's, to move into the library): named, not imported, here
-    marine_report = importlib.import_module("experiments.report_marine")
-    load_marine, marine_section = marine_report.load_marine, marine_report.marine_section
-    marine = load_marine()
+    marine = load_marine()   # issue 12: dynamics and disturbances
     marine = ranged(marine) if marine else marine
     L += marine_section(marine)
     if marine:
