@@ -283,6 +283,42 @@ stages:
       - results/benchmark_peers/paired_differences.png:
           cache: false
 
+  # Beyond the paper (issue 21): the benchmark on the 3-DOF Otter hull (plant=marine): 40 sparser scenarios
+  # (conf/benchmark/hull.yaml), each method's models built around the hull-grown shapes as in the tables,
+  # the paper's arm beside the robust variant (observer, dead-zone inverse, turn limit, goal factor).
+  benchmark_hull:
+    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=hull plant=marine sim.t_max=120 output.progress=false benchmark.stability_draws=2
+    deps:
+      - src/blfmpc
+      - experiments/_cli.py
+      - experiments/benchmark.py
+      - experiments/summary.py
+      - conf/plant/marine.yaml
+    params:
+      - conf/config.yaml: [defaults, vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed,
+          escape, modulation, cbf_qp, marine, output]   # the results id hashes every section but experiment and output
+      - conf/benchmark/ci.yaml: [seed, scenarios, admissible_for, compare, bootstrap_resamples, chunk_size, write_set,
+          figures, gallery, stability_draws, time_budget]
+      - conf/benchmark/hull.yaml: [name, n_scenarios, generator, arms, out_dir]
+    outs:
+      - results/benchmark_hull/chunks:
+          persist: true
+      - results/benchmark_hull/aggregates.json:
+          cache: false
+      - results/benchmark_hull/summary.md:
+          cache: false
+      - results/benchmark_hull/scenarios.json   # generated: cached, not committed
+      - results/benchmark_hull/gallery:
+          cache: false
+    metrics:
+      - results/benchmark_hull/summary:
+          cache: false
+    plots:
+      - results/benchmark_hull/rates_vs_density.png:
+          cache: false
+      - results/benchmark_hull/paired_differences.png:
+          cache: false
+
   # Beyond the paper (issue 13): Table 5 with the local-minimum remedies of blfmpc.guidance.escape.
   table5_escape:
     cmd: PYTHONPATH=src python -m experiments.run +exp=table5_escape output.progress=false output.stability_draws=4

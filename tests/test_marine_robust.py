@@ -145,3 +145,17 @@ def test_grid_with_arms_runs_end_to_end_and_records_each_arm(monkeypatch):
         assert (out / "marine" / "fig_marine_success.png").exists()
     finally:
         shutil.rmtree(out, ignore_errors=True)
+
+
+def test_recorded_view_leaves_out_marine_robust_only_while_its_switches_are_off():
+    """marine.robust (issue 21) is absent from the recorded view (params.json, the benchmark's
+    results id) while observer and dead-zone inverse are off, so adding it left every committed
+    results id valid; one switch on and the whole group is recorded."""
+    from blfmpc.pipeline.config import compose, recorded_view
+
+    off = recorded_view(compose([]), ("experiment", "output"))
+    assert "robust" not in off["marine"] and "deadzone" in off["marine"]
+    assert "robust" not in recorded_view(compose(["marine.robust.observer_gain=3"]))["marine"]   # unread while off
+    for key in ("observer", "deadzone_inverse"):
+        on = recorded_view(compose([f"marine.robust.{key}=true"]))
+        assert on["marine"]["robust"][key] is True and "observer_gain" in on["marine"]["robust"]

@@ -278,17 +278,26 @@ def compose(overrides: Sequence[str] = ()) -> dict:
 # params.json, the benchmark's results id), so that adding it changed no recorded output; when
 # any of them is set, the whole group appears.
 UNRECORDED_WHEN_OFF = (("field", {"goal_factor": 0.0, "goal_scale": None}),)
+# Subsections left out as a whole while their switches are off (their other values, e.g. the
+# observer's gains, are then unread): marine.robust of issue 21.
+UNRECORDED_SUBSECTIONS_WHEN_OFF = (("marine", "robust", ("observer", "deadzone_inverse")),)
 
 
 def recorded_view(cfg: Mapping, drop: Sequence[str] = ()) -> dict:
     """``cfg`` without the top-level sections ``drop`` and without the groups of
-    `UNRECORDED_WHEN_OFF` that are off (``cfg`` itself is not changed)."""
+    `UNRECORDED_WHEN_OFF` and `UNRECORDED_SUBSECTIONS_WHEN_OFF` that are off (``cfg``
+    itself is not changed)."""
     out = {k: v for k, v in cfg.items() if k not in drop}
     for section, offs in UNRECORDED_WHEN_OFF:
         sec = out.get(section)
         if isinstance(sec, Mapping) and all(k in sec and type(sec[k]) is not bool and sec[k] == v
                                             for k, v in offs.items()):
             out[section] = {k: v for k, v in sec.items() if k not in offs}
+    for section, sub, switches in UNRECORDED_SUBSECTIONS_WHEN_OFF:
+        sec = out.get(section)
+        grp = sec.get(sub) if isinstance(sec, Mapping) else None
+        if isinstance(grp, Mapping) and all(grp.get(k) is False for k in switches):
+            out[section] = {k: v for k, v in sec.items() if k != sub}
     return out
 
 
