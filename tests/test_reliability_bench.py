@@ -587,3 +587,71 @@ def test_item11_huge_integers_are_one_line(tmp_path):
         parse_set([{"id": "a", "start": [0, 0, 0], "target": [10 ** 400, 1], "obstacles": []}], OBSTACLE)
     with pytest.raises(ConfigError, match="must be finite"):
         require_finite("k", 10 ** 400)
+
+
+# ----------------------------------------------------------------------------------------
+# Items 11, 13 and 14 in guidance, plants and metrics
+# ----------------------------------------------------------------------------------------
+def test_item11_crossflow_of_a_non_finite_state_is_nan_not_a_traceback():
+    """A hull state that left the floats (rk4 at sim.dt = 1 s on the marine Table 6 did) gives
+    NaN forces, which the loop reports as `diverged`; a finite state is unaffected."""
+    from blfmpc.pipeline.config import compose
+    from blfmpc.plants.marine import crossflow_drag, marine_params
+
+    cf = marine_params(compose(["plant=marine"])["marine"]).crossflow
+    for v_r, r in ((math.nan, 0.1), (0.1, math.nan), (math.inf, -math.inf)):
+        Y, N = crossflow_drag(v_r, r, 2.0, cf)
+        assert math.isnan(Y) and math.isnan(N)
+    Y, N = crossflow_drag(0.3, -0.2, 2.0, cf)
+    assert math.isfinite(Y) and math.isfinite(N) and Y < 0.0   # drag opposes the sway
+
+
+@pytest.mark.slow   # a marine Table 6 through the command line
+def test_item11_marine_rk4_at_a_1s_step_is_diverged_not_a_traceback(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "experiments.run", "+exp=table6", "plant=marine", "sim.dt=1.0",
+                          "sim.integrator=rk4", "output.progress=false", f"output.dir={tmp_path}/out",
+                          f"output.figures_dir={tmp_path}/fig"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert "Traceback" not in res.stderr, res.stderr[-2000:]
+    assert res.returncode == 0 and "diverged" in res.stdout.lower() + res.stderr.lower()
+
+
+def test_item13_swapped_parameter_objects_name_their_argument():
+    """Parameter objects passed in each other's place: a ConfigError naming the argument, not an
+    AttributeError from inside the first step."""
+    from blfmpc.guidance.controllers import BaselineController, ProposedController
+    from blfmpc.pipeline.config import paper_params
+
+    p = paper_params()
+    good = dict(field=p["field"], speed=p["speed"], params=p["proposed"], mpc=p["mpc"])
+    for key, wrong in (("field", p["speed"]), ("speed", p["field"]), ("params", p["mpc"]), ("mpc", p["proposed"])):
+        with pytest.raises(ConfigError) as exc:
+            ProposedController((5.0, 5.0), (), **{**good, key: wrong})
+        assert exc.value.key == key and type(wrong).__name__ in str(exc.value)
+    with pytest.raises(ConfigError) as exc:
+        BaselineController((5.0, 5.0), (), p["field"], p["speed"], p["proposed"])
+    assert exc.value.key == "params"
+    with pytest.raises(ConfigError) as exc:
+        ProposedController((5.0, 5.0), (), **good, escape=p["field"])
+    assert exc.value.key == "escape"
+    ProposedController((5.0, 5.0), (), **good)   # the right objects still build
+
+
+def test_item14_a_diverged_run_reports_no_path_length():
+    """A diverged run's last rows grow without bound (the marine rk4 run above reported 9.7e62 m):
+    its path length is None (printed as -), a finite run's is the polyline's length."""
+    import dataclasses
+
+    from blfmpc.pipeline.config import paper_params
+    from blfmpc.sim.metrics import run_metrics
+    from blfmpc.sim.simulate import SimResult
+
+    settings = dataclasses.replace(paper_params()["sim"], dt=0.1)
+
+    def result(status, x):
+        n = len(x)
+        data = {"t": np.arange(n) * 0.1, "x": np.asarray(x, float), "y": np.zeros(n), "d": np.ones(n),
+                "v": np.ones(n), "omega": np.zeros(n)}
+        return SimResult(data=data, text={}, status=status, message="", world=World((0.0, 0.0, 0.0), (8.0, 8.0), ()),
+                         settings=settings)
+    assert run_metrics(result("diverged", [0.0, 1.0, 1e125]), settle_tol=0.05)["path_length"] is None
+    assert run_metrics(result("timeout", [0.0, 1.0, 3.0]), settle_tol=0.05)["path_length"] == 3.0

@@ -75,6 +75,15 @@ def require_bool(key: str, value: Any) -> bool:
     return value
 
 
+def require_instance(key: str, value: Any, cls: type, optional: bool = False):
+    """Return ``value`` or raise `ConfigError` unless it is a ``cls`` (or None when
+    ``optional``): a parameter object passed in another's place (e.g. SpeedParams where
+    FieldParams belongs) is named here, not as an AttributeError deep in the loop."""
+    if (optional and value is None) or isinstance(value, cls):
+        return value
+    raise ConfigError(key, type(value).__name__, f"must be a {cls.__name__}" + (" or None" if optional else ""))
+
+
 # A heading or angle farther than this from 0 (rad) cannot be reduced modulo 2 pi faithfully:
 # the double nearest 2 pi is off by ~2.4e-16, so after N turns the wrapped angle is off by
 # N * 2.4e-16 rad (1e-9 rad at ~6e5 turns, i.e. ~4e6 rad). 1e6 rad keeps that error below 1e-10.

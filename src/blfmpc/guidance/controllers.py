@@ -31,7 +31,8 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_bool, require_choice, require_nonnegative, require_positive
+from blfmpc.errors import (ConfigError, require_bool, require_choice, require_instance, require_nonnegative,
+                           require_positive)
 from blfmpc.guidance.escape import EscapeParams, EscapeState
 from blfmpc.guidance.field import (FieldParams, equilibrium_near, evaluate_point, guidance_heading_xy, heading_rate_xy,
                     stable_jacobian)
@@ -160,6 +161,9 @@ class _GuidedController:
 
     def __init__(self, target: Sequence[float], obstacles, field: FieldParams, speed: SpeedParams,
                  escape: EscapeParams | None = None):
+        require_instance("field", field, FieldParams)
+        require_instance("speed", speed, SpeedParams)
+        require_instance("escape", escape, EscapeParams, optional=True)
         self.target = (float(target[0]), float(target[1]))
         if isinstance(obstacles, ObstacleSet):
             self.obs = obstacles
@@ -288,6 +292,8 @@ class ProposedController(_GuidedController):
     def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams,
                  params: ProposedParams, mpc: MPCParams, mpc_object: HeadingMPC | None = None,
                  escape: EscapeParams | None = None):
+        require_instance("params", params, ProposedParams)
+        require_instance("mpc", mpc, MPCParams)
         super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.mpc_params = mpc
@@ -377,6 +383,7 @@ class BaselineController(_GuidedController):
 
     def __init__(self, target, obstacles, field: FieldParams, speed: SpeedParams, params: BaselineParams,
                  escape: EscapeParams | None = None):
+        require_instance("params", params, BaselineParams)
         super().__init__(target, obstacles, field, speed, escape)
         self.params = params
         self.reset()

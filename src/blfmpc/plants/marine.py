@@ -465,6 +465,8 @@ def crossflow_drag(v_r: float, r: float, length: float, cf: CrossFlow) -> tuple[
     Evaluated without the loop: w_i is linear in i, so its sign changes once; on each side
     sum w_i^2 and sum x_i w_i^2 are combinations of the power sums of x_i (prefix sums cached per
     (L, n)). Equal to the strip loop up to rounding (tests/test_marine.py)."""
+    if not (math.isfinite(v_r) and math.isfinite(r)):
+        return math.nan, math.nan   # a state that left the floats (e.g. rk4 at sim.dt = 1 s): NaN on, the loop's `diverged`
     n = cf.strips
     dx = length / n
     c = 0.5 * cf.rho * cf.draft * cf.cd_2d * dx

@@ -160,7 +160,8 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         "final_y": float(y[-1]),
         "time_to_goal": res.reached_at,
         "duration": float(t[-1]),
-        "path_length": float(steps.sum()),
+        # a diverged run's last rows grow without bound (1e60 m and more): no path length to report
+        "path_length": None if res.status == "diverged" else float(steps.sum()),
         "max_abs_omega": float(np.nanmax(np.abs(omega))),
         "max_v": float(np.nanmax(v)),
         "tv_omega": total_variation(omega),
