@@ -53,9 +53,9 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_keys, require_nonnegative, require_positive
+from blfmpc.errors import ConfigError, require_instance, require_keys, require_nonnegative, require_point, require_positive
 from blfmpc.geometry.obstacles import ObstacleSet
-from blfmpc.guidance.controllers import SpeedParams, register_controller, speed_law, turn_law
+from blfmpc.guidance.controllers import SpeedParams, obstacle_models, register_controller, speed_law, turn_law
 
 INF = 1e30            # DAQP's infinite bound
 SMALL_N = 8           # up to this many models the rows are formed in a Python loop, beyond with numpy
@@ -283,8 +283,10 @@ class CBFController:
     text_diagnostics = ("status",)
 
     def __init__(self, target, obstacles, speed: SpeedParams, params: CBFParams):
-        self.target = (float(target[0]), float(target[1]))
-        self.obs = obstacles if isinstance(obstacles, ObstacleSet) else ObstacleSet.of(tuple(obstacles))
+        require_instance("speed", speed, SpeedParams)
+        require_instance("params", params, CBFParams)
+        self.target = require_point("target", target)
+        self.obs = obstacle_models(obstacles)[1]
         self.speed = speed
         self.params = params
         self.qp = CBFFilter(self.obs, params, speed.v_max)

@@ -32,13 +32,13 @@ from typing import Mapping, NamedTuple, Sequence
 import numpy as np
 
 from blfmpc.errors import (ConfigError, require_bool, require_choice, require_instance, require_nonnegative,
-                           require_positive)
+                           require_point, require_positive)
 from blfmpc.guidance.escape import EscapeParams, EscapeState
 from blfmpc.guidance.field import (FieldParams, equilibrium_near, evaluate_point, guidance_heading_xy, heading_rate_xy,
                     stable_jacobian)
 from blfmpc.guidance.mpc import HeadingMPC, MPCParams
 from blfmpc.guidance.field import check_reading, stable_jacobian
-from blfmpc.geometry.obstacles import Ellipse, ObstacleSet
+from blfmpc.geometry.obstacles import Ellipse, EllipseModel, ObstacleSet
 from blfmpc.registry import Entry, registry
 
 CONTROLLERS = registry("controllers")
@@ -151,6 +151,27 @@ GUIDED_METRICS = ("final_d_G", "max_abs_e_psiG", "settle_time_e", "tv_e_psiG", "
 diagnostics (Control's fields): both paper methods declare them."""
 
 
+def obstacle_models(obstacles) -> tuple[tuple, ObstacleSet]:
+    """(the models as a tuple, their `ObstacleSet`) of a controller's ``obstacles`` argument: an
+    ObstacleSet (as is; the tuple is empty) or a sequence of `Ellipse` / `EllipseModel`
+    objects; anything else (None, a bare model, a tuple of numbers) is a ConfigError naming
+    ``obstacles`` or ``obstacles[i]``, not an AttributeError inside the field."""
+    if isinstance(obstacles, ObstacleSet):
+        return (), obstacles
+    rule = "must be an ObstacleSet or a sequence of obstacle models (Ellipse / EllipseModel)"
+    if obstacles is None or isinstance(obstacles, (str, bytes, dict, Ellipse, EllipseModel)):
+        raise ConfigError("obstacles", obstacles, rule)
+    try:
+        models = tuple(obstacles)
+    except TypeError:
+        raise ConfigError("obstacles", obstacles, rule) from None
+    for i, o in enumerate(models):
+        if not isinstance(o, (Ellipse, EllipseModel)):
+            raise ConfigError(f"obstacles[{i}]", o, "must be an obstacle model (Ellipse / EllipseModel; physical "
+                                                    "shapes go in a World)")
+    return models, ObstacleSet.of(models)
+
+
 class _GuidedController:
     """Shared part: guidance (Eq. 11), heading rate (Eqs. 12-13) and the speed law.
     ``obstacles``: a ModelSet or a sequence of obstacle models."""
@@ -164,13 +185,8 @@ class _GuidedController:
         require_instance("field", field, FieldParams)
         require_instance("speed", speed, SpeedParams)
         require_instance("escape", escape, EscapeParams, optional=True)
-        self.target = (float(target[0]), float(target[1]))
-        if isinstance(obstacles, ObstacleSet):
-            self.obs = obstacles
-            self.obstacles = ()
-        else:
-            self.obstacles = tuple(obstacles)
-            self.obs = ObstacleSet.of(self.obstacles)
+        self.target = require_point("target", target)
+        self.obstacles, self.obs = obstacle_models(obstacles)
         check_reading(self.obs, field)
         self.field = field
         self.speed = speed

@@ -63,10 +63,10 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_bool, require_keys, require_positive
+from blfmpc.errors import ConfigError, require_bool, require_instance, require_keys, require_point, require_positive
 from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.guidance.controllers import (SOLVE_NONE, Control, ProposedController, ProposedParams, SpeedParams,
-                                         register_controller, speed_law)
+                                         obstacle_models, register_controller, speed_law)
 from blfmpc.guidance.field import stable_jacobian
 from blfmpc.guidance.mpc import HeadingMPC, MPCParams
 
@@ -376,13 +376,14 @@ class ModulationController(ProposedController):
 
     def __init__(self, target, obstacles, speed: SpeedParams, heading: ProposedParams, mpc: MPCParams,
                  params: ModulationParams, mpc_object: HeadingMPC | None = None):
+        require_instance("speed", speed, SpeedParams)
+        require_instance("heading", heading, ProposedParams)
+        require_instance("mpc", mpc, MPCParams)
+        require_instance("params", params, ModulationParams)
+        require_instance("mpc_object", mpc_object, HeadingMPC, optional=True)
         # the state ProposedController.control and reset read, set here without the BLF field
-        self.target = (float(target[0]), float(target[1]))
-        if isinstance(obstacles, ObstacleSet):
-            self.obs, self.obstacles = obstacles, ()
-        else:
-            self.obstacles = tuple(obstacles)
-            self.obs = ObstacleSet.of(self.obstacles)
+        self.target = require_point("target", target)
+        self.obstacles, self.obs = obstacle_models(obstacles)
         self.field = None
         self.escape = None
         self.speed = speed
