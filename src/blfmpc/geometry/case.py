@@ -39,7 +39,12 @@ class Scenario:
         xy = require_point("start", start[:2])
         start = (*xy, require_angle("start[2]", start[2]))
         object.__setattr__(self, "start", start)
-        object.__setattr__(self, "target", require_point("target", self.target))
+        target = require_point("target", self.target)
+        if target == xy:   # the tables and the benchmark refuse a target within goal_tol; a Scenario has none
+            raise ConfigError("target", target, f"must differ from the start {xy} (a target at the start is "
+                                                "reached at t = 0; a Scenario has no goal_tol, so only a "
+                                                "coincident target is refused here)")
+        object.__setattr__(self, "target", target)
         obstacles = seq("obstacles", self.obstacles, "a sequence of Ellipse / EllipseModel obstacle models")
         for i, o in enumerate(obstacles):
             if not isinstance(o, (Ellipse, EllipseModel)):

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
@@ -257,8 +258,10 @@ def load_set(path: str | Path, fallback_defaults: Mapping, goal_tol: float | Non
     """Read and validate a JSON scenario file; ConfigError (key ``benchmark.scenarios``) when it
     cannot be read, is larger than `MAX_FILE_BYTES`, is not UTF-8 text, is not JSON or is
     nested too deeply."""
-    p = Path(path)
     key = "benchmark.scenarios"
+    if not isinstance(path, (str, os.PathLike)) or isinstance(os.fspath(path), bytes) or not str(path):
+        raise ConfigError(key, path, "must be the path of a JSON scenario file (a string)")
+    p = Path(path)
     try:
         if p.is_dir():
             raise ConfigError(key, str(path), "is a directory, not a JSON file")
