@@ -175,11 +175,13 @@ def test_table_run_refuses_bad_marine_robust_value(override, rule, capsys, tmp_p
 
 
 # ---- 31: integer vertex coordinates in the structured schema ----------------------------------
-POLY = ["+exp=table6", "experiment.cases.0.obstacles.0.type=polygon"]
+POLY = ["+exp=table6", "experiment.cases.0.obstacles.0.type=polygon", "experiment.cases.0.obstacles.0.center=null",
+        "experiment.cases.0.obstacles.0.a=null", "experiment.cases.0.obstacles.0.b=null"]
 
 
 def test_integer_polygon_vertices_are_numbers():
-    cfg = compose(POLY + ["experiment.cases.0.obstacles.0.vertices=[[3,3],[5,3],[4,5]]"])
+    cfg = compose(POLY + ["experiment.cases.0.obstacles.0.vertices=[[3,3],[5,3],[4,5]]", "proposed.construction=mvee",
+                         "baseline.construction=mvee"])
     specs, _ = build(cfg)
     shape = specs[0].world.obstacles[0]
     assert sorted(shape.vertices) == [(3.0, 3.0), (4.0, 5.0), (5.0, 3.0)]

@@ -102,7 +102,8 @@ class ObstacleConf:
     center: Optional[List[float]] = None
     a: Optional[float] = None
     b: Optional[float] = None
-    vertices: Optional[List[List[float]]] = None
+    vertices: Optional[List[Any]] = None   # judged by the obstacle parser (OmegaConf's merge of an override refuses
+    # an int in a List[List[float]]: 'Value 3 (int) is incompatible with type hint float', issue 23)
     half_width: Optional[float] = None
     half_height: Optional[float] = None
     angle_deg: Optional[float] = None
@@ -433,6 +434,10 @@ def library_params(cfg: Mapping) -> dict:
     out["construction"] = constructions
     out["plant"] = plant
     out["plant_params"] = pentry.params(_section(cfg, pentry.section)) if pentry.section else None
+    for other in PLANTS.entries():   # issue 23: another plant's section is checked too (marine.robust.observer=maybe
+        # in a unicycle table was accepted); its parameters are not used, so no number moves
+        if other.section and other.section != pentry.section and cfg.get(other.section) is not None:
+            other.params(_section(cfg, other.section))
     out["controllers"] = _controller_params(cfg, out)
     return out
 
