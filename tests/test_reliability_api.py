@@ -204,3 +204,17 @@ def test_degenerate_integer_polygon_is_judged_by_the_parser(capsys, tmp_path):
 def test_non_number_vertex_names_its_real_value():
     with pytest.raises(ConfigError, match=r"vertices\[2\]\[0\] = 'a': must be a number"):
         build(compose(POLY + ["experiment.cases.0.obstacles.0.vertices=[[3,3],[5,3],[a,5]]"]))
+
+
+@pytest.mark.parametrize("vertices, key, rule", [
+    ("[3,3]", r"vertices\[0\]", r"3: must be a pair"),
+    ("[[3,3],[5,3],[4,true]]", r"vertices\[2\]\[1\]", r"True: must be a number"),
+    ("[[3,3],[5,3],[4,nan]]", r"vertices\[2\]\[1\]", r"nan: must be finite"),
+    ("[[3,3],[5,3],{a:1}]", r"vertices\[2\]", r"\{'a': 1\}: must be a pair"),
+])
+def test_hostile_vertices_name_the_real_value(vertices, key, rule):
+    """With the schema's vertices untyped, every malformed vertex still reaches the parser's
+    one-line error with the value as given."""
+    with pytest.raises(ConfigError, match=r"^experiment\.cases\[0\]\.obstacles\[0\]\." + key + " = " + rule):
+        build(compose(POLY + ["proposed.construction=mvee", "baseline.construction=mvee",
+                              "experiment.cases.0.obstacles.0.vertices=" + vertices]))
