@@ -163,7 +163,7 @@ class Config:
     output: OutputConf = dc_field(default_factory=OutputConf)
     modulation: Any = None   # issue 20: peer method, validated by its registry entry (ModulationParams)
     cbf_qp: Any = None       # issue 20: peer method, validated by its registry entry (CBFParams)
-    marine: Any = None   # issue 12: validated by blfmpc.plants.marine.marine_params (not used by Tables 1-7)
+    marine: Any = None   # issue 12: checked by plants.marine.marine_params in every run (read only by plant=marine)
 
 
 BUILTIN_SECTIONS = frozenset(Config.__dataclass_fields__)
