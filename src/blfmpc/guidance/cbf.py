@@ -53,7 +53,8 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_instance, require_keys, require_nonnegative, require_point, require_positive
+from blfmpc.errors import (ConfigError, require_instance, require_keys, require_nonnegative, require_point,
+                           require_positive)
 from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.guidance.controllers import SpeedParams, obstacle_models, register_controller, speed_law, turn_law
 
