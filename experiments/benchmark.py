@@ -69,15 +69,15 @@ def main(argv=None) -> int:
         print(f"error: unknown option {bad[0]!r} ({USAGE})", file=sys.stderr)
         return EXIT_CONFIG
     from blfmpc.pipeline.benchmark.plan import make_plan
-    from blfmpc.pipeline.benchmark.runner import run
+    from blfmpc.pipeline.benchmark.runner import bench_lock, run
     from blfmpc.pipeline.benchmark.spec import compose_benchmark
-    from blfmpc.pipeline.io import staged_outputs, table_lock
+    from blfmpc.pipeline.io import staged_outputs
     from experiments._cli import report
 
     try:
         cfg = compose_benchmark(argv)
         plan = make_plan(cfg)   # every check before anything is created
-        with table_lock(plan.out_dir), staged_outputs(plan.out_dir, {"benchmark": plan.spec.name,
+        with bench_lock(plan.out_dir), staged_outputs(plan.out_dir, {"benchmark": plan.spec.name,
                                                                      "results_id": plan.results_id}, STALE):
             run(cfg)
         return 0

@@ -44,6 +44,7 @@ compare:                  # metrics of the paired comparisons and which directio
   tv_omega: lower
   time_outside_omega: lower
 bootstrap_resamples: 2000
+plant: null               # the plant.name this set needs (null: any; hull.yaml: marine); another plant is refused
 time_budget: null         # null: every run gets sim.t_max | {floor: s, factor: x, v_ref: m/s or null (the arm's speed.v_max)}:
                           # t_max = max(floor, factor x L* / v_ref) per scenario, recorded per run (issue 20)
 stability_draws: 0        # reruns of every run from starts/targets moved by a few ulps (issue 18; the dvc stages pass 2):

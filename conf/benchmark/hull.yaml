@@ -9,6 +9,7 @@ defaults:
   - ci
   - _self_
 name: hull
+plant: marine           # issue 23: the set (margins, models grown by the hull's radius) is built for the hull
 n_scenarios: 40
 generator:
   levels: [0.03, 0.06]    # fractions of the 12 x 12 m field covered by obstacles (scenario i gets levels[i mod 2])

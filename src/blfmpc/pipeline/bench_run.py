@@ -56,10 +56,11 @@ def construction_notes(names) -> dict[str, str]:
 
 
 ARM_KEYS = ("name", "construction", "controller", "overrides")
-FORBIDDEN_OVERRIDES = ("benchmark", "experiment", "output", "obstacle")
+FORBIDDEN_OVERRIDES = ("benchmark", "experiment", "output", "obstacle", "plant")
 """Config sections an arm may not override: the benchmark itself, the paper's experiments, the
-output settings and the obstacle defaults (the set's, shared by every arm and by the rejection
-rule)."""
+output settings, the obstacle defaults (the set's, shared by every arm and by the rejection
+rule) and the plant (chosen for the whole benchmark: the set's margins and models are built for
+it; issue 23)."""
 
 
 # ----------------------------------------------------------------------------------------
@@ -174,7 +175,8 @@ def _parse_overrides(key: str, ov: Any) -> list[tuple[str, Any]]:
         if o.is_add() or o.is_delete() or o.is_force_add() or o.is_sweep_override() or "." not in o.key_or_group:
             raise ConfigError(f"{key}[{j}]", s, "must change an existing section.key (no +, ~, sweeps or groups)")
         if o.key_or_group.split(".")[0] in FORBIDDEN_OVERRIDES:
-            raise ConfigError(f"{key}[{j}]", s, f"an arm may not override {', '.join(FORBIDDEN_OVERRIDES)}")
+            raise ConfigError(f"{key}[{j}]", s, f"an arm may not override {', '.join(FORBIDDEN_OVERRIDES)} (the plant "
+                                                "is chosen for the whole benchmark: plant=...)")
         out.append((o.key_or_group, o.value()))
     return out
 

@@ -77,7 +77,7 @@ def grid_points(grid: dict) -> list[dict]:
         if k not in allowed:
             raise ConfigError(f"experiment.grid.{k}", grid[k], f"unknown key (allowed: {', '.join(sorted(allowed))})")
     speeds = _floats(grid, "current_speed", 0.0, math.inf)
-    dirs = _floats(grid, "current_direction_deg")
+    dirs = _floats(grid, "current_direction_deg", -360.0, 360.0)   # issue 23: 1e300 deg was accepted
     widths = _floats(grid, "deadzone_width", 0.0, 1.0)
     jobs = grid.get("jobs")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -147,8 +147,9 @@ def grid_arms(cfg: dict) -> dict[str, dict]:
             parts = str(path).split(".")
             for part in parts[:-1]:
                 node = node.get(part) if isinstance(node, dict) else None
-            if not isinstance(node, dict) or parts[-1] not in node or parts[0] in ("experiment", "plant"):
-                raise ConfigError(f"{key}.set.{path}", arm["set"][path], "must name an existing config key outside experiment and plant")
+            if not isinstance(node, dict) or parts[-1] not in node or parts[0] in ("experiment", "plant", "output"):
+                raise ConfigError(f"{key}.set.{path}", arm["set"][path], "must name an existing config key outside "
+                                  "experiment, plant and output (the grid's, shared by every arm)")
         out[name] = {"method": arm["method"], "set": dict(arm["set"])}
     return out
 
@@ -175,7 +176,61 @@ def check_grid_config(cfg: dict) -> None:
     if name != "marine":
         raise ConfigError("plant.name", name, "must be marine: experiments.marine runs its grid on the 3-DOF hull "
                           "(the unicycle's tables are experiments.run)")
-    marine_params(cfg["marine"])
+    p = marine_params(cfg["marine"])
+    grid = cfg["experiment"].get("grid")
+    grid_points(grid)
+    u_max = hull_top_speed(cfg)
+    for i, v in enumerate(grid["current_speed"]):
+        if v >= u_max:
+            raise ConfigError(f"experiment.grid.current_speed[{i}]", v,
+                              f"must be below the hull's top speed U_max = 24.4 g / -marine.hull.X_u = {u_max:.4g} m/s "
+                              "(Fossen's otter.py): a current at or above it carries the hull off whatever it steers")
+    del p
+    from blfmpc.pipeline.config import conf_dir
+
+    tables = grid.get("tables")
+    if isinstance(tables, list):
+        names = sorted(q.stem for q in (conf_dir() / "exp").glob("*.yaml") if q.stem not in ("marine", "table1"))
+        for i, t in enumerate(tables):
+            if not isinstance(t, str) or t not in names:
+                raise ConfigError(f"experiment.grid.tables[{i}]", t, f"must be a scenario table of conf/exp/ "
+                                                                    f"(available: {', '.join(names)})")
+
+
+def hull_top_speed(cfg: dict) -> float:
+    """The hull's top speed (m/s), U_max = 24.4 g / -X_u: Fossen's otter.py sets the surge damping
+    X_u = -24.4 g / U_max (Fossen 2021, Handbook of Marine Craft Hydrodynamics and Motion Control;
+    the PythonVehicleSimulator's Otter), so U_max follows from ``marine.hull.X_u``."""
+    return 24.4 * 9.81 / -float(cfg["marine"]["hull"]["X_u"])
+
+
+def check_arms(cfg: dict) -> None:
+    """Issue 23 item 30: build one grid point's config of every method and arm (not every task)
+    before the lock; a bad value an arm sets is ConfigError naming
+    ``experiment.grid.arms.<arm>.set.<key>``. A case that cannot be posed (safety set) is left to
+    the run, which records it infeasible."""
+    from blfmpc.errors import ConfigError
+    from blfmpc.pipeline.config import build
+    from blfmpc.plants.marine import marine_params
+
+    arms = grid_arms(cfg)
+    seen = set()
+    for rid, table, method, pt, c in tasks(cfg):
+        if method in seen:
+            continue
+        seen.add(method)
+        try:
+            marine_params(c["marine"])
+            build(c)
+        except ConfigError as exc:
+            if "safety set" in exc.rule:
+                continue
+            changed = arms.get(method, {}).get("set", {})
+            hit = next((k for k in changed if exc.key == k or exc.key.startswith(k + ".") or k.startswith(exc.key + ".")
+                        or exc.key.endswith("." + k.split(".")[-1]) and exc.key.split(".")[0] == k.split(".")[0]), None)
+            if hit is not None:
+                raise ConfigError(f"experiment.grid.arms.{method}.set.{hit}", changed[hit], exc.rule) from None
+            raise
 
 
 def tasks(cfg: dict) -> list[tuple[str, str, str, dict, dict]]:
@@ -456,6 +511,7 @@ def run(cfg: dict) -> dict:
     log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if opt["progress"] else (lambda *_: None)
     check_grid_config(cfg)   # before the lock: a wrong plant or a bad marine value overwrites nothing
     grid_arms(cfg)
+    check_arms(cfg)          # every arm's config, one grid point each (issue 23 item 30)
     _, table_dir, _ = output_dirs(cfg)
     with table_lock(table_dir):
         out = execute(cfg, log)

@@ -65,12 +65,22 @@ def make_plan(cfg: dict) -> Plan:
     from blfmpc.errors import require_angle
 
     require_angle("vehicle.psi0", cfg["vehicle"]["psi0"])   # unused by the benchmark (scenarios give psi0), checked as the tables do
+    plant = (cfg.get("plant") or {}).get("name")
+    if spec.plant is not None and plant != spec.plant:   # issue 23: benchmark=hull on the unicycle
+        raise ConfigError("plant.name", plant, f"benchmark {spec.name} is built for plant {spec.plant} (its margins "
+                                               f"and models); run it with plant={spec.plant}")
+    arm_cfgs = []
     for i, arm in enumerate(spec.arms):   # and each arm's overrides of them
         acfg = arm_config(cfg, arm, "benchmark.arms")
         try:
             library_params(acfg)
+            if plant == "marine":   # the hull's section (robust, current, ...) is not in library_params
+                from blfmpc.plants.marine import marine_params
+
+                marine_params(acfg["marine"])
         except ConfigError as exc:
             raise ConfigError(f"benchmark.arms[{i}]({arm['name']}): {exc.key}", exc.value, exc.rule) from None
+        arm_cfgs.append(acfg)
     out_dir = Path(spec.out_dir)
     out_dir = out_dir if out_dir.is_absolute() else work_tree() / out_dir
     fallback = dict(cfg["obstacle"])
@@ -113,6 +123,7 @@ def make_plan(cfg: dict) -> Plan:
                                                                       "'reached' at t = 0")
         set_key = {"generator": asdict(gen), "defaults": fallback}
         plan = Plan(spec, cfg, out_dir, "", gen.n_scenarios, fallback, gen, (), f"generated, seed {gen.seed}")
+    check_rows(plan, arm_cfgs)
     key = {"version": BENCH_VERSION, "library": _library_view(cfg), "set": set_key, "arms": spec.arms,
            "constructions": constructions}
     if spec.time_budget is not None:   # only when set, so the hashes of the benchmarks without one stay
@@ -121,6 +132,69 @@ def make_plan(cfg: dict) -> Plan:
     key["chunk_size"] = spec.chunk_size   # a chunk index names other scenarios under another chunk size
     plan.config_hash = hashlib.sha256(dumps_json(key).encode()).hexdigest()[:12]
     return plan
+
+
+def _l_star_bound(plan: Plan) -> float:
+    """An upper bound (m) of any scenario's L* for the rows check: twice the half perimeter
+    of the box holding the set (a generated set's field; a file's starts, targets and obstacles)
+    (a shortest path around convex obstacles in the box stays well within it)."""
+    import numpy as np
+
+    if plan.gen is not None:
+        w, h = (float(v) for v in plan.gen.field)
+        return 2.0 * (w + h)
+    worst = 0.0
+    for s in plan.loaded:
+        pts = [s["start"][:2], s["target"][:2]]
+        for o in s["obstacles"]:
+            if o.get("type") == "polygon":
+                pts += [list(v) for v in o["vertices"]]
+            elif o.get("type") == "circle":
+                c, r = o["center"], float(o["radius"])
+                pts += [[c[0] - r, c[1] - r], [c[0] + r, c[1] + r]]
+        a = np.asarray(pts, float)
+        span = a.max(axis=0) - a.min(axis=0)
+        lstar = (s.get("meta") or {}).get("L_star")
+        worst = max(worst, 2.0 * float(span.sum()), float(lstar) if isinstance(lstar, (int, float)) else 0.0)
+    return worst
+
+
+def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
+    """Issue 23 items 15-20: each run pre-allocates t_max / sim.dt + 1 trajectory rows
+    (``blfmpc.sim.simulate``); refuse, before anything is created, a run whose rows exceed
+    ``output.max_rows`` (the tables' rule, ``blfmpc.pipeline.tables.check_size``, applied to one
+    run: the benchmark holds one run at a time per worker), t_max being sim.t_max or, with
+    ``benchmark.time_budget``, its largest per-scenario value (L* up to `_l_star_bound`)."""
+    from blfmpc.errors import ConfigError
+    from blfmpc.pipeline.tables import ROW_BYTES
+
+    limit = plan.cfg["output"].get("max_rows")
+    if not isinstance(limit, int) or isinstance(limit, bool) or limit <= 0:
+        raise ConfigError("output.max_rows", limit, "must be a positive integer")
+    tb = plan.spec.time_budget
+    bound = _l_star_bound(plan) if tb is not None else 0.0
+    for i, acfg in enumerate(arm_cfgs):
+        dt = float(acfg["sim"]["dt"])
+        where = f" (arm {plan.spec.arms[i]['name']})" if len(arm_cfgs) > 1 else ""
+
+        def refuse(key, value, t_max, how):
+            rows = t_max / dt + 1.0
+            raise ConfigError(key, value, f"{how}t_max = {t_max:.3g} s at sim.dt = {dt:g} s is {rows:.3g} trajectory rows "
+                                          f"per run{where} (about {rows * ROW_BYTES / 2**30:.3g} GiB), above "
+                                          f"output.max_rows = {limit:,}")
+        if tb is None:
+            t = float(acfg["sim"]["t_max"])
+            if t / dt + 1.0 > limit:
+                refuse("sim.t_max / sim.dt", f"{t:g} / {dt:g}", t, "")
+            continue
+        if tb["floor"] / dt + 1.0 > limit:
+            refuse("benchmark.time_budget.floor", tb["floor"], tb["floor"], "")
+        v = tb["v_ref"] or float(acfg["speed"]["v_max"])
+        t = tb["factor"] * bound / v
+        if not t / dt + 1.0 <= limit:   # also inf / NaN from 1e300 / 1e-300
+            key = ("benchmark.time_budget.v_ref" if tb["v_ref"] is not None and tb["v_ref"] < float(acfg["speed"]["v_max"])
+                   else "benchmark.time_budget.factor")
+            refuse(key, tb[key.rsplit(".", 1)[1]], t, f"factor x L* / v_ref with L* up to {bound:g} m (the set's box): ")
 
 
 def rejection_predicates(defaults, constructions: Sequence[str], safety_margin: float, model_margin: float = 0.0):

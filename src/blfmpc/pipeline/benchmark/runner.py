@@ -73,6 +73,31 @@ def run_draws(plan, jobs, log, progress: bool) -> list:
     return out
 
 
+class bench_lock:
+    """``with bench_lock(out_dir):`` the table lock (``blfmpc.pipeline.io.table_lock``) on
+    ``<out_dir>/.lock``, its busy message naming ``benchmark.out_dir`` (the table's names
+    experiment.name, which the benchmark does not read)."""
+
+    def __init__(self, out_dir):
+        from blfmpc.pipeline.io import table_lock
+
+        self._lock = table_lock(out_dir)
+
+    def __enter__(self):
+        from blfmpc.pipeline.io import LockBusy
+
+        try:
+            self._lock.__enter__()
+        except LockBusy as exc:
+            msg = str(exc).replace("another run of this table", "another benchmark run").replace(
+                "set another experiment.name", "set another benchmark.out_dir")
+            raise LockBusy(msg) from None
+        return self
+
+    def __exit__(self, *exc):
+        return self._lock.__exit__(*exc)
+
+
 def run(cfg: dict, log=None) -> dict:
     """Plan, run the pending chunks, aggregate and write. Returns the aggregates document
     (plus ``"skipped"``/``"ran"`` chunk counts). Raises ConfigError on bad input (before

@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,6 +14,9 @@ from typing import Any, Mapping, Optional, Sequence
 MAX_SCENARIOS = 1_000_000
 """Most scenarios of a benchmark (generated or in a file): the plan lists every index and the
 aggregation holds every row in memory (10^8 took 2.7 GB before failing)."""
+MAX_DRAWS = 64
+"""Most perturbed reruns of every run (``benchmark.stability_draws``), as ``output.stability_draws``
+for the tables: the draws' chunks are all planned and aggregated in memory (10^9 took 1.4 GB)."""
 NAME_RULE = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}"
 """Arm names and scenario ids name files (``gallery/<arm>__<id>.png``): 1 to 100 letters,
 digits, ``_``, ``.``, ``-``, not starting with ``.`` or ``-`` (no ``/``, no ``..``, no NUL)."""
@@ -105,6 +109,7 @@ def compose_benchmark(overrides: Sequence[str] = ()) -> dict:
     rest = [o for o in ov if o not in group]
     name = group[-1].split("=", 1)[1] if group else "ci"
     given = {o.lstrip("+").split("=", 1)[0]: o.split("=", 1)[1] for o in rest if "=" in o}
+    _check_parsable(rest)
     GlobalHydra.instance().clear()
     try:
         with warnings.catch_warnings():
@@ -122,6 +127,23 @@ def compose_benchmark(overrides: Sequence[str] = ()) -> dict:
         GlobalHydra.instance().clear()   # blfmpc.pipeline.config.compose stores its own schema again
     _check_count(out.get("benchmark"), "benchmark.n_scenarios" in given)
     return out
+
+
+def _check_parsable(overrides: Sequence[str]) -> None:
+    """Each override must parse as Hydra's ``key=value`` (issue 23 item 24: an out_dir holding
+    ``=`` was ``overrides = '': mismatched input '='``): ConfigError naming the key otherwise."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from blfmpc.errors import ConfigError
+
+    parser = OverridesParser.create()
+    for o in overrides:
+        try:
+            parser.parse_overrides([o])
+        except Exception as exc:  # Hydra's grammar errors
+            key, _, value = o.partition("=")
+            raise ConfigError(key.lstrip("+~") or o, value, "not a value Hydra's override grammar accepts "
+                              f"({str(exc).splitlines()[0][:80]}); quote it: key='...'") from None
 
 
 def _check_count(b, n_given: bool) -> None:
@@ -173,6 +195,7 @@ class BenchSpec:
     admissible_for: tuple = ()
     stability_draws: int = 0     # reruns of every run from ulp-perturbed starts/targets (issue 18); 0: none
     time_budget: Optional[dict] = None   # {floor, factor, v_ref}: t_max per scenario (issue 20); None: sim.t_max
+    plant: Optional[str] = None  # the plant.name the set needs (issue 23: benchmark=hull is built for the hull); None: any
 
     @classmethod
     def from_config(cls, b: Any) -> "BenchSpec":
@@ -249,6 +272,11 @@ class BenchSpec:
             raise ConfigError(f"{K}.admissible_for", adm, f"must be a list of constructions (available: {', '.join(CONSTRUCTIONS)})")
         boot, chunk, workers = integer("bootstrap_resamples", 100), integer("chunk_size", 1), integer("workers", 1)
         draws = integer("stability_draws", 0)
+        if draws > MAX_DRAWS:   # as output.stability_draws (blfmpc.pipeline.tables.stability_draws)
+            raise ConfigError(f"{K}.stability_draws", draws, f"must be an integer from 0 to {MAX_DRAWS}")
+        plant = b["plant"]
+        if plant is not None and (not isinstance(plant, str) or not plant):
+            raise ConfigError(f"{K}.plant", plant, "must be null (any plant) or the plant.name the set needs")
         tb = b["time_budget"]
         if tb is not None:
             keys = ("floor", "factor", "v_ref")
@@ -256,11 +284,13 @@ class BenchSpec:
                 raise ConfigError(f"{K}.time_budget", tb, "must be null or {floor, factor, v_ref}")
             for k in ("floor", "factor"):
                 v = tb[k]
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-                    raise ConfigError(f"{K}.time_budget.{k}", v, "must be a number > 0")
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not v > 0:
+                    raise ConfigError(f"{K}.time_budget.{k}", v, "must be a finite number > 0")
             v = tb["v_ref"]
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0):
-                raise ConfigError(f"{K}.time_budget.v_ref", v, "must be null (the arm's speed.v_max) or a speed > 0 (m/s)")
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                                  or not v > 0):
+                raise ConfigError(f"{K}.time_budget.v_ref", v, "must be null (the arm's speed.v_max) or a finite "
+                                                               "speed > 0 (m/s)")
             tb = {k: (None if tb[k] is None else float(tb[k])) for k in keys}
         write_set, figures = boolean("write_set"), boolean("figures")
         if figures and len(arms) < 2:
@@ -275,7 +305,7 @@ class BenchSpec:
         if workers > 1:
             require("joblib", f"{K}.workers", workers, "for its process pool")
         return cls(b["name"], seed, n, scen, dict(b["generator"]), arms, dict(cmp_), boot, chunk, b["executor"], workers,
-                   dict(sl), b["out_dir"], write_set, figures, dict(gal), tuple(sorted(set(adm))), draws, tb)
+                   dict(sl), b["out_dir"], write_set, figures, dict(gal), tuple(sorted(set(adm))), draws, tb, plant)
 
     @property
     def constructions(self) -> list[str]:
