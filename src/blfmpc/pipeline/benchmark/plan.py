@@ -166,7 +166,6 @@ def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
     run: the benchmark holds one run at a time per worker), t_max being sim.t_max or, with
     ``benchmark.time_budget``, its largest per-scenario value (L* up to `_l_star_bound`)."""
     from blfmpc.errors import ConfigError
-    from blfmpc.pipeline.tables import ROW_BYTES
 
     limit = plan.cfg["output"].get("max_rows")
     if not isinstance(limit, int) or isinstance(limit, bool) or limit <= 0:
@@ -180,7 +179,7 @@ def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
         def refuse(key, value, t_max, how):
             rows = t_max / dt + 1.0
             raise ConfigError(key, value, f"{how}t_max = {t_max:.3g} s at sim.dt = {dt:g} s is {rows:.3g} trajectory rows "
-                                          f"per run{where} (about {rows * ROW_BYTES / 2**30:.3g} GiB), above "
+                                          f"per run{where}, above "
                                           f"output.max_rows = {limit:,}")
         if tb is None:
             t = float(acfg["sim"]["t_max"])

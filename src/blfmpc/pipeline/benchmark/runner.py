@@ -89,7 +89,7 @@ class bench_lock:
         try:
             self._lock.__enter__()
         except LockBusy as exc:
-            msg = str(exc).replace("another run of this table", "another benchmark run").replace(
+            msg = str(exc).replace("another run of this table", "another run of this benchmark").replace(
                 "set another experiment.name", "set another benchmark.out_dir")
             raise LockBusy(msg) from None
         return self
