@@ -285,7 +285,7 @@ class BenchSpec:
             for k in ("floor", "factor"):
                 v = tb[k]
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not v > 0:
-                    raise ConfigError(f"{K}.time_budget.{k}", v, "must be a finite number > 0")
+                    raise ConfigError(f"{K}.time_budget.{k}", v, "must be a number > 0 (finite)")
             v = tb["v_ref"]
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
                                   or not v > 0):
