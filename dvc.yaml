@@ -192,7 +192,7 @@ stages:
       - conf/config.yaml: [defaults, vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed,
           escape, modulation, cbf_qp, marine, output]   # the results id hashes every section but experiment and output
       - conf/benchmark/ci.yaml: [name, seed, n_scenarios, scenarios, generator, arms, admissible_for, compare,
-          bootstrap_resamples, chunk_size, out_dir, write_set, figures, gallery]
+          bootstrap_resamples, chunk_size, out_dir, write_set, figures, gallery, stability_draws, time_budget, plant]
     outs:
       - results/benchmark/chunks:
           persist: true
@@ -226,7 +226,7 @@ stages:
       - conf/config.yaml: [defaults, vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed,
           escape, modulation, cbf_qp, marine, output]   # the results id hashes every section but experiment and output
       - conf/benchmark/ci.yaml: [seed, n_scenarios, scenarios, generator, compare, bootstrap_resamples, chunk_size,
-          write_set, figures, gallery]
+          write_set, figures, gallery, stability_draws, time_budget, plant]
       - conf/benchmark/ci_remedy.yaml: [name, arms, admissible_for, out_dir]
     outs:
       - results/benchmark_remedy/chunks:
@@ -262,7 +262,7 @@ stages:
       - conf/config.yaml: [defaults, vehicle, speed, heading, field, obstacle, mpc, sim, metrics, baseline, proposed,
           escape, modulation, cbf_qp, marine, output]   # the results id hashes every section but experiment and output
       - conf/benchmark/ci.yaml: [seed, n_scenarios, scenarios, generator, admissible_for, compare, bootstrap_resamples,
-          chunk_size, write_set, figures, gallery, stability_draws, time_budget]
+          chunk_size, write_set, figures, gallery, stability_draws, time_budget, plant]
       - conf/benchmark/ci_peers.yaml: [name, arms, out_dir]
     outs:
       - results/benchmark_peers/chunks:
@@ -299,7 +299,7 @@ stages:
           escape, modulation, cbf_qp, marine, output]   # the results id hashes every section but experiment and output
       - conf/benchmark/ci.yaml: [seed, scenarios, admissible_for, compare, bootstrap_resamples, chunk_size, write_set,
           figures, gallery, stability_draws, time_budget]
-      - conf/benchmark/hull.yaml: [name, n_scenarios, generator, arms, out_dir]
+      - conf/benchmark/hull.yaml: [name, n_scenarios, generator, arms, out_dir, plant]
     outs:
       - results/benchmark_hull/chunks:
           persist: true
