@@ -142,6 +142,7 @@ def test_bad_input_exits_2_one_line_nothing_written(make, key, tmp_path, capsys)
     assert not out.exists()
 
 
+@pytest.mark.slow   # a subprocess or a timed kill: the default run stays short; CI's -m slow runs it
 def test_same_seed_same_aggregates_whatever_workers_or_chunks(tmp_path):
     a = run_in(tmp_path / "a", "benchmark.chunk_size=1")
     b = run_in(tmp_path / "b", "benchmark.chunk_size=3", "benchmark.workers=2")
@@ -185,6 +186,7 @@ def test_arm_list_and_per_arm_overrides_from_the_command_line(tmp_path):
     assert other.results_id != make_plan(cfg).results_id
 
 
+@pytest.mark.slow   # a subprocess or a timed kill: the default run stays short; CI's -m slow runs it
 def test_killed_run_resumes_to_the_same_aggregates(tmp_path):
     out = tmp_path / "killed"
     env = {**os.environ, "PYTHONPATH": f"{ROOT / 'src'}{os.pathsep}{ROOT}"}

@@ -44,6 +44,7 @@ def test_table5_search_takes_no_overrides(capsys):
     assert err.count("\n") == 1 and "'sim.t_max=3'" in err
 
 
+@pytest.mark.slow   # a subprocess or a timed kill: the default run stays short; CI's -m slow runs it
 def test_benchmark_through_the_single_entry_point_is_the_benchmark_command(tmp_path):
     """Same overrides, same files: +exp=benchmark only chooses the runner (one subprocess each,
     as a user runs them; a bad value is the benchmark's own one-line error)."""

@@ -9,6 +9,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 EXTRA_PACKAGES = ("dvc", "submitit", "numba", "pyarrow", "joblib", "tqdm")
 
@@ -78,6 +80,7 @@ def test_a_paper_table_runs_without_the_extras(tmp_path):
     assert (out / "table4" / "metrics.json").exists()
 
 
+@pytest.mark.slow   # a subprocess or a timed kill: the default run stays short; CI's -m slow runs it
 def test_what_needs_an_extra_says_which_in_one_line(tmp_path):
     run = '''
         import runpy
