@@ -56,11 +56,12 @@ def construction_notes(names) -> dict[str, str]:
 
 
 ARM_KEYS = ("name", "construction", "controller", "overrides")
-FORBIDDEN_OVERRIDES = ("benchmark", "experiment", "output", "obstacle", "plant")
+FORBIDDEN_OVERRIDES = ("benchmark", "experiment", "output", "obstacle")
 """Config sections an arm may not override: the benchmark itself, the paper's experiments, the
-output settings, the obstacle defaults (the set's, shared by every arm and by the rejection
-rule) and the plant (chosen for the whole benchmark: the set's margins and models are built for
-it; issue 23)."""
+output settings and the obstacle defaults (the set's, shared by every arm and by the rejection
+rule). An arm may switch to another point-vehicle plant (a plugin's, docs/extending.md), but not
+to the hull (`plant.name=marine`): the set's margins and the hull-grown models are built for the
+benchmark's plant, so the hull is chosen for the whole benchmark (`plant=marine`; issue 23)."""
 
 
 # ----------------------------------------------------------------------------------------
@@ -175,8 +176,10 @@ def _parse_overrides(key: str, ov: Any) -> list[tuple[str, Any]]:
         if o.is_add() or o.is_delete() or o.is_force_add() or o.is_sweep_override() or "." not in o.key_or_group:
             raise ConfigError(f"{key}[{j}]", s, "must change an existing section.key (no +, ~, sweeps or groups)")
         if o.key_or_group.split(".")[0] in FORBIDDEN_OVERRIDES:
-            raise ConfigError(f"{key}[{j}]", s, f"an arm may not override {', '.join(FORBIDDEN_OVERRIDES)} (the plant "
-                                                "is chosen for the whole benchmark: plant=...)")
+            raise ConfigError(f"{key}[{j}]", s, f"an arm may not override {', '.join(FORBIDDEN_OVERRIDES)}")
+        if o.key_or_group == "plant.name" and o.value() == "marine":
+            raise ConfigError(f"{key}[{j}]", s, "an arm may not switch to the hull (the set's margins and models are "
+                                                "built for the benchmark's plant: run the whole benchmark with plant=marine)")
         out.append((o.key_or_group, o.value()))
     return out
 
