@@ -609,7 +609,7 @@ def test_item11_crossflow_of_a_non_finite_state_is_nan_not_a_traceback():
 @pytest.mark.slow   # a marine Table 6 through the command line
 def test_item11_marine_rk4_at_a_1s_step_is_diverged_not_a_traceback(tmp_path):
     res = subprocess.run([sys.executable, "-m", "experiments.run", "+exp=table6", "plant=marine", "sim.dt=1.0",
-                          "sim.integrator=rk4", "output.progress=false", f"output.dir={tmp_path}/out",
+                          "sim.integrator=rk4", "output.progress=false", f"output.results_dir={tmp_path}/out",
                           f"output.figures_dir={tmp_path}/fig"], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert "Traceback" not in res.stderr, res.stderr[-2000:]
     assert res.returncode == 0 and "diverged" in res.stdout.lower() + res.stderr.lower()
