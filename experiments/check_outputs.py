@@ -74,8 +74,6 @@ def compare_within_stored(new: dict, old: dict) -> list[str]:
     the baseline; p within max(STORED_FLOOR_P_LOG10, SPREAD_FACTOR x the range's width) in log10
     and on the same side of ALPHA unless the stored range straddles it. The stability blocks
     themselves are not compared (a spread is machine-dependent)."""
-    from blfmpc.analysis.benchmark_claims import claim_rows, remedy_rows
-
     st = old["stability"]
     ranged_parts = ("stability", "failures", "paired_outcomes")
     out = _compare_fixed({k: v for k, v in new.items() if k not in ranged_parts},
@@ -156,6 +154,14 @@ def compare_within_stored(new: dict, old: dict) -> list[str]:
         if p is None or (not straddles and (p < ALPHA) != (q < ALPHA)) or (
                 min(p, q) > 1e-12 and abs(math.log10(p) - math.log10(q)) > t):
             out.append(f"comparison {k}: p {p} vs {q} (log10 tolerance {t:.3g}, stored {rng})")
+    return out + _verdict_diffs(new, old)
+
+
+def _verdict_diffs(new: dict, old: dict) -> list[str]:
+    """The benchmark's claim verdicts and remedy verdicts of ``new`` against ``old`` (exactly)."""
+    from blfmpc.analysis.benchmark_claims import claim_rows, remedy_rows
+
+    out: list[str] = []
     vn = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(new)]
     vo = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(old)]
     if vn != vo:
@@ -169,8 +175,6 @@ def compare_within_stored(new: dict, old: dict) -> list[str]:
 def _compare_fixed(new: dict, old: dict, counts: bool = True, stats: bool = True, verdicts: bool = True) -> list[str]:
     """:func:`compare_aggregates` without a stored stability block (``counts``, ``stats``,
     ``verdicts``: which parts to compare besides the top-level keys)."""
-    from blfmpc.analysis.benchmark_claims import claim_rows, remedy_rows
-
     out: list[str] = []
     for key in sorted((set(new) | set(old)) - {"rates", "comparisons", "stability", *NOT_COMPARED}):
         a, b = new.get(key), old.get(key)
@@ -216,14 +220,7 @@ def _compare_fixed(new: dict, old: dict, counts: bool = True, stats: bool = True
                 out.append(f"comparison {k}: {w} {a.get(w)} vs {b[w]}")
     if not verdicts:
         return out
-    vn = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(new)]
-    vo = [(r["id"], r["verdict"], r["classes"]) for r in claim_rows(old)]
-    if vn != vo:
-        out.append(f"benchmark verdicts: {vn} vs {vo}")
-    rn_, ro_ = ([(r["base"], r["remedy"], r["verdict"]) for r in remedy_rows(d)] for d in (new, old))
-    if rn_ != ro_:
-        out.append(f"remedy verdicts: {rn_} vs {ro_}")
-    return out
+    return out + _verdict_diffs(new, old)
 
 
 def _git(*args) -> subprocess.CompletedProcess:
