@@ -4,6 +4,7 @@ paper table runs, and what needs an extra says which one in one line (exit 2, no
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -35,8 +36,11 @@ BLOCKER = textwrap.dedent('''
 def _python(tmp_path, body: str, block=EXTRA_PACKAGES, args=()):
     script = tmp_path / "blocked.py"
     script.write_text(BLOCKER + textwrap.dedent(body))
+    # A script's own folder, not the working directory, heads sys.path: the checkout's experiments/
+    # (not in the installed package) is put there as `python -m experiments.X` from the root would.
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.run([sys.executable, str(script), ",".join(block), *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=600)
+                          text=True, timeout=600, env=env)
 
 
 def test_the_core_imports_and_simulates_without_the_extras(tmp_path):
@@ -73,7 +77,8 @@ def test_a_paper_table_runs_without_the_extras(tmp_path):
     out = tmp_path / "out"
     p = _python(tmp_path, '''
         import runpy
-        runpy.run_module("experiments.run", run_name="__main__")
+        sys.argv[0] = "blfmpc"
+        runpy.run_module("blfmpc", run_name="__main__")   # the installed package's entry point
     ''', args=("+exp=table4", "sim.t_max=1", "output.progress=false", "output.write_figures=false",
                f"output.results_dir={out}"))
     assert p.returncode == 0, p.stderr
