@@ -211,6 +211,8 @@ stages:
           cache: false
       - results/benchmark/paired_differences.png:
           cache: false
+      - results/benchmark/reached_by_budget.png:
+          cache: false
 
   # The local-minimum remedies (issue 13) on the CI set: benchmark=ci_remedy (conf/benchmark/
   # ci_remedy.yaml extends ci.yaml) draws the same 200 scenarios and runs the MVEE + MPC arm with
@@ -245,6 +247,8 @@ stages:
       - results/benchmark_remedy/rates_vs_density.png:
           cache: false
       - results/benchmark_remedy/paired_differences.png:
+          cache: false
+      - results/benchmark_remedy/reached_by_budget.png:
           cache: false
 
   # Beyond the paper (issue 20): the peer guidance laws beside the paper's on the CI set:
@@ -282,6 +286,8 @@ stages:
           cache: false
       - results/benchmark_peers/paired_differences.png:
           cache: false
+      - results/benchmark_peers/reached_by_budget.png:
+          cache: false
 
   # Beyond the paper (issue 21): the benchmark on the 3-DOF Otter hull (plant=marine): 40 sparser scenarios
   # (conf/benchmark/hull.yaml), each method's models built around the hull-grown shapes as in the tables,
@@ -317,6 +323,8 @@ stages:
       - results/benchmark_hull/rates_vs_density.png:
           cache: false
       - results/benchmark_hull/paired_differences.png:
+          cache: false
+      - results/benchmark_hull/reached_by_budget.png:
           cache: false
 
   # Beyond the paper (issue 13): Table 5 with the local-minimum remedies of blfmpc.guidance.escape.

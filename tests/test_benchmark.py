@@ -225,7 +225,7 @@ def test_given_json_set_runs_with_figures(tmp_path):
     res = run_in(tmp_path, f"benchmark.scenarios={DATA / 'example.json'}", "benchmark.figures=true",
                  "benchmark.gallery.per_arm=1", "benchmark.gallery.frames=5")
     assert res["n_scenarios"] == 3 and res["levels"] == ["set"]
-    for f in ("aggregates.json", "summary.md", "rates_vs_density.png", "paired_differences.png"):
+    for f in ("aggregates.json", "summary.md", "rates_vs_density.png", "paired_differences.png", "reached_by_budget.png"):
         assert (tmp_path / f).exists()
     gifs = list((tmp_path / "gallery").glob("*.gif"))
     assert len(gifs) == 4 and all(g.stat().st_size < 200_000 for g in gifs)

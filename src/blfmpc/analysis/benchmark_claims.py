@@ -288,7 +288,7 @@ def section(doc: dict) -> str:
               "p is the Wilcoxon signed-rank test. It supports a claim when its bootstrap interval lies entirely on the "
               "claimed side of 0; 'holds' needs every comparison (each level of the other factor) to support it. "
               "Rates by density level, the paired distributions and the worst cases per arm: results/benchmark/ "
-              "(summary.md, rates_vs_density.png, paired_differences.png, gallery/)."]
+              "(summary.md, rates_vs_density.png, paired_differences.png, reached_by_budget.png, gallery/)."]
     note = sensitivity_note(raw)
     if note:
         lines += ["", note]

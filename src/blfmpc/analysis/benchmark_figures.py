@@ -1,6 +1,7 @@
 """The benchmark's figures (issue 9), drawn from its aggregates document and per-run table:
 rates per status vs obstacle density with Wilson intervals (`fig_rates`), the paired
-differences per metric (`fig_paired`), and the gallery's pieces: the worst runs per arm
+differences per metric (`fig_paired`), the share reached within a time budget per arm
+(`fig_budget`, issue 20), and the gallery's pieces: the worst runs per arm
 (`worst_cases`), one case drawn over its physical obstacles and model boundaries
 (`draw_case`) and a small-palette GIF writer (`small_gif_writer`). The gallery's
 re-simulation and writing live in `blfmpc.pipeline.benchmark.gallery`."""
@@ -40,6 +41,44 @@ def fig_rates(doc: dict):
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("share of runs (%), Wilson 95 % CI")
     axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def fig_budget(doc: dict):
+    """The share of each arm's runs at P_T within x L* / v_ref against x (issue 20, item 2), from
+    the aggregates' ``reached_by_budget`` block (`blfmpc.analysis.stats.reached_by_budget`): an arm
+    that is slow keeps rising with x, one that is stuck flattens. Beyond ``valid_to`` (the
+    largest x every run of the arm had the time for) the curve is a lower bound and is dashed."""
+    import matplotlib.pyplot as plt
+
+    block = doc.get("reached_by_budget") or {}
+    curves = [c for c in block.get("arms", []) if c.get("n")]
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    if not curves:
+        ax.axis("off")
+        ax.text(0.5, 0.5, "no run with a shortest path L*: no budget curve", ha="center", va="center", fontsize=8)
+        return fig
+    for k, c in enumerate(curves):
+        xs = list(c["x"])
+        ys = [float("nan") if v is None else v * 100 for v in c["share"]]
+        valid = c.get("valid_to")
+        solid = [i for i, x in enumerate(xs) if valid is None or x <= valid + 1e-12]
+        line, = ax.plot([xs[i] for i in solid], [ys[i] for i in solid], marker="o", ms=3, label=f"{c['arm']} (n = {c['n']})")
+        rest = [i for i in range(len(xs)) if i not in solid]
+        if rest:   # cut off: a lower bound, joined to the last solid point
+            j = ([solid[-1]] if solid else []) + rest
+            ax.plot([xs[i] for i in j], [ys[i] for i in j], ls="--", marker="o", ms=3, mfc="none", color=line.get_color())
+    ax.set_xscale("log", base=2)
+    ticks = sorted({x for c in curves for x in c["x"]})
+    ax.set_xticks(ticks, [f"{x:g}" for x in ticks])
+    ax.minorticks_off()
+    ax.set_xlabel(f"time budget x, in units of L* / v_ref (v_ref = {block.get('v_ref', float('nan')):g} m/s)")
+    ax.set_ylabel("runs at P_T within the budget (%)")
+    ax.set_ylim(-2, 102)
+    ax.grid(alpha=0.3, which="both")
+    ax.set_title("reached by budget (dashed: runs cut off by t_max, a lower bound)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return fig
 

@@ -139,13 +139,16 @@ def run(cfg: dict, log=None) -> dict:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from blfmpc.analysis.benchmark_figures import fig_paired, fig_rates
+        from blfmpc.analysis.benchmark_figures import fig_budget, fig_paired, fig_rates
 
         fig = fig_rates(doc)
         save_figure(fig, plan.out_dir / "rates_vs_density", formats=("png",))
         plt.close(fig)
         fig = fig_paired(df, doc)
         save_figure(fig, plan.out_dir / "paired_differences", formats=("png",))
+        plt.close(fig)
+        fig = fig_budget(doc)
+        save_figure(fig, plan.out_dir / "reached_by_budget", formats=("png",))
         plt.close(fig)
         gallery(plan, df, plan.out_dir, log)
     pruned = prune_stale(plan)
