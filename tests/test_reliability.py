@@ -100,11 +100,13 @@ def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and bad.stderr.startswith("error: plant.name = 'unicycle': must be marine"), bad
     assert not (work / "results" / "marine").exists()
-    for name in ("benchmark",):   # a runner still in the checkout's experiments/ says so in one line
-        other = subprocess.run([str(venv / "bin" / "blfmpc"), f"+exp={name}", "--help"], cwd=work, env=env,
-                               capture_output=True, text=True, timeout=120)
-        assert (other.returncode == 0 and other.stdout.startswith("usage: ")) or (
-            other.returncode == 2 and other.stderr.count("\n") == 1 and f"experiments.{name}" in other.stderr), other
+    bench = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=benchmark", "--help"], cwd=work, env=env,
+                           capture_output=True, text=True, timeout=120)   # the benchmark's command line is the library's
+    assert bench.returncode == 0 and bench.stdout.startswith("usage: python -m experiments.benchmark"), bench
+    bad = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=benchmark", "benchmark.n_scenarios=0"], cwd=work, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stderr.startswith("error: benchmark.n_scenarios = 0"), bad
+    assert not (work / "results").exists() or not any((work / "results").iterdir())
 
 
 def wheel_files(wheel) -> list:

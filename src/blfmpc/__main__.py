@@ -3,9 +3,7 @@ installs): the one entry point for every experiment, ``python -m experiments.run
 package's own name (the paper tables, rotated, table5_escape, marine, table5_search and the
 benchmarks; ``--help`` lists them). It is ``blfmpc.pipeline.entry.main``: the command-line
 logic lives in the library, so a wheel ships only the package ``blfmpc`` (its configs as the
-package data ``blfmpc/conf``). The marine grid and the benchmark's command line are still
-modules of the checkout's ``experiments/``; from a wheel, ``+exp=marine`` and
-``+exp=benchmark`` say so in one line (exit 2).
+package data ``blfmpc/conf``); the marine grid's and the benchmark's runners included.
 """
 
 from __future__ import annotations

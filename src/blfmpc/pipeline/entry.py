@@ -7,7 +7,7 @@ the other arguments unchanged:
 |---|---|---|
 | ``+exp=marine`` | conf/exp/marine.yaml's grid (Tables 4-6 on the Otter USV) | ``blfmpc.pipeline.marine_grid`` |
 | ``+exp=table5_search`` | Table 5's trap searched (conf/table5_search.yaml) | ``blfmpc.pipeline.table5_search`` |
-| ``+exp=benchmark`` | the Monte Carlo benchmark; ``benchmark=ci`` (default), ``ci_remedy`` or ``full`` picks conf/benchmark/NAME.yaml | ``experiments.benchmark`` |
+| ``+exp=benchmark`` | the Monte Carlo benchmark; ``benchmark=ci`` (default), ``ci_remedy`` or ``full`` picks conf/benchmark/NAME.yaml | ``blfmpc.pipeline.benchmark.cli`` |
 | ``+exp=interpretations`` | every interpretation variant (conf/interpretations.yaml) | ``blfmpc.pipeline.interpretations`` |
 
 so ``python -m experiments.run +exp=benchmark benchmark=ci_remedy`` is
@@ -15,9 +15,8 @@ so ``python -m experiments.run +exp=benchmark benchmark=ci_remedy`` is
 aliases). An unknown name is one line naming the available ones (exit 2).
 
 `main` is ``python -m experiments.run``, ``python -m blfmpc`` and the ``blfmpc`` console script.
-The runners are named by module in `RUNNERS`; the benchmark's command line is still a module of
-the checkout's ``experiments/`` (not shipped in the wheel), so from an installed package its name
-is one line saying so (exit 2) until it moves into the library; the others are the library's.
+The runners are named by module in `RUNNERS`, every one a module of the library, so an installed
+wheel runs each; a runner that cannot be imported is one line saying so (exit 2).
 """
 
 from __future__ import annotations
@@ -30,7 +29,7 @@ from blfmpc.pipeline.cli import EXIT_CONFIG
 # name -> (module, keep the +exp=NAME argument: the runner composes conf/exp/NAME.yaml itself)
 RUNNERS = {"marine": ("blfmpc.pipeline.marine_grid", True),
            "table5_search": ("blfmpc.pipeline.table5_search", False),
-           "benchmark": ("experiments.benchmark", False),
+           "benchmark": ("blfmpc.pipeline.benchmark.cli", False),
            "interpretations": ("blfmpc.pipeline.interpretations", False)}
 
 
