@@ -1,6 +1,6 @@
 """The Monte Carlo benchmark's command line: ``python -m experiments.benchmark [benchmark=ci] key=value ...``
 (the same as ``python -m experiments.run +exp=benchmark`` and ``blfmpc +exp=benchmark``). Its
-text and logic are the library's ``blfmpc.pipeline.benchmark.cli`` (``--help`` prints it)."""
+text and logic are the library's ``blfmpc.pipeline.benchmark_cli`` (``--help`` prints it)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ if __name__ == "__main__":  # the signal guard first, before any heavy import
 
 import sys  # noqa: E402
 
-from blfmpc.pipeline.benchmark.cli import STALE, USAGE, main  # noqa: E402,F401
+from blfmpc.pipeline.benchmark_cli import STALE, USAGE, main  # noqa: E402,F401
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -7,7 +7,7 @@ the other arguments unchanged:
 |---|---|---|
 | ``+exp=marine`` | conf/exp/marine.yaml's grid (Tables 4-6 on the Otter USV) | ``blfmpc.pipeline.marine_grid`` |
 | ``+exp=table5_search`` | Table 5's trap searched (conf/table5_search.yaml) | ``blfmpc.pipeline.table5_search`` |
-| ``+exp=benchmark`` | the Monte Carlo benchmark; ``benchmark=ci`` (default), ``ci_remedy`` or ``full`` picks conf/benchmark/NAME.yaml | ``blfmpc.pipeline.benchmark.cli`` |
+| ``+exp=benchmark`` | the Monte Carlo benchmark; ``benchmark=ci`` (default), ``ci_remedy`` or ``full`` picks conf/benchmark/NAME.yaml | ``blfmpc.pipeline.benchmark_cli`` |
 | ``+exp=interpretations`` | every interpretation variant (conf/interpretations.yaml) | ``blfmpc.pipeline.interpretations`` |
 
 so ``python -m experiments.run +exp=benchmark benchmark=ci_remedy`` is
@@ -29,7 +29,7 @@ from blfmpc.pipeline.cli import EXIT_CONFIG
 # name -> (module, keep the +exp=NAME argument: the runner composes conf/exp/NAME.yaml itself)
 RUNNERS = {"marine": ("blfmpc.pipeline.marine_grid", True),
            "table5_search": ("blfmpc.pipeline.table5_search", False),
-           "benchmark": ("blfmpc.pipeline.benchmark.cli", False),
+           "benchmark": ("blfmpc.pipeline.benchmark_cli", False),
            "interpretations": ("blfmpc.pipeline.interpretations", False)}
 
 
