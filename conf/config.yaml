@@ -86,6 +86,8 @@ escape:                # beyond the paper (issue 13): local-minimum remedies, us
   walk_radius: 6.0     # rho (m), capped at 99 % of the no-collision certificate's bound (escape.py)
   walk_reach: 0.2      # m; a walk ends this close to Q
   seed: 0              # generator seed (numpy default_rng)
+  trap_radius: null    # m; null = the |g| test above | r: the trigger's guidance test is |J^-1 g| < r, the Newton distance to
+                       # the field's equilibrium (issue 21: a hull turning in place stays mm from a trap where |g| >> stall_guidance)
 
 metrics:
   settle_tol: 0.05     # rad: |e_psiG| band for the heading-error settle time (Figs. 5, 11)

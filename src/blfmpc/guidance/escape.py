@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -60,7 +61,14 @@ class EscapeParams:
     equilibrium); max_activations: episodes per run; max_episode (s): longest episode;
     vortex_gain (lambda), release (m): the vortex term's gain and the progress towards P_T that
     ends a vortex episode; walk_radius (rho, m), walk_reach (m): the random sub-goal's distance
-    and how close to it a walk ends; seed: the random walk's generator seed."""
+    and how close to it a walk ends; seed: the random walk's generator seed.
+
+    trap_radius (m, None = off, issue 21): the trigger's guidance test becomes |J^-1 g| <
+    trap_radius, the Newton estimate of the distance to the field's equilibrium (`newton_distance`),
+    instead of |g| < stall_guidance. A hull that stops and turns in place at a local minimum stays
+    a few mm from it, where the stiff field (Jacobian eigenvalues -15 and -34 1/s at Table 5's
+    trap) keeps |g| ten times above stall_guidance, so the |g| test never fires; a distance in
+    metres does not depend on the field's stiffness."""
 
     stall_speed: float
     stall_guidance: float
@@ -73,6 +81,7 @@ class EscapeParams:
     walk_radius: float
     walk_reach: float
     seed: int
+    trap_radius: Optional[float] = None
 
     def __post_init__(self) -> None:
         for key in ("stall_speed", "stall_guidance", "dwell", "max_episode", "vortex_gain", "release",
@@ -83,6 +92,8 @@ class EscapeParams:
             val = getattr(self, key)
             if isinstance(val, bool) or not isinstance(val, int) or val < 0:
                 raise ConfigError(key, val, "must be an integer >= 0")
+        if self.trap_radius is not None:
+            object.__setattr__(self, "trap_radius", require_positive("trap_radius", self.trap_radius))
 
 
 def check_escape(name: str) -> str:
@@ -102,6 +113,18 @@ def split(g: np.ndarray, J: np.ndarray, target, p, r_o: float):
     gx, gy = g.tolist()
     return (np.array([ax, ay]), np.array([[-r_o, 0.0], [0.0, -r_o]]),
             np.array([gx - ax, gy - ay]), np.array([[j00 + r_o, j01], [j10, j11 + r_o]]))
+
+
+def newton_distance(g, J) -> float:
+    """|J^-1 g| (m): the length of one Newton step from p towards the field's equilibrium, i.e.
+    the distance to it in the linearisation g(p + s) = g(p) + J s = 0 (inf where J is singular).
+    The trigger's guidance test with ``trap_radius`` set (issue 21)."""
+    (a, b), (c, d) = np.asarray(J, dtype=float).tolist()
+    gx, gy = float(g[0]), float(g[1])
+    det = a * d - b * c
+    if det == 0.0 or not math.isfinite(det):
+        return math.inf
+    return math.hypot((d * gx - b * gy) / det, (a * gy - c * gx) / det)
 
 
 def vortex(g_att, J_att, g_rep, J_rep, sense: int, gain: float):
@@ -179,11 +202,15 @@ class EscapeState:
         """The speed command of this step (the trigger reads the previous step's)."""
         self._v_prev = float(v)
 
-    def _stalled(self, t: float, p, d_G: float, stable: bool) -> bool:
+    def _stalled(self, t: float, p, g, J, stable: bool) -> bool:
         P = self.params
         near_rest = (self.rest_point is not None and
                      math.hypot(p[0] - self.rest_point[0], p[1] - self.rest_point[1]) <= P.rest_radius)
-        if abs(self._v_prev) < P.stall_speed and d_G < P.stall_guidance and stable and not near_rest:
+        if P.trap_radius is None:
+            close = math.hypot(float(g[0]), float(g[1])) < P.stall_guidance
+        else:   # issue 21: distance to the equilibrium, not |g| (EscapeParams)
+            close = newton_distance(g, J) < P.trap_radius
+        if abs(self._v_prev) < P.stall_speed and close and stable and not near_rest:
             if self._t_stall is None:
                 self._t_stall = t
             return t - self._t_stall >= P.dwell - 1e-9
@@ -230,7 +257,7 @@ class EscapeState:
                 done = done or math.hypot(self.goal[0] - p[0], self.goal[1] - p[1]) <= P.walk_reach
             if done:
                 self._switch(t, p, False)
-            elif self._stalled(t, p, math.hypot(float(out[0][0]), float(out[0][1])), True):
+            elif self._stalled(t, p, out[0], out[1], True):
                 # the remedied field stalls too: the vortex turns the other way, a walk ends
                 # (the paper's field resumes; a new stall starts a new walk)
                 if self.kind == "vortex":
@@ -240,7 +267,7 @@ class EscapeState:
                 else:
                     self._switch(t, p, False)
         if not self.active and self.activations < P.max_activations \
-                and self._stalled(t, p, math.hypot(float(g[0]), float(g[1])), stable):
+                and self._stalled(t, p, g, J, stable):
             self._start(t, p, d_e, R, V)
             out = self._apply(p, g, J)
         if not self.active:
