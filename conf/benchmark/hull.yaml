@@ -19,4 +19,8 @@ arms:
   - {name: robust_all, construction: mvee, controller: proposed,
      overrides: [marine.robust.observer=true, marine.robust.deadzone_inverse=true, heading.clip_turn=true,
                  mpc.omega_max=0.28, field.goal_factor=2.0, field.goal_scale=1.0]}
+  - {name: robust_all_escape, construction: mvee, controller: proposed,   # conf/exp/marine.yaml's arm of the same name
+     overrides: [marine.robust.observer=true, marine.robust.deadzone_inverse=true, heading.clip_turn=true,
+                 mpc.omega_max=0.28, field.goal_factor=2.0, field.goal_scale=2.0, field.escape=vortex,
+                 escape.trap_radius=0.05, escape.max_episode=40.0]}
 out_dir: results/benchmark_hull

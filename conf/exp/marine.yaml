@@ -12,7 +12,7 @@ experiment:
   figures: []            # drawn by experiments/marine.py into results/marine/
   cases: []              # the cases of grid.tables (conf/exp/<table>.yaml), not repeated here
   grid:                  # every combination is one run per case and method; V_c = 0 once (no direction):
-                         # 3 tables x (2 methods + 5 arms) x (1 + 3 x 4) currents x 3 dead zones = 819 runs
+                         # 3 tables x (2 methods + 6 arms) x (1 + 3 x 4) currents x 3 dead zones = 936 runs
     tables: [table4, table5, table6]
     current_speed: [0.0, 0.1, 0.2, 0.3]      # V_c (m/s), issue 12
     current_direction_deg: [0.0, 90.0, 180.0, 270.0]   # beta_c relative to the start->target bearing (deg):
@@ -22,7 +22,7 @@ experiment:
                          # so the full command range still reaches the full shaft-speed range (only small commands are lost)
     jobs: 2              # worker processes (joblib); 1 = in this process
     arms:                # issue 21: the robust variant of the paper's method beside it and [11], each part alone and all together
-                         # (experiments/marine.py grid_arms: method + the config keys it sets on every grid point); 5 x 117 more runs
+                         # (experiments/marine.py grid_arms: method + the config keys it sets on every grid point); 6 x 117 more runs
       robust_observer:   # current observer, guidance on the course over ground (blfmpc.plants.marine.CurrentObserver)
         method: proposed
         set: {marine.robust.observer: true}
@@ -43,5 +43,17 @@ experiment:
         method: proposed
         set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
               mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 1.0}
+      robust_all_escape: # every part, plus the project's local-minimum remedy for Table 5's trap (issue 13's vortex, De Luca &
+                         # Oriolo 1994, its default gain), triggered by the Newton distance to the trap (escape.trap_radius = sim.goal_tol
+                         # = 0.05 m: the hull turns in place 5-7 mm from it, where |g| = 0.09-0.24 never passes the 0.01 |g| test), and
+                         # the goal factor's scale c = 2 m, above the largest hull-grown rest-point offset it must remove (1.81 m,
+                         # Table 5; docs/escape.md: a smaller c keeps a displaced rest point); episodes up to 40 s, not the unicycle's 20 s
+                         # (one lap of Table 5's largest grown obstacle, ~23 m, takes 46 s at v_max = 0.5 m/s). c, the episode length and
+                         # the gain kept at 2 were chosen on 8 Table 5 runs off the grid (V_c 0.15, 0.25 m/s from 45, 135, 225, 315 deg,
+                         # dead zone 5 %): c = 1 m 0/8, c = 2 m 3/8 (20 s episodes), 5/8 (40 s), gain 3 with 40 s 5/8 (docs/marine.md)
+        method: proposed
+        set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
+              mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 2.0, field.escape: vortex,
+              escape.trap_radius: 0.05, escape.max_episode: 40.0}
 sim:
   t_max: 120.0           # s: the hull needs longer than the unicycle's 60 s (its still-water Table 6 run takes ~41 s)

@@ -174,7 +174,8 @@ def diagnosis_lines(runs: dict, sp: dict, methods=("proposed", "baseline")) -> l
 ARM_NOTES = {"proposed": "the paper's method", "baseline": "[11]",
              "robust_observer": "current observer, guidance on the course over ground",
              "robust_deadzone": "dead-zone inverse", "robust_yaw": "turn commands limited to the hull's yaw rate",
-             "robust_goal": "P_T kept the rest point (field.goal_factor)", "robust_all": "every part together"}
+             "robust_goal": "P_T kept the rest point (field.goal_factor)", "robust_all": "every part together",
+             "robust_all_escape": "every part, and the vortex escape triggered at the trap (escape.trap_radius)"}
 
 
 def arm_lines(runs: dict, sp: dict) -> list[str]:
@@ -215,9 +216,12 @@ def arm_lines(runs: dict, sp: dict) -> list[str]:
         dirs = ", ".join(sorted({format(m["dir_deg"], "g") for m in hits if m["dir_deg"] is not None}))
         L += ["", f"Collisions of the robust arms: {len(hits)}, at t = {_f(min(m['duration'] for m in hits), '.1f')}-"
               f"{_f(max(m['duration'] for m in hits), '.1f')} s, under currents of {speeds} m/s from {dirs} deg (relative to the "
-              "start-target line): the hull starts at rest over ground in the moving water and the current carries it onto "
-              "an obstacle before the guidance has turned it (the observer's estimate needs about 6 s to come within 2 % "
-              "of a constant current, tests/test_marine_robust.py, so it cannot help in those first seconds either)."]
+              "start-target line). In the two examined (robust_all, Tables 5 and 6, 0.3 m/s following) the guidance enters the "
+              "stop-and-turn branch (v = 0) at t = 1.5 s and 4.5 s, 0.58 and 0.60 m from the grown obstacle: commanded zero "
+              "velocity over ground, the underactuated hull can hold station only heading into the current, and while it turns "
+              "there at 0.28 rad/s (2.5-2.8 rad to go) its surge stays near 0 and the current carries it sideways at up to "
+              "0.29 m/s onto the obstacle. The observer is not the cause at 4.5 s (its estimate is within 7 % of the current, "
+              "from the error formula of blfmpc.plants.marine.CurrentObserver) and only part of it at 1.5 s (58 % error)."]
     return L + [""]
 
 
