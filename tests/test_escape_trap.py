@@ -9,6 +9,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -93,3 +94,22 @@ def test_trap_radius_must_be_positive_or_null():
         else:
             raise AssertionError(bad)
     assert P["escape"].trap_radius is None    # conf/config.yaml: off by default
+
+
+@pytest.mark.slow
+def test_the_hull_leaves_table5s_trap_only_with_the_trap_trigger():
+    """conf/exp/marine.yaml's robust_all_escape on Table 5 in still water reaches P_T without a
+    collision; the same arm with the |g| trigger (trap_radius=null) stays in the trap."""
+    from blfmpc.pipeline import marine_grid as mg
+    from blfmpc.pipeline.config import compose
+
+    cfg = compose(["+exp=marine"])
+    arm = cfg["experiment"]["grid"]["arms"]["robust_all_escape"]
+    out = {}
+    for trap in (0.05, None):
+        cfg["experiment"]["methods"] = []
+        cfg["experiment"]["grid"]["arms"] = {"a": {"method": arm["method"], "set": {**arm["set"], "escape.trap_radius": trap}}}
+        task = next(t for t in mg.tasks(cfg) if t[0] == "table5__a__Vc0.0__dz00")
+        out[trap] = mg.run_task(task[4])["metrics"]
+    assert out[0.05]["status"] == "reached" and out[0.05]["clearance_world_m"] > 0.0
+    assert out[None]["status"] != "reached" and out[None]["final_distance"] > 10.0    # still in the trap
