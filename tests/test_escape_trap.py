@@ -113,3 +113,12 @@ def test_the_hull_leaves_table5s_trap_only_with_the_trap_trigger():
         out[trap] = mg.run_task(task[4])["metrics"]
     assert out[0.05]["status"] == "reached" and out[0.05]["clearance_world_m"] > 0.0
     assert out[None]["status"] != "reached" and out[None]["final_distance"] > 10.0    # still in the trap
+
+
+def test_recorded_view_leaves_out_trap_radius_only_while_off():
+    """params.json and the benchmark's results id do not change while escape.trap_radius is off
+    (the committed results stay valid); set, it is recorded."""
+    from blfmpc.pipeline.config import compose, recorded_view
+
+    assert "trap_radius" not in recorded_view(compose([]))["escape"]
+    assert recorded_view(compose(["escape.trap_radius=0.05"]))["escape"]["trap_radius"] == 0.05

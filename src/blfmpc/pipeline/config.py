@@ -278,7 +278,8 @@ def compose(overrides: Sequence[str] = ()) -> dict:
 # a group holds its off value the group is left out of a config's recorded view (a table's
 # params.json, the benchmark's results id), so that adding it changed no recorded output; when
 # any of them is set, the whole group appears.
-UNRECORDED_WHEN_OFF = (("field", {"goal_factor": 0.0, "goal_scale": None}),)
+UNRECORDED_WHEN_OFF = (("field", {"goal_factor": 0.0, "goal_scale": None}),
+                       ("escape", {"trap_radius": None}))   # issue 21: the escape trigger's trap test
 # Subsections left out as a whole while their switches are off (their other values, e.g. the
 # observer's gains, are then unread): marine.robust of issue 21.
 UNRECORDED_SUBSECTIONS_WHEN_OFF = (("marine", "robust", ("observer", "deadzone_inverse")),)
