@@ -4,8 +4,11 @@
     python -m experiments.bench --quick    # fewer repetitions
     python -m experiments.bench --dvc      # also time `dvc repro --force` end to end
     python -m experiments.bench --benchmark [--benchmark-scenarios N]
-                                           # only the Monte Carlo benchmark's entry (issue 9), merged
-                                           # into the existing results/bench.json
+                                           # only the Monte Carlo benchmark's entry (issue 9; with
+                                           # benchmark=ci_peers, issue 20), merged into the existing
+                                           # results/bench.json
+    python -m experiments.bench --benchmark --peers-only
+                                           # only its benchmark=ci_peers part (the other parts kept)
 
 Measures: microseconds per heading-MPC solve for each back-end on the states of a real
 Table 4 run (median, 95th percentile, ratio to the cvxpy reference, largest first-move
@@ -41,6 +44,8 @@ import numpy as np
 from blfmpc.pipeline.config import compose
 from experiments.run import ROOT, execute, run
 
+PEER_ARMS = ("ellipse_modulation", "circle_modulation", "ellipse_cbf", "circle_cbf", "ellipse_mpc_goal")  # issue 20
+PEER_TARGETS = {"ci_peers_wall_s": 120.0, "steps_per_s_per_worker_peer_arm": 20_000.0}   # issue 20's speed targets
 TARGETS = {"mpc_median_us": 50.0, "mpc_speedup": 30.0, "steps_per_s": 40_000.0, "n1000_ratio": 5.0,
            "tables_wall_s": 30.0, "step_to_qp_ratio": 2.0}
 
@@ -297,7 +302,8 @@ def bench_benchmark(n_scenarios: int, n_speedup: int, repeats: int = 3) -> dict:
     work; the serial planning, aggregation and figures do not depend on the workers; the median
     of ``repeats`` interleaved 1-then-2-worker pairs) and end to end, beside
     :func:`machine_ceiling`; and
-    benchmark=ci_remedy (the remedy arms on the same set) end to end, for the record."""
+    benchmark=ci_remedy (the remedy arms on the same set) end to end, for the record; and
+    benchmark=ci_peers (`bench_peers`)."""
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         ci = _benchmark_process(t / "ci", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"])
@@ -326,7 +332,25 @@ def bench_benchmark(n_scenarios: int, n_speedup: int, repeats: int = 3) -> dict:
                         "machine_ceiling_2_vs_1_pairs": ceilings,
                         "peak_rss_mb_1_worker": one["peak_rss_mb_largest_process"]},
             "ci_remedy": {**remedy, "n_scenarios": n_scenarios, "workers": 2, "figures": True},
-            "targets": {"ci_wall_s": 60.0, "steps_per_s_per_core_proposed": 40_000.0, "speedup_2_vs_1": 1.8}}
+            "ci_peers": bench_peers(n_scenarios),
+            "targets": {"ci_wall_s": 60.0, "steps_per_s_per_core_proposed": 40_000.0, "speedup_2_vs_1": 1.8,
+                        **PEER_TARGETS}}
+
+
+def bench_peers(n_scenarios: int) -> dict:
+    """benchmark=ci_peers (issue 20: the 2 x 2 factorial, the peer methods with both models and
+    the goal-factor arm; 9 arms) end to end on 2 workers with figures: wall time, chunk phase,
+    steps per second per worker overall and by arm, and whether the peer arms (`PEER_ARMS`)
+    each make >= 20k steps/s per worker and the whole set takes <= 120 s (`PEER_TARGETS`)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        r = _benchmark_process(Path(tmp) / "peers", [f"benchmark.n_scenarios={n_scenarios}", "benchmark.workers=2"],
+                               "ci_peers")
+    by = r["steps_per_s_per_worker_by_arm"]
+    slowest = min((by[a] for a in PEER_ARMS if a in by), default=math.nan)
+    return {**r, "n_scenarios": n_scenarios, "workers": 2, "figures": True, "peer_arms": list(PEER_ARMS),
+            "slowest_peer_arm_steps_per_s_per_worker": slowest,
+            "met": {"ci_peers_wall_s": r["wall_s"] <= PEER_TARGETS["ci_peers_wall_s"],
+                    "steps_per_s_per_worker_peer_arm": slowest >= PEER_TARGETS["steps_per_s_per_worker_peer_arm"]}}
 
 
 def render_benchmark(b: dict) -> str:
@@ -347,7 +371,23 @@ def render_benchmark(b: dict) -> str:
         r = b["ci_remedy"]
         L.append(f"  benchmark=ci_remedy ({r.get('arms', 3)} arms, same set): {r['wall_s']:.1f} s wall end to end, {r['runs']} runs, "
                  f"{r['steps']} steps, {r['steps_per_s_per_worker']:.0f} steps/s per worker")
+    if "ci_peers" in b:
+        L += render_peers(b["ci_peers"])
     return "\n".join(L)
+
+
+def render_peers(r: dict) -> list[str]:
+    """The lines of `bench_peers`' entry."""
+    ok = lambda good: "ok" if good else "MISSED"  # noqa: E731
+    by = r["steps_per_s_per_worker_by_arm"]
+    return [f"benchmark=ci_peers (issue 20): {r['n_scenarios']} scenarios x {r.get('arms', 9)} arms on {r['workers']} workers "
+            f"with figures: {r['wall_s']:.1f} s wall end to end (target <= {PEER_TARGETS['ci_peers_wall_s']:.0f} s: "
+            f"{ok(r['wall_s'] <= PEER_TARGETS['ci_peers_wall_s'])}; chunk phase {r['chunk_phase_s']:.1f} s), {r['runs']} runs, "
+            f"{r['steps']} steps, {r['steps_per_s_per_worker']:.0f} steps/s per worker",
+            "  by arm: " + ", ".join(f"{a} {v:.0f}" for a, v in by.items()),
+            f"  target: every peer arm >= {PEER_TARGETS['steps_per_s_per_worker_peer_arm']:.0f} steps/s per worker "
+            f"(slowest {r['slowest_peer_arm_steps_per_s_per_worker']:.0f}): "
+            f"{ok(r['slowest_peer_arm_steps_per_s_per_worker'] >= PEER_TARGETS['steps_per_s_per_worker_peer_arm'])}"]
 
 
 def render(doc: dict) -> str:
@@ -433,6 +473,16 @@ def readme_block(doc: dict) -> str:
             r = b["ci_remedy"]
             rows.append(f"| `benchmark=ci_remedy` (the same set x {r.get('arms', 3)} arms: MVEE + MPC, + vortex, + random walk), end to end | "
                         f"{r['wall_s']:.0f} s ({r['steps']:,} steps) | |")
+        if "ci_peers" in b:
+            r = b["ci_peers"]
+            by = r["steps_per_s_per_worker_by_arm"]
+            rows += [
+                f"| `benchmark=ci_peers` (the same set x {r.get('arms', 9)} arms: the factorial, the peers with both models, "
+                f"the goal factor), end to end | {r['wall_s']:.0f} s ({r['steps']:,} steps, chunk phase {r['chunk_phase_s']:.0f} s) | "
+                f"<= {PEER_TARGETS['ci_peers_wall_s']:.0f} s |",
+                "| the peer arms, steps/s per worker: " + ", ".join(a.replace("_", " ") for a in PEER_ARMS if a in by) + " | "
+                + " / ".join(f"{by[a]:,.0f}" for a in PEER_ARMS if a in by)
+                + f" | >= {PEER_TARGETS['steps_per_s_per_worker_peer_arm']:,.0f} each |"]
     return "\n".join(rows)
 
 
@@ -471,6 +521,8 @@ def main(argv=None) -> int:
         ap.add_argument("--benchmark-scenarios", type=int, default=200, help="scenarios of the end-to-end run (CI: 200)")
         ap.add_argument("--benchmark-speedup-scenarios", type=int, default=200,
                         help="scenarios of the 1- vs 2-worker comparison (CI: 200)")
+        ap.add_argument("--peers-only", action="store_true",
+                        help="with --benchmark: only its benchmark=ci_peers part (issue 20), the other parts kept")
 
     if (code := parse_no_args("experiments.bench", __doc__, argv, extra=options)) is not None:
         return code
@@ -489,10 +541,14 @@ def main(argv=None) -> int:
         path = ROOT / "results" / "bench.json"
         doc = json.loads(path.read_text()) if path.exists() else {}
         print("benchmarking the Monte Carlo benchmark ...", file=sys.stderr, flush=True)
-        doc["benchmark"] = {**bench_benchmark(args.benchmark_scenarios, args.benchmark_speedup_scenarios),
-                            "machine": machine()}
+        if args.peers_only:
+            doc["benchmark"] = {**doc.get("benchmark", {}), "ci_peers": bench_peers(args.benchmark_scenarios)}
+            doc["benchmark"]["targets"] = {**doc["benchmark"].get("targets", {}), **PEER_TARGETS}
+        else:
+            doc["benchmark"] = {**bench_benchmark(args.benchmark_scenarios, args.benchmark_speedup_scenarios),
+                                "machine": machine()}
         atomic_write_json(path, doc)
-        print(render_benchmark(doc["benchmark"]))
+        print(render_benchmark(doc["benchmark"]) if "ci" in doc["benchmark"] else "\n".join(render_peers(doc["benchmark"]["ci_peers"])))
         print("wrote the benchmark entry of results/bench.json")
         if args.readme and "mpc" in doc:   # the rest of the table from the bench.json already there
             update_readme(doc)

@@ -136,24 +136,70 @@ def lookahead_point(x: float, y: float, psi: float, l: float) -> tuple[float, fl
     return x + l * math.cos(psi), y + l * math.sin(psi)
 
 
-def _rows_small(x: float, y: float, psi: float, rows, l: float, scale: float):
-    """`barrier_rows` in plain floats (lists) for few models: a loop over ``ObstacleSet.rows``."""
-    c, s = math.cos(psi), math.sin(psi)
-    lx, ly = x + l * c, y + l * s
-    h, av, aw = [], [], []
+def _rows_loop(x, y, psi, rows, l, scale, alpha, vc, wc, h, av, aw, b):
+    """`barrier_rows` and `rhs_bounds` in one pass over the models ``rows`` (``ObstacleSet.rows``:
+    float tuples, or an (N, 8) array for the compiled form, `_compiled`), written to ``h``, ``av``,
+    ``aw``, ``b`` (lists or arrays of length N), and whether the command (vc, wc) meets every row
+    (a_v vc + a_w wc >= b_i). Returns (clearance at the vehicle, min h, meets). Plain loops and
+    floats only, so numba compiles it unchanged (the same bits either way)."""
+    c = math.cos(psi)
+    s = math.sin(psi)
+    lx = x + l * c
+    ly = y + l * s
     clear = math.inf
-    for cx, cy, A11, A12, A22, R, _, _ in rows:
-        ex, ey = lx - cx, ly - cy
+    h_min = math.inf
+    meets = True
+    i = 0
+    for row in rows:
+        cx, cy, A11, A12, A22, R = row[0], row[1], row[2], row[3], row[4], row[5]
+        ex = lx - cx
+        ey = ly - cy
         gx = 2.0 * (A11 * ex + A12 * ey)
         gy = 2.0 * (A12 * ex + A22 * ey)
-        h.append(0.5 * (ex * gx + ey * gy) - R * scale)
-        av.append(gx * c + gy * s)
-        aw.append(l * (gy * c - gx * s))
-        qx, qy = x - cx, y - cy
+        hi = 0.5 * (ex * gx + ey * gy) - R * scale
+        a = gx * c + gy * s
+        w = l * (gy * c - gx * s)
+        bi = -alpha * hi if hi > 0.0 else 0.0
+        h[i] = hi
+        av[i] = a
+        aw[i] = w
+        b[i] = bi
+        i += 1
+        if hi < h_min:
+            h_min = hi
+        if not a * vc + w * wc >= bi:
+            meets = False
+        qx = x - cx
+        qy = y - cy
         de = A11 * qx * qx + 2.0 * A12 * qx * qy + A22 * qy * qy
         if de - R < clear:
             clear = de - R
-    return h, av, aw, clear
+    return clear, h_min, meets
+
+
+_COMPILED: dict = {}
+
+
+def _compiled():
+    """`_rows_loop` compiled by numba (``nopython``, cached on disk), or None when numba is not
+    installed (then the loop runs interpreted for few models and numpy for many)."""
+    if "rows" not in _COMPILED:
+        try:
+            import numba
+        except ImportError:
+            _COMPILED["rows"] = None
+        else:
+            _COMPILED["rows"] = numba.njit(cache=True, nogil=True)(_rows_loop)
+    return _COMPILED["rows"]
+
+
+def _row_array(obs: ObstacleSet) -> np.ndarray:
+    """``obs.rows`` as one (N, 8) float array for the compiled loop, cached on the set."""
+    arr = obs.__dict__.get("_cbf_rows")
+    if arr is None:
+        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), -1))
+        object.__setattr__(obs, "_cbf_rows", arr)
+    return arr
 
 
 def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFParams):
@@ -163,9 +209,13 @@ def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFPa
     (d_e,i(p) - R_o,i) at the vehicle (inf without models)."""
     l = params.lookahead
     scale = 1.0 + params.margin
-    if len(obs.rows) <= SMALL_N:
-        h, av, aw, clear = _rows_small(x, y, psi, obs.rows, l, scale)
-        return np.array(h, dtype=float), np.array(av, dtype=float), np.array(aw, dtype=float), clear
+    n = len(obs.rows)
+    loop = _compiled()
+    if loop is not None or n <= SMALL_N:
+        h, av, aw, b = (np.empty(n) for _ in range(4))
+        clear = (loop or _rows_loop)(x, y, psi, _row_array(obs) if loop else obs.rows, l, scale, 1.0, 0.0, 0.0,
+                                     h, av, aw, b)[0]
+        return h, av, aw, clear
     c, s = math.cos(psi), math.sin(psi)
     ex, ey = x + l * c - obs.cx, y + l * s - obs.cy
     gx = 2.0 * (obs.A11 * ex + obs.A12 * ey)
@@ -205,7 +255,9 @@ class CBFFilter:
     """The QP of the module docstring for a fixed set of N models: a DAQP model set up once
     (H = 2 diag(1, l^2), the simple bounds, N rows), then per state ``filter(x, y, psi, u_nom)``
     -> (v, omega, active_rows (bool array), solve flag, status, h (a sequence of N floats),
-    clearance)."""
+    clearance); ``h_min`` is min_i h_i of the last call (inf without models). The rows come from
+    `_rows_loop` (compiled by numba when it is installed; interpreted for up to `SMALL_N` models
+    and numpy's `barrier_rows` beyond without numba: the same numbers)."""
 
     def __init__(self, obs: ObstacleSet, params: CBFParams, v_max: float):
         import daqp
@@ -224,6 +276,7 @@ class CBFFilter:
         self._none.flags.writeable = False
         self._none_h = np.zeros(0)
         self.model = None
+        self.h_min = math.inf
         if n:
             self.model = daqp.Model()
             flag, _ = self.model.setup(self.H, self._f.copy(), self._A.copy(), self._bu.copy(), self._bl.copy())
@@ -235,17 +288,26 @@ class CBFFilter:
         vc = min(max(v_nom, 0.0), self.v_max)
         wc = min(max(omega_nom, -P.omega_max), P.omega_max)
         if not self.n:
+            self.h_min = math.inf
             return vc, wc, self._none, SOLVE_NONE, "", self._none_h, math.inf
-        alpha = P.alpha
-        if self.n <= SMALL_N:
-            hl, avl, awl, clear = _rows_small(x, y, psi, self.obs.rows, P.lookahead, 1.0 + P.margin)
-            bl = [-alpha * hi if hi > 0.0 else 0.0 for hi in hl]
-            if all(a * vc + w * wc >= bi for a, w, bi in zip(avl, awl, bl)):
-                return vc, wc, self._none, SOLVE_NONE, "", hl, clear
-            h, av, aw, b = np.array(hl), np.array(avl), np.array(awl), np.array(bl)
+        alpha, l, scale, n = P.alpha, P.lookahead, 1.0 + P.margin, self.n
+        loop = _compiled()
+        if loop is not None or n <= SMALL_N:   # one pass: the rows, their bounds and the check of (vc, wc)
+            if loop is not None:
+                h, av, aw, b = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+                clear, h_min, meets = loop(x, y, psi, _row_array(self.obs), l, scale, alpha, vc, wc, h, av, aw, b)
+            else:
+                h, av, aw, b = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
+                clear, h_min, meets = _rows_loop(x, y, psi, self.obs.rows, l, scale, alpha, vc, wc, h, av, aw, b)
+            self.h_min = h_min
+            if meets:
+                return vc, wc, self._none, SOLVE_NONE, "", h, clear
+            if loop is None:
+                h, av, aw, b = np.array(h), np.array(av), np.array(aw), np.array(b)
         else:
             h, av, aw, clear = barrier_rows(x, y, psi, self.obs, P)
             b = rhs_bounds(h, alpha)
+            self.h_min = float(h.min())
             if bool(np.all(av * vc + aw * wc >= b)):
                 return vc, wc, self._none, SOLVE_NONE, "", h, clear
         self._f[0] = -2.0 * v_nom
@@ -329,7 +391,7 @@ class CBFController:
         dead = n_active > 0 and speed <= P.deadlock_tol < speed_nom
         self._deadlocked, self._speed = dead, speed
         self.deadlocked_steps += dead
-        h_min = float(min(h)) if len(h) else math.inf
+        h_min = self.qp.h_min   # min_i h_i of that call
         return (v, w), CBFControl(v, w, v_nom, w_nom, psi_G, e, d_G, h_min, float(n_active), float(dead),
                                   flag, clear, status)
 

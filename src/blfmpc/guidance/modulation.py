@@ -58,6 +58,7 @@ Choices of this implementation (not in the papers, stated where they matter):
 from __future__ import annotations
 
 import math
+import types
 from dataclasses import dataclass
 from typing import Mapping, NamedTuple, Sequence
 
@@ -198,8 +199,8 @@ def _one(x, y, fx, fy, k, row, rho, tail_effect):
     G = de / R
     gGx = 2.0 * Aex / R                      # n = grad Gamma
     gGy = 2.0 * Aey / R
-    ne = math.hypot(ex, ey)
-    nn = math.hypot(gGx, gGy)
+    ne = _hypot(ex, ey)
+    nn = _hypot(gGx, gGy)
     if ne == 0.0 or nn == 0.0:                # at the reference point: no direction is defined
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, G, gGx, gGy, de - R
     rx, ry = ex / ne, ey / ne
@@ -261,8 +262,213 @@ def _one(x, y, fx, fy, k, row, rho, tail_effect):
     return ux, uy, j11, j12, j21, j22, G, gGx, gGy, de - R
 
 
+def _field_loop(x, y, fx, fy, k, rows, rho, tail_effect):
+    """The fields of `ModPoint` at p for models ``rows`` (at least one; ``ObstacleSet.rows`` as
+    float tuples, or the same as an (N, 8) array for the compiled form, `_compiled`) and a
+    nominal f = (fx, fy) != 0: `_one` per model, then the weights, the weighted magnitude and
+    the directional mean of `modulated_point` in one pass each. Plain loops and floats only, so
+    numba compiles it unchanged; ``_hypot`` and ``_remainder`` are math.hypot and
+    math.remainder interpreted and their bit-for-bit replicas (`_cpython_hypot`,
+    `_ieee_remainder`) compiled, so both forms give the same bits."""
+    phi_f = math.atan2(fy, fx)
+    n = len(rows)
+    if n == 1:
+        ux, uy, j11, j12, j21, j22, G, _, _, clear = _one(x, y, fx, fy, k, rows[0], rho, tail_effect)
+        m = _hypot(ux, uy)
+        if m == 0.0:
+            return 0.0, 0.0, phi_f, 0.0, 0.0, 0.0, j11, j12, j21, j22, G, clear
+        m2 = m * m
+        psi = math.atan2(uy, ux)
+        return ux, uy, psi, m, (ux * j21 - uy * j11) / m2, (ux * j22 - uy * j12) / m2, j11, j12, j21, j22, G, clear
+    parts = [_one(x, y, fx, fy, k, row, rho, tail_effect) for row in rows]
+    n_crit = 0
+    for p in parts:
+        if p[6] - 1.0 <= 0.0:
+            n_crit += 1
+    w = [0.0] * n
+    gwx = [0.0] * n
+    gwy = [0.0] * n
+    if n_crit:   # at or inside a boundary: equal weights there, 0 elsewhere, constant
+        for i in range(n):
+            if parts[i][6] - 1.0 <= 0.0:
+                w[i] = 1.0 / n_crit
+    else:        # w_o = u_o / S, u_o = 1 / (Gamma_o - 1), S = sum u; grad u_o = -grad Gamma_o u_o^2
+        u = [1.0 / (p[6] - 1.0) for p in parts]
+        S = 0.0
+        for ui in u:
+            S += ui
+        sgx = 0.0
+        sgy = 0.0
+        for i in range(n):
+            w[i] = u[i] / S
+            gwx[i] = -parts[i][7] * u[i] * u[i]
+            gwy[i] = -parts[i][8] * u[i] * u[i]
+            sgx += gwx[i]
+            sgy += gwy[i]
+        for i in range(n):
+            gwx[i] = (gwx[i] - w[i] * sgx) / S
+            gwy[i] = (gwy[i] - w[i] * sgy) / S
+    m = 0.0
+    theta = 0.0
+    gpx = 0.0
+    gpy = 0.0
+    gmx = 0.0
+    gmy = 0.0
+    gmin = math.inf
+    clear = math.inf
+    for i in range(n):
+        ux, uy, j11, j12, j21, j22, G, _, _, c = parts[i]
+        wi = w[i]
+        if G < gmin:
+            gmin = G
+        if c < clear:
+            clear = c
+        mi = _hypot(ux, uy)
+        if mi == 0.0:
+            th, gax, gay, gmix, gmiy = 0.0, 0.0, 0.0, 0.0, 0.0
+        else:
+            th = _remainder(math.atan2(uy, ux) - phi_f, TWO_PI)
+            mi2 = mi * mi
+            gax, gay = (ux * j21 - uy * j11) / mi2, (ux * j22 - uy * j12) / mi2
+            gmix, gmiy = (ux * j11 + uy * j21) / mi, (ux * j12 + uy * j22) / mi
+        m += wi * mi
+        theta += wi * th
+        gpx += wi * gax + th * gwx[i]
+        gpy += wi * gay + th * gwy[i]
+        gmx += wi * gmix + mi * gwx[i]
+        gmy += wi * gmiy + mi * gwy[i]
+    psi = phi_f + theta
+    c = math.cos(psi)
+    sn = math.sin(psi)
+    # J = ghat grad m' + m ghat_perp grad psi'
+    return (m * c, m * sn, _remainder(psi, TWO_PI), m, gpx, gpy, c * gmx - m * sn * gpx, c * gmy - m * sn * gpy,
+            sn * gmx + m * c * gpx, sn * gmy + m * c * gpy, gmin, clear)
+
+
+# ----------------------------------------------------------------------------------------
+# math.hypot and math.remainder, bit for bit, in code numba compiles
+# ----------------------------------------------------------------------------------------
+_SPLIT = 134217729.0   # 2^27 + 1: Veltkamp's splitting constant for doubles
+
+
+def _two_square(a):
+    """(a^2 rounded, its exact rounding error) by Veltkamp's split and Dekker's product
+    (T. J. Dekker, "A floating-point technique for extending the available precision",
+    Numerische Mathematik 18, 1971), for |a| < 1."""
+    p = a * a
+    t = _SPLIT * a
+    hi = t - (t - a)
+    lo = a - hi
+    return p, ((hi * hi - p) + 2.0 * hi * lo) + lo * lo
+
+
+def _cpython_hypot(x, y):
+    """math.hypot(x, y) to the last bit: CPython (3.10 and later) does not call libm's hypot
+    (numba's math.hypot does, which differs by an ulp at times) but scales by a power of two,
+    squares exactly, sums with compensation and corrects the square root once by a Newton
+    step (R. Hettinger's vector_norm in CPython's Modules/mathmodule.c); the same steps here.
+    NaN and infinity as math.hypot (an infinity wins over a NaN)."""
+    ax = abs(x)
+    ay = abs(y)
+    mx = 0.0
+    if ax > mx:
+        mx = ax
+    if ay > mx:
+        mx = ay
+    if mx == math.inf:
+        return mx
+    if x != x or y != y:
+        return math.nan
+    if mx == 0.0:
+        return mx
+    _, e = math.frexp(mx)
+    post = 1.0
+    if e < -1023:   # subnormal: make the coordinates normal first, as CPython does
+        post = 2.2250738585072014e-308
+        ax, ay, mx = ax / post, ay / post, mx / post
+        _, e = math.frexp(mx)
+    scale = math.ldexp(1.0, -e)
+    csum = 1.0
+    frac1 = 0.0
+    frac2 = 0.0
+    for v in (ax, ay):
+        p, lo = _two_square(v * scale)
+        s = csum + p
+        frac2 += (csum - s) + p
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    p, lo = _two_square(h)      # (-h) h = -(h h), its error -(the error of h h)
+    s = csum + -p
+    frac2 += (csum - s) + -p
+    csum = s
+    frac1 += -lo
+    d = csum - 1.0 + (frac1 + frac2)
+    h += d / (2.0 * h)
+    return post * (h / scale)
+
+
+def _ieee_remainder(x, y):
+    """math.remainder(x, y) for a finite y > 0 (IEEE 754's remainder, exact: x - n y with n the
+    integer nearest x / y, ties to even), from the exact fmod of |x| by y; NaN for a NaN or
+    infinite x (math.remainder raises ValueError on an infinite x)."""
+    if x != x or abs(x) == math.inf:
+        return math.nan
+    ax = abs(x)
+    m = np.fmod(ax, y)
+    c = y - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:   # a tie: m = y / 2; keep the even multiple
+        r = m - 2.0 * np.fmod(0.5 * (ax - m), y)
+    return math.copysign(1.0, x) * r
+
+
+_hypot = math.hypot            # the interpreted forms (rebound to the replicas in `_compiled`)
+_remainder = math.remainder
+_COMPILED: dict = {}
+
+
+def _rebound(fn, **names):
+    """``fn`` with some of its module globals replaced (for numba, which reads them)."""
+    g = dict(fn.__globals__)
+    g.update(names)
+    out = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    out.__qualname__, out.__module__, out.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
+    return out
+
+
+def _compiled():
+    """`_field_loop` compiled by numba (``nopython``, cached on disk) with `_one`, `_cpython_hypot`
+    and `_ieee_remainder`, or None when numba is not installed (then `modulated_point` runs the
+    loop interpreted; the same bits either way, tests/test_modulation_compiled.py)."""
+    if "loop" not in _COMPILED:
+        try:
+            import numba
+        except ImportError:
+            _COMPILED["loop"] = None
+        else:
+            jit = numba.njit(cache=True, nogil=True)
+            hyp = jit(_rebound(_cpython_hypot, _two_square=jit(_two_square)))
+            rem = jit(_ieee_remainder)
+            one = jit(_rebound(_one, _hypot=hyp))
+            _COMPILED["loop"] = jit(_rebound(_field_loop, _one=one, _hypot=hyp, _remainder=rem))
+    return _COMPILED["loop"]
+
+
+def _row_array(obs: ObstacleSet) -> np.ndarray:
+    """``obs.rows`` as one (N, 8) float array for the compiled loop, cached on the set."""
+    arr = obs.__dict__.get("_modulation_rows")
+    if arr is None:
+        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), -1))
+        object.__setattr__(obs, "_modulation_rows", arr)
+    return arr
+
+
 def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSet,
-                    params: ModulationParams) -> ModPoint:
+                    params: ModulationParams, compiled: bool | None = None) -> ModPoint:
     """The modulated field g(p) of HBS19 at one point with psi_G = atan2(g), d_G = |g|, the
     gradient of psi_G (for the heading rate) and the Jacobian of g, all analytic.
 
@@ -273,8 +479,11 @@ def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSe
     grad psi_G = sum w_o grad angle(xdot_o) + sum theta_o grad w_o (sum w_o = 1),
     grad m = sum w_o grad |xdot_o| + sum |xdot_o| grad w_o, and
     J = ghat grad m' + m ghat_perp grad psi_G'. Where f = 0 (at P_T) g = 0 and its heading is
-    taken as 0 with zero gradient."""
+    taken as 0 with zero gradient. The loop over the models is `_field_loop`, compiled by numba
+    when it is installed (``compiled=None``; False forces the interpreted loop, True the
+    compiled one)."""
     k = params.k
+    x, y = float(x), float(y)
     fx, fy = nominal_ds(x, y, target, k)
     rows = obs.rows
     n = len(rows)
@@ -288,63 +497,12 @@ def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSe
         G = gamma(x, y, obs)
         return ModPoint(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -k, 0.0, 0.0, -k, float(G.min()),
                         float((G * obs.R - obs.R).min()))
-    rho, tail = params.rho, params.tail_effect
-    phi_f = math.atan2(fy, fx)
-    if n == 1:
-        ux, uy, j11, j12, j21, j22, G, _, _, clear = _one(x, y, fx, fy, k, rows[0], rho, tail)
-        m = math.hypot(ux, uy)
-        if m == 0.0:
-            return ModPoint(0.0, 0.0, phi_f, 0.0, 0.0, 0.0, j11, j12, j21, j22, G, clear)
-        m2 = m * m
-        psi = math.atan2(uy, ux)
-        return ModPoint(ux, uy, psi, m, (ux * j21 - uy * j11) / m2, (ux * j22 - uy * j12) / m2,
-                        j11, j12, j21, j22, G, clear)
-    parts = [_one(x, y, fx, fy, k, row, rho, tail) for row in rows]
-    s = [p[6] - 1.0 for p in parts]
-    crit = [i for i in range(n) if s[i] <= 0.0]
-    if crit:
-        w = [0.0] * n
-        for i in crit:
-            w[i] = 1.0 / len(crit)
-        gw = [(0.0, 0.0)] * n
-    else:
-        u = [1.0 / si for si in s]
-        S = sum(u)
-        w = [ui / S for ui in u]
-        gu = [(-p[7] * ui * ui, -p[8] * ui * ui) for p, ui in zip(parts, u)]   # grad 1/(Gamma - 1)
-        sgx = sum(g[0] for g in gu)
-        sgy = sum(g[1] for g in gu)
-        gw = [((g[0] - wi * sgx) / S, (g[1] - wi * sgy) / S) for g, wi in zip(gu, w)]
-    m = 0.0
-    theta = 0.0
-    gpx = gpy = gmx = gmy = 0.0
-    gmin = math.inf
-    clear = math.inf
-    for p, wi, (gwx, gwy) in zip(parts, w, gw):
-        ux, uy, j11, j12, j21, j22, G, _, _, c = p
-        gmin = min(gmin, G)
-        clear = min(clear, c)
-        mi = math.hypot(ux, uy)
-        if mi == 0.0:
-            th, gax, gay, gmix, gmiy = 0.0, 0.0, 0.0, 0.0, 0.0
-        else:
-            th = math.remainder(math.atan2(uy, ux) - phi_f, TWO_PI)
-            mi2 = mi * mi
-            gax, gay = (ux * j21 - uy * j11) / mi2, (ux * j22 - uy * j12) / mi2
-            gmix, gmiy = (ux * j11 + uy * j21) / mi, (ux * j12 + uy * j22) / mi
-        m += wi * mi
-        theta += wi * th
-        gpx += wi * gax + th * gwx
-        gpy += wi * gay + th * gwy
-        gmx += wi * gmix + mi * gwx
-        gmy += wi * gmiy + mi * gwy
-    psi = phi_f + theta
-    c, sn = math.cos(psi), math.sin(psi)
-    gx, gy = m * c, m * sn
-    # J = ghat grad m' + m ghat_perp grad psi'
-    return ModPoint(gx, gy, math.remainder(psi, TWO_PI), m, gpx, gpy,
-                    c * gmx - m * sn * gpx, c * gmy - m * sn * gpy,
-                    sn * gmx + m * c * gpx, sn * gmy + m * c * gpy, gmin, clear)
+    loop = _compiled() if compiled is not False else None
+    if compiled and loop is None:
+        raise RuntimeError("modulated_point(compiled=True) needs numba, which is not installed")
+    if loop is None:
+        return ModPoint(*_field_loop(x, y, fx, fy, k, rows, params.rho, params.tail_effect))
+    return ModPoint(*loop(x, y, fx, fy, k, _row_array(obs), params.rho, bool(params.tail_effect)))
 
 
 def modulated_velocity(x: float, y: float, target: Sequence[float], obs: ObstacleSet,
