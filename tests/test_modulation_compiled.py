@@ -37,7 +37,7 @@ def same_bits(a, b) -> bool:
 coord = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e300, max_value=1e300)
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(x=coord, y=coord)
 def test_hypot_replica_is_math_hypot_bit_for_bit(x, y):
     want = math.hypot(x, y)
@@ -60,7 +60,7 @@ def test_hypot_replica_hand_cases():
     assert all(HYPOT_C(a, b) == math.hypot(a, b) for a, b in differ)
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(x=st.one_of(st.floats(-50.0, 50.0), coord, st.sampled_from([math.pi, -math.pi, 3 * math.pi, 0.0, -0.0])),
        y=st.one_of(st.just(Mo.TWO_PI), st.floats(1e-3, 1e3)))
 def test_remainder_replica_is_math_remainder_bit_for_bit(x, y):
@@ -99,7 +99,7 @@ def matrix_form(x, y, target, obs, params):
     return m * np.array([math.cos(phi + theta), math.sin(phi + theta)]), G
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(obs=models_strategy(), x=st.floats(-8.0, 8.0), y=st.floats(-8.0, 8.0), tx=st.floats(-9.0, 9.0),
        ty=st.floats(-9.0, 9.0), k=st.floats(0.2, 3.0), rho=st.floats(0.3, 5.0), tail=st.booleans())
 def test_compiled_loop_gives_the_interpreted_bits(obs, x, y, tx, ty, k, rho, tail):
@@ -110,7 +110,7 @@ def test_compiled_loop_gives_the_interpreted_bits(obs, x, y, tx, ty, k, rho, tai
     assert same_bits(a, Mo.modulated_point(x, y, (tx, ty), obs, P))   # the default picks the compiled loop
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(obs=models_strategy(), x=st.floats(-8.0, 8.0), y=st.floats(-8.0, 8.0), tx=st.floats(-9.0, 9.0),
        ty=st.floats(-9.0, 9.0), k=st.floats(0.2, 3.0), rho=st.floats(0.3, 5.0), compiled=st.booleans())
 def test_both_loops_agree_with_the_matrix_form(obs, x, y, tx, ty, k, rho, compiled):

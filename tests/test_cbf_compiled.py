@@ -1,0 +1,87 @@
+"""The CBF filter's compiled rows (issue 20's speed targets): `_rows_loop` compiled by numba gives
+the bits of the interpreted loop and of numpy's `barrier_rows` formulas (the path without numba
+for many models), its bounds are `rhs_bounds` and its no-solve verdict is the direct check of
+every row; the filter gives the same answers with and without the compiled loop."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from blfmpc.geometry.obstacles import EllipseModel, ObstacleSet
+from blfmpc.guidance import cbf as CB
+
+pytest.importorskip("numba")
+
+
+def params(**kw) -> CB.CBFParams:
+    base = dict(lookahead=0.2, margin=0.44, alpha=1.0, K_w=5.0, omega_max=0.5, k=1.0, deadlock_tol=1e-3)
+    base.update(kw)
+    return CB.CBFParams(**base)
+
+
+def models_strategy(max_n=14):
+    one = st.tuples(st.floats(-6.0, 6.0), st.floats(-6.0, 6.0), st.floats(0.2, 1.5), st.floats(0.2, 1.5),
+                    st.floats(-math.pi, math.pi), st.floats(0.5, 2.0))
+    return st.lists(one, min_size=1, max_size=max_n).map(
+        lambda items: ObstacleSet.of([EllipseModel.from_axes((cx, cy), a, b, ang, R=R, K=1.0, sigma=1.0)
+                                      for cx, cy, a, b, ang, R in items]))
+
+
+def numpy_rows(x, y, psi, obs, p):
+    """`barrier_rows`' numpy formulas (its path without numba beyond SMALL_N models), written out."""
+    c, s = math.cos(psi), math.sin(psi)
+    ex, ey = x + p.lookahead * c - obs.cx, y + p.lookahead * s - obs.cy
+    gx = 2.0 * (obs.A11 * ex + obs.A12 * ey)
+    gy = 2.0 * (obs.A12 * ex + obs.A22 * ey)
+    h = 0.5 * (ex * gx + ey * gy) - obs.R * (1.0 + p.margin)
+    qx, qy = x - obs.cx, y - obs.cy
+    de = obs.A11 * qx * qx + 2.0 * obs.A12 * qx * qy + obs.A22 * qy * qy
+    return h, gx * c + gy * s, p.lookahead * (gy * c - gx * s), float((de - obs.R).min())
+
+
+@settings(max_examples=100, deadline=None)
+@given(obs=models_strategy(), x=st.floats(-8.0, 8.0), y=st.floats(-8.0, 8.0), psi=st.floats(-math.pi, math.pi),
+       l=st.floats(0.05, 1.0), margin=st.floats(0.0, 1.0), alpha=st.floats(0.1, 5.0), vc=st.floats(0.0, 1.0),
+       wc=st.floats(-1.0, 1.0))
+def test_compiled_rows_are_the_interpreted_and_numpy_bits(obs, x, y, psi, l, margin, alpha, vc, wc):
+    n = len(obs)
+    p = params(lookahead=l, margin=margin, alpha=alpha)
+    args = (x, y, psi)
+    tail = (l, 1.0 + margin, alpha, vc, wc)
+    comp = [np.empty(n) for _ in range(4)]
+    lists = [[0.0] * n for _ in range(4)]
+    rc = CB._compiled()(*args, CB._row_array(obs), *tail, *comp)
+    ri = CB._rows_loop(*args, obs.rows, *tail, *lists)
+    assert rc == ri
+    for a, b in zip(comp, lists):
+        assert np.array_equal(a, np.array(b))
+    h, av, aw, clear = numpy_rows(x, y, psi, obs, p)
+    assert np.array_equal(comp[0], h) and np.array_equal(comp[1], av) and np.array_equal(comp[2], aw)
+    assert np.array_equal(comp[3], CB.rhs_bounds(h, alpha))           # b = -alpha max(h, 0) (0 for h <= 0)
+    assert rc[0] == clear and rc[1] == h.min()
+    assert rc[2] == bool(np.all(av * vc + aw * wc >= CB.rhs_bounds(h, alpha)))
+    for got, want in zip(CB.barrier_rows(x, y, psi, obs, p), (h, av, aw, clear)):
+        assert np.array_equal(got, want)
+
+
+@settings(max_examples=60, deadline=None)
+@given(obs=models_strategy(), x=st.floats(-8.0, 8.0), y=st.floats(-8.0, 8.0), psi=st.floats(-math.pi, math.pi),
+       v_nom=st.floats(-0.2, 0.8), w_nom=st.floats(-2.0, 2.0), l=st.floats(0.05, 0.8), alpha=st.floats(0.2, 5.0))
+def test_filter_is_the_same_with_and_without_the_compiled_loop(obs, x, y, psi, v_nom, w_nom, l, alpha):
+    p = params(lookahead=l, alpha=alpha, margin=0.1)
+    f = CB.CBFFilter(obs, p, 0.5)
+    a = f.filter(x, y, psi, v_nom, w_nom)
+    ha = f.h_min
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setitem(CB._COMPILED, "rows", None)    # the path without numba: interpreted (<= 8) or numpy (> 8)
+        g = CB.CBFFilter(obs, p, 0.5)
+        b = g.filter(x, y, psi, v_nom, w_nom)
+        hb = g.h_min
+    assert a[:2] == b[:2] and a[3:5] == b[3:5] and a[6] == b[6] and ha == hb
+    assert np.array_equal(a[2], b[2]) and np.array_equal(np.asarray(a[5]), np.asarray(b[5]))
+    assert ha == min(np.asarray(a[5]))
