@@ -53,10 +53,10 @@ def test_compiled_rows_are_the_interpreted_and_numpy_bits(obs, x, y, psi, l, mar
     p = params(lookahead=l, margin=margin, alpha=alpha)
     args = (x, y, psi)
     tail = (l, 1.0 + margin, alpha, vc, wc)
-    comp = [np.empty(n) for _ in range(4)]
+    comp = np.empty((4, n))
     lists = [[0.0] * n for _ in range(4)]
-    rc = CB._compiled()(*args, CB._row_array(obs), *tail, *comp)
-    ri = CB._rows_loop(*args, obs.rows, *tail, *lists)
+    rc = CB._compiled()[0](*args, CB._row_array(obs), *tail, comp)
+    ri = CB._rows_loop(*args, obs.rows, *tail, lists)
     assert rc == ri
     for a, b in zip(comp, lists):
         assert np.array_equal(a, np.array(b))
@@ -85,3 +85,26 @@ def test_filter_is_the_same_with_and_without_the_compiled_loop(obs, x, y, psi, v
     assert a[:2] == b[:2] and a[3:5] == b[3:5] and a[6] == b[6] and ha == hb
     assert np.array_equal(a[2], b[2]) and np.array_equal(np.asarray(a[5]), np.asarray(b[5]))
     assert ha == min(np.asarray(a[5]))
+
+
+@settings(max_examples=100, deadline=None)
+@given(rows=st.lists(st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), st.floats(-3.0, 0.0),
+                               st.sampled_from([0.0, 0.0, 0.5, -1e-3])), min_size=1, max_size=12),
+       v=st.floats(0.0, 1.0), w=st.floats(-1.0, 1.0), exact=st.booleans())
+def test_solution_check_is_the_numpy_check(rows, v, w, exact):
+    """`_accept`, compiled and interpreted, is the residual check and the active-row rule written
+    with numpy: r = a_v v + a_w w - b >= -1e-7 (1 + |b|); active = lam != 0 or |r| <= tol (some
+    rows made to bind exactly: b = a_v v + a_w w)."""
+    av, aw, b, lam = (np.array(c, dtype=float) for c in zip(*rows))
+    if exact:
+        b = av * v + aw * w
+    lam_full = np.concatenate([[0.3, 0.0], lam])
+    tol = 1e-7 * (1.0 + np.abs(b))
+    resid = av * v + aw * w - b
+    want_ok, want_active = bool(np.all(resid >= -tol)), (lam != 0.0) | (np.abs(resid) <= tol)
+    active = np.empty(len(av), dtype=bool)
+    assert CB._compiled()[1](v, w, av, aw, b, lam_full, active) == want_ok
+    assert np.array_equal(active, want_active)
+    flags = [False] * len(av)
+    assert CB._accept(v, w, av.tolist(), aw.tolist(), b.tolist(), lam_full.tolist(), flags) == want_ok
+    assert flags == want_active.tolist()

@@ -136,12 +136,17 @@ def lookahead_point(x: float, y: float, psi: float, l: float) -> tuple[float, fl
     return x + l * math.cos(psi), y + l * math.sin(psi)
 
 
-def _rows_loop(x, y, psi, rows, l, scale, alpha, vc, wc, h, av, aw, b):
+def _rows_loop(x, y, psi, rows, l, scale, alpha, vc, wc, out):
     """`barrier_rows` and `rhs_bounds` in one pass over the models ``rows`` (``ObstacleSet.rows``:
-    float tuples, or an (N, 8) array for the compiled form, `_compiled`), written to ``h``, ``av``,
-    ``aw``, ``b`` (lists or arrays of length N), and whether the command (vc, wc) meets every row
-    (a_v vc + a_w wc >= b_i). Returns (clearance at the vehicle, min h, meets). Plain loops and
-    floats only, so numba compiles it unchanged (the same bits either way)."""
+    float tuples, or an (N, 8) array for the compiled form, `_compiled`), written to ``out`` =
+    (h, a_v, a_w, b) (four lists of length N, or a (4, N) array), and whether the command
+    (vc, wc) meets every row (a_v vc + a_w wc >= b_i). Returns (clearance at the vehicle, min h,
+    meets). Plain loops and floats only, so numba compiles it unchanged (the same bits either
+    way)."""
+    h = out[0]
+    av = out[1]
+    aw = out[2]
+    b = out[3]
     c = math.cos(psi)
     s = math.sin(psi)
     lx = x + l * c
@@ -177,19 +182,37 @@ def _rows_loop(x, y, psi, rows, l, scale, alpha, vc, wc, h, av, aw, b):
     return clear, h_min, meets
 
 
+def _accept(v, w, av, aw, b, lam, active):
+    """The check of a QP solution (v, w) against the barrier rows: every residual
+    r_i = a_v,i v + a_w,i w - b_i >= -tol_i with tol_i = 1e-7 (1 + |b_i|); ``active[i]`` (written)
+    = the row binds: its multiplier ``lam[2 + i]`` (DAQP's, after the two simple bounds) is
+    nonzero or |r_i| <= tol_i. Returns whether every row is met. Plain loops and floats only, so
+    numba compiles it unchanged (the same bits either way)."""
+    ok = True
+    for i in range(len(av)):
+        tol = 1e-7 * (1.0 + abs(b[i]))
+        r = av[i] * v + aw[i] * w - b[i]
+        if not r >= -tol:
+            ok = False
+        active[i] = lam[2 + i] != 0.0 or abs(r) <= tol
+    return ok
+
+
 _COMPILED: dict = {}
 
 
 def _compiled():
-    """`_rows_loop` compiled by numba (``nopython``, cached on disk), or None when numba is not
-    installed (then the loop runs interpreted for few models and numpy for many)."""
+    """(`_rows_loop`, `_accept`) compiled by numba (``nopython``, cached on disk), or None when
+    numba is not installed (then the rows are formed interpreted for few models and by numpy for
+    many, and `_accept` runs interpreted on lists)."""
     if "rows" not in _COMPILED:
         try:
             import numba
         except ImportError:
             _COMPILED["rows"] = None
         else:
-            _COMPILED["rows"] = numba.njit(cache=True, nogil=True)(_rows_loop)
+            jit = numba.njit(cache=True, nogil=True)
+            _COMPILED["rows"] = (jit(_rows_loop), jit(_accept))
     return _COMPILED["rows"]
 
 
@@ -197,7 +220,7 @@ def _row_array(obs: ObstacleSet) -> np.ndarray:
     """``obs.rows`` as one (N, 8) float array for the compiled loop, cached on the set."""
     arr = obs.__dict__.get("_cbf_rows")
     if arr is None:
-        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), -1))
+        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), 8))
         object.__setattr__(obs, "_cbf_rows", arr)
     return arr
 
@@ -210,12 +233,11 @@ def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFPa
     l = params.lookahead
     scale = 1.0 + params.margin
     n = len(obs.rows)
-    loop = _compiled()
+    loop = (_compiled() or (None,))[0]
     if loop is not None or n <= SMALL_N:
-        h, av, aw, b = (np.empty(n) for _ in range(4))
-        clear = (loop or _rows_loop)(x, y, psi, _row_array(obs) if loop else obs.rows, l, scale, 1.0, 0.0, 0.0,
-                                     h, av, aw, b)[0]
-        return h, av, aw, clear
+        out = np.empty((4, n))
+        clear = (loop or _rows_loop)(x, y, psi, _row_array(obs) if loop else obs.rows, l, scale, 1.0, 0.0, 0.0, out)[0]
+        return out[0], out[1], out[2], clear
     c, s = math.cos(psi), math.sin(psi)
     ex, ey = x + l * c - obs.cx, y + l * s - obs.cy
     gx = 2.0 * (obs.A11 * ex + obs.A12 * ey)
@@ -277,6 +299,8 @@ class CBFFilter:
         self._none_h = np.zeros(0)
         self.model = None
         self.h_min = math.inf
+        self._out = np.empty((4, n))            # the compiled loop's rows (h, a_v, a_w, b)
+        self._rows = _row_array(obs)
         if n:
             self.model = daqp.Model()
             flag, _ = self.model.setup(self.H, self._f.copy(), self._A.copy(), self._bu.copy(), self._bl.copy())
@@ -291,19 +315,22 @@ class CBFFilter:
             self.h_min = math.inf
             return vc, wc, self._none, SOLVE_NONE, "", self._none_h, math.inf
         alpha, l, scale, n = P.alpha, P.lookahead, 1.0 + P.margin, self.n
-        loop = _compiled()
+        compiled = _compiled()
+        loop = compiled[0] if compiled is not None else None
         if loop is not None or n <= SMALL_N:   # one pass: the rows, their bounds and the check of (vc, wc)
             if loop is not None:
-                h, av, aw, b = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-                clear, h_min, meets = loop(x, y, psi, _row_array(self.obs), l, scale, alpha, vc, wc, h, av, aw, b)
+                out = self._out       # reused: only h leaves this call (a copy); a_v, a_w, b are copied into the QP
+                clear, h_min, meets = loop(x, y, psi, self._rows, l, scale, alpha, vc, wc, out)
+                h, av, aw, b = out[0].copy(), out[1], out[2], out[3]
             else:
-                h, av, aw, b = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
-                clear, h_min, meets = _rows_loop(x, y, psi, self.obs.rows, l, scale, alpha, vc, wc, h, av, aw, b)
+                lists = ([0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n)
+                clear, h_min, meets = _rows_loop(x, y, psi, self.obs.rows, l, scale, alpha, vc, wc, lists)
+                h = lists[0]
             self.h_min = h_min
             if meets:
                 return vc, wc, self._none, SOLVE_NONE, "", h, clear
             if loop is None:
-                h, av, aw, b = np.array(h), np.array(av), np.array(aw), np.array(b)
+                h, av, aw, b = (np.array(v) for v in lists)
         else:
             h, av, aw, clear = barrier_rows(x, y, psi, self.obs, P)
             b = rhs_bounds(h, alpha)
@@ -318,16 +345,19 @@ class CBFFilter:
         self._bl[2:] = b
         self.model.update(f=self._f, A=A, blower=self._bl)
         u, _, flag, info = self.model.solve()
-        ok = flag == 1 and u is not None and bool(np.all(np.isfinite(u)))
+        ok = flag == 1 and u is not None and math.isfinite(u[0]) and math.isfinite(u[1])
         if ok:
             v, w = float(u[0]), float(u[1])
-            tol = 1e-7 * (1.0 + np.abs(b))
-            resid = av * v + aw * w - b
-            ok = bool(np.all(resid >= -tol)) and -1e-9 <= v <= self.v_max + 1e-9 and abs(w) <= P.omega_max + 1e-9
+            active = np.empty(n, dtype=bool)
+            if compiled is not None:
+                rows_ok = compiled[1](v, w, av, aw, b, np.asarray(info["lam"], dtype=float), active)
+            else:
+                flags = [False] * n
+                rows_ok = _accept(v, w, av.tolist(), aw.tolist(), b.tolist(), np.asarray(info["lam"]).tolist(), flags)
+                active[:] = flags
+            ok = rows_ok and -1e-9 <= v <= self.v_max + 1e-9 and abs(w) <= P.omega_max + 1e-9
         if not ok:   # u = 0 meets every row (b <= 0) and the bounds
             return 0.0, 0.0, self._none, SOLVE_FALLBACK, f"fallback:daqp_exitflag_{flag}", h, clear
-        lam = np.asarray(info["lam"])[2:]
-        active = (lam != 0.0) | (np.abs(resid) <= tol)
         return min(max(v, 0.0), self.v_max), min(max(w, -P.omega_max), P.omega_max), active, SOLVE_OK, \
             "optimal", h, clear
 

@@ -462,7 +462,7 @@ def _row_array(obs: ObstacleSet) -> np.ndarray:
     """``obs.rows`` as one (N, 8) float array for the compiled loop, cached on the set."""
     arr = obs.__dict__.get("_modulation_rows")
     if arr is None:
-        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), -1))
+        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), 8))
         object.__setattr__(obs, "_modulation_rows", arr)
     return arr
 
