@@ -531,6 +531,10 @@ def main(argv=None) -> int:
     from blfmpc.pipeline.io import OutputError, atomic_write_json
     from experiments._cli import report
 
+    if args.peers_only and not args.benchmark:   # an option that would be ignored is refused
+        from blfmpc.errors import ConfigError
+
+        return report(ConfigError("--peers-only", True, "only with --benchmark (it selects that entry's ci_peers part)"))
     if args.readme:   # a page without its markers fails now, not after minutes of measuring
         try:
             _block_span(PERFORMANCE_PAGE)

@@ -37,3 +37,10 @@ def test_performance_row_lists_every_peer_arm():
     new = after[len(before):].strip().splitlines()
     assert len(new) == 2 and "`benchmark=ci_peers`" in new[0] and "| <= 120 s |" in new[0]
     assert "30,000 / 25,000 / 40,000 / 41,000 / 21,000" in new[1] and new[1].endswith("| >= 20,000 each |")
+
+
+def test_peers_only_without_benchmark_is_one_line_exit_2(capsys, monkeypatch):
+    monkeypatch.setattr(B, "bench_peers", lambda n: (_ for _ in ()).throw(AssertionError("measured")))
+    assert B.main(["--peers-only"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--peers-only" in err[0] and "--benchmark" in err[0]
