@@ -136,24 +136,93 @@ def lookahead_point(x: float, y: float, psi: float, l: float) -> tuple[float, fl
     return x + l * math.cos(psi), y + l * math.sin(psi)
 
 
-def _rows_small(x: float, y: float, psi: float, rows, l: float, scale: float):
-    """`barrier_rows` in plain floats (lists) for few models: a loop over ``ObstacleSet.rows``."""
-    c, s = math.cos(psi), math.sin(psi)
-    lx, ly = x + l * c, y + l * s
-    h, av, aw = [], [], []
+def _rows_loop(x, y, psi, rows, l, scale, alpha, vc, wc, out):
+    """`barrier_rows` and `rhs_bounds` in one pass over the models ``rows`` (``ObstacleSet.rows``:
+    float tuples, or an (N, 8) array for the compiled form, `_compiled`), written to ``out`` =
+    (h, a_v, a_w, b) (four lists of length N, or a (4, N) array), and whether the command
+    (vc, wc) meets every row (a_v vc + a_w wc >= b_i). Returns (clearance at the vehicle, min h,
+    meets). Plain loops and floats only, so numba compiles it unchanged (the same bits either
+    way)."""
+    h = out[0]
+    av = out[1]
+    aw = out[2]
+    b = out[3]
+    c = math.cos(psi)
+    s = math.sin(psi)
+    lx = x + l * c
+    ly = y + l * s
     clear = math.inf
-    for cx, cy, A11, A12, A22, R, _, _ in rows:
-        ex, ey = lx - cx, ly - cy
+    h_min = math.inf
+    meets = True
+    i = 0
+    for row in rows:
+        cx, cy, A11, A12, A22, R = row[0], row[1], row[2], row[3], row[4], row[5]
+        ex = lx - cx
+        ey = ly - cy
         gx = 2.0 * (A11 * ex + A12 * ey)
         gy = 2.0 * (A12 * ex + A22 * ey)
-        h.append(0.5 * (ex * gx + ey * gy) - R * scale)
-        av.append(gx * c + gy * s)
-        aw.append(l * (gy * c - gx * s))
-        qx, qy = x - cx, y - cy
+        hi = 0.5 * (ex * gx + ey * gy) - R * scale
+        a = gx * c + gy * s
+        w = l * (gy * c - gx * s)
+        bi = -alpha * hi if hi > 0.0 else 0.0
+        h[i] = hi
+        av[i] = a
+        aw[i] = w
+        b[i] = bi
+        i += 1
+        if hi < h_min:
+            h_min = hi
+        if not a * vc + w * wc >= bi:
+            meets = False
+        qx = x - cx
+        qy = y - cy
         de = A11 * qx * qx + 2.0 * A12 * qx * qy + A22 * qy * qy
         if de - R < clear:
             clear = de - R
-    return h, av, aw, clear
+    return clear, h_min, meets
+
+
+def _accept(v, w, av, aw, b, lam, active):
+    """The check of a QP solution (v, w) against the barrier rows: every residual
+    r_i = a_v,i v + a_w,i w - b_i >= -tol_i with tol_i = 1e-7 (1 + |b_i|); ``active[i]`` (written)
+    = the row binds: its multiplier ``lam[2 + i]`` (DAQP's, after the two simple bounds) is
+    nonzero or |r_i| <= tol_i. Returns whether every row is met. Plain loops and floats only, so
+    numba compiles it unchanged (the same bits either way)."""
+    ok = True
+    for i in range(len(av)):
+        tol = 1e-7 * (1.0 + abs(b[i]))
+        r = av[i] * v + aw[i] * w - b[i]
+        if not r >= -tol:
+            ok = False
+        active[i] = lam[2 + i] != 0.0 or abs(r) <= tol
+    return ok
+
+
+_COMPILED: dict = {}
+
+
+def _compiled():
+    """(`_rows_loop`, `_accept`) compiled by numba (``nopython``, cached on disk), or None when
+    numba is not installed (then the rows are formed interpreted for few models and by numpy for
+    many, and `_accept` runs interpreted on lists)."""
+    if "rows" not in _COMPILED:
+        try:
+            import numba
+        except ImportError:
+            _COMPILED["rows"] = None
+        else:
+            jit = numba.njit(cache=True, nogil=True)
+            _COMPILED["rows"] = (jit(_rows_loop), jit(_accept))
+    return _COMPILED["rows"]
+
+
+def _row_array(obs: ObstacleSet) -> np.ndarray:
+    """``obs.rows`` as one (N, 8) float array for the compiled loop, cached on the set."""
+    arr = obs.__dict__.get("_cbf_rows")
+    if arr is None:
+        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), 8))
+        object.__setattr__(obs, "_cbf_rows", arr)
+    return arr
 
 
 def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFParams):
@@ -163,9 +232,12 @@ def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFPa
     (d_e,i(p) - R_o,i) at the vehicle (inf without models)."""
     l = params.lookahead
     scale = 1.0 + params.margin
-    if len(obs.rows) <= SMALL_N:
-        h, av, aw, clear = _rows_small(x, y, psi, obs.rows, l, scale)
-        return np.array(h, dtype=float), np.array(av, dtype=float), np.array(aw, dtype=float), clear
+    n = len(obs.rows)
+    loop = (_compiled() or (None,))[0]
+    if loop is not None or n <= SMALL_N:
+        out = np.empty((4, n))
+        clear = (loop or _rows_loop)(x, y, psi, _row_array(obs) if loop else obs.rows, l, scale, 1.0, 0.0, 0.0, out)[0]
+        return out[0], out[1], out[2], clear
     c, s = math.cos(psi), math.sin(psi)
     ex, ey = x + l * c - obs.cx, y + l * s - obs.cy
     gx = 2.0 * (obs.A11 * ex + obs.A12 * ey)
@@ -205,7 +277,9 @@ class CBFFilter:
     """The QP of the module docstring for a fixed set of N models: a DAQP model set up once
     (H = 2 diag(1, l^2), the simple bounds, N rows), then per state ``filter(x, y, psi, u_nom)``
     -> (v, omega, active_rows (bool array), solve flag, status, h (a sequence of N floats),
-    clearance)."""
+    clearance); ``h_min`` is min_i h_i of the last call (inf without models). The rows come from
+    `_rows_loop` (compiled by numba when it is installed; interpreted for up to `SMALL_N` models
+    and numpy's `barrier_rows` beyond without numba: the same numbers)."""
 
     def __init__(self, obs: ObstacleSet, params: CBFParams, v_max: float):
         import daqp
@@ -224,6 +298,9 @@ class CBFFilter:
         self._none.flags.writeable = False
         self._none_h = np.zeros(0)
         self.model = None
+        self.h_min = math.inf
+        self._out = np.empty((4, n))            # the compiled loop's rows (h, a_v, a_w, b)
+        self._rows = _row_array(obs)
         if n:
             self.model = daqp.Model()
             flag, _ = self.model.setup(self.H, self._f.copy(), self._A.copy(), self._bu.copy(), self._bl.copy())
@@ -235,17 +312,29 @@ class CBFFilter:
         vc = min(max(v_nom, 0.0), self.v_max)
         wc = min(max(omega_nom, -P.omega_max), P.omega_max)
         if not self.n:
+            self.h_min = math.inf
             return vc, wc, self._none, SOLVE_NONE, "", self._none_h, math.inf
-        alpha = P.alpha
-        if self.n <= SMALL_N:
-            hl, avl, awl, clear = _rows_small(x, y, psi, self.obs.rows, P.lookahead, 1.0 + P.margin)
-            bl = [-alpha * hi if hi > 0.0 else 0.0 for hi in hl]
-            if all(a * vc + w * wc >= bi for a, w, bi in zip(avl, awl, bl)):
-                return vc, wc, self._none, SOLVE_NONE, "", hl, clear
-            h, av, aw, b = np.array(hl), np.array(avl), np.array(awl), np.array(bl)
+        alpha, l, scale, n = P.alpha, P.lookahead, 1.0 + P.margin, self.n
+        compiled = _compiled()
+        loop = compiled[0] if compiled is not None else None
+        if loop is not None or n <= SMALL_N:   # one pass: the rows, their bounds and the check of (vc, wc)
+            if loop is not None:
+                out = self._out       # reused: only h leaves this call (a copy); a_v, a_w, b are copied into the QP
+                clear, h_min, meets = loop(x, y, psi, self._rows, l, scale, alpha, vc, wc, out)
+                h, av, aw, b = out[0].copy(), out[1], out[2], out[3]
+            else:
+                lists = ([0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n)
+                clear, h_min, meets = _rows_loop(x, y, psi, self.obs.rows, l, scale, alpha, vc, wc, lists)
+                h = lists[0]
+            self.h_min = h_min
+            if meets:
+                return vc, wc, self._none, SOLVE_NONE, "", h, clear
+            if loop is None:
+                h, av, aw, b = (np.array(v) for v in lists)
         else:
             h, av, aw, clear = barrier_rows(x, y, psi, self.obs, P)
             b = rhs_bounds(h, alpha)
+            self.h_min = float(h.min())
             if bool(np.all(av * vc + aw * wc >= b)):
                 return vc, wc, self._none, SOLVE_NONE, "", h, clear
         self._f[0] = -2.0 * v_nom
@@ -256,16 +345,19 @@ class CBFFilter:
         self._bl[2:] = b
         self.model.update(f=self._f, A=A, blower=self._bl)
         u, _, flag, info = self.model.solve()
-        ok = flag == 1 and u is not None and bool(np.all(np.isfinite(u)))
+        ok = flag == 1 and u is not None and math.isfinite(u[0]) and math.isfinite(u[1])
         if ok:
             v, w = float(u[0]), float(u[1])
-            tol = 1e-7 * (1.0 + np.abs(b))
-            resid = av * v + aw * w - b
-            ok = bool(np.all(resid >= -tol)) and -1e-9 <= v <= self.v_max + 1e-9 and abs(w) <= P.omega_max + 1e-9
+            active = np.empty(n, dtype=bool)
+            if compiled is not None:
+                rows_ok = compiled[1](v, w, av, aw, b, np.asarray(info["lam"], dtype=float), active)
+            else:
+                flags = [False] * n
+                rows_ok = _accept(v, w, av.tolist(), aw.tolist(), b.tolist(), np.asarray(info["lam"]).tolist(), flags)
+                active[:] = flags
+            ok = rows_ok and -1e-9 <= v <= self.v_max + 1e-9 and abs(w) <= P.omega_max + 1e-9
         if not ok:   # u = 0 meets every row (b <= 0) and the bounds
             return 0.0, 0.0, self._none, SOLVE_FALLBACK, f"fallback:daqp_exitflag_{flag}", h, clear
-        lam = np.asarray(info["lam"])[2:]
-        active = (lam != 0.0) | (np.abs(resid) <= tol)
         return min(max(v, 0.0), self.v_max), min(max(w, -P.omega_max), P.omega_max), active, SOLVE_OK, \
             "optimal", h, clear
 
@@ -329,7 +421,7 @@ class CBFController:
         dead = n_active > 0 and speed <= P.deadlock_tol < speed_nom
         self._deadlocked, self._speed = dead, speed
         self.deadlocked_steps += dead
-        h_min = float(min(h)) if len(h) else math.inf
+        h_min = self.qp.h_min   # min_i h_i of that call
         return (v, w), CBFControl(v, w, v_nom, w_nom, psi_G, e, d_G, h_min, float(n_active), float(dead),
                                   flag, clear, status)
 
