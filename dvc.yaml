@@ -256,7 +256,7 @@ stages:
   # runs the 2 x 2 factorial, DS modulation and the CBF-QP filter with both models, and the paper's
   # field with field.goal_factor=2 (Ge & Cui 2000); summary.md holds its paired tests and failure classes.
   benchmark_peers:
-    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci_peers output.progress=false
+    cmd: PYTHONPATH=src python -m experiments.benchmark benchmark=ci_peers output.progress=false benchmark.stability_draws=2
     deps:
       - src/blfmpc
       - experiments/_cli.py
