@@ -10,7 +10,8 @@
 # runs, every other run a collision: 4 it is. cbf_qp (conf/benchmark/tune_cbf.yaml): alpha x lookahead swept on the
 # tuning set with margin = ((1 + l) / 1)^2 - 1 (the section's rule), reached P_T in (ellipse + circle, of 80 runs)
 # alpha 0.5 / 1 / 2 / 4 at l = 0.2 m: 24 / 22 / 21 / 19; l = 0.1 / 0.2 / 0.4 m at alpha 1: 25 / 22 / 14;
-# alpha 0.5, l = 0.1 m: 34, every other run a deadlock (0 collisions): those it is (docs/benchmark.md).
+# alpha 0.5, l = 0.1 m: 34; alpha 0.25, l = 0.1 m: 41 (6 timeouts, 0 collisions, the rest deadlocks): those it is,
+# the best of the 8 tried; the sweep stopped there for time, at the edge of its grid (docs/benchmark.md).
 # field.goal_factor (conf/benchmark/tune_goal.yaml): n = 2 / 3 / 4 reached 10 / 10 / 8 of 40 (the paper's field
 # 17): n = 2 stays.
 defaults:
@@ -24,7 +25,7 @@ arms:
   - {name: circle_tanh, construction: min_circle, controller: baseline, overrides: []}
   - {name: ellipse_modulation, construction: mvee, controller: modulation, overrides: [modulation.rho=4.0]}   # Khansari-Zadeh & Billard 2012; Huber et al. 2019
   - {name: circle_modulation, construction: min_circle, controller: modulation, overrides: [modulation.rho=4.0]}
-  - {name: ellipse_cbf, construction: mvee, controller: cbf_qp, overrides: [cbf_qp.alpha=0.5, cbf_qp.lookahead=0.1, cbf_qp.margin=0.21]}   # Ames et al. 2017
-  - {name: circle_cbf, construction: min_circle, controller: cbf_qp, overrides: [cbf_qp.alpha=0.5, cbf_qp.lookahead=0.1, cbf_qp.margin=0.21]}
+  - {name: ellipse_cbf, construction: mvee, controller: cbf_qp, overrides: [cbf_qp.alpha=0.25, cbf_qp.lookahead=0.1, cbf_qp.margin=0.21]}   # Ames et al. 2017
+  - {name: circle_cbf, construction: min_circle, controller: cbf_qp, overrides: [cbf_qp.alpha=0.25, cbf_qp.lookahead=0.1, cbf_qp.margin=0.21]}
   - {name: ellipse_mpc_goal, construction: mvee, controller: proposed, overrides: [field.goal_factor=2]}   # Ge & Cui 2000, n = 2
 out_dir: results/benchmark_peers
