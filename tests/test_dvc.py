@@ -134,6 +134,11 @@ def _metrics_table(*targets):
     return table.keys(), {row[0]: row for row in table}
 
 
+# DVC's Repo on the checkout (its .dvc/tmp index and locks): one worker, one at a time under pytest-xdist
+on_the_checkout = pytest.mark.xdist_group("dvc_checkout")
+
+
+@on_the_checkout
 def test_dvc_metrics_show_is_a_table_of_a_few_columns():
     header, rows = _metrics_table()
     assert {f"results/{t}/summary/{rid}.json" for t in ITEMS for rid in _metrics(t)} <= set(rows)
@@ -141,6 +146,7 @@ def test_dvc_metrics_show_is_a_table_of_a_few_columns():
     assert header == ["Path", *sorted(COLUMNS)]  # one row per file, seven columns: fits a terminal
 
 
+@on_the_checkout
 def test_params_are_table1_values_from_conf():
     pytest.importorskip("dvc")
     from dvc.repo import Repo
@@ -154,6 +160,7 @@ def test_params_are_table1_values_from_conf():
     assert params["conf/exp/table5.yaml"]["data"]["experiment"]["methods"] == _exp("table5")["methods"]
 
 
+@on_the_checkout
 def test_docs_metrics_excerpt_is_what_dvc_prints():
     section = DVC_PAGE
     for cmd in ("$ dvc metrics show", "$ dvc params diff", "$ dvc plots show", "$ dvc exp show", "$ dvc exp diff",
@@ -194,6 +201,7 @@ window.addEventListener("load", function () {
 
 @pytest.mark.slow
 @needs_dvc
+@on_the_checkout
 def test_plots_page_shows_every_figure_in_headless_chromium(tmp_path):
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
