@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -59,7 +60,8 @@ def _paused(args, point: str, marker: Path) -> subprocess.Popen:
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """An old table (t_max = 3 s) and the new one (t_max = 4 s) written without interruption."""
+    """An old table (t_max = 3 s) and the new one (t_max = 4 s) written without interruption
+    (their bytes; ``"old_dir"``: the folder the old one was written to)."""
     base = tmp_path_factory.mktemp("ref")
     out = {}
     for t_max in (3.0, 4.0):
@@ -68,12 +70,15 @@ def reference(tmp_path_factory):
         assert res.returncode == 0, res.stderr
         out[t_max] = _snapshot(d)
     assert out[3.0].keys() == out[4.0].keys() and out[3.0] != out[4.0]
+    out["old_dir"] = base / "t3"
     return out
 
 
 def _prepare_old(tmp: Path, reference) -> None:
-    res = _run(_args(tmp, 3.0))
-    assert res.returncode == 0, res.stderr
+    """The old table's outputs in ``tmp``: the reference run's folder copied (its outputs name no
+    folder: the same run elsewhere writes the same bytes, tests/test_reliability.py), one run
+    fewer per test than writing them again."""
+    shutil.copytree(reference["old_dir"], tmp, dirs_exist_ok=True)
     assert _snapshot(tmp) == reference[3.0]
 
 

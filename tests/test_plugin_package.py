@@ -25,7 +25,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PKG = Path(__file__).resolve().parent / "plugin_pkg"
 EXTENDING = (ROOT / "docs" / "extending.md").read_text()
-pytestmark = pytest.mark.slow
+# pytest-xdist: every test on one worker (the module's venv is built once), never beside the wheel build
+# of tests/test_reliability.py (pip writes build/ and src/blfmpc.egg-info in the checkout)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("pip_on_the_checkout")]
 
 
 @pytest.fixture(scope="module")
@@ -134,8 +136,10 @@ def test_the_conformance_walk_covers_the_plugins_entries(plugin_venv):
     """tests/test_registry.py's walk over every registered entry, run in the venv where the
     plugin is installed: its controller, plant and construction are held to the same rules."""
     py, tmp, work = plugin_venv
-    r = _run(py, work, "pytest", "-v", "-p", "no:cacheprovider", str(ROOT / "tests" / "test_registry.py"),
-             "-k", "every_")
+    # in one process (-o addopts= drops the ini's -n auto: the venv may lack pytest-xdist, and its workers
+    # would print "[gw0] PASSED" lines, not the "<id> PASSED" ones read below)
+    r = _run(py, work, "pytest", "-v", "-p", "no:cacheprovider", "-p", "no:xdist", "-o", "addopts=",
+             str(ROOT / "tests" / "test_registry.py"), "-k", "every_")
     assert r.returncode == 0, r.stdout[-3000:]
     for test_id in ("controller_conforms_and_takes_one_table4_step[go_to_goal]",
                     "plant_conforms_and_takes_one_integration_step[lagged_unicycle]",

@@ -42,6 +42,7 @@ def _index_reachable(py: Path) -> str | None:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("pip_on_the_checkout")   # pip writes build/ and src/blfmpc.egg-info here: one at a time
 def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
     """Build the wheel, install it with its dependencies from the package index into a fresh venv
     WITHOUT the system site-packages (so nothing this machine happens to have is used; pip's cache
