@@ -30,6 +30,7 @@ def test_peer_lines_give_the_verdicts():
 def test_performance_row_lists_every_peer_arm():
     doc = json.loads((ROOT / "results" / "bench.json").read_text())
     assert "chunk_phase_s" in doc["benchmark"]["ci"]   # the committed bench.json has the benchmark's entry
+    doc["benchmark"].pop("ci_peers", None)               # the block without the peers' row, then with it
     before = B.readme_block(doc)
     doc["benchmark"]["ci_peers"] = entry([30_000.0, 25_000.0, 40_000.0, 41_000.0, 21_000.0], 100.0)
     after = B.readme_block(doc)

@@ -50,8 +50,10 @@ def test_configs_compose():
         spec = specs[name] = BenchSpec.from_config(cfg["benchmark"])
         spec.generator_spec()
         # remedy arms (field.escape), the goal-factor arm of the peers' benchmark, a peer's own gains
-        # and the hull benchmark's robust variant (issue 21: marine.robust, the turn limit, the goal factor)
-        robust = ("marine.robust.", "heading.clip_turn=", "mpc.omega_max=", "field.goal_scale=") if name == "hull" else ()
+        # and the hull benchmark's robust variant (issue 21: marine.robust, the turn limit, the goal factor,
+        # the escape's settings)
+        robust = ("marine.robust.", "heading.clip_turn=", "mpc.omega_max=", "field.goal_scale=",
+                  "escape.") if name == "hull" else ()   # robust_all_escape: the trap trigger and episode length
         assert all(o.startswith(("field.escape=", "field.goal_factor=", f"{a['controller']}.") + robust)
                    for a in spec.arms for o in a.get("overrides") or [])
         field = lambda a: [o for o in a.get("overrides") or [] if o.startswith("field.")]  # noqa: E731

@@ -12,7 +12,7 @@ in chunks, then one aggregate step.
 An arm is {name, construction (blfmpc.geometry.obstacles.CONSTRUCTIONS), controller
 (blfmpc.guidance.controllers.CONTROLLERS), overrides (Hydra-style key=value changes of conf/config.yaml
 for this arm)}; one run is ``blfmpc.pipeline.bench_run.run_one``. The benchmark itself is the
-library's :mod:`blfmpc.pipeline.benchmark` (spec, plan, store, executors, aggregate, gallery,
+library's `blfmpc.pipeline.benchmark` (spec, plan, store, executors, aggregate, gallery,
 runner); this module is its command line: ``python -m experiments.benchmark``, ``python -m experiments.run
 +exp=benchmark`` and, from an installed wheel, ``blfmpc +exp=benchmark``.
 
@@ -48,12 +48,12 @@ an arm of an earlier config); the previous manifest's files too."""
 
 def main(argv=None) -> int:
     """Parse ``argv`` (Hydra-style overrides; ``-h``/``--help`` prints this module's text), run
-    :func:`blfmpc.pipeline.benchmark.runner.run` on the composed config, map errors to exit
+    `blfmpc.pipeline.benchmark.runner.run` on the composed config, map errors to exit
     codes (2 with one line on stderr, 1 for output and worker failures, 130 interrupted).
 
     The whole run holds ``<out_dir>/.lock`` (a second run on the same folder fails at once), and
     its aggregate outputs (aggregates.json, summary, figures, gallery, scenarios.json) are staged
-    and committed together with ``<out_dir>/manifest.json`` (:class:`blfmpc.pipeline.io.staged_outputs`):
+    and committed together with ``<out_dir>/manifest.json`` (`blfmpc.pipeline.io.staged_outputs`):
     an error, a signal or a full disk leaves the previous outputs untouched; chunk files are
     kept as they finish (resume)."""
     argv = list(sys.argv[1:] if argv is None else argv)
