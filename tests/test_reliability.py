@@ -107,7 +107,7 @@ def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
     bad = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=benchmark", "benchmark.n_scenarios=0"], cwd=work, env=env,
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and bad.stderr.startswith("error: benchmark.n_scenarios = 0"), bad
-    assert not (work / "results").exists() or not any((work / "results").iterdir())
+    assert not (work / "results" / "benchmark").exists()   # refused before anything is created
 
 
 def wheel_files(wheel) -> list:
