@@ -12,8 +12,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from blfmpc.geometry.obstacles import EllipseModel, ObstacleSet
 from blfmpc.guidance import cbf as CB
+from strategies import ellipse_model_sets
 
 pytest.importorskip("numba")
 
@@ -25,11 +25,7 @@ def params(**kw) -> CB.CBFParams:
 
 
 def models_strategy(max_n=14):
-    one = st.tuples(st.floats(-6.0, 6.0), st.floats(-6.0, 6.0), st.floats(0.2, 1.5), st.floats(0.2, 1.5),
-                    st.floats(-math.pi, math.pi), st.floats(0.5, 2.0))
-    return st.lists(one, min_size=1, max_size=max_n).map(
-        lambda items: ObstacleSet.of([EllipseModel.from_axes((cx, cy), a, b, ang, R=R, K=1.0, sigma=1.0)
-                                      for cx, cy, a, b, ang, R in items]))
+    return ellipse_model_sets(max_n, min_axis=0.2)
 
 
 def numpy_rows(x, y, psi, obs, p):
@@ -55,7 +51,7 @@ def test_compiled_rows_are_the_interpreted_and_numpy_bits(obs, x, y, psi, l, mar
     tail = (l, 1.0 + margin, alpha, vc, wc)
     comp = np.empty((4, n))
     lists = [[0.0] * n for _ in range(4)]
-    rc = CB._compiled()[0](*args, CB._row_array(obs), *tail, comp)
+    rc = CB._compiled()[0](*args, obs.row_array(), *tail, comp)
     ri = CB._rows_loop(*args, obs.rows, *tail, lists)
     assert rc == ri
     for a, b in zip(comp, lists):

@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 
 from blfmpc.geometry.obstacles import EllipseModel, ObstacleSet
 from blfmpc.guidance import modulation as Mo
+from strategies import ellipse_model_sets
 
 numba = pytest.importorskip("numba")
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,11 +79,7 @@ def test_remainder_ties_go_to_the_even_multiple():
 def models_strategy(max_n=6):
     """1..max_n ellipse models of any orientation and size; they may overlap (the loops must agree
     there too) unless ``disjoint``."""
-    one = st.tuples(st.floats(-6.0, 6.0), st.floats(-6.0, 6.0), st.floats(0.3, 1.5), st.floats(0.3, 1.5),
-                    st.floats(-math.pi, math.pi), st.floats(0.5, 2.0))
-    return st.lists(one, min_size=1, max_size=max_n).map(
-        lambda items: ObstacleSet.of([EllipseModel.from_axes((cx, cy), a, b, ang, R=R, K=1.0, sigma=1.0)
-                                      for cx, cy, a, b, ang, R in items]))
+    return ellipse_model_sets(max_n, min_axis=0.3)
 
 
 def matrix_form(x, y, target, obs, params):

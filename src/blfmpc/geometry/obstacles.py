@@ -253,6 +253,15 @@ class ObstacleSet:
     def __len__(self) -> int:
         return int(self.cx.shape[0])
 
+    def row_array(self) -> np.ndarray:
+        """`rows` as one contiguous (N, 8) float array, the form the numba-compiled loops take
+        (blfmpc.guidance.field, .modulation, .cbf), built once per set and shared by them."""
+        arr = self.__dict__.get("_row_array")
+        if arr is None:
+            arr = np.ascontiguousarray(np.array(self.rows, dtype=float).reshape(len(self.rows), 8))
+            object.__setattr__(self, "_row_array", arr)
+        return arr
+
 
 ModelSet = ObstacleSet
 

@@ -216,15 +216,6 @@ def _compiled():
     return _COMPILED["rows"]
 
 
-def _row_array(obs: ObstacleSet) -> np.ndarray:
-    """``obs.rows`` as one (N, 8) float array for the compiled loop, cached on the set."""
-    arr = obs.__dict__.get("_cbf_rows")
-    if arr is None:
-        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), 8))
-        object.__setattr__(obs, "_cbf_rows", arr)
-    return arr
-
-
 def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFParams):
     """For every model: h_i = d_e,i(p_l) - R_o,i (1 + margin), and the row (a_v, a_w) with
     hdot_i = a_v v + a_w omega = grad h_i(p_l)' B(psi) (v, omega), grad h_i = 2 A_i (p_l - c_i).
@@ -236,7 +227,7 @@ def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFPa
     loop = (_compiled() or (None,))[0]
     if loop is not None or n <= SMALL_N:
         out = np.empty((4, n))
-        clear = (loop or _rows_loop)(x, y, psi, _row_array(obs) if loop else obs.rows, l, scale, 1.0, 0.0, 0.0, out)[0]
+        clear = (loop or _rows_loop)(x, y, psi, obs.row_array() if loop else obs.rows, l, scale, 1.0, 0.0, 0.0, out)[0]
         return out[0], out[1], out[2], clear
     c, s = math.cos(psi), math.sin(psi)
     ex, ey = x + l * c - obs.cx, y + l * s - obs.cy
@@ -300,7 +291,7 @@ class CBFFilter:
         self.model = None
         self.h_min = math.inf
         self._out = np.empty((4, n))            # the compiled loop's rows (h, a_v, a_w, b)
-        self._rows = _row_array(obs)
+        self._rows = obs.row_array()
         if n:
             self.model = daqp.Model()
             flag, _ = self.model.setup(self.H, self._f.copy(), self._A.copy(), self._bu.copy(), self._bl.copy())

@@ -407,12 +407,14 @@ def _compiled():
 
 
 def _row_array(obs: ObstacleSet, reading: str) -> np.ndarray:
-    """The rows of `_sums_aligned` (axis-aligned) or `_sums_shaped` as one float
-    array for the compiled loops, cached on the obstacle set."""
-    key = "_row_array_" + (reading if obs.axis_aligned else "shaped")
+    """The rows of `_sums_aligned` (axis-aligned, per reading) or `_sums_shaped` (the set's
+    `ObstacleSet.row_array`) as one float array for the compiled loops, cached on the set."""
+    if not obs.axis_aligned:
+        return obs.row_array()
+    key = "_row_array_" + reading
     arr = obs.__dict__.get(key)
     if arr is None:
-        rows = _aligned_rows(obs, reading) if obs.axis_aligned else obs.rows
+        rows = _aligned_rows(obs, reading)
         arr = np.ascontiguousarray(np.array(rows, dtype=float).reshape(len(rows), -1))
         object.__setattr__(obs, key, arr)
     return arr

@@ -458,15 +458,6 @@ def _compiled():
     return _COMPILED["loop"]
 
 
-def _row_array(obs: ObstacleSet) -> np.ndarray:
-    """``obs.rows`` as one (N, 8) float array for the compiled loop, cached on the set."""
-    arr = obs.__dict__.get("_modulation_rows")
-    if arr is None:
-        arr = np.ascontiguousarray(np.array(obs.rows, dtype=float).reshape(len(obs.rows), 8))
-        object.__setattr__(obs, "_modulation_rows", arr)
-    return arr
-
-
 def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSet,
                     params: ModulationParams, compiled: bool | None = None) -> ModPoint:
     """The modulated field g(p) of HBS19 at one point with psi_G = atan2(g), d_G = |g|, the
@@ -502,7 +493,7 @@ def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSe
         raise RuntimeError("modulated_point(compiled=True) needs numba, which is not installed")
     if loop is None:
         return ModPoint(*_field_loop(x, y, fx, fy, k, rows, params.rho, params.tail_effect))
-    return ModPoint(*loop(x, y, fx, fy, k, _row_array(obs), params.rho, bool(params.tail_effect)))
+    return ModPoint(*loop(x, y, fx, fy, k, obs.row_array(), params.rho, bool(params.tail_effect)))
 
 
 def modulated_velocity(x: float, y: float, target: Sequence[float], obs: ObstacleSet,
