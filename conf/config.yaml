@@ -14,6 +14,7 @@ speed:                 # Eq. (10), first line, and Remark 4
   v_max: 0.5           # Table 1: v_max (m/s)
   n: 2.0               # Table 1: n
   L: 0.7853981633974483  # Remark 4: Lambda = pi/4 (rad)
+  turn_limit: null     # rad/s; null = Eq. (10) | w: v cut so that |psidot_G| <= w (issue 21, controllers.turn_feasible_speed)
 
 heading:               # Eq. (10), angular-velocity branches
   K_w: 5.0             # Table 1: K_omega
@@ -88,6 +89,8 @@ escape:                # beyond the paper (issue 13): local-minimum remedies, us
   seed: 0              # generator seed (numpy default_rng)
   trap_radius: null    # m; null = the |g| test above | r: the trigger's guidance test is |J^-1 g| < r, the Newton distance to
                        # the field's equilibrium (issue 21: a hull turning in place stays mm from a trap where |g| >> stall_guidance)
+  progress_window: null  # s; null = off | W: also start an episode when the best distance to P_T improved by less than release
+                       # over the last W s, farther than release from the rest point (issue 21: a hull circling in a trap never stalls)
 
 metrics:
   settle_tol: 0.05     # rad: |e_psiG| band for the heading-error settle time (Figs. 5, 11)
@@ -186,6 +189,8 @@ marine:                # issue 12: 3-DOF Otter USV (blfmpc.plants.marine). Sourc
     observer_gain: 1.0 # l (1/s): current channel; the error poles are -l and the hull's own damping rate (surge 0.91 1/s); not tuned
     heading_gain: 1.0  # k_psi (1/s): hull heading pulled to the through-water direction, a third of inner_loop.omega_r; not tuned
     deadzone_inverse: false  # true: shaft commands through the inverse of marine.deadzone (Tao & Kokotovic 1994; as [11])
+    reverse_hold: false  # true (with observer): the hull's heading is the nearer of bow first or stern first along its
+                       # commanded through-water velocity (hold_heading; Fossen & Strand 2001); the surge command then signed
   footprint_radius: null  # m: collision radius; null = half the L x B diagonal, 0.5 hypot(2.0, 1.08) = 1.137 m
   safety_radius: null  # m: each obstacle's shape is enlarged by this radius (Minkowski sum with a disc, bounded by the
                        # outward offset) before a method builds its model from it; null = footprint_radius; 0 = no hull

@@ -92,7 +92,8 @@ def test_dead_zone_inverse_composed_with_the_dead_zone_is_the_identity(b_l, b_r,
 
 def test_robust_options_are_off_by_default_and_off_gives_the_committed_numbers():
     """Every robust part off (the config's defaults) = the committed marine grid's run, bit for bit."""
-    assert SECTION["robust"] == {"observer": False, "observer_gain": 1.0, "heading_gain": 1.0, "deadzone_inverse": False}
+    assert SECTION["robust"] == {"observer": False, "observer_gain": 1.0, "heading_gain": 1.0, "deadzone_inverse": False,
+                                 "reverse_hold": False}
     from blfmpc.pipeline.marine_grid import point_config, grid_points, run_task
 
     doc = json.loads((ROOT / "results" / "marine" / "metrics.json").read_text())

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, NamedTuple, Sequence
+from typing import Mapping, NamedTuple, Optional, Sequence
 
 import numpy as np
 
@@ -90,16 +90,20 @@ SOLVE_FALLBACK = 2   # the solve failed; the fallback law was used
 @dataclass(frozen=True)
 class SpeedParams:
     """Eq. (10), first line, and Remark 4: K_u (gain on d_G, Table 1: 1), v_max (m/s, 0.5),
-    n (exponent of p_L, 2), L (rad, the angle at which p_L reaches 0; Remark 4: pi/4)."""
+    n (exponent of p_L, 2), L (rad, the angle at which p_L reaches 0; Remark 4: pi/4).
+    turn_limit (rad/s, None = off; issue 21, beyond the paper): `turn_feasible_speed`."""
 
     K_u: float
     v_max: float
     n: float
     L: float
+    turn_limit: Optional[float] = None
 
     def __post_init__(self) -> None:
         for key in ("K_u", "v_max", "n", "L"):
             object.__setattr__(self, key, require_positive(key, getattr(self, key)))
+        if self.turn_limit is not None:
+            object.__setattr__(self, "turn_limit", require_positive("turn_limit", self.turn_limit))
 
 
 def assistance(phi: float, n: float, L: float) -> float:
@@ -112,6 +116,21 @@ def assistance(phi: float, n: float, L: float) -> float:
 def speed_law(e_psiG: float, d_G: float, sp: SpeedParams) -> float:
     """Eq. (10), first line: v = v_max tanh(K_u p_L(n, e_psiG) d_G)."""
     return sp.v_max * math.tanh(sp.K_u * assistance(e_psiG, sp.n, sp.L) * d_G)
+
+
+def turn_feasible_speed(v: float, omega_G: float, limit: float) -> tuple[float, float]:
+    """Issue 21, beyond the paper: the speed cut so that the guidance direction turns no faster
+    than ``limit`` (rad/s). psidot_G of Eqs. (12)-(13) is linear in v (J [v cos psi, v sin psi]),
+    so v' = v min(1, limit / |psidot_G|) gives |psidot_G'| = min(|psidot_G|, limit): the
+    kinematic relation r = kappa U of path following (the turn rate a path asks for is its
+    curvature times the speed; Breivik & Fossen 2008, "Guidance laws for planar motion control",
+    IEEE CDC) read as a speed bound for a vehicle whose turn rate is bounded.
+    Returns (v', psidot_G')."""
+    a = abs(omega_G)
+    if a <= limit:
+        return v, omega_G
+    s = limit / a
+    return v * s, omega_G * s
 
 
 def turn_law(e_psiG: float, omega_G: float, K_w: float) -> float:
@@ -240,9 +259,11 @@ class _GuidedController:
         self._d_G = d_G
         e = _wrap(psi - psi_G)
         v = speed_law(e, d_G, self.speed)
+        omega_G = heading_rate_xy(gx, gy, jxx, jxy, jyx, jyy, v, psi)
+        if self.speed.turn_limit is not None:   # issue 21: the guidance turns no faster than the vehicle can
+            v, omega_G = turn_feasible_speed(v, omega_G, self.speed.turn_limit)
         if self.escape is not None:
             self.escape.observe_speed(v)
-        omega_G = heading_rate_xy(gx, gy, jxx, jxy, jyx, jyy, v, psi)
         return v, psi_G, e, omega_G, d_G, fs.V, fs.clearance
 
     def reset(self) -> None:

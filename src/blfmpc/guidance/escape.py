@@ -68,7 +68,17 @@ class EscapeParams:
     instead of |g| < stall_guidance. A hull that stops and turns in place at a local minimum stays
     a few mm from it, where the stiff field (Jacobian eigenvalues -15 and -34 1/s at Table 5's
     trap) keeps |g| ten times above stall_guidance, so the |g| test never fires; a distance in
-    metres does not depend on the field's stiffness."""
+    metres does not depend on the field's stiffness.
+
+    progress_window (s, None = off, issue 21): a second trigger, for a vehicle that does not stall
+    in a trap but circles or oscillates in it (the hull under a current, docs/marine.md): an
+    episode starts when the best distance to P_T reached so far has improved by less than
+    ``release`` over the last ``progress_window`` seconds (since the run's start or the last
+    episode's end), unless the vehicle is within ``release`` of the rest point next to P_T
+    (`progress_stalled`). The trap-situation test of potential-field navigation (Koren &
+    Borenstein 1991, "Potential field methods and their inherent limitations for mobile robot
+    navigation", IEEE ICRA) read as the Bug algorithms' progress measure, the best distance to
+    the target (Lumelsky & Stepanov 1987)."""
 
     stall_speed: float
     stall_guidance: float
@@ -82,6 +92,7 @@ class EscapeParams:
     walk_reach: float
     seed: int
     trap_radius: Optional[float] = None
+    progress_window: Optional[float] = None
 
     def __post_init__(self) -> None:
         for key in ("stall_speed", "stall_guidance", "dwell", "max_episode", "vortex_gain", "release",
@@ -94,6 +105,8 @@ class EscapeParams:
                 raise ConfigError(key, val, "must be an integer >= 0")
         if self.trap_radius is not None:
             object.__setattr__(self, "trap_radius", require_positive("trap_radius", self.trap_radius))
+        if self.progress_window is not None:
+            object.__setattr__(self, "progress_window", require_positive("progress_window", self.progress_window))
 
 
 def check_escape(name: str) -> str:
@@ -125,6 +138,21 @@ def newton_distance(g, J) -> float:
     if det == 0.0 or not math.isfinite(det):
         return math.inf
     return math.hypot((d * gx - b * gy) / det, (a * gy - c * gx) / det)
+
+
+def progress_stalled(history, t: float, window: float, need: float) -> bool:
+    """True when ``history`` (the (time, best distance to P_T so far) samples of a run, oldest
+    first, the newest at t) spans at least ``window`` s and the best distance fell by less than
+    ``need`` m over the last ``window`` s: best(t - window) - best(t) < need, where best(t -
+    window) is the last sample at or before t - window (issue 21, EscapeParams.progress_window)."""
+    if not history or t - history[0][0] < window - 1e-9:
+        return False
+    ref = history[0][1]
+    for ts, b in history:
+        if ts > t - window + 1e-9:
+            break
+        ref = b
+    return ref - history[-1][1] < need
 
 
 def vortex(g_att, J_att, g_rep, J_rep, sense: int, gain: float):
@@ -197,6 +225,7 @@ class EscapeState:
         self.walk_V0: list[float] = []          # walk: V_Q at each walk's start
         self.walk_max_dVQ = -math.inf           # walk: largest step increase of V_Q within a walk
         self._VQ_prev = None
+        self._progress: list[list[float]] = []  # issue 21: [t, best distance to P_T] since the start or the last episode
 
     def observe_speed(self, v: float) -> None:
         """The speed command of this step (the trigger reads the previous step's)."""
@@ -217,8 +246,24 @@ class EscapeState:
         self._t_stall = None
         return False
 
+    def _no_progress(self, t: float, p) -> bool:
+        """Issue 21: the progress trigger (EscapeParams.progress_window); records this step."""
+        P = self.params
+        if P.progress_window is None:
+            return False
+        d = math.hypot(self.target[0] - p[0], self.target[1] - p[1])
+        h = self._progress
+        h.append([t, min(d, h[-1][1]) if h else d])
+        while len(h) > 1 and h[1][0] <= t - P.progress_window + 1e-9:
+            h.pop(0)
+        if self.rest_point is not None and \
+                math.hypot(p[0] - self.rest_point[0], p[1] - self.rest_point[1]) <= P.release:
+            return False
+        return progress_stalled(h, t, P.progress_window, P.release)
+
     def _switch(self, t, p, on: bool) -> None:
         self.active = on
+        self._progress = []
         self.events.append([float(t), float(p[0]), float(p[1]), 1.0 if on else 0.0])
         self._t_stall = None
         self._VQ_prev = None
@@ -267,7 +312,7 @@ class EscapeState:
                 else:
                     self._switch(t, p, False)
         if not self.active and self.activations < P.max_activations \
-                and self._stalled(t, p, g, J, stable):
+                and (self._stalled(t, p, g, J, stable) or self._no_progress(t, p)):
             self._start(t, p, d_e, R, V)
             out = self._apply(p, g, J)
         if not self.active:

@@ -279,16 +279,21 @@ def compose(overrides: Sequence[str] = ()) -> dict:
 # params.json, the benchmark's results id), so that adding it changed no recorded output; when
 # any of them is set, the whole group appears.
 UNRECORDED_WHEN_OFF = (("field", {"goal_factor": 0.0, "goal_scale": None}),
-                       ("escape", {"trap_radius": None}))   # issue 21: the escape trigger's trap test
+                       ("escape", {"trap_radius": None}),   # issue 21: the escape trigger's trap test
+                       ("speed", {"turn_limit": None}),     # issue 21: the turn-feasible speed
+                       ("escape", {"progress_window": None}))   # issue 21: the escape trigger's progress test
 # Subsections left out as a whole while their switches are off (their other values, e.g. the
 # observer's gains, are then unread): marine.robust of issue 21.
 UNRECORDED_SUBSECTIONS_WHEN_OFF = (("marine", "robust", ("observer", "deadzone_inverse")),)
+# Single switches of a subsection added later, left out while false (issue 21's later parts of
+# marine.robust, so that the recorded view of an arm with the observer on is unchanged).
+UNRECORDED_SWITCHES_WHEN_OFF = (("marine", "robust", "reverse_hold"),)
 
 
 def recorded_view(cfg: Mapping, drop: Sequence[str] = ()) -> dict:
     """``cfg`` without the top-level sections ``drop`` and without the groups of
-    `UNRECORDED_WHEN_OFF` and `UNRECORDED_SUBSECTIONS_WHEN_OFF` that are off (``cfg``
-    itself is not changed)."""
+    `UNRECORDED_WHEN_OFF`, `UNRECORDED_SUBSECTIONS_WHEN_OFF` and `UNRECORDED_SWITCHES_WHEN_OFF`
+    that are off (``cfg`` itself is not changed)."""
     out = {k: v for k, v in cfg.items() if k not in drop}
     for section, offs in UNRECORDED_WHEN_OFF:
         sec = out.get(section)
@@ -300,6 +305,11 @@ def recorded_view(cfg: Mapping, drop: Sequence[str] = ()) -> dict:
         grp = sec.get(sub) if isinstance(sec, Mapping) else None
         if isinstance(grp, Mapping) and all(grp.get(k) is False for k in switches):
             out[section] = {k: v for k, v in sec.items() if k != sub}
+    for section, sub, key in UNRECORDED_SWITCHES_WHEN_OFF:
+        sec = out.get(section)
+        grp = sec.get(sub) if isinstance(sec, Mapping) else None
+        if isinstance(grp, Mapping) and grp.get(key) is False:
+            out[section] = {**sec, sub: {k: v for k, v in grp.items() if k != key}}
     return out
 
 

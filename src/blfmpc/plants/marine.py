@@ -125,11 +125,18 @@ class Hull:
                 raise ConfigError(f"{k}.{name}", getattr(self, name),
                                   "must be <= 0 (Fossen's sign convention: added mass and damping derivatives are negative)")
         m11, m22, m23, m33 = self.mass_entries
-        minors = (m11, m22, m22 * m33 - m23 * m23)
+        minors = (m11, m22, self.sway_yaw_det)
         if not all(x > 0.0 for x in minors):
             raise ConfigError(f"{k}.mass_matrix", [[m11, 0.0, 0.0], [0.0, m22, m23], [0.0, m23, m33]],
                               "M = M_RB + M_A must be positive definite (leading minors m11, m22, "
                               "m22 m33 - m23^2 > 0)")
+
+    @property
+    def sway_yaw_det(self) -> float:
+        """m22 m33 - m23^2, the determinant of M's sway-yaw block (inverted in closed form by the
+        plant, the inner loop and the observer)."""
+        _, m22, m23, m33 = self.mass_entries
+        return m22 * m33 - m23 * m23
 
     @property
     def mass_entries(self) -> tuple[float, float, float, float]:
@@ -310,16 +317,21 @@ class RobustParams:
     ``observer_gain``: l (1/s) of the observer's current channel; ``heading_gain``: k_psi (1/s)
     of the hull heading's pull towards the through-water direction.
     ``deadzone_inverse``: the shaft commands pass through the inverse of the configured dead
-    zone (`dead_zone_inverse`) before the plant's dead zone."""
+    zone (`dead_zone_inverse`) before the plant's dead zone.
+    ``reverse_hold`` (with the observer): the hull's heading reference is whichever of the two
+    alignments with its commanded through-water velocity (bow first or stern first) is nearer its
+    heading (`hold_heading`); the surge command, the guided velocity's projection on the heading,
+    is then negative when it goes stern first."""
 
     observer: bool
     observer_gain: float     # 1/s
     heading_gain: float      # 1/s
     deadzone_inverse: bool
+    reverse_hold: bool = False
 
     def __post_init__(self) -> None:
         k = f"{SECTION}.robust"
-        for name in ("observer", "deadzone_inverse"):
+        for name in ("observer", "deadzone_inverse", "reverse_hold"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{k}.{name}", getattr(self, name), "must be true or false")
         require_positive(f"{k}.observer_gain", self.observer_gain)
@@ -416,6 +428,22 @@ def dead_zone_inverse(n_d: float, dz: DeadZone) -> float:
     if n_d < 0.0:
         return n_d / dz.m_left + dz.b_left
     return 0.0
+
+
+def hold_heading(psi_w: float, psi: float) -> float:
+    """Issue 21, ``robust.reverse_hold``: of the two headings that align the hull with its
+    commanded through-water velocity w (psi_w = atan2(w): bow first; psi_w + pi: stern first,
+    the surge command then negative), the one nearer the heading psi (bow first on a tie).
+    An underactuated hull holds station only aligned with the current (Fossen & Strand 2001,
+    "Nonlinear passive weather optimal positioning control (WOPC) system for ships and rigs:
+    experimental results", Automatica 37(5): heading into the environmental force or opposite
+    it), and it makes the commanded velocity over ground only once aligned with w; turning the
+    bow through up to pi at the yaw-rate limit leaves the sway free for up to pi / r_max (11 s
+    at 0.28 rad/s) while the current carries the hull sideways, the nearer alignment is at most
+    pi / 2 away."""
+    if abs(math.remainder(psi_w - psi, 2.0 * math.pi)) <= 0.5 * math.pi:
+        return psi_w
+    return math.remainder(psi_w + math.pi, 2.0 * math.pi)
 
 
 def saturate(n: float, lo: float, hi: float) -> float:
@@ -538,7 +566,7 @@ class MarinePlant:
         self.params = params
         h = params.hull
         m11, m22, m23, m33 = h.mass_entries
-        det = m22 * m33 - m23 * m23
+        det = h.sway_yaw_det
         # M^{-1}: surge decoupled; the sway-yaw block inverted once
         self._i11 = 1.0 / m11
         self._i22, self._i23, self._i33 = m33 / det, -m23 / det, m22 / det
@@ -743,7 +771,7 @@ class MarineInnerLoop:
         self.k_pu, self.k_iu = 2.0 * g.zeta_u * g.omega_u, g.omega_u ** 2
         self.k_pr, self.k_ir = 2.0 * g.zeta_r * g.omega_r, g.omega_r ** 2
         m11, m22, m23, m33 = params.hull.mass_entries
-        det = m22 * m33 - m23 * m23
+        det = params.hull.sway_yaw_det
         self._m11 = m11
         self._i_rv, self._i_rr = -m23 / det, m22 / det
         rb = params.robust
@@ -784,6 +812,8 @@ class MarineInnerLoop:
         gx, gy = v_cmd * math.cos(chi), v_cmd * math.sin(chi)
         wx, wy = gx - cx, gy - cy
         psi_d = math.atan2(wy, wx) if math.hypot(wx, wy) > 1e-6 else psi
+        if self.params.robust.reverse_hold:   # issue 21: bow or stern first, whichever is nearer
+            psi_d = hold_heading(psi_d, psi)
         err = math.remainder(psi_d - psi, 2.0 * math.pi)
         r_cmd = w_cmd + self.params.robust.heading_gain * err
         u_cmd = gx * math.cos(psi) + gy * math.sin(psi)
@@ -841,7 +871,7 @@ class CurrentObserver:
         self.params = params
         h = params.hull
         m11, m22, m23, m33 = h.mass_entries
-        det = m22 * m33 - m23 * m23
+        det = h.sway_yaw_det
         self._i11 = 1.0 / m11
         self._i22, self._i23 = m33 / det, -m23 / det
         self.gain = params.robust.observer_gain
