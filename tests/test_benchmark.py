@@ -53,7 +53,8 @@ def test_configs_compose():
         # and the hull benchmark's robust variant (issue 21: marine.robust, the turn limit, the goal factor,
         # the escape's settings)
         robust = ("marine.robust.", "heading.clip_turn=", "mpc.omega_max=", "field.goal_scale=",
-                  "escape.") if name == "hull" else ()   # robust_all_escape: the trap trigger and episode length
+                  "escape.", "speed.turn_limit=") if name in ("hull", "tune_hull") else ()   # robust_all_escape: the trap
+        # trigger and episode length; robust_all_guard: the turn-feasible speed
         assert all(o.startswith(("field.escape=", "field.goal_factor=", f"{a['controller']}.") + robust)
                    for a in spec.arms for o in a.get("overrides") or [])
         field = lambda a: [o for o in a.get("overrides") or [] if o.startswith("field.")]  # noqa: E731

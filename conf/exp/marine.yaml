@@ -12,7 +12,7 @@ experiment:
   figures: []            # drawn by experiments/marine.py into results/marine/
   cases: []              # the cases of grid.tables (conf/exp/<table>.yaml), not repeated here
   grid:                  # every combination is one run per case and method; V_c = 0 once (no direction):
-                         # 3 tables x (2 methods + 6 arms) x (1 + 3 x 4) currents x 3 dead zones = 936 runs
+                         # 3 tables x (2 methods + 7 arms) x (1 + 3 x 4) currents x 3 dead zones = 1053 runs
     tables: [table4, table5, table6]
     current_speed: [0.0, 0.1, 0.2, 0.3]      # V_c (m/s), issue 12
     current_direction_deg: [0.0, 90.0, 180.0, 270.0]   # beta_c relative to the start->target bearing (deg):
@@ -22,7 +22,7 @@ experiment:
                          # so the full command range still reaches the full shaft-speed range (only small commands are lost)
     jobs: 2              # worker processes (joblib); 1 = in this process
     arms:                # issue 21: the robust variant of the paper's method beside it and [11], each part alone and all together
-                         # (experiments/marine.py grid_arms: method + the config keys it sets on every grid point); 6 x 117 more runs
+                         # (experiments/marine.py grid_arms: method + the config keys it sets on every grid point); 7 x 117 more runs
       robust_observer:   # current observer, guidance on the course over ground (blfmpc.plants.marine.CurrentObserver)
         method: proposed
         set: {marine.robust.observer: true}
@@ -55,5 +55,17 @@ experiment:
         set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
               mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 2.0, field.escape: vortex,
               escape.trap_radius: 0.05, escape.max_episode: 40.0}
+      robust_all_guard:  # robust_all_escape plus three guards from the diagnosis of its misses (docs/marine.md, "Guards"):
+                         # reverse_hold (a stopped hull turns bow or stern into the current, whichever is nearer: the following-current
+                         # collisions), speed.turn_limit = 0.2 rad/s (the guidance direction turns no faster than the course can follow,
+                         # 0.08 rad/s of the 0.28 bound left to the MPC: circling near P_T into a grown set), escape.progress_window = 10 s
+                         # (an episode when the best distance to P_T improved < escape.release = 1 m in 10 s: a hull circling in Table 5's
+                         # trap never stalls). Chosen on 36 grid points off the grid (V_c 0.15, 0.25 m/s from 45, 135, 225, 315 deg and
+                         # 0.3 m/s from 15, 165, 195, 345 deg, dead zone 5 %) and benchmark=tune_hull (seed 20250202), never on these
+        method: proposed
+        set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
+              mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 2.0, field.escape: vortex,
+              escape.trap_radius: 0.05, escape.max_episode: 40.0, marine.robust.reverse_hold: true,
+              speed.turn_limit: 0.2, escape.progress_window: 10.0}
 sim:
   t_max: 120.0           # s: the hull needs longer than the unicycle's 60 s (its still-water Table 6 run takes ~41 s)
