@@ -27,5 +27,5 @@ arms:
      overrides: [marine.robust.observer=true, marine.robust.deadzone_inverse=true, heading.clip_turn=true,
                  mpc.omega_max=0.28, field.goal_factor=2.0, field.goal_scale=2.0, field.escape=vortex,
                  escape.trap_radius=0.05, escape.max_episode=40.0, marine.robust.reverse_hold=true,
-                 speed.turn_limit=0.2, escape.progress_window=10.0]}
+                 speed.turn_limit=0.2, escape.progress_window=10.0, escape.release=2.0]}
 out_dir: results/benchmark_hull

@@ -59,13 +59,14 @@ experiment:
                          # reverse_hold (a stopped hull turns bow or stern into the current, whichever is nearer: the following-current
                          # collisions), speed.turn_limit = 0.2 rad/s (the guidance direction turns no faster than the course can follow,
                          # 0.08 rad/s of the 0.28 bound left to the MPC: circling near P_T into a grown set), escape.progress_window = 10 s
-                         # (an episode when the best distance to P_T improved < escape.release = 1 m in 10 s: a hull circling in Table 5's
-                         # trap never stalls). Chosen on 36 grid points off the grid (V_c 0.15, 0.25 m/s from 45, 135, 225, 315 deg and
+                         # with escape.release = 2 m (an episode when the best distance to P_T improved < 2 m in 10 s, ended 2 m closer
+                         # to P_T; about the hull's turning radius at cruise, 0.5 / 0.28 = 1.8 m: a hull circling in Table 5's trap never
+                         # stalls). Chosen on 36 grid points off the grid (V_c 0.15, 0.25 m/s from 45, 135, 225, 315 deg and
                          # 0.3 m/s from 15, 165, 195, 345 deg, dead zone 5 %) and benchmark=tune_hull (seed 20250202), never on these
         method: proposed
         set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
               mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 2.0, field.escape: vortex,
               escape.trap_radius: 0.05, escape.max_episode: 40.0, marine.robust.reverse_hold: true,
-              speed.turn_limit: 0.2, escape.progress_window: 10.0}
+              speed.turn_limit: 0.2, escape.progress_window: 10.0, escape.release: 2.0}
 sim:
   t_max: 120.0           # s: the hull needs longer than the unicycle's 60 s (its still-water Table 6 run takes ~41 s)
