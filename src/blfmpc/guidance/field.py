@@ -11,9 +11,10 @@ Two readings of Eq. (11) (see REPLICATION.md):
 
 `evaluate_point` computes the shared pieces once per point and returns V, the guidance
 vector, its Jacobian, the obstacle measures and the clearance together as plain floats (what a
-controller step needs): in a Python loop over up to `SMALL_N` obstacles
-(`_point_scalar`, several times faster than numpy on tiny arrays), beyond with the same
-loop compiled by numba (`_compiled`), or with numpy (`_point_vectorised`) when numba
+controller step needs): in one loop over the obstacles (`_point_scalar`), for up to `SMALL_N`
+obstacles compiled by numba with numpy's exp (`_compiled_numpy_exp`: the interpreted loop's
+bits, which gave the committed numbers; interpreted without numba), beyond with the same loop
+compiled with libm's exp (`_compiled`), or with numpy (`_point_vectorised`) when numba
 is not installed; tests hold the paths to each other and to finite differences.
 `evaluate` is the same as arrays;
 `potential` and `guidance` are the same formulas for callers that need one.
@@ -314,12 +315,43 @@ def _aligned_rows(obs: ObstacleSet, reading: str):
     return rows
 
 
-def _sums_aligned(x, y, rows, des):
+def _de_aligned(ex, ey, a2, b2):
+    """Eq. (3) for an axis-aligned model from its offsets (the form of `measure_from_offsets`)."""
+    return ex * ex * a2 + ey * ey * b2
+
+
+def _de_shaped(ex, ey, A11, A12, A22):
+    """Eq. (3) for a model with any shape matrix A from its offsets: e' A e."""
+    return ex * ex * A11 + ey * ey * A22 + 2.0 * A12 * ex * ey
+
+
+def _exponents(x, y, rows, des, out, shaped):
+    """The first pass of the compiled loops for few obstacles (`_compiled_numpy_exp`): d_e,i
+    written to ``des[i]`` and the Gaussians' exponents -(d_e,i - R_o,i) / sigma_i to ``out[i]``,
+    for ``rows`` of `_sums_shaped` (``shaped``) or `_sums_aligned`, by the same operations as
+    those loops, so numpy's exp of ``out`` is their E to the last bit."""
+    i = 0
+    for row in rows:
+        ex = row[0] - x
+        ey = row[1] - y
+        if shaped:
+            de = _de_shaped(ex, ey, row[2], row[3], row[4])
+            R, isg = row[5], row[7]
+        else:
+            de = _de_aligned(ex, ey, row[2], row[3])
+            R, isg = row[4], row[6]
+        des[i] = de
+        out[i] = -(de - R) * isg
+        i += 1
+
+
+def _sums_aligned(x, y, rows, des, Es=None):
     """The obstacle sums of Eqs. (3), (4), (11) for axis-aligned models at (x, y), one pass over
     ``rows`` (`_aligned_rows`; a tuple of float tuples, or the same as an (N, 11) array for
     the compiled form, `_compiled`), d_e,i written to ``des[i]``. Returns (sum K w_x e_x E,
     sum K w_y e_y E, sum K w_x E, sum K w_y E, the four e dE products of `_guidance`,
-    sum K E, min (d_e - R_o)). Plain loops and floats only, so numba can compile it unchanged."""
+    sum K E, min (d_e - R_o)). Plain loops and floats only, so numba can compile it unchanged.
+    ``Es`` given: d_e,i already in ``des`` and E_i in ``Es`` (`_exponents` and numpy's exp)."""
     s_gx = s_gy = s_kx = s_ky = s_xx = s_xy = s_yx = s_yy = 0.0
     sEK = 0.0
     clear = math.inf
@@ -327,9 +359,13 @@ def _sums_aligned(x, y, rows, des):
     for cx, cy, a2, b2, R, K, isg, Kwx, Kwy, ca, cb in rows:
         ex = cx - x
         ey = cy - y
-        de = ex * ex * a2 + ey * ey * b2
-        E = float(np.exp(-(de - R) * isg))   # numpy's exp, as the vectorised path: libm's differs by an ulp at times
-        des[i] = de
+        if Es is None:
+            de = _de_aligned(ex, ey, a2, b2)
+            E = float(np.exp(-(de - R) * isg))   # numpy's exp, as the vectorised path: libm's differs by an ulp at times
+            des[i] = de
+        else:
+            de = des[i]
+            E = Es[i]
         i += 1
         c = de - R
         if c < clear or c != c:   # a NaN propagates, as numpy's min does
@@ -352,12 +388,13 @@ def _sums_aligned(x, y, rows, des):
     return s_gx, s_gy, s_kx, s_ky, s_xx, s_xy, s_yx, s_yy, sEK, clear
 
 
-def _sums_shaped(x, y, rows, des):
+def _sums_shaped(x, y, rows, des, Es=None):
     """The obstacle sums of Eqs. (3), (4), (11) for models with any shape matrix A (exact reading;
     `_guidance`'s rotated lines) at (x, y), one pass over ``rows`` (``ObstacleSet.rows``:
     (cx, cy, A11, A12, A22, R, K, 1/sigma) per obstacle, tuples or an (N, 8) array), d_e,i
     written to ``des[i]``. Returns (sum w u_x, sum w u_y, sum w A11, sum w A12, sum w A22, the
-    three w2 u u products, sum K E, min (d_e - R_o)). Numba-compilable as `_sums_aligned`."""
+    three w2 u u products, sum K E, min (d_e - R_o)). Numba-compilable as `_sums_aligned`;
+    ``Es`` as there."""
     s_gx = s_gy = s_w11 = s_w12 = s_w22 = s_xx = s_xy = s_yy = 0.0
     sEK = 0.0
     clear = math.inf
@@ -365,9 +402,13 @@ def _sums_shaped(x, y, rows, des):
     for cx, cy, A11, A12, A22, R, K, isg in rows:
         ex = cx - x
         ey = cy - y
-        de = ex * ex * A11 + ey * ey * A22 + 2.0 * A12 * ex * ey
-        E = float(np.exp(-(de - R) * isg))
-        des[i] = de
+        if Es is None:
+            de = _de_shaped(ex, ey, A11, A12, A22)
+            E = float(np.exp(-(de - R) * isg))
+            des[i] = de
+        else:
+            de = des[i]
+            E = Es[i]
         i += 1
         c = de - R
         if c < clear or c != c:   # a NaN propagates, as numpy's min does
@@ -392,18 +433,68 @@ def _sums_shaped(x, y, rows, des):
 _COMPILED: dict = {}
 
 
-def _compiled():
-    """(`_sums_aligned`, `_sums_shaped`) compiled by numba (``nopython``, cached on
-    disk), or None when numba is not installed; then many obstacles take the numpy path."""
-    if "sums" not in _COMPILED:
+def _rebound(fn, **names):
+    """``fn`` with some of its module globals replaced (for numba, which reads them)."""
+    import types
+
+    g = dict(fn.__globals__)
+    g.update(names)
+    out = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    out.__qualname__, out.__module__, out.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
+    return out
+
+
+def _jitted():
+    """The numba-compiled (``nopython``, cached on disk) `_sums_aligned`, `_sums_shaped` and
+    `_exponents` (with the Eq. (3) helpers), or None when numba is not installed."""
+    if "jit" not in _COMPILED:
         try:
             import numba
-        except ImportError:   # the plain fallback: _point_vectorised
-            _COMPILED["sums"] = None
+        except ImportError:
+            _COMPILED["jit"] = None
         else:
-            _COMPILED["sums"] = (numba.njit(cache=True, nogil=True)(_sums_aligned),
-                                 numba.njit(cache=True, nogil=True)(_sums_shaped))
+            jit = numba.njit(cache=True, nogil=True)
+            helpers = {"_de_aligned": jit(_de_aligned), "_de_shaped": jit(_de_shaped)}
+            _COMPILED["jit"] = (jit(_rebound(_sums_aligned, **helpers)), jit(_rebound(_sums_shaped, **helpers)),
+                                jit(_rebound(_exponents, **helpers)))
+    return _COMPILED["jit"]
+
+
+def _compiled():
+    """(`_sums_aligned`, `_sums_shaped`) compiled by numba (each Gaussian by the compiled exp,
+    libm's), or None when numba is not installed; then many obstacles take the numpy path."""
+    if "sums" not in _COMPILED:
+        j = _jitted()
+        _COMPILED["sums"] = None if j is None else (j[0], j[1])
     return _COMPILED["sums"]
+
+
+def _compiled_numpy_exp():
+    """(`_sums_aligned`, `_sums_shaped`) as machine code with numpy's exp, or None without
+    numba: the compiled `_exponents` (d_e and the exponents), one numpy exp over them, the
+    compiled sums on those. numpy's exp is the interpreted loop's (element for element the
+    same bits on an array as on one float), so these give the interpreted loop's results to the
+    last bit (tests/test_field_compiled.py), several times faster; `evaluate_point` uses them
+    for up to `SMALL_N` obstacles, where the interpreted loop gave the committed numbers."""
+    if "numpy_exp" not in _COMPILED:
+        j = _jitted()
+        if j is None:
+            _COMPILED["numpy_exp"] = None
+        else:
+            aligned, shaped, exponents = j
+            exp = np.exp
+
+            def sums_aligned(x, y, rows, des):
+                arg = np.empty(len(des))
+                exponents(x, y, rows, des, arg, False)
+                return aligned(x, y, rows, des, exp(arg, out=arg))
+
+            def sums_shaped(x, y, rows, des):
+                arg = np.empty(len(des))
+                exponents(x, y, rows, des, arg, True)
+                return shaped(x, y, rows, des, exp(arg, out=arg))
+            _COMPILED["numpy_exp"] = (sums_aligned, sums_shaped)
+    return _COMPILED["numpy_exp"]
 
 
 def _row_array(obs: ObstacleSet, reading: str) -> np.ndarray:
@@ -508,10 +599,11 @@ def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: Fiel
 
 def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
     """V (Eq. 4), the guidance vector and Jacobian (Eq. 11), d_e (Eq. 3) and the clearance at
-    one point, as plain floats (what a controller step needs): the interpreted loop for up to
-    `SMALL_N` obstacles, beyond the compiled loop (numpy's vectorised path without numba)."""
-    if len(obs.rows) <= SMALL_N:
-        return _point_scalar(float(x), float(y), target, obs, params)
+    one point, as plain floats (what a controller step needs): for up to `SMALL_N` obstacles
+    the loop with numpy's exp (`_compiled_numpy_exp`, the interpreted loop's bits; interpreted
+    without numba), beyond the compiled loop (numpy's vectorised path without numba)."""
+    if len(obs.rows) <= SMALL_N:   # the interpreted loop's bits, compiled when numba is there
+        return _point_scalar(float(x), float(y), target, obs, params, _compiled_numpy_exp())
     compiled = _compiled()
     if compiled is not None:
         return _point_scalar(float(x), float(y), target, obs, params, compiled)

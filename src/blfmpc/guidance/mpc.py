@@ -37,7 +37,64 @@ import numpy as np
 from blfmpc.errors import ConfigError, require_bool, require_choice, require_nonnegative, require_positive
 
 BACKENDS = ("daqp", "clarabel", "cvxpy")  # the built-in back-ends (SOLVERS holds every registered one)
+_F64 = np.dtype(np.float64)
 INF = 1e30  # marks an absent side of a constraint row (DAQP's convention for infinity)
+
+
+def _fill(fw, f, eps0, lo, hi, nlo, c, n, p, w, e, omega_G):
+    """`CondensedQP.linear` and `CondensedQP.bounds` in one pass over the buffers (``f``'s moves,
+    ``lo``, ``hi``, ``nlo`` = -lo's state-dependent entries): each entry is the one IEEE operation
+    the numpy form makes, so the bits are the same. Plain loops and floats only, so numba
+    compiles it unchanged (`_compiled`)."""
+    k = 2.0 * eps0
+    u_w = w - omega_G
+    l_w = -w - omega_G
+    n_w = w + omega_G
+    for i in range(c):
+        f[i] = fw[i] * k
+        hi[i] = u_w
+        lo[i] = l_w
+        nlo[i] = n_w
+    u_e = e - eps0
+    for i in range(n, n + p):
+        hi[i] = u_e
+    l_e = -e - eps0
+    n_e = e + eps0
+    for i in range(n + p, n + 2 * p):
+        lo[i] = l_e
+        nlo[i] = n_e
+
+
+def _violation(r, b):
+    """max_i (r_i - b_i), NaN as soon as a difference is NaN (what numpy's ``(r - b).max()``
+    gives: the maximum does not depend on the order, and numpy's max propagates NaN). Plain
+    loops and floats only, so numba compiles it unchanged (`_compiled`)."""
+    m = -math.inf
+    for i in range(r.shape[0]):
+        d = r[i] - b[i]
+        if d != d:
+            return d
+        if d > m:
+            m = d
+    return m
+
+
+_COMPILED: dict = {}
+
+
+def _compiled():
+    """(`_fill`, `_violation`) compiled by numba (``nopython``, cached on disk), or None when
+    numba is not installed (then `CondensedQP` uses its numpy forms; the same bits either way,
+    tests/test_mpc_compiled.py)."""
+    if "qp" not in _COMPILED:
+        try:
+            import numba
+        except ImportError:
+            _COMPILED["qp"] = None
+        else:
+            jit = numba.njit(cache=True, nogil=True)
+            _COMPILED["qp"] = (jit(_fill), jit(_violation))
+    return _COMPILED["qp"]
 
 
 @dataclass(frozen=True)
@@ -155,6 +212,8 @@ class CondensedQP:
             self._b2 = np.concatenate([self.hi0, -self.lo0])
             self._lo, self._hi, self._nlo = self.lo0.copy(), self._b2[:m], self._b2[m:]
             self._r2 = np.empty(2 * m)
+        self._p = P.p
+        self._fast = _compiled()   # the compiled _fill and _violation (None: the numpy forms)
 
     def __repr__(self) -> str:
         P = self.params
@@ -199,6 +258,16 @@ class CondensedQP:
         nlo[self._lower_rows] = e + eps0     # = -lo exactly
         return lo, hi
 
+    def prepare(self, eps0: float, omega_G: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(f, lo, hi) of `linear` and `bounds` for one state of the constrained QP, in one
+        compiled pass (`_fill`, the same bits) when numba is installed."""
+        fast = self._fast
+        if fast is None:
+            return self.linear(eps0), *self.bounds(eps0, omega_G)
+        fast[0](self._fw, self._f, eps0, self._lo, self._hi, self._nlo, self._c, self.n, self._p,
+                self._omega_max, self._eps_max, omega_G)
+        return self._f, self._lo, self._hi
+
     def unconstrained(self, eps0: float) -> np.ndarray:
         """The unconstrained minimiser Omega = -(Xi' Q Xi + R)^-1 Xi' Q Y eps0."""
         return self.gain * eps0
@@ -213,7 +282,7 @@ class CondensedQP:
         status is ``optimal``, z has n finite entries and meets every row of ``bounds`` (the
         (lo, hi) of this state, from `bounds`; None when unconstrained) to ``tol`` scaled by
         1 + |omega_G|; otherwise a failed step (status ``inaccurate`` when only the check fails)."""
-        if type(z) is not np.ndarray or z.dtype != np.float64 or z.ndim != 1:
+        if type(z) is not np.ndarray or z.dtype is not _F64 or z.ndim != 1:   # (not the float64 singleton: converted)
             z = np.asarray(z, dtype=float).ravel()
         ok = status == "optimal" and z.shape == self._zshape
         if ok:
@@ -221,8 +290,11 @@ class CondensedQP:
                 lo, hi = bounds
                 if lo is self._lo and hi is self._hi:   # this object's buffers: the one-pass form
                     r = np.dot(self._A2, z, out=self._r2)
-                    r -= self._b2
-                    viol = float(r.max())                          # NaN/inf if z is
+                    if self._fast is not None:
+                        viol = self._fast[1](r, self._b2)          # = (r - b2).max(), NaN/inf if z is
+                    else:
+                        r -= self._b2
+                        viol = float(r.max())                      # NaN/inf if z is
                 else:
                     Az = self.A @ z
                     viol = float(np.maximum(Az - hi, lo - Az).max())  # NaN/inf if z is
@@ -316,8 +388,8 @@ class DAQPBackend(Backend):
 
     def solve(self, eps0: float, omega_G: float) -> MPCStep:
         qp = self.qp
-        lo, hi = qp.bounds(eps0, omega_G)
-        self.model.update(f=qp.linear(eps0), bupper=hi, blower=lo)
+        f, lo, hi = qp.prepare(eps0, omega_G)
+        self.model.update(f=f, bupper=hi, blower=lo)
         x, _, flag, _ = self.model.solve()
         return qp.accept(x, "optimal" if flag == 1 else f"daqp_exitflag_{flag}", omega_G, (lo, hi))
 

@@ -1,0 +1,62 @@
+"""The field's loop for few obstacles compiled with numpy's exp (issue 20's speed targets):
+`_compiled_numpy_exp` gives the interpreted loop's results bit for bit (the interpreted loop
+gave the committed numbers for up to SMALL_N obstacles), for axis-aligned and rotated models,
+both readings and the goal factor; `evaluate_point` takes it for up to SMALL_N obstacles and the
+interpreted loop without numba. (It keeps numpy's exp: libm's, which the compiled loop beyond
+SMALL_N uses, may differ from it in the last bit on another machine.)"""
+
+from __future__ import annotations
+
+import dataclasses
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from blfmpc.geometry.obstacles import Ellipse, ObstacleSet
+from blfmpc.guidance import field as F
+from strategies import ellipse_model_sets
+
+numba = pytest.importorskip("numba")
+BASE = F.FieldParams(r_o=1.0, reading="exact", attractive="quadratic", escape="none", goal_factor=0.0,
+                     goal_scale=None)
+
+
+def bits(p: F.PointField) -> bytes:
+    return np.array(p[:8], dtype=float).tobytes() + np.asarray(p.d_e, dtype=float).tobytes()
+
+
+aligned_sets = st.lists(st.tuples(st.floats(-6.0, 6.0), st.floats(-6.0, 6.0), st.floats(0.2, 2.0),
+                                  st.floats(0.2, 2.0), st.floats(0.5, 2.0), st.floats(1.0, 100.0),
+                                  st.floats(0.1, 1.0)), min_size=1, max_size=F.SMALL_N).map(
+    lambda items: ObstacleSet.of([Ellipse((cx, cy), a, b, R=R, K=K, sigma=sg) for cx, cy, a, b, R, K, sg in items]))
+points = st.tuples(st.floats(-8.0, 8.0), st.floats(-8.0, 8.0))
+targets = st.tuples(st.floats(-8.0, 8.0), st.floats(-8.0, 8.0))
+
+
+@settings(max_examples=150, deadline=None)
+@given(obs=st.one_of(aligned_sets, ellipse_model_sets(F.SMALL_N, 0.2)), p=points, target=targets,
+       reading=st.sampled_from(F.READINGS), attractive=st.sampled_from(F.ATTRACTIVE),
+       goal=st.sampled_from([0.0, 2.0, 3.0]), scale=st.sampled_from([None, 1.5]))
+def test_numpy_exp_loop_is_the_interpreted_loop_bit_for_bit(obs, p, target, reading, attractive, goal, scale):
+    if not obs.axis_aligned or goal:
+        reading = "exact"   # the printed reading is defined for axis-aligned models, the goal factor for exact
+    params = dataclasses.replace(BASE, reading=reading, attractive=attractive, goal_factor=goal,
+                                 goal_scale=scale if goal else None)
+    want = F._point_scalar(p[0], p[1], target, obs, params)
+    got = F._point_scalar(p[0], p[1], target, obs, params, F._compiled_numpy_exp())
+    assert bits(got) == bits(want)
+    assert bits(F.evaluate_point(p[0], p[1], target, obs, params)) == bits(want)
+
+
+def test_evaluate_point_dispatch_few_obstacles(monkeypatch):
+    """Up to SMALL_N obstacles: the numpy-exp loop with numba (d_e comes back as its array), the
+    interpreted loop without (a tuple); the same numbers either way."""
+    obs = ObstacleSet.of([Ellipse((1.0 + i, 2.0 - 0.5 * i), 0.8, 0.5, R=1.0, K=80.0, sigma=0.25) for i in range(5)])
+    got = F.evaluate_point(0.3, 0.1, (9.0, 9.0), obs, BASE)
+    assert isinstance(got.d_e, np.ndarray)
+    monkeypatch.setitem(F._COMPILED, "numpy_exp", None)   # as without numba
+    plain = F.evaluate_point(0.3, 0.1, (9.0, 9.0), obs, BASE)
+    assert isinstance(plain.d_e, tuple)
+    assert bits(plain) == bits(got)
+
