@@ -27,8 +27,9 @@ class GalleryJob:
 
 def gallery_case(job: GalleryJob) -> tuple[list[str], str]:
     """Re-simulate one case (deterministic), draw it over the physical obstacles (models dashed)
-    as a PNG and animate it as a GIF through matplotlib's Pillow writer (one render per frame:
-    the writer's ``saving``/``grab_frame``). Returns (paths written, the run's status)."""
+    as a PNG and animate it as a GIF through matplotlib's Pillow writer: the still parts drawn
+    once, each frame the path, its end marker and the title (the time) drawn over them
+    (blitting, `_canvas_writer`). Returns (paths written, the run's status)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -51,23 +52,50 @@ def gallery_case(job: GalleryJob) -> tuple[list[str], str]:
     plt.close(fig)
     n = len(res.data["x"])
     frames = np.unique(np.linspace(1, n, job.frames).astype(int))
-    fig, ax = plt.subplots(figsize=(3.2, 3.2))
+    fig, ax = plt.subplots(figsize=(3.2, 3.2), dpi=job.dpi)   # the canvas at the GIF's dpi: it is the frame
     line, dot = draw_case(ax, scen, res, models, "")
     x, y, t = res.data["x"], res.data["y"], res.data["t"]
+    ax.set_title(f"{name} / {scen['id']}  t = {t[0]:.1f} s", fontsize=7)
+    moving = (line, dot, ax.title)
+    for a in moving:   # left out of the full draw, drawn per frame over the still background
+        a.set_animated(True)
     tmp = base.with_name(f".{base.name}.part.gif")
-    writer = small_gif_writer(8)
+    writer = _canvas_writer(small_gif_writer(8))
     try:
         with writer.saving(fig, str(tmp), job.dpi):
+            fig.canvas.draw()                          # obstacles, models, axes, labels: once
+            still = fig.canvas.copy_from_bbox(fig.bbox)
             for k in frames.tolist():
+                fig.canvas.restore_region(still)
                 line.set_data(x[:k], y[:k])
                 dot.set_data(x[k - 1:k], y[k - 1:k])
-                ax.set_title(f"{name} / {scen['id']}  t = {t[k - 1]:.1f} s", fontsize=7)
+                ax.title.set_text(f"{name} / {scen['id']}  t = {t[k - 1]:.1f} s")
+                for a in moving:
+                    ax.draw_artist(a)
                 writer.grab_frame()
         atomic_write_bytes(base.with_suffix(".gif"), tmp.read_bytes())
     finally:   # interrupted: no partial frames left behind (the visible GIF is written atomically)
         plt.close(fig)
         tmp.unlink(missing_ok=True)
     return written + [str(base.with_suffix(".gif"))], m["status"]
+
+
+def _canvas_writer(writer):
+    """``writer`` (matplotlib's PillowWriter or a subclass) taking each frame from the canvas as
+    it stands instead of a full redraw per frame (PillowWriter.grab_frame saves the whole figure
+    again): the caller restores the still background and draws the moving artists on it
+    (matplotlib's blitting), the same image for a fraction of the rendering."""
+    from PIL import Image
+
+    class CanvasFrames(type(writer)):
+        def grab_frame(self, **savefig_kwargs):   # noqa: ARG002 - the canvas is already drawn
+            canvas = self.fig.canvas
+            im = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+            # as PillowWriter.grab_frame: RGB unless the frame has transparency (copied: the buffer is reused)
+            self._frames.append(im.convert("RGB") if im.getextrema()[3][0] == 255 else im.copy())
+
+    writer.__class__ = CanvasFrames
+    return writer
 
 
 def gallery(plan: Plan, df, out: Path, log) -> list[str]:
