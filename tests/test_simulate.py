@@ -358,3 +358,33 @@ def test_bad_ellipse_parameters(kwargs, key):
     with pytest.raises(ConfigError, match=rf"^{key} = ") as info:
         paper_ellipse(**base)
     assert info.value.key == key
+
+
+def test_a_vehicle_at_rest_is_tested_for_collision_once(monkeypatch):
+    """A vehicle that stops (v = 0, turning in place) inside an obstacle's bounding circle keeps
+    its position bit for bit: the loop tests it against the world once there, not at every row,
+    and then drives on into the obstacle, where the full test stops it (status collision), as a
+    loop testing every row would."""
+    from blfmpc.geometry.world import World
+
+    calls = []
+    real = World.collides
+    monkeypatch.setattr(World, "collides", lambda self, x, y, r=0.0: calls.append((x, y)) or real(self, x, y, r))
+
+    class StopThenGo(C.BaselineController):
+        def control(self, t, state):
+            c = super().control(t, state)
+            rest = 2.95 <= t < 3.95   # x = 1.475 m: inside the bounding circle (x > 1.42), outside the rectangle (x < 1.586)
+            return c._replace(v=0.0 if rest else 0.5, omega=0.3 if rest else 0.0)
+
+    sc = Scenario((0.0, 3.0, 0.0), (8.0, 3.0), T4_OBS)   # the rectangle's left edge at x = 3 - sqrt 2
+    ctl = StopThenGo(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_baseline())
+    res = sim(sc, ctl, paper_sim(t_max=20.0))
+    assert res.status == "collision"
+    x, y = res.data["x"], res.data["y"]
+    rest = (res.data["t"] >= 2.95 + 1e-9) & (res.data["t"] < 3.95 + 1e-9)
+    assert len(set(zip(x[rest], y[rest]))) == 1 and rest.sum() == 100
+    # the rest point lies inside the rectangle's bounding circle (free radius 0: tested, once)
+    assert sc.world.free_radius(float(x[rest][0]), float(y[rest][0])) == 0.0
+    assert calls.count((float(x[rest][0]), float(y[rest][0]))) == 1
+    assert sc.world.distance(x[-1:], y[-1:])[0] == 0.0 and np.all(sc.world.distance(x[:-1], y[:-1]) > 0.0)

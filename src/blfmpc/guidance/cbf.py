@@ -292,6 +292,7 @@ class CBFFilter:
         self.h_min = math.inf
         self._out = np.empty((4, n))            # the compiled loop's rows (h, a_v, a_w, b)
         self._rows = obs.row_array()
+        self._fast = _compiled()                # (rows loop, accept) compiled, or None: read once
         if n:
             self.model = daqp.Model()
             flag, _ = self.model.setup(self.H, self._f.copy(), self._A.copy(), self._bu.copy(), self._bl.copy())
@@ -306,7 +307,7 @@ class CBFFilter:
             self.h_min = math.inf
             return vc, wc, self._none, SOLVE_NONE, "", self._none_h, math.inf
         alpha, l, scale, n = P.alpha, P.lookahead, 1.0 + P.margin, self.n
-        compiled = _compiled()
+        compiled = self._fast
         loop = compiled[0] if compiled is not None else None
         if loop is not None or n <= SMALL_N:   # one pass: the rows, their bounds and the check of (vc, wc)
             if loop is not None:
@@ -408,7 +409,7 @@ class CBFController:
         l2 = P.lookahead * P.lookahead
         speed = math.sqrt(v * v + l2 * w * w)           # |B u|: B'B = diag(1, l^2)
         speed_nom = math.sqrt(v_nom * v_nom + l2 * w_nom * w_nom)
-        n_active = int(active.sum()) if flag == SOLVE_OK else 0
+        n_active = int(np.count_nonzero(active)) if flag == SOLVE_OK else 0
         dead = n_active > 0 and speed <= P.deadlock_tol < speed_nom
         self._deadlocked, self._speed = dead, speed
         self.deadlocked_steps += dead

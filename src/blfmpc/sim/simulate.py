@@ -157,6 +157,7 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
     status, message = "timeout", f"t_max = {S.t_max:g} s reached"
     diag = cmd = None
     free, fx, fy = 0.0, 0.0, 0.0   # collision-free radius (m) around (fx, fy); 0 = test this row
+    cx = cy = cfree = math.nan     # the last full test's point and free radius (a vehicle at rest stays there)
     n = 0  # rows written
     dt, goal_tol, stall_speed, stall_guidance = S.dt, S.goal_tol, S.stall_speed, S.stall_guidance
     for k in range(n_max):
@@ -194,10 +195,14 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
             free -= math.hypot(x - fx, y - fy)
             fx, fy = x, y
         if free <= 0.0:
-            if world.collides(x, y, footprint):
-                status, message = "collision", f"touches a physical obstacle at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
-                break
-            free, fx, fy = world.free_radius(x, y) - footprint, x, y
+            if x == cx and y == cy:   # the point of the last full test (a vehicle at rest): its answers
+                free, fx, fy = cfree, x, y
+            else:
+                if world.collides(x, y, footprint):
+                    status, message = "collision", f"touches a physical obstacle at t = {t:.2f} s, (x, y) = ({x:.3f}, {y:.3f})"
+                    break
+                free, fx, fy = world.free_radius(x, y) - footprint, x, y
+                cx, cy, cfree = x, y, free
         if d <= goal_tol and reached_at is None:
             reached_at = t
             status, message = "reached", f"within {S.goal_tol:g} m of the target at t = {t:.2f} s"
