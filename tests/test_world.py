@@ -388,17 +388,22 @@ def test_free_radius_is_a_lower_bound_of_the_distance(poly, x, y, n):
 @pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(poly=convex_polygons(), n=st.integers(1, 6), seed=st.integers(0, 2**32 - 1),
-       m=st.integers(1, 400))
-def test_least_distances_equal_the_brute_force_minimum(poly, n, seed, m):
-    """World.least_distances measures a polygon only where its bounding circle allows the
-    closest approach; the result must be exactly the minimum of every point's shapely distance
-    (random walks that pass near, touch and enter the shapes)."""
+       m=st.integers(1, 400), rests=st.booleans())
+def test_least_distances_equal_the_brute_force_minimum(poly, n, seed, m, rests):
+    """World.least_distances measures a polygon only where its bounding circle and its
+    half-planes allow the closest approach, and a repeated sample once; the result must be
+    exactly the minimum of every point's shapely distance (random walks that pass near, touch
+    and enter the shapes; with ``rests``, some steps of length 0: a vehicle at rest)."""
     rng = np.random.default_rng(seed)
     shapes = tuple(poly.translated(3.0 * i, 0.0) for i in range(n)) + (Circle((0.0, 5.0), 0.7),)
     w = World((20.0, 20.0, 0.0), (21.0, 21.0), shapes)
     x0, y0 = rng.uniform(-15.0, 25.0, 2)
-    x = x0 + np.cumsum(rng.normal(0.0, 0.3, m))
-    y = y0 + np.cumsum(rng.normal(0.0, 0.3, m))
+    dx, dy = rng.normal(0.0, 0.3, m), rng.normal(0.0, 0.3, m)
+    if rests:
+        still = rng.random(m) < 0.5
+        dx[still] = dy[still] = 0.0
+    x = x0 + np.cumsum(dx)
+    y = y0 + np.cumsum(dy)
     brute = np.array([float(np.min(shapely.distance(o.geometry, shapely.points(x, y))))
                       if isinstance(o, ConvexPolygon) else float(np.min(o.distance(x, y))) for o in shapes])
     np.testing.assert_array_equal(w.least_distances(x, y), brute)

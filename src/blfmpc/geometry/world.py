@@ -339,7 +339,9 @@ class World:
         circle, |p - b| - r is a lower bound of the distance from p; the exact distance u at the
         point where that bound is least caps the answer, so only points with a bound below u
         (less a rounding allowance) are measured (a path of thousands of samples passes near an
-        obstacle at few)."""
+        obstacle at few); of those, only the ones whose half-plane bound max_j (n_j . p - h_j)
+        (the distance beyond the farthest edge line, at most the distance to the polygon) is also
+        below u: shapely makes a Point per measured sample, the dearest part of the metrics."""
         x = np.atleast_1d(np.asarray(x, float)).ravel()
         y = np.atleast_1d(np.asarray(y, float)).ravel()
         out = np.empty(len(self.obstacles))
@@ -353,6 +355,15 @@ class World:
             cap = float(o.distance(x[k], y[k]))
             # the bound as computed can exceed the true distance by a few ulps of |p - b| + r
             near = np.flatnonzero(lower - 1e-12 * (centre + br) <= cap)
+            if near.size > 1:   # the half-planes' bound max_j (n_j . p - h_j) <= distance, tighter near the shape
+                hp = np.asarray(self._detail[i])
+                xn, yn = x[near], y[near]
+                edge = (xn[:, None] * hp[:, 0] + yn[:, None] * hp[:, 1] - hp[:, 2]).max(axis=1)
+                # (rounding: a few ulps of |x| + |y| + |h|, and the unit normals' own)
+                near = near[edge - 1e-12 * (1.0 + np.abs(xn) + np.abs(yn) + float(np.abs(hp[:, 2]).max())) <= cap]
+                if near.size > 1:   # a sample equal to the one before it (a vehicle at rest) has its distance
+                    xn, yn = x[near], y[near]
+                    near = near[np.r_[True, (xn[1:] != xn[:-1]) | (yn[1:] != yn[:-1])]]
             out[i] = min(cap, float(np.min(o.distance(x[near], y[near])))) if near.size else cap
         return out
 
