@@ -446,3 +446,15 @@ def test_one_gain_rule_for_config_json_and_shapes():
     assert resolve_gains(Circle((0.0, 0.0), 1.0), {}) == {"K": None, "sigma": None, "R": None}
     assert gain_key("cases[0].obstacles[1]", {"sigma": 0.1}, "sigma") == "cases[0].obstacles[1].sigma"
     assert gain_key("cases[0].obstacles[1]", {"sigma": None}, "K") == "obstacle.K_o"
+
+
+def test_free_radius_near_a_polygon_is_its_edge_distance():
+    """Inside a square's bounding circle but off its side, World.free_radius is the distance to
+    that side (less its 1e-9 m allowance), not 0 (the bounding circle's gap), and at most the
+    true distance; off a corner the edge lines bound it below the true distance."""
+    sq = ConvexPolygon(((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)))
+    w = World((5.0, 5.0, 0.0), (6.0, 6.0), (sq,))
+    assert w.free_radius(0.0, 1.3) == pytest.approx(0.3, abs=1e-8) and w.free_radius(0.0, 1.3) < 0.3
+    d = float(w.distance(1.2, 1.2)[0])   # off the corner: 0.2 sqrt 2
+    assert 0.2 - 1e-8 < w.free_radius(1.2, 1.2) < d
+    assert w.free_radius(0.5, 0.5) == 0.0   # inside

@@ -312,6 +312,7 @@ class World:
         object.__setattr__(self, "_by", np.array(by))
         object.__setattr__(self, "_br", np.array(br))
         object.__setattr__(self, "_detail", tuple(detail))
+        object.__setattr__(self, "_hmax", tuple(0.0 if d is None else max(abs(h) for _, _, h in d) for d in detail))
 
     def distance(self, x, y) -> np.ndarray:
         """Euclidean distance (m) from each point to the nearest physical obstacle (0 on or
@@ -397,14 +398,29 @@ class World:
         return False
 
     def free_radius(self, x: float, y: float) -> float:
-        """A lower bound (m) of the distance from (x, y) to every obstacle: the gap to the
-        nearest bounding circle (0 inside one; +inf without obstacles). The loop skips the
-        collision test while the vehicle has moved less than this (minus its footprint)."""
+        """A lower bound (m) of the distance from (x, y) to every obstacle: per shape the gap to
+        its bounding circle, for a polygon closer than its bounding radius the larger of that and
+        its half-planes' bound max_j (n_j . p - h_j) (the distance beyond its farthest edge line)
+        less a rounding allowance of 1e-9 (1 + |x| + |y| + max |h|) m; the least over the shapes
+        (0 inside one; +inf without obstacles). The loop skips the collision test while the
+        vehicle has moved less than this (minus its footprint)."""
         if not self._bound:
             return math.inf
         if len(self._bound) <= 8:
-            return max(0.0, min(math.hypot(cx - x, cy - y) - r for cx, cy, r in self._bound))
-        return max(0.0, float(np.min(np.hypot(self._bx - x, self._by - y) - self._br)))
+            gaps = [math.hypot(cx - x, cy - y) - r for cx, cy, r in self._bound]
+        else:
+            gaps = (np.hypot(self._bx - x, self._by - y) - self._br).tolist()
+        best = math.inf
+        for i, g in enumerate(gaps):
+            if g < best:
+                hp = self._detail[i]
+                if hp is not None and g < self._bound[i][2]:   # near a polygon: its edge lines bound tighter
+                    edge = max(nx * x + ny * y - h for nx, ny, h in hp) - 1e-9 * (1.0 + abs(x) + abs(y) + self._hmax[i])
+                    if edge > g:
+                        g = edge
+                if g < best:
+                    best = g
+        return max(0.0, best)
 
     def rotated(self, angle: float, about=(0.0, 0.0)) -> "World":
         """The world turned by ``angle`` (rad, CCW) about ``about``; headings turn by ``angle``."""
