@@ -360,31 +360,37 @@ def test_bad_ellipse_parameters(kwargs, key):
     assert info.value.key == key
 
 
+
 def test_a_vehicle_at_rest_is_tested_for_collision_once(monkeypatch):
-    """A vehicle that stops (v = 0, turning in place) inside an obstacle's bounding circle keeps
-    its position bit for bit: the loop tests it against the world once there, not at every row,
-    and then drives on into the obstacle, where the full test stops it (status collision), as a
-    loop testing every row would."""
-    from blfmpc.geometry.world import World
+    """A vehicle that stops (v = 0) where its free radius is used up keeps its position bit for
+    bit: the loop tests it against the world once there, not at every row, and then drives on
+    into the obstacle, where the full test stops it (status collision) at the row a loop testing
+    every row would. The hull (footprint 0.203 m) rests off a square's corner at (0.2, 0.05) from
+    it, 0.206 m away, where the edge lines and the bounding circle bound the distance by 0.2 m:
+    its free radius is used up."""
+    from blfmpc.geometry.world import ConvexPolygon, World
+    from blfmpc.plants import Unicycle
 
     calls = []
     real = World.collides
     monkeypatch.setattr(World, "collides", lambda self, x, y, r=0.0: calls.append((x, y)) or real(self, x, y, r))
 
-    class StopThenGo(C.BaselineController):
-        def control(self, t, state):
-            c = super().control(t, state)
-            rest = 2.95 <= t < 3.95   # x = 1.475 m: inside the bounding circle (x > 1.42), outside the rectangle (x < 1.586)
-            return c._replace(v=0.0 if rest else 0.5, omega=0.3 if rest else 0.0)
+    class Hull(Unicycle):
+        footprint_radius = 0.203
 
-    sc = Scenario((0.0, 3.0, 0.0), (8.0, 3.0), T4_OBS)   # the rectangle's left edge at x = 3 - sqrt 2
-    ctl = StopThenGo(sc.target, sc.obstacles, paper_field(), paper_speed(), paper_baseline())
-    res = sim(sc, ctl, paper_sim(t_max=20.0))
+    class RestThenGo(C.BaselineController):
+        def control(self, t, state):
+            return super().control(t, state)._replace(v=0.0 if t < 1.0 - 1e-9 else 0.5, omega=0.0)
+
+    world = World((1.2, 1.05, math.atan2(-0.05, -0.2)), (8.0, 8.0),
+                  (ConvexPolygon(((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0))),))
+    assert world.free_radius(1.2, 1.05) - Hull.footprint_radius <= 0.0 < float(world.distance(1.2, 1.05)[0]) - 0.203
+    ctl = RestThenGo(world.target, (), paper_field(), paper_speed(), paper_baseline())
+    res = simulate(world, Hull(), ctl, paper_sim(t_max=5.0))
     assert res.status == "collision"
     x, y = res.data["x"], res.data["y"]
-    rest = (res.data["t"] >= 2.95 + 1e-9) & (res.data["t"] < 3.95 + 1e-9)
-    assert len(set(zip(x[rest], y[rest]))) == 1 and rest.sum() == 100
-    # the rest point lies inside the rectangle's bounding circle (free radius 0: tested, once)
-    assert sc.world.free_radius(float(x[rest][0]), float(y[rest][0])) == 0.0
-    assert calls.count((float(x[rest][0]), float(y[rest][0]))) == 1
-    assert sc.world.distance(x[-1:], y[-1:])[0] == 0.0 and np.all(sc.world.distance(x[:-1], y[:-1]) > 0.0)
+    rest = res.data["t"] < 1.0 - 1e-9
+    assert rest.sum() == 100 and len(set(zip(x[rest], y[rest]))) == 1
+    assert calls.count((float(x[0]), float(y[0]))) == 1
+    dist = world.distance(x, y)
+    assert dist[-1] <= 0.203 and np.all(dist[:-1] > 0.203)   # stopped at the first row within the footprint
