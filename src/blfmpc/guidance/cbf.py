@@ -139,7 +139,7 @@ def lookahead_point(x: float, y: float, psi: float, l: float) -> tuple[float, fl
 def _rows_loop(x, y, psi, rows, l, scale, alpha, vc, wc, out):
     """`barrier_rows` and `rhs_bounds` in one pass over the models ``rows`` (``ObstacleSet.rows``:
     float tuples, or an (N, 8) array for the compiled form, `_compiled`), written to ``out`` =
-    (h, a_v, a_w, b) (four lists of length N, or a (4, N) array), and whether the command
+    (h, a_v, a_w, b) (four lists of length N, a (4, N) array or a tuple of four arrays), and whether the command
     (vc, wc) meets every row (a_v vc + a_w wc >= b_i). Returns (clearance at the vehicle, min h,
     meets). Plain loops and floats only, so numba compiles it unchanged (the same bits either
     way)."""
@@ -290,7 +290,7 @@ class CBFFilter:
         self._none_h = np.zeros(0)
         self.model = None
         self.h_min = math.inf
-        self._out = np.empty((4, n))            # the compiled loop's rows (h, a_v, a_w, b)
+        self._out = np.empty((4, n))            # the compiled loop's rows (h, a_v, a_w, b) ...
         self._rows = obs.row_array()
         self._fast = _compiled()                # (rows loop, accept) compiled, or None: read once
         if n:
@@ -298,6 +298,9 @@ class CBFFilter:
             flag, _ = self.model.setup(self.H, self._f.copy(), self._A.copy(), self._bu.copy(), self._bl.copy())
             if flag < 0:
                 raise RuntimeError(f"DAQP could not set up the CBF filter's QP (exit flag {flag})")
+        # ... written by the compiled loop straight into the QP's data: a_v, a_w as the columns of A
+        # and b as the rows' lower sides (views), so a solve copies nothing
+        self._qp_out = (self._out[0], self._A[:n, 0], self._A[:n, 1], self._bl[2:2 + n])
 
     def filter(self, x: float, y: float, psi: float, v_nom: float, omega_nom: float):
         P = self.params
@@ -311,7 +314,7 @@ class CBFFilter:
         loop = compiled[0] if compiled is not None else None
         if loop is not None or n <= SMALL_N:   # one pass: the rows, their bounds and the check of (vc, wc)
             if loop is not None:
-                out = self._out       # reused: only h leaves this call (a copy); a_v, a_w, b are copied into the QP
+                out = self._qp_out    # h reused (only a copy leaves this call); a_v, a_w, b in the QP's A and bounds
                 clear, h_min, meets = loop(x, y, psi, self._rows, l, scale, alpha, vc, wc, out)
                 h, av, aw, b = out[0].copy(), out[1], out[2], out[3]
             else:
@@ -332,9 +335,10 @@ class CBFFilter:
         self._f[0] = -2.0 * v_nom
         self._f[1] = -2.0 * self._w * omega_nom
         A = self._A
-        A[:, 0] = av
-        A[:, 1] = aw
-        self._bl[2:] = b
+        if av is not self._qp_out[1]:   # the compiled loop wrote them in place already
+            A[:, 0] = av
+            A[:, 1] = aw
+            self._bl[2:] = b
         self.model.update(f=self._f, A=A, blower=self._bl)
         u, _, flag, info = self.model.solve()
         ok = flag == 1 and u is not None and math.isfinite(u[0]) and math.isfinite(u[1])
