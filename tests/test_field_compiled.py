@@ -50,9 +50,13 @@ def test_numpy_exp_loop_is_the_interpreted_loop_bit_for_bit(obs, p, target, read
 
 
 def test_evaluate_point_dispatch_few_obstacles(monkeypatch):
-    """Up to SMALL_N obstacles: the numpy-exp loop with numba (d_e comes back as its array), the
-    interpreted loop without (a tuple); the same numbers either way."""
-    obs = ObstacleSet.of([Ellipse((1.0 + i, 2.0 - 0.5 * i), 0.8, 0.5, R=1.0, K=80.0, sigma=0.25) for i in range(5)])
+    """From COMPILED_FROM to SMALL_N obstacles: the numpy-exp loop with numba (d_e comes back as
+    its array), the interpreted loop without (a tuple); fewer obstacles: interpreted; the same
+    numbers either way."""
+    def ells(n):
+        return ObstacleSet.of([Ellipse((1.0 + i, 2.0 - 0.5 * i), 0.8, 0.5, R=1.0, K=80.0, sigma=0.25) for i in range(n)])
+    assert isinstance(F.evaluate_point(0.3, 0.1, (9.0, 9.0), ells(F.COMPILED_FROM - 1), BASE).d_e, tuple)
+    obs = ells(F.COMPILED_FROM)
     got = F.evaluate_point(0.3, 0.1, (9.0, 9.0), obs, BASE)
     assert isinstance(got.d_e, np.ndarray)
     monkeypatch.setitem(F._COMPILED, "numpy_exp", None)   # as without numba

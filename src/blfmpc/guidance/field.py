@@ -12,8 +12,9 @@ Two readings of Eq. (11) (see REPLICATION.md):
 `evaluate_point` computes the shared pieces once per point and returns V, the guidance
 vector, its Jacobian, the obstacle measures and the clearance together as plain floats (what a
 controller step needs): in one loop over the obstacles (`_point_scalar`), for up to `SMALL_N`
-obstacles compiled by numba with numpy's exp (`_compiled_numpy_exp`: the interpreted loop's
-bits, which gave the committed numbers; interpreted without numba), beyond with the same loop
+obstacles interpreted, from `COMPILED_FROM` of them compiled by numba with numpy's exp
+(`_compiled_numpy_exp`: the interpreted loop's bits, which gave the committed numbers; the
+interpreted loop without numba), beyond with the same loop
 compiled with libm's exp (`_compiled`), or with numpy (`_point_vectorised`) when numba
 is not installed; tests hold the paths to each other and to finite differences.
 `evaluate` is the same as arrays;
@@ -281,6 +282,9 @@ def _with_goal(exT: float, eyT: float, att, rep, V_att: float, V_rep: float, par
 
 
 SMALL_N = 8   # up to this many obstacles a point is evaluated with Python floats (_point_scalar)
+COMPILED_FROM = 4   # from this many obstacles up to SMALL_N that loop runs compiled (`_compiled_numpy_exp`): the
+                    # two compiled calls and one np.exp cost ~4 us whatever N, the interpreted loop ~2.7 us with
+                    # one obstacle and ~7.6 us with eight (measured); below, it stays interpreted (no numba import)
 
 
 class PointField(NamedTuple):
@@ -600,10 +604,13 @@ def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: Fiel
 def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
     """V (Eq. 4), the guidance vector and Jacobian (Eq. 11), d_e (Eq. 3) and the clearance at
     one point, as plain floats (what a controller step needs): for up to `SMALL_N` obstacles
-    the loop with numpy's exp (`_compiled_numpy_exp`, the interpreted loop's bits; interpreted
-    without numba), beyond the compiled loop (numpy's vectorised path without numba)."""
-    if len(obs.rows) <= SMALL_N:   # the interpreted loop's bits, compiled when numba is there
-        return _point_scalar(float(x), float(y), target, obs, params, _compiled_numpy_exp())
+    the interpreted loop, from `COMPILED_FROM` obstacles compiled with numpy's exp
+    (`_compiled_numpy_exp`, the same bits; interpreted without numba), beyond the compiled loop
+    (numpy's vectorised path without numba)."""
+    n = len(obs.rows)
+    if n <= SMALL_N:   # the interpreted loop's bits, compiled when numba is there and it pays
+        return _point_scalar(float(x), float(y), target, obs, params,
+                             _compiled_numpy_exp() if n >= COMPILED_FROM else None)
     compiled = _compiled()
     if compiled is not None:
         return _point_scalar(float(x), float(y), target, obs, params, compiled)
