@@ -92,6 +92,17 @@ def test_reverse_hold_must_be_a_bool():
         marine_params(s)
 
 
+def test_reverse_hold_without_the_observer_is_refused():
+    """reverse_hold picks its end from the observer's through-water command: without the observer
+    it would be silently inert, so the section is refused with a one-line rule naming both keys."""
+    s = copy.deepcopy(SECTION)
+    s["robust"]["reverse_hold"], s["robust"]["observer"] = True, False
+    with pytest.raises(ConfigError, match=r"marine\.robust\.reverse_hold = True: needs marine\.robust\.observer = true"):
+        marine_params(s)
+    s["robust"]["observer"] = True
+    assert marine_params(s).robust.reverse_hold is True
+
+
 # ----------------------------------------------------------------------------------------
 # turn_limit
 # ----------------------------------------------------------------------------------------

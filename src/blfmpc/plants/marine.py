@@ -336,6 +336,9 @@ class RobustParams:
                 raise ConfigError(f"{k}.{name}", getattr(self, name), "must be true or false")
         require_positive(f"{k}.observer_gain", self.observer_gain)
         require_positive(f"{k}.heading_gain", self.heading_gain)
+        if self.reverse_hold and not self.observer:   # the choice of end is made on the observer's through-water command
+            raise ConfigError(f"{k}.reverse_hold", True, f"needs {k}.observer = true (it aligns the hull with the "
+                              "observer's through-water command)")
 
 
 @dataclass(frozen=True)
