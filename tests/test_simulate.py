@@ -358,3 +358,39 @@ def test_bad_ellipse_parameters(kwargs, key):
     with pytest.raises(ConfigError, match=rf"^{key} = ") as info:
         paper_ellipse(**base)
     assert info.value.key == key
+
+
+
+def test_a_vehicle_at_rest_is_tested_for_collision_once(monkeypatch):
+    """A vehicle that stops (v = 0) where its free radius is used up keeps its position bit for
+    bit: the loop tests it against the world once there, not at every row, and then drives on
+    into the obstacle, where the full test stops it (status collision) at the row a loop testing
+    every row would. The hull (footprint 0.203 m) rests off a square's corner at (0.2, 0.05) from
+    it, 0.206 m away, where the edge lines and the bounding circle bound the distance by 0.2 m:
+    its free radius is used up."""
+    from blfmpc.geometry.world import ConvexPolygon, World
+    from blfmpc.plants import Unicycle
+
+    calls = []
+    real = World.collides
+    monkeypatch.setattr(World, "collides", lambda self, x, y, r=0.0: calls.append((x, y)) or real(self, x, y, r))
+
+    class Hull(Unicycle):
+        footprint_radius = 0.203
+
+    class RestThenGo(C.BaselineController):
+        def control(self, t, state):
+            return super().control(t, state)._replace(v=0.0 if t < 1.0 - 1e-9 else 0.5, omega=0.0)
+
+    world = World((1.2, 1.05, math.atan2(-0.05, -0.2)), (8.0, 8.0),
+                  (ConvexPolygon(((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0))),))
+    assert world.free_radius(1.2, 1.05) - Hull.footprint_radius <= 0.0 < float(world.distance(1.2, 1.05)[0]) - 0.203
+    ctl = RestThenGo(world.target, (), paper_field(), paper_speed(), paper_baseline())
+    res = simulate(world, Hull(), ctl, paper_sim(t_max=5.0))
+    assert res.status == "collision"
+    x, y = res.data["x"], res.data["y"]
+    rest = res.data["t"] < 1.0 - 1e-9
+    assert rest.sum() == 100 and len(set(zip(x[rest], y[rest]))) == 1
+    assert calls.count((float(x[0]), float(y[0]))) == 1
+    dist = world.distance(x, y)
+    assert dist[-1] <= 0.203 and np.all(dist[:-1] > 0.203)   # stopped at the first row within the footprint

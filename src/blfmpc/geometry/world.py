@@ -312,6 +312,7 @@ class World:
         object.__setattr__(self, "_by", np.array(by))
         object.__setattr__(self, "_br", np.array(br))
         object.__setattr__(self, "_detail", tuple(detail))
+        object.__setattr__(self, "_hmax", tuple(0.0 if d is None else max(abs(h) for _, _, h in d) for d in detail))
 
     def distance(self, x, y) -> np.ndarray:
         """Euclidean distance (m) from each point to the nearest physical obstacle (0 on or
@@ -339,7 +340,9 @@ class World:
         circle, |p - b| - r is a lower bound of the distance from p; the exact distance u at the
         point where that bound is least caps the answer, so only points with a bound below u
         (less a rounding allowance) are measured (a path of thousands of samples passes near an
-        obstacle at few)."""
+        obstacle at few); of those, only the ones whose half-plane bound max_j (n_j . p - h_j)
+        (the distance beyond the farthest edge line, at most the distance to the polygon) is also
+        below u: shapely makes a Point per measured sample, the dearest part of the metrics."""
         x = np.atleast_1d(np.asarray(x, float)).ravel()
         y = np.atleast_1d(np.asarray(y, float)).ravel()
         out = np.empty(len(self.obstacles))
@@ -353,6 +356,15 @@ class World:
             cap = float(o.distance(x[k], y[k]))
             # the bound as computed can exceed the true distance by a few ulps of |p - b| + r
             near = np.flatnonzero(lower - 1e-12 * (centre + br) <= cap)
+            if near.size > 1:   # the half-planes' bound max_j (n_j . p - h_j) <= distance, tighter near the shape
+                hp = np.asarray(self._detail[i])
+                xn, yn = x[near], y[near]
+                edge = (xn[:, None] * hp[:, 0] + yn[:, None] * hp[:, 1] - hp[:, 2]).max(axis=1)
+                # (rounding: a few ulps of |x| + |y| + |h|, and the unit normals' own)
+                near = near[edge - 1e-12 * (1.0 + np.abs(xn) + np.abs(yn) + float(np.abs(hp[:, 2]).max())) <= cap]
+                if near.size > 1:   # a sample equal to the one before it (a vehicle at rest) has its distance
+                    xn, yn = x[near], y[near]
+                    near = near[np.r_[True, (xn[1:] != xn[:-1]) | (yn[1:] != yn[:-1])]]
             out[i] = min(cap, float(np.min(o.distance(x[near], y[near])))) if near.size else cap
         return out
 
@@ -386,14 +398,29 @@ class World:
         return False
 
     def free_radius(self, x: float, y: float) -> float:
-        """A lower bound (m) of the distance from (x, y) to every obstacle: the gap to the
-        nearest bounding circle (0 inside one; +inf without obstacles). The loop skips the
-        collision test while the vehicle has moved less than this (minus its footprint)."""
+        """A lower bound (m) of the distance from (x, y) to every obstacle: per shape the gap to
+        its bounding circle, for a polygon closer than its bounding radius the larger of that and
+        its half-planes' bound max_j (n_j . p - h_j) (the distance beyond its farthest edge line)
+        less a rounding allowance of 1e-9 (1 + |x| + |y| + max |h|) m; the least over the shapes
+        (0 inside one; +inf without obstacles). The loop skips the collision test while the
+        vehicle has moved less than this (minus its footprint)."""
         if not self._bound:
             return math.inf
         if len(self._bound) <= 8:
-            return max(0.0, min(math.hypot(cx - x, cy - y) - r for cx, cy, r in self._bound))
-        return max(0.0, float(np.min(np.hypot(self._bx - x, self._by - y) - self._br)))
+            gaps = [math.hypot(cx - x, cy - y) - r for cx, cy, r in self._bound]
+        else:
+            gaps = (np.hypot(self._bx - x, self._by - y) - self._br).tolist()
+        best = math.inf
+        for i, g in enumerate(gaps):
+            if g < best:
+                hp = self._detail[i]
+                if hp is not None and g < self._bound[i][2]:   # near a polygon: its edge lines bound tighter
+                    edge = max(nx * x + ny * y - h for nx, ny, h in hp) - 1e-9 * (1.0 + abs(x) + abs(y) + self._hmax[i])
+                    if edge > g:
+                        g = edge
+                if g < best:
+                    best = g
+        return max(0.0, best)
 
     def rotated(self, angle: float, about=(0.0, 0.0)) -> "World":
         """The world turned by ``angle`` (rad, CCW) about ``about``; headings turn by ``angle``."""
