@@ -27,7 +27,7 @@ from blfmpc.errors import ConfigError
 from blfmpc.guidance.controllers import ProposedController, SpeedParams, turn_feasible_speed
 from blfmpc.guidance.escape import EscapeParams, EscapeState, progress_stalled
 from blfmpc.guidance.field import heading_rate_xy
-from blfmpc.pipeline.config import compose, recorded_view
+from blfmpc.pipeline.config import build, compose, library_params, recorded_view
 from blfmpc.plants.marine import MarineInnerLoop, MarinePlant, hold_heading, marine_params
 from paper import P, paper_ellipse
 
@@ -218,3 +218,24 @@ def test_new_keys_are_out_of_the_recorded_view_while_off():
     assert on["marine"]["robust"]["reverse_hold"] is True and on["speed"]["turn_limit"] == 0.2
     assert on["escape"]["progress_window"] == 20.0
     assert "reverse_hold" in cfg["marine"]["robust"]   # the view left the config itself alone
+
+
+# ----------------------------------------------------------------------------------------
+# the guards are refused where they would be inert
+# ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("method", ["modulation", "cbf_qp"])
+def test_turn_limit_is_refused_by_a_controller_that_ignores_it(method):
+    """speed.turn_limit bounds Eqs. (12)-(13)'s psidot_G, which only the field controllers
+    steer by; the peers would ignore it silently, so building them with it is a one-line error."""
+    runs, _ = build(compose(["+exp=table4", f"experiment.methods=[{method}]", "speed.turn_limit=0.2"]))
+    with pytest.raises(ConfigError, match=rf"speed\.turn_limit = 0\.2: .*controller {method} ignores it"):
+        runs[0].make_controller()
+    runs, _ = build(compose(["+exp=table4", "experiment.methods=[proposed]", "speed.turn_limit=0.2"]))
+    assert runs[0].make_controller().speed.turn_limit == 0.2
+
+
+@pytest.mark.parametrize("key, value", [("progress_window", 10.0), ("trap_radius", 0.05)])
+def test_escape_triggers_need_a_remedy(key, value):
+    with pytest.raises(ConfigError, match=rf"escape\.{key} = {value}: needs field\.escape other than none"):
+        library_params(compose([f"escape.{key}={value}"]))
+    assert getattr(library_params(compose([f"escape.{key}={value}", "field.escape=vortex"]))["escape"], key) == value

@@ -458,3 +458,4 @@ def test_free_radius_near_a_polygon_is_its_edge_distance():
     d = float(w.distance(1.2, 1.2)[0])   # off the corner: 0.2 sqrt 2
     assert 0.2 - 1e-8 < w.free_radius(1.2, 1.2) < d
     assert w.free_radius(0.5, 0.5) == 0.0   # inside
+    assert w.free_radius(math.nan, 0.0) == 0.0 and w.free_radius(0.0, math.nan) == 0.0   # no bound for NaN

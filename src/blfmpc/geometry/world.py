@@ -361,7 +361,7 @@ class World:
                 xn, yn = x[near], y[near]
                 edge = (xn[:, None] * hp[:, 0] + yn[:, None] * hp[:, 1] - hp[:, 2]).max(axis=1)
                 # (rounding: a few ulps of |x| + |y| + |h|, and the unit normals' own)
-                near = near[edge - 1e-12 * (1.0 + np.abs(xn) + np.abs(yn) + float(np.abs(hp[:, 2]).max())) <= cap]
+                near = near[edge - 1e-12 * (1.0 + np.abs(xn) + np.abs(yn) + self._hmax[i]) <= cap]
                 if near.size > 1:   # a sample equal to the one before it (a vehicle at rest) has its distance
                     xn, yn = x[near], y[near]
                     near = near[np.r_[True, (xn[1:] != xn[:-1]) | (yn[1:] != yn[:-1])]]
@@ -406,6 +406,8 @@ class World:
         vehicle has moved less than this (minus its footprint)."""
         if not self._bound:
             return math.inf
+        if x != x or y != y:   # NaN: no bound can be given (every comparison below would be False)
+            return 0.0
         if len(self._bound) <= 8:
             gaps = [math.hypot(cx - x, cy - y) - r for cx, cy, r in self._bound]
         else:

@@ -56,7 +56,8 @@ import numpy as np
 from blfmpc.errors import (ConfigError, require_instance, require_keys, require_nonnegative, require_point,
                            require_positive)
 from blfmpc.geometry.obstacles import ObstacleSet
-from blfmpc.guidance.controllers import SpeedParams, obstacle_models, register_controller, speed_law, turn_law
+from blfmpc.guidance.controllers import (SpeedParams, obstacle_models, refuse_turn_limit, register_controller, speed_law,
+                                         turn_law)
 
 INF = 1e30            # DAQP's infinite bound
 SMALL_N = 8           # up to this many models the rows are formed in a Python loop, beyond with numpy
@@ -388,6 +389,7 @@ class CBFController:
         params = section if isinstance(section, CBFParams) else (lib.get("cbf_qp") if not section else None)
         if not isinstance(params, CBFParams):
             params = CBFParams.from_section(section or {})
+        refuse_turn_limit(lib["speed"], "cbf_qp")
         return cls(target, models, lib["speed"], params)
 
     @property

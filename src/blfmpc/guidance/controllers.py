@@ -133,6 +133,15 @@ def turn_feasible_speed(v: float, omega_G: float, limit: float) -> tuple[float, 
     return v * s, omega_G * s
 
 
+def refuse_turn_limit(speed: "SpeedParams", controller: str) -> None:
+    """``speed.turn_limit`` bounds psidot_G of Eqs. (12)-(13), the field controllers' guidance
+    turn rate (`turn_feasible_speed`); a controller that steers by another law would ignore it,
+    so it refuses the key instead (ConfigError naming key, value and rule)."""
+    if speed.turn_limit is not None:
+        raise ConfigError("speed.turn_limit", speed.turn_limit,
+                          f"is used only by the field controllers (proposed, baseline); controller {controller} ignores it")
+
+
 def turn_law(e_psiG: float, omega_G: float, K_w: float) -> float:
     """Eq. (10), outer branch (stop-and-turn; the law of [11]): omega = omega_G - K_w tanh(e_psiG)."""
     return omega_G - K_w * math.tanh(e_psiG)

@@ -78,7 +78,7 @@ class EscapeParams:
     (`progress_stalled`). The trap-situation test of potential-field navigation (Koren &
     Borenstein 1991, "Potential field methods and their inherent limitations for mobile robot
     navigation", IEEE ICRA) read as the Bug algorithms' progress measure, the best distance to
-    the target (Lumelsky & Stepanov 1987)."""
+    the target (Lumelsky & Stepanov 1987, Algorithmica 2)."""
 
     stall_speed: float
     stall_guidance: float

@@ -67,6 +67,7 @@ import numpy as np
 from blfmpc.errors import ConfigError, require_bool, require_instance, require_keys, require_point, require_positive
 from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.guidance.controllers import (SOLVE_NONE, Control, ProposedController, ProposedParams, SpeedParams,
+                                         refuse_turn_limit,
                                          obstacle_models, register_controller, speed_law)
 from blfmpc.guidance.field import stable_jacobian
 from blfmpc.guidance.mpc import HeadingMPC, MPCParams
@@ -552,6 +553,7 @@ class ModulationController(ProposedController):
         params = section if isinstance(section, ModulationParams) else (lib.get("modulation") if not section else None)
         if not isinstance(params, ModulationParams):
             params = ModulationParams.from_section(section or {})
+        refuse_turn_limit(lib["speed"], "modulation")
         mp: MPCParams = lib["mpc"]
         return cls(target, models, lib["speed"], lib["proposed"], mp, params, HeadingMPC(mp))
 

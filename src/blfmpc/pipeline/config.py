@@ -415,6 +415,11 @@ def library_params(cfg: Mapping) -> dict:
     if st.stall_dwell < st.dt:   # accepted by SimSettings, but the stall test could never wait that long
         raise ConfigError("sim.stall_dwell", st.stall_dwell, f"must be >= sim.dt = {st.dt} (a dwell shorter "
                                                              "than one step cannot be measured)")
+    if out["field"].escape == "none":   # issue 21's triggers are inert without a remedy: refused, not ignored
+        for key in ("trap_radius", "progress_window"):
+            if getattr(out["escape"], key) is not None:
+                raise ConfigError(f"escape.{key}", getattr(out["escape"], key),
+                                  "needs field.escape other than none (it is a trigger of the escape remedy)")
     if out["field"].escape != "none" and out["escape"].dwell >= out["sim"].stall_dwell:  # issue 13
         raise ConfigError("escape.dwell", out["escape"].dwell,
                           f"must be < sim.stall_dwell = {out['sim'].stall_dwell} so the remedy fires before the stall stop")

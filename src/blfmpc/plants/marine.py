@@ -320,8 +320,8 @@ class RobustParams:
     zone (`dead_zone_inverse`) before the plant's dead zone.
     ``reverse_hold`` (with the observer): the hull's heading reference is whichever of the two
     alignments with its commanded through-water velocity (bow first or stern first) is nearer its
-    heading (`hold_heading`); the surge command, the guided velocity's projection on the heading,
-    is then negative when it goes stern first."""
+    heading (`hold_heading`); going stern first, its surge through the water is negative (the
+    surge command over ground, the guided velocity's projection on the heading, is 0 at a stop)."""
 
     observer: bool
     observer_gain: float     # 1/s
@@ -436,7 +436,7 @@ def dead_zone_inverse(n_d: float, dz: DeadZone) -> float:
 def hold_heading(psi_w: float, psi: float) -> float:
     """Issue 21, ``robust.reverse_hold``: of the two headings that align the hull with its
     commanded through-water velocity w (psi_w = atan2(w): bow first; psi_w + pi: stern first,
-    the surge command then negative), the one nearer the heading psi (bow first on a tie).
+    the surge through the water then negative), the one nearer the heading psi (bow first on a tie).
     An underactuated hull holds station only aligned with the current (Fossen & Strand 2001,
     "Nonlinear passive weather optimal positioning control (WOPC) system for ships and rigs:
     experimental results", Automatica 37(5): heading into the environmental force or opposite
