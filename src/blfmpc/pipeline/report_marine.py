@@ -180,10 +180,11 @@ ARM_NOTES = {"proposed": "the paper's method", "baseline": "[11]",
                                  "the turn-feasible speed (speed.turn_limit), the progress trigger (escape.progress_window, escape.release)"}
 
 
-def arm_lines(runs: dict, sp: dict) -> list[str]:
+def arm_lines(runs: dict, sp: dict, grid_arms: dict | None = None) -> list[str]:
     """Issue 21: reach rate and collisions per arm (the paper's method, [11] and each arm of
     experiment.grid.arms) over the posed grid runs, against the issue's target (>= 90 % of the
-    posed runs reach P_T with 0 collisions), and the causes of the rest."""
+    posed runs reach P_T with 0 collisions), and the causes of the rest. ``grid_arms``: the grid's
+    arm specs (metrics.json ``grid.arms``), which name the arms with ``marine.robust.reverse_hold``."""
     arms = sorted({m["method"] for m in runs.values()}, key=lambda a: (list(ARM_NOTES).index(a) if a in ARM_NOTES else 99, a))
     L = ["### The robust variant (issue 21)", "",
          "Each part of the robust variant alone and all together, beside the paper's method and [11], on the same grid "
@@ -224,6 +225,14 @@ def arm_lines(runs: dict, sp: dict) -> list[str]:
               "there at 0.28 rad/s (2.5-2.8 rad to go) its surge stays near 0 and the current carries it sideways at up to "
               "0.29 m/s onto the obstacle. The observer is not the cause at 4.5 s (its estimate is within 7 % of the current, "
               "from the error formula of blfmpc.plants.marine.CurrentObserver) and only part of it at 1.5 s (58 % error)."]
+        per_arm = {a: sum(1 for m in hits if m["method"] == a) for a in arms if a not in ("proposed", "baseline")}
+        L[-1] += " Per arm: " + ", ".join(f"{a} {n}" for a, n in per_arm.items()) + "."
+        held = [a for a, spec in (grid_arms or {}).items()
+                if (spec.get("set") or {}).get("marine.robust.reverse_hold")]
+        if held:   # issue 21's guard against exactly this mechanism
+            L[-1] += (" With marine.robust.reverse_hold (" + ", ".join(held) + ") the hull holds station bow or stern first, "
+                      "whichever alignment with the through-water command is nearer (at most pi/2 to turn, not up to pi): "
+                      + ", ".join(f"{a} {per_arm.get(a, 0)}" for a in held) + " collisions.")
     return L + [""]
 
 
@@ -337,7 +346,7 @@ def marine_section(doc: dict | None) -> list[str]:
     sp = speed_params()
     L += [""] + diagnosis_lines(runs, sp)
     if any(m["method"] not in ("proposed", "baseline") for m in runs.values()):
-        L += arm_lines(runs, sp)
+        L += arm_lines(runs, sp, grid.get("arms"))
     cause = {k: diagnose(m, sp) for k, m in runs.items()}
     still_nr = [k for k, m in runs.items() if m["V_c"] == 0.0 and cause[k] != "reached"]
     why = ", ".join(f"{sum(1 for k in still_nr if cause[k] == c)} {c}" for c in CAUSES[1:]
