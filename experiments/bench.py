@@ -169,15 +169,22 @@ MARINE_TARGET = 5_000.0   # issue 12: the marine closed loop, steps/s per core
 def bench_marine(repeats: int) -> dict:
     """Closed-loop steps per second on the marine plant (issue 12: controller + inner loop +
     3-DOF plant per 0.01 s step, one process): Table 6 with both methods in still water, and the
-    proposed method under a 0.2 m/s beam current with a 10 % dead zone."""
+    proposed method under a 0.2 m/s beam current with a 10 % dead zone, alone and as the robust
+    arm ``robust_all_guard`` of conf/exp/marine.yaml (issue 21's target: >= 5k steps/s with the
+    current observer on; the arm's settings read from that file, not repeated here)."""
     from blfmpc.pipeline.config import build
+    from blfmpc.pipeline.marine_grid import apply_set, grid_arms
     from experiments.marine import deadzone_section
 
     out = {}
     cases = (("still_proposed", "proposed", []), ("still_baseline", "baseline", []),
-             ("current_dz10_proposed", "proposed", ["marine.current.speed=0.2", "marine.current.direction=2.356194490192345"]))
+             ("current_dz10_proposed", "proposed", ["marine.current.speed=0.2", "marine.current.direction=2.356194490192345"]),
+             ("current_dz10_robust_all_guard", "proposed", ["marine.current.speed=0.2", "marine.current.direction=2.356194490192345"]))
+    guard = grid_arms(compose(["+exp=marine"]))["robust_all_guard"]["set"]
     for name, method, extra in cases:
         cfg = compose(["+exp=table6", "plant=marine", "sim.t_max=120.0", f"experiment.methods=[{method}]", *extra])
+        if name.endswith("robust_all_guard"):   # the observer on, with every other part of the arm
+            apply_set(cfg, guard)
         if name.startswith("current_dz10"):
             pr = cfg["marine"]["propeller"]
             cfg["marine"]["deadzone"] = deadzone_section(0.1, pr["n_min"], pr["n_max"])
