@@ -25,7 +25,7 @@ from strategies import ellipse_model_sets
 numba = pytest.importorskip("numba")
 ROOT = Path(__file__).resolve().parents[1]
 JIT = numba.njit
-HYPOT_C = JIT(Mo._rebound(Mo._cpython_hypot, _two_square=JIT(Mo._two_square)))
+HYPOT_C = JIT(Mo.rebound(Mo._cpython_hypot, _two_square=JIT(Mo._two_square)))
 REM_C = JIT(Mo._ieee_remainder)
 
 

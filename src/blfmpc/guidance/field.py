@@ -437,8 +437,9 @@ def _sums_shaped(x, y, rows, des, Es=None):
 _COMPILED: dict = {}
 
 
-def _rebound(fn, **names):
-    """``fn`` with some of its module globals replaced (for numba, which reads them)."""
+def rebound(fn, **names):
+    """``fn`` with some of its module globals replaced (for numba, which reads them); shared by
+    the compiled loops of this module and of `blfmpc.guidance.modulation`."""
     import types
 
     g = dict(fn.__globals__)
@@ -459,8 +460,8 @@ def _jitted():
         else:
             jit = numba.njit(cache=True, nogil=True)
             helpers = {"_de_aligned": jit(_de_aligned), "_de_shaped": jit(_de_shaped)}
-            _COMPILED["jit"] = (jit(_rebound(_sums_aligned, **helpers)), jit(_rebound(_sums_shaped, **helpers)),
-                                jit(_rebound(_exponents, **helpers)))
+            _COMPILED["jit"] = (jit(rebound(_sums_aligned, **helpers)), jit(rebound(_sums_shaped, **helpers)),
+                                jit(rebound(_exponents, **helpers)))
     return _COMPILED["jit"]
 
 

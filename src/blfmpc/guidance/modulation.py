@@ -58,7 +58,6 @@ Choices of this implementation (not in the papers, stated where they matter):
 from __future__ import annotations
 
 import math
-import types
 from dataclasses import dataclass
 from typing import Mapping, NamedTuple, Sequence
 
@@ -69,7 +68,7 @@ from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.guidance.controllers import (SOLVE_NONE, Control, ProposedController, ProposedParams, SpeedParams,
                                          refuse_turn_limit,
                                          obstacle_models, register_controller, speed_law)
-from blfmpc.guidance.field import stable_jacobian
+from blfmpc.guidance.field import rebound, stable_jacobian
 from blfmpc.guidance.mpc import HeadingMPC, MPCParams
 
 TWO_PI = 2.0 * math.pi
@@ -432,15 +431,6 @@ _remainder = math.remainder
 _COMPILED: dict = {}
 
 
-def _rebound(fn, **names):
-    """``fn`` with some of its module globals replaced (for numba, which reads them)."""
-    g = dict(fn.__globals__)
-    g.update(names)
-    out = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
-    out.__qualname__, out.__module__, out.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
-    return out
-
-
 def _compiled():
     """`_field_loop` compiled by numba (``nopython``, cached on disk) with `_one`, `_cpython_hypot`
     and `_ieee_remainder`, or None when numba is not installed (then `modulated_point` runs the
@@ -452,10 +442,10 @@ def _compiled():
             _COMPILED["loop"] = None
         else:
             jit = numba.njit(cache=True, nogil=True)
-            hyp = jit(_rebound(_cpython_hypot, _two_square=jit(_two_square)))
+            hyp = jit(rebound(_cpython_hypot, _two_square=jit(_two_square)))
             rem = jit(_ieee_remainder)
-            one = jit(_rebound(_one, _hypot=hyp))
-            _COMPILED["loop"] = jit(_rebound(_field_loop, _one=one, _hypot=hyp, _remainder=rem))
+            one = jit(rebound(_one, _hypot=hyp))
+            _COMPILED["loop"] = jit(rebound(_field_loop, _one=one, _hypot=hyp, _remainder=rem))
     return _COMPILED["loop"]
 
 
