@@ -61,3 +61,30 @@ def test_blitted_frames_are_the_full_redraws(tmp_path):
     assert all(a.shape == b.shape == (100, 100, 3) for a, b in zip(full, blit))
     assert all(np.array_equal(a, b) for a, b in zip(full, blit))
     assert not np.array_equal(blit[0], blit[-1])   # the path grows: the frames are not one still image
+
+
+def test_gallery_case_draws_a_growing_path_over_one_still_background(tmp_path):
+    """`gallery_case` itself (not a copy of its loop): the GIF has one frame per requested step,
+    every frame keeps the still background drawn once (the pixels no frame changes are most of
+    the image), and the moving part grows from the first frame to the last (a background restored
+    after the moving artists are drawn gives frames all equal to the first: checked by hand)."""
+    from PIL import Image, ImageSequence
+
+    from blfmpc.pipeline.benchmark.gallery import GalleryJob, gallery_case
+    from blfmpc.pipeline.benchmark.plan import chunk_scenarios, jobs_of, make_plan
+    from blfmpc.pipeline.benchmark.spec import compose_benchmark
+
+    plan = make_plan(compose_benchmark(["benchmark=ci", "benchmark.n_scenarios=2", f"benchmark.out_dir={tmp_path}"]))
+    arm = next(a for a in plan.spec.arms if a["name"] == "circle_tanh")
+    scen = chunk_scenarios(jobs_of(plan)[0])[0]          # the first scenario, as its chunk runs it
+    job = GalleryJob(plan.cfg, arm, plan.defaults, scen, str(tmp_path / "case"), 6, 40)
+    paths, status = gallery_case(job)
+    assert sorted(paths) == [str(tmp_path / "case.gif"), str(tmp_path / "case.png")] and status
+    frames = [np.asarray(f.convert("RGB")).astype(int) for f in ImageSequence.Iterator(Image.open(tmp_path / "case.gif"))]
+    assert len(frames) == 6
+    stack = np.stack(frames)
+    still = np.all(stack == stack[0], axis=(0, 3))
+    assert still.mean() > 0.8                               # the background is shared by every frame
+    changed = [int(np.any(f != frames[0], axis=2).sum()) for f in frames]
+    assert changed[0] == 0 and changed[-1] > 0               # the last frame adds the path to the first
+    assert not list(tmp_path.glob(".*.part.gif"))            # nothing half-written left beside it
