@@ -56,6 +56,7 @@ import numpy as np
 from blfmpc.errors import (ConfigError, require_instance, require_keys, require_nonnegative, require_point,
                            require_positive)
 from blfmpc.geometry.obstacles import ObstacleSet
+from blfmpc.guidance.jit import compiled_once
 from blfmpc.guidance.controllers import (SpeedParams, obstacle_models, refuse_turn_limit, register_controller, speed_law,
                                          turn_law)
 
@@ -206,15 +207,7 @@ def _compiled():
     """(`_rows_loop`, `_accept`) compiled by numba (``nopython``, cached on disk), or None when
     numba is not installed (then the rows are formed interpreted for few models and by numpy for
     many, and `_accept` runs interpreted on lists)."""
-    if "rows" not in _COMPILED:
-        try:
-            import numba
-        except ImportError:
-            _COMPILED["rows"] = None
-        else:
-            jit = numba.njit(cache=True, nogil=True)
-            _COMPILED["rows"] = (jit(_rows_loop), jit(_accept))
-    return _COMPILED["rows"]
+    return compiled_once(_COMPILED, "rows", lambda jit: (jit(_rows_loop), jit(_accept)))
 
 
 def barrier_rows(x: float, y: float, psi: float, obs: ObstacleSet, params: CBFParams):

@@ -36,6 +36,7 @@ import numpy as np
 
 from blfmpc.errors import ConfigError, require_choice, require_finite, require_positive
 from blfmpc.guidance.escape import check_escape
+from blfmpc.guidance.jit import compiled_once, rebound
 from blfmpc.geometry.obstacles import ObstacleSet, measure_from_offsets
 
 READINGS = ("exact", "printed")
@@ -437,32 +438,14 @@ def _sums_shaped(x, y, rows, des, Es=None):
 _COMPILED: dict = {}
 
 
-def rebound(fn, **names):
-    """``fn`` with some of its module globals replaced (for numba, which reads them); shared by
-    the compiled loops of this module and of `blfmpc.guidance.modulation`."""
-    import types
-
-    g = dict(fn.__globals__)
-    g.update(names)
-    out = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
-    out.__qualname__, out.__module__, out.__doc__ = fn.__qualname__, fn.__module__, fn.__doc__
-    return out
-
-
 def _jitted():
     """The numba-compiled (``nopython``, cached on disk) `_sums_aligned`, `_sums_shaped` and
     `_exponents` (with the Eq. (3) helpers), or None when numba is not installed."""
-    if "jit" not in _COMPILED:
-        try:
-            import numba
-        except ImportError:
-            _COMPILED["jit"] = None
-        else:
-            jit = numba.njit(cache=True, nogil=True)
-            helpers = {"_de_aligned": jit(_de_aligned), "_de_shaped": jit(_de_shaped)}
-            _COMPILED["jit"] = (jit(rebound(_sums_aligned, **helpers)), jit(rebound(_sums_shaped, **helpers)),
-                                jit(rebound(_exponents, **helpers)))
-    return _COMPILED["jit"]
+    def build(jit):
+        helpers = {"_de_aligned": jit(_de_aligned), "_de_shaped": jit(_de_shaped)}
+        return (jit(rebound(_sums_aligned, **helpers)), jit(rebound(_sums_shaped, **helpers)),
+                jit(rebound(_exponents, **helpers)))
+    return compiled_once(_COMPILED, "jit", build)
 
 
 def _compiled():

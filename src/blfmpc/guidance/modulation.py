@@ -68,7 +68,8 @@ from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.guidance.controllers import (SOLVE_NONE, Control, ProposedController, ProposedParams, SpeedParams,
                                          refuse_turn_limit,
                                          obstacle_models, register_controller, speed_law)
-from blfmpc.guidance.field import rebound, stable_jacobian
+from blfmpc.guidance.field import stable_jacobian
+from blfmpc.guidance.jit import compiled_once, rebound
 from blfmpc.guidance.mpc import HeadingMPC, MPCParams
 
 TWO_PI = 2.0 * math.pi
@@ -435,18 +436,11 @@ def _compiled():
     """`_field_loop` compiled by numba (``nopython``, cached on disk) with `_one`, `_cpython_hypot`
     and `_ieee_remainder`, or None when numba is not installed (then `modulated_point` runs the
     loop interpreted; the same bits either way, tests/test_modulation_compiled.py)."""
-    if "loop" not in _COMPILED:
-        try:
-            import numba
-        except ImportError:
-            _COMPILED["loop"] = None
-        else:
-            jit = numba.njit(cache=True, nogil=True)
-            hyp = jit(rebound(_cpython_hypot, _two_square=jit(_two_square)))
-            rem = jit(_ieee_remainder)
-            one = jit(rebound(_one, _hypot=hyp))
-            _COMPILED["loop"] = jit(rebound(_field_loop, _one=one, _hypot=hyp, _remainder=rem))
-    return _COMPILED["loop"]
+    def build(jit):
+        hyp = jit(rebound(_cpython_hypot, _two_square=jit(_two_square)))
+        one = jit(rebound(_one, _hypot=hyp))
+        return jit(rebound(_field_loop, _one=one, _hypot=hyp, _remainder=jit(_ieee_remainder)))
+    return compiled_once(_COMPILED, "loop", build)
 
 
 def modulated_point(x: float, y: float, target: Sequence[float], obs: ObstacleSet,

@@ -35,6 +35,7 @@ from typing import Optional
 import numpy as np
 
 from blfmpc.errors import ConfigError, require_bool, require_choice, require_nonnegative, require_positive
+from blfmpc.guidance.jit import compiled_once
 
 BACKENDS = ("daqp", "clarabel", "cvxpy")  # the built-in back-ends (SOLVERS holds every registered one)
 _F64 = np.dtype(np.float64)
@@ -86,15 +87,7 @@ def _compiled():
     """(`_fill`, `_violation`) compiled by numba (``nopython``, cached on disk), or None when
     numba is not installed (then `CondensedQP` uses its numpy forms; the same bits either way,
     tests/test_mpc_compiled.py)."""
-    if "qp" not in _COMPILED:
-        try:
-            import numba
-        except ImportError:
-            _COMPILED["qp"] = None
-        else:
-            jit = numba.njit(cache=True, nogil=True)
-            _COMPILED["qp"] = (jit(_fill), jit(_violation))
-    return _COMPILED["qp"]
+    return compiled_once(_COMPILED, "qp", lambda jit: (jit(_fill), jit(_violation)))
 
 
 @dataclass(frozen=True)
