@@ -274,42 +274,52 @@ def compose(overrides: Sequence[str] = ()) -> dict:
         GlobalHydra.instance().clear()
 
 
-# Groups of keys added after the committed results were recorded (issue 20): while every key of
-# a group holds its off value the group is left out of a config's recorded view (a table's
-# params.json, the benchmark's results id), so that adding it changed no recorded output; when
-# any of them is set, the whole group appears.
-UNRECORDED_WHEN_OFF = (("field", {"goal_factor": 0.0, "goal_scale": None}),
-                       ("escape", {"trap_radius": None}),   # issue 21: the escape trigger's trap test
-                       ("speed", {"turn_limit": None}),     # issue 21: the turn-feasible speed
-                       ("escape", {"progress_window": None}))   # issue 21: the escape trigger's progress test
+# Groups of keys added after the committed results were recorded (issues 20, 21), each under its
+# section's path: while every key of a group holds its off value the group is left out of a
+# config's recorded view (a table's params.json, the benchmark's results id), so that adding it
+# changed no recorded output; when any of them is set, the whole group appears.
+UNRECORDED_WHEN_OFF = ((("field",), {"goal_factor": 0.0, "goal_scale": None}),
+                       (("escape",), {"trap_radius": None}),   # issue 21: the escape trigger's trap test
+                       (("speed",), {"turn_limit": None}),     # issue 21: the turn-feasible speed
+                       (("escape",), {"progress_window": None}),   # issue 21: the escape trigger's progress test
+                       (("marine", "robust"), {"reverse_hold": False}))   # issue 21: a later part of marine.robust
 # Subsections left out as a whole while their switches are off (their other values, e.g. the
 # observer's gains, are then unread): marine.robust of issue 21.
 UNRECORDED_SUBSECTIONS_WHEN_OFF = (("marine", "robust", ("observer", "deadzone_inverse")),)
-# Single switches of a subsection added later, left out while false (issue 21's later parts of
-# marine.robust, so that the recorded view of an arm with the observer on is unchanged).
-UNRECORDED_SWITCHES_WHEN_OFF = (("marine", "robust", "reverse_hold"),)
+
+
+def _is_off(value, off) -> bool:
+    """``value`` is the off value ``off``: the same bool for a switch; otherwise equal and not a
+    bool (0.0 == False, but a switch set to false is not a gain of 0)."""
+    return value is off if isinstance(off, bool) else (type(value) is not bool and value == off)
+
+
+def _without_off_group(d: Mapping, path: Sequence[str], offs: Mapping) -> Mapping:
+    """``d`` (not changed) without the keys ``offs`` of its section at ``path`` while all are off;
+    the sections along the path are copied, the rest shared."""
+    sec = d.get(path[0]) if isinstance(d, Mapping) else None
+    if not isinstance(sec, Mapping):
+        return d
+    if len(path) > 1:
+        inner = _without_off_group(sec, path[1:], offs)
+        return d if inner is sec else {**d, path[0]: inner}
+    if all(k in sec and _is_off(sec[k], v) for k, v in offs.items()):
+        return {**d, path[0]: {k: v for k, v in sec.items() if k not in offs}}
+    return d
 
 
 def recorded_view(cfg: Mapping, drop: Sequence[str] = ()) -> dict:
     """``cfg`` without the top-level sections ``drop`` and without the groups of
-    `UNRECORDED_WHEN_OFF`, `UNRECORDED_SUBSECTIONS_WHEN_OFF` and `UNRECORDED_SWITCHES_WHEN_OFF`
-    that are off (``cfg`` itself is not changed)."""
+    `UNRECORDED_WHEN_OFF` and `UNRECORDED_SUBSECTIONS_WHEN_OFF` that are off (``cfg`` itself is
+    not changed)."""
     out = {k: v for k, v in cfg.items() if k not in drop}
-    for section, offs in UNRECORDED_WHEN_OFF:
-        sec = out.get(section)
-        if isinstance(sec, Mapping) and all(k in sec and type(sec[k]) is not bool and sec[k] == v
-                                            for k, v in offs.items()):
-            out[section] = {k: v for k, v in sec.items() if k not in offs}
+    for path, offs in UNRECORDED_WHEN_OFF:
+        out = _without_off_group(out, path, offs)
     for section, sub, switches in UNRECORDED_SUBSECTIONS_WHEN_OFF:
         sec = out.get(section)
         grp = sec.get(sub) if isinstance(sec, Mapping) else None
         if isinstance(grp, Mapping) and all(grp.get(k) is False for k in switches):
-            out[section] = {k: v for k, v in sec.items() if k != sub}
-    for section, sub, key in UNRECORDED_SWITCHES_WHEN_OFF:
-        sec = out.get(section)
-        grp = sec.get(sub) if isinstance(sec, Mapping) else None
-        if isinstance(grp, Mapping) and grp.get(key) is False:
-            out[section] = {**sec, sub: {k: v for k, v in grp.items() if k != key}}
+            out = {**out, section: {k: v for k, v in sec.items() if k != sub}}
     return out
 
 
