@@ -266,14 +266,25 @@ class ObstacleSet:
 ModelSet = ObstacleSet
 
 
+def measure_aligned(ex, ey, inv_a2, inv_b2):
+    """Eq. (3) for axis-aligned models: d_e = e_x^2 / a^2 + e_y^2 / b^2 from the offsets (floats
+    or arrays; plain arithmetic, so the field's numba loops compile it too)."""
+    return ex * ex * inv_a2 + ey * ey * inv_b2
+
+
+def measure_shaped(ex, ey, A11, A12, A22):
+    """Eq. (3) for a model with any shape matrix A: the quadratic form e' A e =
+    A11 e_x^2 + A22 e_y^2 + 2 A12 e_x e_y (floats or arrays, as `measure_aligned`)."""
+    return ex * ex * A11 + ey * ey * A22 + 2.0 * A12 * ex * ey
+
+
 def measure_from_offsets(ex: np.ndarray, ey: np.ndarray, obs: ObstacleSet) -> np.ndarray:
     """Eq. (3): d_e,i = e_xOi^2 / a_i^2 + e_yOi^2 / b_i^2 (dimensionless; = R_o,i on the safety
-    boundary), from the offsets e_xOi = x_o,i - x, e_yOi = y_o,i - y; for a rotated model the
-    quadratic form e' A e = A11 e_x^2 + 2 A12 e_x e_y + A22 e_y^2."""
-    de = ex * ex * obs.inv_a2 + ey * ey * obs.inv_b2
+    boundary), from the offsets e_xOi = x_o,i - x, e_yOi = y_o,i - y (`measure_aligned`); for a
+    rotated model the quadratic form e' A e (`measure_shaped`)."""
     if obs.axis_aligned:
-        return de
-    return de + 2.0 * obs.A12 * ex * ey
+        return measure_aligned(ex, ey, obs.inv_a2, obs.inv_b2)
+    return measure_shaped(ex, ey, obs.inv_a2, obs.A12, obs.inv_b2)
 
 
 def elliptic_measure(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:

@@ -37,7 +37,7 @@ import numpy as np
 from blfmpc.errors import ConfigError, require_choice, require_finite, require_positive
 from blfmpc.guidance.escape import check_escape
 from blfmpc.guidance.jit import compiled_once, rebound
-from blfmpc.geometry.obstacles import ObstacleSet, measure_from_offsets
+from blfmpc.geometry.obstacles import ObstacleSet, measure_aligned, measure_from_offsets, measure_shaped
 
 READINGS = ("exact", "printed")
 ATTRACTIVE = ("quadratic", "conic")
@@ -320,16 +320,6 @@ def _aligned_rows(obs: ObstacleSet, reading: str):
     return rows
 
 
-def _de_aligned(ex, ey, a2, b2):
-    """Eq. (3) for an axis-aligned model from its offsets (the form of `measure_from_offsets`)."""
-    return ex * ex * a2 + ey * ey * b2
-
-
-def _de_shaped(ex, ey, A11, A12, A22):
-    """Eq. (3) for a model with any shape matrix A from its offsets: e' A e."""
-    return ex * ex * A11 + ey * ey * A22 + 2.0 * A12 * ex * ey
-
-
 def _exponents(x, y, rows, des, out, shaped):
     """The first pass of the compiled loops for few obstacles (`_compiled_numpy_exp`): d_e,i
     written to ``des[i]`` and the Gaussians' exponents -(d_e,i - R_o,i) / sigma_i to ``out[i]``,
@@ -340,10 +330,10 @@ def _exponents(x, y, rows, des, out, shaped):
         ex = row[0] - x
         ey = row[1] - y
         if shaped:
-            de = _de_shaped(ex, ey, row[2], row[3], row[4])
+            de = measure_shaped(ex, ey, row[2], row[3], row[4])
             R, isg = row[5], row[7]
         else:
-            de = _de_aligned(ex, ey, row[2], row[3])
+            de = measure_aligned(ex, ey, row[2], row[3])
             R, isg = row[4], row[6]
         des[i] = de
         out[i] = -(de - R) * isg
@@ -365,7 +355,7 @@ def _sums_aligned(x, y, rows, des, Es=None):
         ex = cx - x
         ey = cy - y
         if Es is None:
-            de = _de_aligned(ex, ey, a2, b2)
+            de = measure_aligned(ex, ey, a2, b2)
             E = float(np.exp(-(de - R) * isg))   # numpy's exp, as the vectorised path: libm's differs by an ulp at times
             des[i] = de
         else:
@@ -408,7 +398,7 @@ def _sums_shaped(x, y, rows, des, Es=None):
         ex = cx - x
         ey = cy - y
         if Es is None:
-            de = _de_shaped(ex, ey, A11, A12, A22)
+            de = measure_shaped(ex, ey, A11, A12, A22)
             E = float(np.exp(-(de - R) * isg))
             des[i] = de
         else:
@@ -442,7 +432,7 @@ def _jitted():
     """The numba-compiled (``nopython``, cached on disk) `_sums_aligned`, `_sums_shaped` and
     `_exponents` (with the Eq. (3) helpers), or None when numba is not installed."""
     def build(jit):
-        helpers = {"_de_aligned": jit(_de_aligned), "_de_shaped": jit(_de_shaped)}
+        helpers = {"measure_aligned": jit(measure_aligned), "measure_shaped": jit(measure_shaped)}
         return (jit(rebound(_sums_aligned, **helpers)), jit(rebound(_sums_shaped, **helpers)),
                 jit(rebound(_exponents, **helpers)))
     return compiled_once(_COMPILED, "jit", build)
