@@ -78,8 +78,12 @@ def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
     where = subprocess.run([str(py), "-c", "import blfmpc.pipeline.config as c; print(c.conf_dir())"], cwd=work, env=env,
                            capture_output=True, text=True, timeout=120)
     assert where.returncode == 0 and where.stdout.strip().startswith(str(venv)), (where.stdout, where.stderr)
-    res = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=table4", "sim.t_max=3", "output.progress=false"],
-                         cwd=work, env=env, capture_output=True, text=True, timeout=600)
+
+    def cli(*args, timeout=120):   # the installed console script, from the other directory
+        return subprocess.run([str(venv / "bin" / "blfmpc"), *args], cwd=work, env=env, capture_output=True, text=True,
+                              timeout=timeout)
+
+    res = cli("+exp=table4", "sim.t_max=3", "output.progress=false", timeout=600)
     assert res.returncode == 0, res.stderr
     from blfmpc.pipeline.io import load_metrics
 
@@ -90,22 +94,17 @@ def test_wheel_install_runs_a_table_from_another_directory(tmp_path):
     gone = subprocess.run([str(py), "-c", "import experiments"], cwd=work, env=env, capture_output=True, text=True,
                           timeout=60)
     assert gone.returncode != 0 and "No module named 'experiments'" in gone.stderr, gone.stderr
-    search = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=table5_search", "--help"], cwd=work, env=env,
-                            capture_output=True, text=True, timeout=120)
+    search = cli("+exp=table5_search", "--help")
     assert search.returncode == 0 and search.stdout.startswith("usage: python -m experiments.run +exp=table5_search"), \
         search.stderr
-    marine = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=marine", "--help"], cwd=work, env=env,
-                            capture_output=True, text=True, timeout=120)   # the grid's runner is the library's
+    marine = cli("+exp=marine", "--help")   # the grid's runner is the library's
     assert marine.returncode == 0 and marine.stdout.startswith("usage: python -m experiments.marine"), marine
-    bad = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=marine", "plant=unicycle"], cwd=work, env=env,
-                         capture_output=True, text=True, timeout=300)
+    bad = cli("+exp=marine", "plant=unicycle", timeout=300)
     assert bad.returncode == 2 and bad.stderr.startswith("error: plant.name = 'unicycle': must be marine"), bad
     assert not (work / "results" / "marine").exists()
-    bench = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=benchmark", "--help"], cwd=work, env=env,
-                           capture_output=True, text=True, timeout=120)   # the benchmark's command line is the library's
+    bench = cli("+exp=benchmark", "--help")   # the benchmark's command line is the library's
     assert bench.returncode == 0 and bench.stdout.startswith("usage: python -m experiments.benchmark"), bench
-    bad = subprocess.run([str(venv / "bin" / "blfmpc"), "+exp=benchmark", "benchmark.n_scenarios=0"], cwd=work, env=env,
-                         capture_output=True, text=True, timeout=300)
+    bad = cli("+exp=benchmark", "benchmark.n_scenarios=0", timeout=300)
     assert bad.returncode == 2 and bad.stderr.startswith("error: benchmark.n_scenarios = 0"), bad
     assert not (work / "results" / "benchmark").exists()   # refused before anything is created
 
