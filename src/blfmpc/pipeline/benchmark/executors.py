@@ -12,7 +12,7 @@ from typing import Sequence
 
 from blfmpc.pipeline.benchmark.plan import ChunkJob, chunk_scenarios
 from blfmpc.pipeline.benchmark.spec import BenchSpec, budget_t_max
-from blfmpc.pipeline.benchmark.store import sidecar, timing_path, write_parquet
+from blfmpc.pipeline.benchmark.store import parquet_bytes, sidecar, timing_path, write_parquet_bytes
 
 
 _WATCH: dict = {}
@@ -78,10 +78,11 @@ def run_chunk(job: ChunkJob) -> str:
     df["level"] = df["level"].astype(str)
     from blfmpc.pipeline.io import atomic_write_json
 
-    if _orphaned(job.parent_pid):
+    data = parquet_bytes(df, job.config_hash)   # serialised before the last check, so that only the
+    if _orphaned(job.parent_pid):                 # file writes (about a ms) can follow a parent's death
         os._exit(1)
     atomic_write_json(sidecar(Path(job.path)), scen)   # first: a chunk with a Parquet file has its scenarios
-    write_parquet(Path(job.path), df, job.config_hash)
+    write_parquet_bytes(Path(job.path), data)
     atomic_write_json(timing_path(Path(job.path)), {"wall_s": walls})   # outside the results: not deterministic
     return job.path
 

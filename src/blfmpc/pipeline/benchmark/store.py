@@ -48,13 +48,10 @@ def _checksums_match(path: Path) -> bool:
         return False
 
 
-def write_parquet(path: Path, df, config_hash: str) -> None:
-    """``df`` as Parquet at ``path`` (atomically), the config hash in the schema's metadata,
-    then the chunk's checksums (`checksum_path`)."""
+def parquet_bytes(df, config_hash: str) -> bytes:
+    """``df`` as a Parquet file's bytes, the config hash in the schema's metadata."""
     import pyarrow as pa
     import pyarrow.parquet as pq
-
-    from blfmpc.pipeline.io import atomic_write_bytes
 
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(table.schema.metadata or {})
@@ -62,8 +59,22 @@ def write_parquet(path: Path, df, config_hash: str) -> None:
     table = table.replace_schema_metadata(meta)
     buf = io.BytesIO()
     pq.write_table(table, buf)
-    atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def write_parquet_bytes(path: Path, data: bytes) -> None:
+    """The bytes of `parquet_bytes` at ``path`` (atomically), then the chunk's checksums
+    (`checksum_path`)."""
+    from blfmpc.pipeline.io import atomic_write_bytes
+
+    atomic_write_bytes(path, data)
     write_checksums(path)
+
+
+def write_parquet(path: Path, df, config_hash: str) -> None:
+    """``df`` as Parquet at ``path`` (atomically), the config hash in the schema's metadata,
+    then the chunk's checksums (`checksum_path`)."""
+    write_parquet_bytes(path, parquet_bytes(df, config_hash))
 
 
 def chunk_done(path: Path, config_hash: str) -> bool:
