@@ -91,6 +91,10 @@ escape:                # beyond the paper (issue 13): local-minimum remedies, us
                        # the field's equilibrium (issue 21: a hull turning in place stays mm from a trap where |g| >> stall_guidance)
   progress_window: null  # s; null = off | W: also start an episode when the best distance to P_T improved by less than release
                        # over the last W s, farther than release from the rest point (issue 21: a hull circling in a trap never stalls)
+  # roadmap (issue 21): the attractive part pointed at a sub-goal moving along a route planned around the
+  # models' safety sets (visibility graph; Krogh & Thorpe (1986), IEEE ICRA; look-ahead as in Fossen (2011), Sec. 10.3.2).
+  plan_margin: null    # m; null = unset | how far outside the safety sets the route keeps (needed by field.escape=roadmap)
+  plan_lookahead: null # m; null = unset | route length between the vehicle's projection and the sub-goal (the same)
 
 metrics:
   settle_tol: 0.05     # rad: |e_psiG| band for the heading-error settle time (Figs. 5, 11)

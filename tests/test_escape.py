@@ -90,10 +90,14 @@ def _paper_results(table):
     return [(spec.run_id, spec.simulate()) for spec in _runs(table)]
 
 
+ROADMAP = ("escape.plan_margin=0.6", "escape.plan_lookahead=3.0")   # issue 21's roadmap needs its two settings
+
+
 @pytest.mark.parametrize("table", ["table4", "table6"])
-@pytest.mark.parametrize("kind", ["vortex", "random_walk"])
+@pytest.mark.parametrize("kind", ["vortex", "random_walk", "roadmap"])
 def test_remedy_leaves_runs_that_do_not_stall_unchanged(table, kind):
-    for (rid, a), spec in zip(_paper_results(table), _runs(table, f"field.escape={kind}")):
+    extra = ROADMAP if kind == "roadmap" else ()
+    for (rid, a), spec in zip(_paper_results(table), _runs(table, f"field.escape={kind}", *extra)):
         assert rid == spec.run_id
         ctl = spec.make_controller()
         b = spec.simulate(controller=ctl)
@@ -104,8 +108,9 @@ def test_remedy_leaves_runs_that_do_not_stall_unchanged(table, kind):
             assert np.max(np.abs(a.data[col] - b.data[col])) <= 1e-12
 
 
-def _table5(kind, seed=None, reading="exact", t_max=120):
+def _table5(kind, seed=None, reading="exact", t_max=120, extra=()):
     ov = [f"field.escape={kind}", f"sim.t_max={t_max}"] + ([f"escape.seed={seed}"] if seed is not None else [])
+    ov += (list(ROADMAP) if kind == "roadmap" else []) + list(extra)
     spec = [s for s in _runs("table5", *ov) if s.run_id == f"case1__proposed__{reading}"][0]
     ctl = spec.make_controller()
     res = spec.simulate(controller=ctl)
@@ -130,6 +135,19 @@ def test_vortex_escapes_the_table5_local_minimum_without_collision():
     assert float(np.min(res.data["clearance"])) > 0.0
     assert 1 <= m["escape_activations"] and m["escape_switches"] <= m["escape_switch_bound"]
     assert m["escape_vortex_max_cos"] < 1e-12
+
+
+def test_roadmap_escapes_the_table5_local_minimum_without_collision():
+    """Issue 21: the route planned round Table 5's two models at the stall takes the vehicle to P_T."""
+    spec = [s for s in _runs("table5") if s.run_id == "case1__proposed__exact"][0]
+    ref = spec.simulate()
+    res, m = _table5("roadmap", extra=("escape.max_episode=60.0",))   # the route is about 17 m long
+    k = int(round(m["escape_events"][0][0] / ref.settings.dt))
+    assert np.array_equal(res.data["x"][:k], ref.data["x"][:k])   # the paper's run until the trigger
+    assert m["escape_plans"] >= 1 and m["escape_plan_failures"] == 0
+    assert math.hypot(res.data["x"][-1] - TARGET[0], res.data["y"][-1] - TARGET[1]) < 0.5
+    assert float(np.min(res.data["clearance"])) > 0.0
+    assert m["escape_switches"] <= m["escape_switch_bound"]
 
 
 def test_random_walk_is_deterministic_certified_and_bounded():

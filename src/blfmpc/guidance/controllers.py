@@ -295,7 +295,7 @@ def _escape_state(target, obs: ObstacleSet, field: FieldParams, params: EscapePa
     rest = (ex, ey) if ok and stable else None
     centers = np.column_stack([obs.cx, obs.cy]) if len(obs) else np.empty((0, 2))
     min_K = float(np.min(obs.K)) if len(obs) else math.inf
-    return EscapeState(field.escape, params, target, field.r_o, centers, min_K, rest)
+    return EscapeState(field.escape, params, target, field.r_o, centers, min_K, rest, models=obs)
 
 
 @dataclass(frozen=True)

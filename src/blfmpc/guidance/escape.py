@@ -31,6 +31,22 @@ Remedies (``field.escape``):
   Q, walk_radius = 6 m away by default) per episode, with no grid and no backtracking. During a walk the field is the paper's field for
   the target Q, so for the exact reading Theorem 1 holds for V_Q = (r_o/2)|Q - p|^2 + V_rep:
   V_Q never increases, and V_Q(p_stall) < min_i K_o,i / 2 certifies no collision in the walk.
+* ``"roadmap"`` (issue 21): the attractive part is pointed at a sub-goal Q that moves along a
+  route planned, at the episode's start, from p to P_T around the models' safety sets: the
+  shortest path of the visibility graph (``blfmpc.geometry.scenarios.shortest_path``) of each
+  model's safety ellipse d_e <= R_o as its circumscribed ROADMAP_SIDES-gon, offset outward by
+  ``plan_margin`` m. Q lies ``plan_lookahead`` m of route ahead of the vehicle's projection on
+  the route (`route_lookahead`), the look-ahead point of line-of-sight path following (Fossen
+  (2011), Handbook of Marine Craft Hydrodynamics and Motion Control, Wiley, Sec. 10.3.2), and
+  g' = r_o (Q - p) + g_rep as for the walk: the repulsive part, the barrier, is kept. A global
+  planner that hands sub-goals to a local potential field is the hybrid of Krogh & Thorpe (1986),
+  "Integrated path planning and dynamic steering control for autonomous vehicles", Proc. IEEE
+  ICRA. The episode ends when Q reaches P_T (the last leg is the paper's field again), when the
+  remedied field stalls, or after ``max_episode`` s. The planner reads only the models (what the
+  method believes), never the world's shapes. When no route exists in the models (their safety
+  sets close every way), the episode is the vortex one (counted in ``escape_plan_failures``).
+  This remedy makes the method a global one: it needs the whole map of models at the stall, and
+  no Theorem 1 bound covers an episode.
 
 Switching is bounded by construction: at most ``max_activations`` episodes, each at least one
 dwell apart, so at most 2 * max_activations switches per run.
@@ -46,7 +62,8 @@ import numpy as np
 
 from blfmpc.errors import ConfigError, require_choice, require_nonnegative, require_positive
 
-ESCAPES = ("none", "vortex", "random_walk")
+ESCAPES = ("none", "vortex", "random_walk", "roadmap")
+ROADMAP_SIDES = 32  # a safety ellipse becomes its circumscribed regular-in-angle 32-gon for the route planner
 
 WALK_CERT_FRACTION = 0.99  # a walk's radius stays below the no-collision certificate's bound by 1 %
 
@@ -78,7 +95,11 @@ class EscapeParams:
     (`progress_stalled`). The trap-situation test of potential-field navigation (Koren &
     Borenstein 1991, "Potential field methods and their inherent limitations for mobile robot
     navigation", IEEE ICRA) read as the Bug algorithms' progress measure, the best distance to
-    the target (Lumelsky & Stepanov 1987, Algorithmica 2)."""
+    the target (Lumelsky & Stepanov 1987, Algorithmica 2).
+
+    plan_margin (m), plan_lookahead (m) (None = unset; both needed by ``"roadmap"`` only, issue
+    21): how far outside the models' safety sets the planned route keeps, and how far along the
+    route ahead of the vehicle the moving sub-goal lies (module docstring)."""
 
     stall_speed: float
     stall_guidance: float
@@ -93,6 +114,8 @@ class EscapeParams:
     seed: int
     trap_radius: Optional[float] = None
     progress_window: Optional[float] = None
+    plan_margin: Optional[float] = None
+    plan_lookahead: Optional[float] = None
 
     def __post_init__(self) -> None:
         for key in ("stall_speed", "stall_guidance", "dwell", "max_episode", "vortex_gain", "release",
@@ -107,6 +130,10 @@ class EscapeParams:
             object.__setattr__(self, "trap_radius", require_positive("trap_radius", self.trap_radius))
         if self.progress_window is not None:
             object.__setattr__(self, "progress_window", require_positive("progress_window", self.progress_window))
+        if self.plan_margin is not None:
+            object.__setattr__(self, "plan_margin", require_nonnegative("plan_margin", self.plan_margin))
+        if self.plan_lookahead is not None:
+            object.__setattr__(self, "plan_lookahead", require_positive("plan_lookahead", self.plan_lookahead))
 
 
 def check_escape(name: str) -> str:
@@ -177,13 +204,109 @@ def vortex_sense(p, target, center) -> int:
 
 
 def subgoal(g_att, J_att, g_rep, J_rep, target, goal, r_o: float):
-    """The random-walk remedy (Barraquand & Latombe 1991): the attractive part pointed at the
-    sub-goal Q, g' = r_o (Q - p) + g_rep = g_att + r_o (Q - P_T) + g_rep; the Jacobian is
+    """The random-walk remedy (Barraquand & Latombe 1991) and the roadmap's moving sub-goal: the
+    attractive part pointed at the sub-goal Q, g' = r_o (Q - p) + g_rep = g_att + r_o (Q - P_T) + g_rep; the Jacobian is
     unchanged (J_att = -r_o I for any target). Returns (g', J')."""
     (ax, ay), (rx, ry) = g_att.tolist(), g_rep.tolist()
     g2 = np.array([ax + rx + r_o * (float(goal[0]) - float(target[0])),
                    ay + ry + r_o * (float(goal[1]) - float(target[1]))])
     return g2, J_att + J_rep
+
+
+def safety_polygons(obs, margin: float, sides: int = ROADMAP_SIDES) -> list:
+    """The roadmap's obstacles: each model's safety set d_e <= R_o (an ellipse of semi-axes
+    a sqrt(R_o), b sqrt(R_o) along ``theta``) as the polygon of ``sides`` tangents at equally
+    spaced eccentric angles (it contains the ellipse: the affine image of the circumscribed
+    regular polygon of the unit circle), offset outward by ``margin`` m with mitred corners
+    (shapely ``buffer``; every point within ``margin`` of the set is inside). Returns shapely
+    Polygons, one per model."""
+    import shapely
+
+    k = 1.0 / math.cos(math.pi / sides)
+    u = 2.0 * math.pi * (np.arange(sides) + 0.5) / sides
+    out = []
+    for i in range(len(obs)):
+        s = math.sqrt(float(obs.R[i]))
+        a, b, th = float(obs.a[i]) * s * k, float(obs.b[i]) * s * k, float(obs.theta[i])
+        x, y = a * np.cos(u), b * np.sin(u)
+        c, sn = math.cos(th), math.sin(th)
+        poly = shapely.Polygon(np.c_[float(obs.cx[i]) + c * x - sn * y, float(obs.cy[i]) + sn * x + c * y])
+        out.append(poly.buffer(margin, join_style="mitre", mitre_limit=10.0) if margin > 0.0 else poly)
+    return out
+
+
+def _outside(q, union):
+    """q itself when it lies outside ``union`` (a shapely geometry) or on its outline, else the
+    nearest point of the outline, moved 1e-6 m further out (so it is outside up to rounding)."""
+    import shapely
+    from shapely.ops import nearest_points
+
+    pt = shapely.Point(float(q[0]), float(q[1]))
+    if not union.contains_properly(pt):
+        return (float(q[0]), float(q[1]))
+    b = nearest_points(union.boundary, pt)[0]
+    dx, dy = b.x - pt.x, b.y - pt.y
+    n = math.hypot(dx, dy)
+    return (b.x + 1e-6 * dx / n, b.y + 1e-6 * dy / n) if n > 0.0 else (b.x, b.y)
+
+
+def plan_route(p, target, obs, margin: float):
+    """The roadmap remedy's route from p to P_T: (waypoints, cumulative lengths) of the shortest
+    visibility-graph path around `safety_polygons` (``blfmpc.geometry.scenarios.shortest_path``),
+    or None when the models leave no way. A p or P_T inside the union of the sets is first
+    joined to the nearest point outside it by a straight leg (`_outside`): a vehicle stalled in
+    a trap lies inside the grown sets of the obstacles that form it, and the way out of the trap
+    is the nearest way out of their union (Table 5: back out of the pocket); a target inside a
+    hull-grown set is reached by the last leg, where the field's goal factor lowers the barrier."""
+    import shapely
+    from blfmpc.geometry.scenarios import shortest_path
+
+    polys = safety_polygons(obs, margin)
+    union = shapely.union_all(polys)
+    s0, t0 = _outside(p, union), _outside(target, union)
+    obstacles = [{"type": "polygon", "vertices": [list(c) for c in P.exterior.coords[:-1]]} for P in polys]
+    ok, _, path = shortest_path(s0, t0, obstacles)
+    if not ok:
+        return None
+    path = list(path)
+    if s0 != (float(p[0]), float(p[1])):
+        path.insert(0, (float(p[0]), float(p[1])))
+    if t0 != (float(target[0]), float(target[1])):
+        path.append((float(target[0]), float(target[1])))
+    pts = np.asarray(path, dtype=float)
+    cum = np.r_[0.0, np.cumsum(np.hypot(*np.diff(pts, axis=0).T))]
+    return pts, cum
+
+
+def route_lookahead(pts: np.ndarray, cum: np.ndarray, p, s_prev: float, ahead: float):
+    """Line-of-sight look-ahead on a polyline route (Fossen 2011, Sec. 10.3.2): the arc length s
+    of p's projection on the route, searched only in [s_prev - ahead, s_prev + 2 ahead] so the
+    projection neither jumps to a later leg that passes nearby nor runs back, never below
+    s_prev; and the point Q at arc length min(s + ahead, route length). Returns (s, Q, at_end)
+    with at_end when Q is the route's last point (P_T)."""
+    px, py = float(p[0]), float(p[1])
+    best, s_best = math.inf, s_prev
+    lo, hi = s_prev - ahead, s_prev + 2.0 * ahead
+    for k in range(len(pts) - 1):
+        if cum[k + 1] < lo or cum[k] > hi:
+            continue
+        ax, ay = float(pts[k, 0]), float(pts[k, 1])
+        dx, dy = float(pts[k + 1, 0]) - ax, float(pts[k + 1, 1]) - ay
+        L2 = dx * dx + dy * dy
+        w = 0.0 if L2 == 0.0 else min(max(((px - ax) * dx + (py - ay) * dy) / L2, 0.0), 1.0)
+        sk = min(max(float(cum[k]) + w * (float(cum[k + 1]) - float(cum[k])), lo), hi)
+        dist = math.hypot(ax + w * dx - px, ay + w * dy - py)
+        if dist < best:
+            best, s_best = dist, sk
+    s = max(s_best, s_prev)
+    total = float(cum[-1])
+    sq = s + ahead
+    if sq >= total:
+        return s, (float(pts[-1, 0]), float(pts[-1, 1])), True
+    k = int(np.searchsorted(cum, sq, side="right")) - 1
+    w = (sq - float(cum[k])) / (float(cum[k + 1]) - float(cum[k]))
+    return s, (float(pts[k, 0]) + w * (float(pts[k + 1, 0]) - float(pts[k, 0])),
+               float(pts[k, 1]) + w * (float(pts[k + 1, 1]) - float(pts[k, 1]))), False
 
 
 # ----------------------------------------------------------------------------------------
@@ -198,9 +321,16 @@ class EscapeState:
     vortex sense); ``min_K``: min_i K_o,i (for the walk certificate)."""
 
     def __init__(self, kind: str, params: EscapeParams, target, r_o: float, centers, min_K: float,
-                 rest_point=None):
+                 rest_point=None, models=None):
         if kind not in ESCAPES or kind == "none":
             raise ConfigError("escape", kind, f"must be one of {', '.join(ESCAPES[1:])}")
+        if kind == "roadmap":
+            for key in ("plan_margin", "plan_lookahead"):
+                if getattr(params, key) is None:
+                    raise ConfigError(f"escape.{key}", None, "must be set (m) for field.escape=roadmap")
+            if models is None:
+                raise ConfigError("escape", kind, "needs the obstacle models to plan its route")
+        self.models = models
         self.kind = kind
         self.params = params
         self.target = (float(target[0]), float(target[1]))
@@ -226,6 +356,11 @@ class EscapeState:
         self.walk_max_dVQ = -math.inf           # walk: largest step increase of V_Q within a walk
         self._VQ_prev = None
         self._progress: list[list[float]] = []  # issue 21: [t, best distance to P_T] since the start or the last episode
+        self.route = None                       # roadmap: (waypoints, cumulative lengths) of this episode, None = vortex
+        self._s = 0.0                           # roadmap: arc length of the vehicle's projection on the route
+        self.plans = 0                          # roadmap: routes planned
+        self.plan_failures = 0                  # roadmap: episodes with no route in the models (vortex instead)
+        self.route_lengths: list[float] = []
 
     def observe_speed(self, v: float) -> None:
         """The speed command of this step (the trigger reads the previous step's)."""
@@ -272,11 +407,20 @@ class EscapeState:
         self.activations += 1
         self._t_on = t
         self._d_on = math.hypot(self.target[0] - p[0], self.target[1] - p[1])
-        if self.kind == "vortex":
+        if self.kind == "roadmap":
+            self.route = plan_route(p, self.target, self.models, self.params.plan_margin)
+            self._s = 0.0
+            if self.route is None:
+                self.plan_failures += 1
+            else:
+                self.plans += 1
+                self.route_lengths.append(float(self.route[1][-1]))
+                self._advance(p)
+        if self.kind == "vortex" or (self.kind == "roadmap" and self.route is None):
             if len(self.centers):
                 i = int(np.argmin(np.asarray(d_e) - np.asarray(R)))
                 self.sense = vortex_sense(p, self.target, self.centers[i])
-        else:
+        elif self.kind == "random_walk":
             theta = float(self.rng.uniform(0.0, 2.0 * math.pi))
             V_rep = V - 0.5 * self.r_o * self._d_on ** 2
             # the largest rho with V_Q(p) = r_o rho^2 / 2 + V_rep < min K_o / 2 (the certificate)
@@ -293,19 +437,22 @@ class EscapeState:
         P = self.params
         out = None
         if self.active:
+            at_end = self._advance(p) if self._follows_route else False
             out = self._apply(p, g, J)
             d = math.hypot(self.target[0] - p[0], self.target[1] - p[1])
             done = t - self._t_on >= P.max_episode
-            if self.kind == "vortex":
+            if self._vortex_episode:
                 done = done or d <= self._d_on - P.release
+            elif self.kind == "roadmap":
+                done = done or at_end
             else:
                 done = done or math.hypot(self.goal[0] - p[0], self.goal[1] - p[1]) <= P.walk_reach
             if done:
                 self._switch(t, p, False)
             elif self._stalled(t, p, out[0], out[1], True):
-                # the remedied field stalls too: the vortex turns the other way, a walk ends
-                # (the paper's field resumes; a new stall starts a new walk)
-                if self.kind == "vortex":
+                # the remedied field stalls too: the vortex turns the other way, a walk or a
+                # route ends (the paper's field resumes; a new stall starts a new episode)
+                if self._vortex_episode:
                     self.sense = -self.sense
                     self._t_stall = None
                     out = self._apply(p, g, J)
@@ -320,16 +467,32 @@ class EscapeState:
         self._check(p, g, out[0], V)
         return out
 
+    @property
+    def _follows_route(self) -> bool:
+        return self.kind == "roadmap" and self.route is not None
+
+    @property
+    def _vortex_episode(self) -> bool:
+        return self.kind == "vortex" or (self.kind == "roadmap" and self.route is None)
+
+    def _advance(self, p) -> bool:
+        """Roadmap: move the sub-goal along the route (`route_lookahead`); True once it is P_T."""
+        self._s, self.goal, at_end = route_lookahead(self.route[0], self.route[1], p, self._s,
+                                                     self.params.plan_lookahead)
+        return at_end
+
     def _apply(self, p, g, J):
         parts = split(g, J, self.target, p, self.r_o)
-        if self.kind == "vortex":
+        if self._vortex_episode:
             return vortex(*parts, self.sense, self.params.vortex_gain)
         return subgoal(*parts, self.target, self.goal, self.r_o)
 
     def _check(self, p, g, g2, V) -> None:
         """Record the remedy's guarantee quantities at an active step."""
         ex, ey = self.target[0] - p[0], self.target[1] - p[1]
-        if self.kind == "vortex":
+        if self.kind == "roadmap" and self.route is not None:
+            return
+        if self._vortex_episode:
             rx, ry = float(g[0]) - self.r_o * ex, float(g[1]) - self.r_o * ey      # g_rep
             ax, ay = float(g2[0]) - float(g[0]), float(g2[1]) - float(g[1])        # added term
             na, nr = math.hypot(ax, ay), math.hypot(rx, ry)
@@ -368,9 +531,13 @@ class EscapeState:
             "escape_clearance_active": float(clr.min()) if clr.size else None,
             "escape_events": [[round(v, 12) for v in ev] for ev in self.events],
         }
-        if self.kind == "vortex":
+        if self.kind in ("vortex", "roadmap"):
             out["escape_vortex_max_cos"] = float(self.max_cos)
-        else:
+        if self.kind == "roadmap":
+            out["escape_plans"] = int(self.plans)
+            out["escape_plan_failures"] = int(self.plan_failures)
+            out["escape_route_length_max"] = float(max(self.route_lengths)) if self.route_lengths else None
+        elif self.kind == "random_walk":
             out["escape_walk_V0_max"] = float(max(self.walk_V0)) if self.walk_V0 else None
             out["escape_walk_certified"] = bool(all(v < 0.5 * self.min_K for v in self.walk_V0))
             out["escape_walk_max_dVQ"] = float(self.walk_max_dVQ) if math.isfinite(self.walk_max_dVQ) else None

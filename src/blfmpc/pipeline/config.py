@@ -282,7 +282,8 @@ UNRECORDED_WHEN_OFF = ((("field",), {"goal_factor": 0.0, "goal_scale": None}),
                        (("escape",), {"trap_radius": None}),   # issue 21: the escape trigger's trap test
                        (("speed",), {"turn_limit": None}),     # issue 21: the turn-feasible speed
                        (("escape",), {"progress_window": None}),   # issue 21: the escape trigger's progress test
-                       (("marine", "robust"), {"reverse_hold": False}))   # issue 21: a later part of marine.robust
+                       (("marine", "robust"), {"reverse_hold": False}),   # issue 21: a later part of marine.robust
+                       (("escape",), {"plan_margin": None, "plan_lookahead": None}))   # issue 21: the roadmap remedy
 # Subsections left out as a whole while their switches are off (their other values, e.g. the
 # observer's gains, are then unread): marine.robust of issue 21.
 UNRECORDED_SUBSECTIONS_WHEN_OFF = (("marine", "robust", ("observer", "deadzone_inverse")),)
@@ -430,6 +431,14 @@ def library_params(cfg: Mapping) -> dict:
             if getattr(out["escape"], key) is not None:
                 raise ConfigError(f"escape.{key}", getattr(out["escape"], key),
                                   "needs field.escape other than none (it is a trigger of the escape remedy)")
+    if out["field"].escape != "roadmap":   # the roadmap's settings are read by it alone: refused, not ignored
+        for key in ("plan_margin", "plan_lookahead"):
+            if getattr(out["escape"], key) is not None:
+                raise ConfigError(f"escape.{key}", getattr(out["escape"], key),
+                                  "is read only by field.escape=roadmap (the route planner's setting)")
+    elif out["escape"].plan_margin is None or out["escape"].plan_lookahead is None:
+        key = "plan_margin" if out["escape"].plan_margin is None else "plan_lookahead"
+        raise ConfigError(f"escape.{key}", None, "must be set (m) for field.escape=roadmap")
     if out["field"].escape != "none" and out["escape"].dwell >= out["sim"].stall_dwell:  # issue 13
         raise ConfigError("escape.dwell", out["escape"].dwell,
                           f"must be < sim.stall_dwell = {out['sim'].stall_dwell} so the remedy fires before the stall stop")
