@@ -28,4 +28,10 @@ arms:
                  mpc.omega_max=0.28, field.goal_factor=2.0, field.goal_scale=2.0, field.escape=vortex,
                  escape.trap_radius=0.05, escape.max_episode=40.0, marine.robust.reverse_hold=true,
                  speed.turn_limit=0.2, escape.progress_window=10.0, escape.release=2.0]}
+  - {name: robust_all_plan, construction: mvee, controller: proposed,     # conf/exp/marine.yaml's arm of the same name
+     overrides: [marine.robust.observer=true, marine.robust.deadzone_inverse=true, heading.clip_turn=true,
+                 mpc.omega_max=0.28, field.goal_factor=2.0, field.goal_scale=4.0, field.escape=roadmap,
+                 escape.trap_radius=0.05, escape.max_episode=40.0, marine.robust.reverse_hold=true,
+                 speed.turn_limit=0.2, escape.progress_window=10.0, escape.release=2.0,
+                 escape.plan_margin=0.6, escape.plan_lookahead=3.0]}
 out_dir: results/benchmark_hull

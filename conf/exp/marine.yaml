@@ -12,7 +12,7 @@ experiment:
   figures: []            # drawn by experiments/marine.py into results/marine/
   cases: []              # the cases of grid.tables (conf/exp/<table>.yaml), not repeated here
   grid:                  # every combination is one run per case and method; V_c = 0 once (no direction):
-                         # 3 tables x (2 methods + 7 arms) x (1 + 3 x 4) currents x 3 dead zones = 1053 runs
+                         # 3 tables x (2 methods + 8 arms) x (1 + 3 x 4) currents x 3 dead zones = 1170 runs
     tables: [table4, table5, table6]
     current_speed: [0.0, 0.1, 0.2, 0.3]      # V_c (m/s), issue 12
     current_direction_deg: [0.0, 90.0, 180.0, 270.0]   # beta_c relative to the start->target bearing (deg):
@@ -22,7 +22,7 @@ experiment:
                          # so the full command range still reaches the full shaft-speed range (only small commands are lost)
     jobs: 2              # worker processes (joblib); 1 = in this process
     arms:                # issue 21: the robust variant of the paper's method beside it and [11], each part alone and all together
-                         # (experiments/marine.py grid_arms: method + the config keys it sets on every grid point); 7 x 117 more runs
+                         # (experiments/marine.py grid_arms: method + the config keys it sets on every grid point); 8 x 117 more runs
       robust_observer:   # current observer, guidance on the course over ground (blfmpc.plants.marine.CurrentObserver)
         method: proposed
         set: {marine.robust.observer: true}
@@ -68,5 +68,16 @@ experiment:
               mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 2.0, field.escape: vortex,
               escape.trap_radius: 0.05, escape.max_episode: 40.0, marine.robust.reverse_hold: true,
               speed.turn_limit: 0.2, escape.progress_window: 10.0, escape.release: 2.0}
+      robust_all_plan:   # robust_all_guard with the roadmap remedy for the vortex (field.escape = roadmap: a route planned round the
+                         # models' safety sets at the trigger, its look-ahead point the sub-goal; Krogh & Thorpe 1986, docs/marine.md,
+                         # "A route round the grown sets"): plan_margin 0.6 m, plan_lookahead 3 m, and the goal factor's scale c = 4 m.
+                         # Chosen on benchmark=tune_hull (40/40) and checked on the 36 off-grid points of robust_all_guard (36/36),
+                         # never on these
+        method: proposed
+        set: {marine.robust.observer: true, marine.robust.deadzone_inverse: true, heading.clip_turn: true,
+              mpc.omega_max: 0.28, field.goal_factor: 2.0, field.goal_scale: 4.0, field.escape: roadmap,
+              escape.trap_radius: 0.05, escape.max_episode: 40.0, marine.robust.reverse_hold: true,
+              speed.turn_limit: 0.2, escape.progress_window: 10.0, escape.release: 2.0,
+              escape.plan_margin: 0.6, escape.plan_lookahead: 3.0}
 sim:
   t_max: 120.0           # s: the hull needs longer than the unicycle's 60 s (its still-water Table 6 run takes ~41 s)

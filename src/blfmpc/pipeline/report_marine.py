@@ -177,7 +177,9 @@ ARM_NOTES = {"proposed": "the paper's method", "baseline": "[11]",
              "robust_goal": "P_T kept the rest point (field.goal_factor)", "robust_all": "every part together",
              "robust_all_escape": "every part, and the vortex escape triggered at the trap (escape.trap_radius)",
              "robust_all_guard": "robust_all_escape, and the guards: stern or bow into the current (marine.robust.reverse_hold), "
-                                 "the turn-feasible speed (speed.turn_limit), the progress trigger (escape.progress_window, escape.release)"}
+                                 "the turn-feasible speed (speed.turn_limit), the progress trigger (escape.progress_window, escape.release)",
+             "robust_all_plan": "robust_all_guard with a route planned round the models' safety sets for the vortex "
+                                "(field.escape=roadmap) and the goal factor's scale c = 4 m"}
 
 
 def arm_lines(runs: dict, sp: dict, grid_arms: dict | None = None) -> list[str]:
