@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 
 from blfmpc.errors import ConfigError
 from blfmpc.geometry.obstacles import EllipseModel, ObstacleSet, elliptic_measure
-from blfmpc.guidance.escape import (ROADMAP_SIDES, EscapeState, plan_route, route_lookahead,
+from blfmpc.guidance.escape import (ROADMAP_SIDES, EscapeState, _outside, plan_route, route_lookahead,
                                     safety_polygons)
 from blfmpc.pipeline.config import compose, library_params, recorded_view
 from paper import P
@@ -121,6 +121,34 @@ def test_a_start_or_target_inside_the_sets_is_joined_to_the_nearest_point_outsid
         float(union.boundary.distance(shapely.Point(4.3, 0.2))), abs=2e-6)
 
 
+@settings(max_examples=60, deadline=None)
+@given(angle=st.floats(0.2, 2.9), dx=st.floats(1.0, 5.0), dy=st.floats(-2.0, 2.0),
+       u=st.floats(0.0, 1.0), v=st.floats(-1.0, 1.0))
+def test_exit_point_of_overlapping_sets_is_outside_every_set(angle, dx, dy, u, v):
+    """Two long crossing sets (the review's case: where their outlines cross, a step along q -> the
+    nearest outline point can lead into the other set): the exit point lies outside both, at the
+    distance of the union's outline from q (at least 1e-6 m further, at most 1e-5), and a route
+    starts there."""
+    m1 = EllipseModel.from_axes((0.0, 0.0), 4.0, 0.8, 0.0, R=1.0, K=1.0, sigma=1.0)
+    m2 = EllipseModel.from_axes((dx, dy), 4.0, 0.8, angle, R=1.0, K=1.0, sigma=1.0)
+    obs = ObstacleSet.of([m1, m2])
+    polys = safety_polygons(obs, 0.6)
+    union = shapely.union_all(polys)
+    q = (4.0 * u, 0.8 * v)   # inside the first set (or on it)
+    e = shapely.Point(_outside(q, union))
+    assert not any(P.contains_properly(e) for P in polys)
+    if union.contains_properly(shapely.Point(q)) and union.geom_type == "Polygon" and not union.interiors:
+        d = union.boundary.distance(shapely.Point(q))   # at a crossing (a reflex corner) the grown outline is a bit farther
+        assert d + 1e-6 - 1e-9 <= e.distance(shapely.Point(q)) <= d + 1e-5
+    assert plan_route(q, (-20.0, 15.0), obs, 0.6) is not None   # far outside, reachable round the pair
+
+
+def test_review_case_the_crossing_of_two_outlines():
+    m1 = EllipseModel.from_axes((0.0, 0.0), 4.0, 0.8, 0.0, R=1.0, K=1.0, sigma=1.0)
+    m2 = EllipseModel.from_axes((4.5, 1.5), 4.0, 0.8, math.radians(60.0), R=1.0, K=1.0, sigma=1.0)
+    assert plan_route((1.8, -0.6), (-8.0, 5.0), ObstacleSet.of([m1, m2]), 0.6) is not None
+
+
 def test_route_is_none_when_the_sets_close_every_way():
     # a ring of overlapping circles round the target: the target is in a hole of their union
     ring = [_circle((3.0 * math.cos(t), 3.0 * math.sin(t)), 1.5) for t in np.linspace(0, 2 * math.pi, 9)[:-1]]
@@ -156,6 +184,10 @@ def test_lookahead_never_runs_back_nor_jumps_to_a_nearby_later_leg():
     assert s3 == pytest.approx(10.5) and Q3 == pytest.approx((9.5, 1.0))
     s4, Q4, end = route_lookahead(pts, cum, (0.5, 1.0), 20.0, 1.0)
     assert end and Q4 == (0.0, 1.0) and s4 == pytest.approx(20.5)
+    # the review's case: the return leg enters the window (s up to 11.5) and passes nearer p than
+    # the first leg; the projection is taken on the part inside the window (here the corner leg)
+    s5, Q5, _ = route_lookahead(pts, cum, (8.5, 0.8), 8.5, 1.5)
+    assert s5 <= 11.0 and Q5[0] >= 9.5
 
 
 # ----------------------------------------------------------------------------------------
@@ -219,6 +251,39 @@ def test_roadmap_config_keys_are_required_where_read_and_refused_elsewhere():
         library_params(compose(["field.escape=roadmap", "escape.plan_margin=-0.1", "escape.plan_lookahead=2.0"]))
     lib = library_params(compose(["field.escape=roadmap", "escape.plan_margin=0.5", "escape.plan_lookahead=2.0"]))
     assert lib["escape"].plan_margin == 0.5
-    assert "plan_margin" not in recorded_view(compose())["escape"]
+    off = recorded_view(compose())["escape"]
+    assert "plan_margin" not in off and "plan_lookahead" not in off
     on = recorded_view(compose(["field.escape=roadmap", "escape.plan_margin=0.5", "escape.plan_lookahead=2.0"]))
     assert on["escape"]["plan_margin"] == 0.5 and on["escape"]["plan_lookahead"] == 2.0
+
+
+def test_state_refuses_missing_settings_and_models_and_resets_the_route():
+    obs = ObstacleSet.of([_circle((0.0, 0.0), 1.0)])
+    c = np.zeros((1, 2))
+    with pytest.raises(ConfigError, match=r"escape\.plan_lookahead = None: must be set"):
+        EscapeState("roadmap", replace(ESC, plan_lookahead=None), (5.0, 0.0), 1.0, c, 1.0, None, models=obs)
+    with pytest.raises(ConfigError, match="needs the obstacle models"):
+        EscapeState("roadmap", ESC, (5.0, 0.0), 1.0, c, 1.0, None)
+    s = _state(obs, (5.0, 0.0))
+    s._start(0.0, (-5.0, 0.0), np.array([25.0]), obs.R, 0.0)
+    assert s.route is not None and s.goal is not None
+    s.reset()
+    assert s.route is None and s.plans == 0 and s.plan_failures == 0 and s.route_lengths == [] and not s.active
+
+
+def test_a_route_no_longer_than_the_lookahead_gives_a_vortex_episode():
+    """Its sub-goal would be P_T at once: the paper's field, which stalled (the review's case)."""
+    obs = ObstacleSet.of([_circle((1.0, 3.0), 1.0)])
+    s = _state(obs, (2.0, 0.0))     # 2 m to P_T, look-ahead 2 m
+    d_e = elliptic_measure(0.0, 0.0, obs)
+    s._start(0.0, (0.0, 0.0), d_e, obs.R, 0.0)
+    assert s.active and s.route is None and s.plans == 1 and s.plan_failures == 1
+    g = np.array([2.0, -0.5])
+    g2, _ = s.guide(0.01, (0.0, 0.0), g, -np.eye(2), 0.0, d_e, obs.R, True)
+    assert s.active and not np.array_equal(g2, g)
+
+
+def test_roadmap_is_not_an_experiment_escapes_arm():
+    with pytest.raises(ConfigError, match=r"experiment\.escapes\[1\] = 'roadmap': is not an experiment\.escapes arm"):
+        from blfmpc.pipeline.config import build
+        build(compose(["+exp=table5_escape", "experiment.escapes=[vortex,roadmap]"]))

@@ -37,14 +37,17 @@ Remedies (``field.escape``):
   model's safety ellipse d_e <= R_o as its circumscribed ROADMAP_SIDES-gon, offset outward by
   ``plan_margin`` m. Q lies ``plan_lookahead`` m of route ahead of the vehicle's projection on
   the route (`route_lookahead`), the look-ahead point of line-of-sight path following (Fossen
-  (2011), Handbook of Marine Craft Hydrodynamics and Motion Control, Wiley, Sec. 10.3.2), and
+  (2011), Handbook of Marine Craft Hydrodynamics and Motion Control, Wiley, Sec. 10.3.2; adapted:
+  the distance is arc length along the whole route, with no circle of acceptance), and
   g' = r_o (Q - p) + g_rep as for the walk: the repulsive part, the barrier, is kept. A global
   planner that hands sub-goals to a local potential field is the hybrid of Krogh & Thorpe (1986),
   "Integrated path planning and dynamic steering control for autonomous vehicles", Proc. IEEE
   ICRA. The episode ends when Q reaches P_T (the last leg is the paper's field again), when the
   remedied field stalls, or after ``max_episode`` s. The planner reads only the models (what the
   method believes), never the world's shapes. When no route exists in the models (their safety
-  sets close every way), the episode is the vortex one (counted in ``escape_plan_failures``).
+  sets close every way), or the route is no longer than the look-ahead (its sub-goal would be P_T
+  at once, the paper's field that stalled), the episode is the vortex one (counted in
+  ``escape_plan_failures``).
   This remedy makes the method a global one: it needs the whole map of models at the stall, and
   no Theorem 1 bound covers an episode.
 
@@ -63,7 +66,7 @@ import numpy as np
 from blfmpc.errors import ConfigError, require_choice, require_nonnegative, require_positive
 
 ESCAPES = ("none", "vortex", "random_walk", "roadmap")
-ROADMAP_SIDES = 32  # a safety ellipse becomes its circumscribed regular-in-angle 32-gon for the route planner
+ROADMAP_SIDES = 32  # a safety ellipse becomes a circumscribed 32-gon (tangents at equally spaced eccentric angles) for the route planner
 
 WALK_CERT_FRACTION = 0.99  # a walk's radius stays below the no-collision certificate's bound by 1 %
 
@@ -236,18 +239,20 @@ def safety_polygons(obs, margin: float, sides: int = ROADMAP_SIDES) -> list:
 
 
 def _outside(q, union):
-    """q itself when it lies outside ``union`` (a shapely geometry) or on its outline, else the
-    nearest point of the outline, moved 1e-6 m further out (so it is outside up to rounding)."""
+    """q itself when it lies outside ``union`` (a shapely geometry of the sets) or on its outline;
+    else the nearest point of the outline of the union with its holes filled, grown by 1e-6 m
+    (a round buffer, so the point is outside every set, also where two outlines cross, and is not
+    in an enclosed hole of the union, from which no route leads out)."""
     import shapely
     from shapely.ops import nearest_points
 
     pt = shapely.Point(float(q[0]), float(q[1]))
     if not union.contains_properly(pt):
         return (float(q[0]), float(q[1]))
-    b = nearest_points(union.boundary, pt)[0]
-    dx, dy = b.x - pt.x, b.y - pt.y
-    n = math.hypot(dx, dy)
-    return (b.x + 1e-6 * dx / n, b.y + 1e-6 * dy / n) if n > 0.0 else (b.x, b.y)
+    parts = getattr(union, "geoms", [union])
+    filled = shapely.union_all([shapely.Polygon(g.exterior) for g in parts if g.geom_type == "Polygon"])
+    b = nearest_points(filled.buffer(1e-6, quad_segs=16).boundary, pt)[0]
+    return (b.x, b.y)
 
 
 def plan_route(p, target, obs, margin: float):
@@ -293,8 +298,12 @@ def route_lookahead(pts: np.ndarray, cum: np.ndarray, p, s_prev: float, ahead: f
         ax, ay = float(pts[k, 0]), float(pts[k, 1])
         dx, dy = float(pts[k + 1, 0]) - ax, float(pts[k + 1, 1]) - ay
         L2 = dx * dx + dy * dy
-        w = 0.0 if L2 == 0.0 else min(max(((px - ax) * dx + (py - ay) * dy) / L2, 0.0), 1.0)
-        sk = min(max(float(cum[k]) + w * (float(cum[k + 1]) - float(cum[k])), lo), hi)
+        leg = float(cum[k + 1]) - float(cum[k])
+        # the part of the leg inside the window, then p's projection on that part
+        w_lo = 0.0 if leg == 0.0 else max(0.0, (lo - float(cum[k])) / leg)
+        w_hi = 1.0 if leg == 0.0 else min(1.0, (hi - float(cum[k])) / leg)
+        w = w_lo if L2 == 0.0 else min(max(((px - ax) * dx + (py - ay) * dy) / L2, w_lo), w_hi)
+        sk = float(cum[k]) + w * leg
         dist = math.hypot(ax + w * dx - px, ay + w * dy - py)
         if dist < best:
             best, s_best = dist, sk
@@ -330,6 +339,10 @@ class EscapeState:
                     raise ConfigError(f"escape.{key}", None, "must be set (m) for field.escape=roadmap")
             if models is None:
                 raise ConfigError("escape", kind, "needs the obstacle models to plan its route")
+            from blfmpc.geometry.scenarios import MAX_GRAPH_NODES
+            if 2 + ROADMAP_SIDES * len(models) > MAX_GRAPH_NODES:
+                raise ConfigError("field.escape", kind, f"plans round at most {(MAX_GRAPH_NODES - 2) // ROADMAP_SIDES} "
+                                                        f"models ({len(models)} given)")
         self.models = models
         self.kind = kind
         self.params = params
@@ -410,12 +423,13 @@ class EscapeState:
         if self.kind == "roadmap":
             self.route = plan_route(p, self.target, self.models, self.params.plan_margin)
             self._s = 0.0
-            if self.route is None:
-                self.plan_failures += 1
-            else:
+            if self.route is not None:
                 self.plans += 1
                 self.route_lengths.append(float(self.route[1][-1]))
-                self._advance(p)
+                if self._advance(p):   # no longer than the look-ahead: the sub-goal is P_T, the paper's field
+                    self.route = None
+            if self.route is None:
+                self.plan_failures += 1
         if self.kind == "vortex" or (self.kind == "roadmap" and self.route is None):
             if len(self.centers):
                 i = int(np.argmin(np.asarray(d_e) - np.asarray(R)))
@@ -510,7 +524,9 @@ class EscapeState:
         minimum clearance min_i (d_e,i - R_o,i) while active, and the remedy's guarantee:
         vortex -- max |cos| between the added term and g_rep (0 up to rounding); random walk --
         whether every walk started with V_Q < min K_o / 2 (no-collision certificate, exact
-        reading) and the largest step increase of V_Q during a walk."""
+        reading) and the largest step increase of V_Q during a walk; roadmap -- routes planned,
+        vortex episodes in their place (``escape_plan_failures``: no route, or one no longer than
+        the look-ahead), the longest route (m), and the vortex's |cos| over those episodes."""
         t = np.asarray(t, dtype=float)
         active = np.zeros(len(t), dtype=bool)
         on = None
