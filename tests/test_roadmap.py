@@ -147,6 +147,13 @@ def test_review_case_the_crossing_of_two_outlines():
     m1 = EllipseModel.from_axes((0.0, 0.0), 4.0, 0.8, 0.0, R=1.0, K=1.0, sigma=1.0)
     m2 = EllipseModel.from_axes((4.5, 1.5), 4.0, 0.8, math.radians(60.0), R=1.0, K=1.0, sigma=1.0)
     assert plan_route((1.8, -0.6), (-8.0, 5.0), ObstacleSet.of([m1, m2]), 0.6) is not None
+    # the second review's case: q on the union's vertex where the outlines cross, which the union
+    # does not hold properly but both polygons do by rounding (shortest_path would drop it)
+    polys = safety_polygons(ObstacleSet.of([m1, m2]), 0.6)
+    q = (2.7412172101396455, 1.195009749501681)
+    e = shapely.Point(_outside(q, shapely.union_all(polys)))
+    assert not any(P.contains_properly(e) for P in polys)
+    assert plan_route(q, (-8.0, 5.0), ObstacleSet.of([m1, m2]), 0.6) is not None
 
 
 def test_route_is_none_when_the_sets_close_every_way():

@@ -239,15 +239,15 @@ def safety_polygons(obs, margin: float, sides: int = ROADMAP_SIDES) -> list:
 
 
 def _outside(q, union):
-    """q itself when it lies outside ``union`` (a shapely geometry of the sets) or on its outline;
-    else the nearest point of the outline of the union with its holes filled, grown by 1e-6 m
+    """q itself when it lies outside ``union`` (a shapely geometry of the sets); else (inside or
+    on its outline) the nearest point of the outline of the union with its holes filled, grown by 1e-6 m
     (a round buffer, so the point is outside every set, also where two outlines cross, and is not
     in an enclosed hole of the union, from which no route leads out)."""
     import shapely
     from shapely.ops import nearest_points
 
     pt = shapely.Point(float(q[0]), float(q[1]))
-    if not union.contains_properly(pt):
+    if not union.intersects(pt):   # on an outline counts as inside: at a crossing the sets may hold it by rounding
         return (float(q[0]), float(q[1]))
     parts = getattr(union, "geoms", [union])
     filled = shapely.union_all([shapely.Polygon(g.exterior) for g in parts if g.geom_type == "Polygon"])
@@ -341,7 +341,7 @@ class EscapeState:
                 raise ConfigError("escape", kind, "needs the obstacle models to plan its route")
             from blfmpc.geometry.scenarios import MAX_GRAPH_NODES
             if 2 + ROADMAP_SIDES * len(models) > MAX_GRAPH_NODES:
-                raise ConfigError("field.escape", kind, f"plans round at most {(MAX_GRAPH_NODES - 2) // ROADMAP_SIDES} "
+                raise ConfigError("field.escape", kind, f"plans around at most {(MAX_GRAPH_NODES - 2) // ROADMAP_SIDES} "
                                                         f"models ({len(models)} given)")
         self.models = models
         self.kind = kind
@@ -372,7 +372,7 @@ class EscapeState:
         self.route = None                       # roadmap: (waypoints, cumulative lengths) of this episode, None = vortex
         self._s = 0.0                           # roadmap: arc length of the vehicle's projection on the route
         self.plans = 0                          # roadmap: routes planned
-        self.plan_failures = 0                  # roadmap: episodes with no route in the models (vortex instead)
+        self.plan_failures = 0                  # roadmap: vortex episodes in a route's place (no route, or one no longer than the look-ahead)
         self.route_lengths: list[float] = []
 
     def observe_speed(self, v: float) -> None:

@@ -688,8 +688,9 @@ def _escape_arms(exp: Mapping, lib: dict) -> list:
     for i, esc in enumerate(escapes):
         _scoped(f"experiment.escapes[{i}]", check_escape, esc)
         if esc == "roadmap":   # issue 21: its settings are read only with field.escape=roadmap (config refuses them otherwise)
-            raise ConfigError(f"experiment.escapes[{i}]", esc, "is not an experiment.escapes arm: set field.escape=roadmap "
-                                                               "with escape.plan_margin and escape.plan_lookahead instead")
+            raise ConfigError(f"experiment.escapes[{i}]", esc, "is not an experiment.escapes arm: drop it from experiment.escapes "
+                                                               "and set field.escape=roadmap with escape.plan_margin and "
+                                                               "escape.plan_lookahead instead")
         if esc == "random_walk" and lib["field"].goal_factor:   # issue 20: FieldParams refuses it per run
             raise ConfigError(f"experiment.escapes[{i}]", esc, f"field.goal_factor = {lib['field'].goal_factor:g} "
                                                                "is not combined with random_walk: drop it from "
