@@ -138,6 +138,23 @@ class EscapeParams:
         if self.plan_lookahead is not None:
             object.__setattr__(self, "plan_lookahead", require_positive("plan_lookahead", self.plan_lookahead))
 
+    def check_remedy(self, kind: str) -> None:
+        """The settings that only one remedy reads, against the remedy ``kind`` (``field.escape``):
+        issue 21's triggers (trap_radius, progress_window) are refused without a remedy, the
+        roadmap's plan_margin and plan_lookahead are refused with any other remedy and required
+        by it (ConfigError naming the key, its value and the rule)."""
+        if kind == "none":
+            for key in ("trap_radius", "progress_window"):
+                if getattr(self, key) is not None:
+                    raise ConfigError(f"escape.{key}", getattr(self, key),
+                                      "needs field.escape other than none (it is a trigger of the escape remedy)")
+        for key in ("plan_margin", "plan_lookahead"):
+            val = getattr(self, key)
+            if kind != "roadmap" and val is not None:
+                raise ConfigError(f"escape.{key}", val, "is read only by field.escape=roadmap (the route planner's setting)")
+            if kind == "roadmap" and val is None:
+                raise ConfigError(f"escape.{key}", None, "must be set (m) for field.escape=roadmap")
+
 
 def check_escape(name: str) -> str:
     """``field.escape`` must name a remedy (or ``"none"``, the paper's method)."""
@@ -334,9 +351,7 @@ class EscapeState:
         if kind not in ESCAPES or kind == "none":
             raise ConfigError("escape", kind, f"must be one of {', '.join(ESCAPES[1:])}")
         if kind == "roadmap":
-            for key in ("plan_margin", "plan_lookahead"):
-                if getattr(params, key) is None:
-                    raise ConfigError(f"escape.{key}", None, "must be set (m) for field.escape=roadmap")
+            params.check_remedy(kind)
             if models is None:
                 raise ConfigError("escape", kind, "needs the obstacle models to plan its route")
             from blfmpc.geometry.scenarios import MAX_GRAPH_NODES
@@ -504,7 +519,7 @@ class EscapeState:
     def _check(self, p, g, g2, V) -> None:
         """Record the remedy's guarantee quantities at an active step."""
         ex, ey = self.target[0] - p[0], self.target[1] - p[1]
-        if self.kind == "roadmap" and self.route is not None:
+        if self._follows_route:
             return
         if self._vortex_episode:
             rx, ry = float(g[0]) - self.r_o * ex, float(g[1]) - self.r_o * ey      # g_rep

@@ -426,19 +426,7 @@ def library_params(cfg: Mapping) -> dict:
     if st.stall_dwell < st.dt:   # accepted by SimSettings, but the stall test could never wait that long
         raise ConfigError("sim.stall_dwell", st.stall_dwell, f"must be >= sim.dt = {st.dt} (a dwell shorter "
                                                              "than one step cannot be measured)")
-    if out["field"].escape == "none":   # issue 21's triggers are inert without a remedy: refused, not ignored
-        for key in ("trap_radius", "progress_window"):
-            if getattr(out["escape"], key) is not None:
-                raise ConfigError(f"escape.{key}", getattr(out["escape"], key),
-                                  "needs field.escape other than none (it is a trigger of the escape remedy)")
-    if out["field"].escape != "roadmap":   # the roadmap's settings are read by it alone: refused, not ignored
-        for key in ("plan_margin", "plan_lookahead"):
-            if getattr(out["escape"], key) is not None:
-                raise ConfigError(f"escape.{key}", getattr(out["escape"], key),
-                                  "is read only by field.escape=roadmap (the route planner's setting)")
-    elif out["escape"].plan_margin is None or out["escape"].plan_lookahead is None:
-        key = "plan_margin" if out["escape"].plan_margin is None else "plan_lookahead"
-        raise ConfigError(f"escape.{key}", None, "must be set (m) for field.escape=roadmap")
+    out["escape"].check_remedy(out["field"].escape)   # issue 21: keys one remedy reads, refused elsewhere, not ignored
     if out["field"].escape != "none" and out["escape"].dwell >= out["sim"].stall_dwell:  # issue 13
         raise ConfigError("escape.dwell", out["escape"].dwell,
                           f"must be < sim.stall_dwell = {out['sim'].stall_dwell} so the remedy fires before the stall stop")
