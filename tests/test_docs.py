@@ -48,7 +48,7 @@ def test_bench_block_is_rewritten_between_the_markers_only(tmp_path):
     page = tmp_path / "performance.md"
     page.write_text("# P\n\nbefore\n<!-- bench:start -->\nstale\n<!-- bench:end -->\nafter\n")
     update_readme(bench, page)
-    assert page.read_text() == f"# P\n\nbefore\n<!-- bench:start -->\n{readme_block(bench)}\n<!-- bench:end -->\nafter\n"
+    assert page.read_text() == f"# P\n\nbefore\n<!-- bench:start -->\n{readme_block(bench)}\n<!-- bench:end -->\nafter\n"  # exact: both sides are text made from the committed file
 
 
 def test_bench_readme_without_markers_is_one_line_exit_2_before_measuring(tmp_path, monkeypatch, capsys):

@@ -79,7 +79,7 @@ def test_plot_data_stage_reads_every_table_it_plots():
     assert {f"results/{t}/runs" for t in ITEMS} <= set(stage["deps"])
     plotted = {f for p in PIPELINE["plots"] for spec in p.values() for f in spec["y"]}
     expected = {f"results/plots/{t}/{rid}.csv" for t in ITEMS for rid in _metrics(t)}
-    assert plotted == expected
+    assert plotted == expected   # exact: file names
 
 
 # -- compact metrics ----------------------------------------------------------------------------
@@ -105,7 +105,7 @@ def test_interpretation_rows_cover_every_variant_and_table():
                 for c in load_choices() for v in c["variants"] for t in c["tables"]}
     base = ROOT / "results" / "interpretations" / "summary"
     found = {str(p.relative_to(base).with_suffix("")) for p in base.rglob("*.json")}
-    assert found == expected
+    assert found == expected   # exact: file names
 
 
 def test_variant_row_is_the_worst_case_over_its_runs():

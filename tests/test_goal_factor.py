@@ -166,6 +166,7 @@ def test_goal_factor_off_is_bit_for_bit_the_unmodified_formulas(reading, rotated
 def test_goal_factor_off_keeps_the_committed_rest_points_of_table_5():
     """Off, Newton from P_T still lands on the committed rest points next to P_T of Table 5's
     proposed runs (results/table5/metrics.json: exact 0.1145 m, printed 0.2612 m from P_T)."""
+    from blfmpc.analysis.stability import within_spread
     from blfmpc.pipeline.config import build, compose
 
     committed = json.loads((ROOT / "results" / "table5" / "metrics.json").read_text())["runs"]
@@ -179,7 +180,9 @@ def test_goal_factor_off_keeps_the_committed_rest_points_of_table_5():
         T = spec.world.target
         x, y, stable, ok = equilibrium_near(T[0], T[1], T, spec.models, fp)
         assert ok and stable
-        assert round(math.hypot(x - T[0], y - T[1]), 12) == committed[spec.run_id]["target_equilibrium_offset"]
+        ref = committed[spec.run_id]
+        assert within_spread(math.hypot(x - T[0], y - T[1]), ref["target_equilibrium_offset"],
+                             ref["stability"]["spread"]["target_equilibrium_offset"])
         seen += 1
     assert seen == 2
 
@@ -391,7 +394,7 @@ def test_recorded_view_leaves_out_the_goal_factor_only_while_off():
     off = recorded_view(compose([]), ("experiment", "output"))
     assert "goal_factor" not in off["field"] and "goal_scale" not in off["field"] and "r_o" in off["field"]
     assert "experiment" not in off
-    assert json.loads((ROOT / "results" / "table1" / "params.json").read_text()) == off
+    assert json.loads((ROOT / "results" / "table1" / "params.json").read_text()) == off   # exact: config values
     on = recorded_view(compose(["field.goal_factor=2"]), ())
     assert on["field"]["goal_factor"] == 2.0 and on["field"]["goal_scale"] is None
     cfg = compose([])

@@ -8,7 +8,8 @@ What is checked against what:
   it is within 2 % of the current;
 - the dead-zone inverse composed with the dead zone: the identity (hypothesis, any break points
   and slopes), and DZ^-1(DZ(n)) = n outside the zone;
-- with every robust option off, a marine run gives the committed grid's numbers bit for bit;
+- with every robust option off, a marine run gives the committed grid's numbers within their stored
+  spread (statuses and step counts exactly);
 - the grid refuses plant=unicycle and a NaN current speed with exit 2, writing nothing.
 """
 
@@ -24,6 +25,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from blfmpc.analysis.stability import compare_docs
 from blfmpc.pipeline.config import compose
 from blfmpc.plants.marine import DeadZone, MarineInnerLoop, MarinePlant, dead_zone, dead_zone_inverse, marine_params
 
@@ -91,7 +93,9 @@ def test_dead_zone_inverse_composed_with_the_dead_zone_is_the_identity(b_l, b_r,
 
 
 def test_robust_options_are_off_by_default_and_off_gives_the_committed_numbers():
-    """Every robust part off (the config's defaults) = the committed marine grid's run, bit for bit."""
+    """Every robust part off (the config's defaults) gives the committed marine grid's run: each number
+    within the tolerance of its stored stability spread (another CPU's floating-point path moves the
+    last digits), the status and step count exactly."""
     assert SECTION["robust"] == {"observer": False, "observer_gain": 1.0, "heading_gain": 1.0, "deadzone_inverse": False,
                                  "reverse_hold": False}
     from blfmpc.pipeline.marine_grid import point_config, grid_points, run_task
@@ -102,8 +106,8 @@ def test_robust_options_are_off_by_default_and_off_gives_the_committed_numbers()
     case = compose(["+exp=table6"])["experiment"]["cases"][0]
     pt = next(p for p in grid_points(cfg["experiment"]["grid"]) if p["V_c"] == 0.2 and p["dir_deg"] == 90.0 and p["dz"] == 0.1)
     m = run_task(point_config(cfg, "table6", case, "proposed", pt))["metrics"]
-    for key in ("status", "steps", "final_x", "final_y", "path_length", "tv_omega", "thrust_port_Ns", "time_saturated_s"):
-        assert m[key] == ref[key], key
+    keys = ("status", "steps", "final_x", "final_y", "path_length", "tv_omega", "thrust_port_Ns", "time_saturated_s")
+    assert compare_docs({k: m[k] for k in keys}, {**{k: ref[k] for k in keys}, "stability": ref["stability"]}) == []
 
 
 @pytest.mark.parametrize("override, key", [("plant=unicycle", "plant.name"), ("marine.current.speed=nan", "marine.current.speed"),

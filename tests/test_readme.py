@@ -24,7 +24,7 @@ def test_readme_example_prints_what_readme_says():
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         exec(compile(code, "README.md", "exec"), {})
-    assert buf.getvalue().strip() == expected
+    assert buf.getvalue().strip() == expected   # exact: the printed digits (Table 4's run: stored spread 0)
 
 
 def test_readme_starts_with_the_two_setup_commands():

@@ -196,7 +196,7 @@ def test_run_metrics_of_the_paper_methods_keep_their_keys():
     from blfmpc.pipeline.tables import execute
 
     out = execute(compose([*TABLE4, "sim.t_max=1.0", "sim.stop_at_goal=true"]))
-    assert set(out["metrics"]["case1__proposed__exact"]) == set(committed)
+    assert set(out["metrics"]["case1__proposed__exact"]) == set(committed)   # exact: key names
 
 
 # -- entry points ---------------------------------------------------------------------------

@@ -570,7 +570,7 @@ def test_the_committed_benchmarks_keep_their_results_id():
     for name in ("benchmark", "benchmark_remedy"):
         doc = json.loads((ROOT / "results" / name / "aggregates.json").read_text())
         cfg = compose_benchmark([f"benchmark={'ci' if name == 'benchmark' else 'ci_remedy'}"])
-        assert make_plan(cfg).results_id == doc["results_id"], name
+        assert make_plan(cfg).results_id == doc["results_id"], name   # exact: a digest of config and set, no arithmetic
 
 
 def test_item11_huge_integers_are_one_line(tmp_path):

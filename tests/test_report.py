@@ -233,7 +233,7 @@ def test_readme_summary_matches_the_report():
 def test_docs_summary_is_replications_summary_paragraph():
     R, I, S = _committed()
     block = _summary_block(ROOT / "docs" / "index.md")
-    assert block == rp.docs_summary(R, I, S)
+    assert block == rp.docs_summary(R, I, S)   # exact: text rendered from the committed metrics, both sides
     assert f"## Summary\n\n{block}\n" in (ROOT / "REPLICATION.md").read_text()
 
 
