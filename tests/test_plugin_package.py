@@ -4,8 +4,9 @@ entry points; installed into a fresh venv next to this repository, each runs in
 ``experiments.run`` (a third method on Table 4, its figure included) and in
 ``experiments.benchmark`` (as arms), with no edit under src/ or conf/ (issue 19, items 1 and 7).
 
-The venv sees the machine's packages (``--system-site-packages``: numpy, cvxpy, Hydra, ...);
-pip installs this repository (editable, ``--no-deps``: the venv's blfmpc must be this worktree)
+The venv sees the packages of the environment running the tests (numpy, cvxpy, Hydra, ...: a
+``.pth`` file lists its site directories; ``--system-site-packages`` would give the base
+interpreter's instead, which in a virtual environment has none of them); pip installs this repository (editable, ``--no-deps``: the venv's blfmpc must be this worktree)
 and the plugin (editable, ``--no-deps``), building both with pip's isolated build environment
 (setuptools and wheel from the package index)."""
 
@@ -18,6 +19,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import pytest
@@ -36,8 +38,12 @@ def plugin_venv(tmp_path_factory):
     pkg = tmp / "pkg"
     shutil.copytree(PKG, pkg, ignore=shutil.ignore_patterns("*.egg-info", "__pycache__", "build"))
     venv = tmp / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     py = venv / "bin" / "python"
+    child_site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                capture_output=True, text=True, check=True, timeout=120).stdout.strip()
+    ours = dict.fromkeys(sysconfig.get_paths()[k] for k in ("purelib", "platlib"))
+    (Path(child_site) / "test-environment.pth").write_text("".join(f"{d}\n" for d in ours))
     inst = subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "-e", str(ROOT), "-e", str(pkg)],
                           capture_output=True, text=True, timeout=900)
     assert inst.returncode == 0, inst.stderr[-2000:]

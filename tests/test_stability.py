@@ -265,9 +265,15 @@ def test_check_outputs_accepts_a_clean_tree():
 _PROBE = """
 import json
 from blfmpc.pipeline.config import compose
+from blfmpc.pipeline.marine_grid import grid_points, point_config, run_task
 from blfmpc.pipeline.tables import execute
 cfg = compose(["+exp=table3", "heading.sampling=zoh_omega", "output.write_figures=false", "output.progress=false"])
-print(json.dumps({r: m["tv_e_psiG"] for r, m in execute(cfg, probe=0)["metrics"].items()}))
+out = {r: m["tv_e_psiG"] for r, m in execute(cfg, probe=0)["metrics"].items()}
+grid = compose(["+exp=marine", "output.stability_draws=0"])
+case = compose(["+exp=table6"])["experiment"]["cases"][0]
+pt = next(p for p in grid_points(grid["experiment"]["grid"]) if p["V_c"] == 0.2 and p["dir_deg"] == 90.0 and p["dz"] == 0.1)
+out["marine"] = run_task(point_config(grid, "table6", case, "proposed", pt))["metrics"]["thrust_port_Ns"]
+print(json.dumps(out))
 """
 
 
@@ -276,22 +282,39 @@ def _child(env_extra: dict, *args) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
 
 
-@pytest.mark.slow   # ~1 min: the regression of every table and interpretation variant in a subprocess
+def other_floating_point_path() -> dict[str, str]:
+    """Environment switches that put this machine on another CPU's floating-point path:
+    OpenBLAS's SSE3 kernels (``OPENBLAS_CORETYPE=Prescott``) and numpy's loops at its compiled
+    baseline, every SIMD target it would dispatch to on this CPU switched off
+    (``NPY_DISABLE_CPU_FEATURES``: e.g. AVX2/FMA3 and the AVX-512 groups; on an AVX-512 host
+    these loops give the transcendental functions other last bits)."""
+    env = {"OPENBLAS_CORETYPE": "Prescott"}
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:   # another numpy layout: OpenBLAS's switch alone
+        return env
+    found = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    if found:
+        env["NPY_DISABLE_CPU_FEATURES"] = " ".join(found)
+    return env
+
+
+@pytest.mark.slow   # ~1.5 min: the regression of every table and the marine check in a subprocess
 def test_regression_passes_under_another_floating_point_path():
-    """The regression (tests/test_regression.py, the tables and the interpretation variants)
-    rerun with OpenBLAS's kernels switched to another CPU type (``OPENBLAS_CORETYPE=Prescott``,
-    SSE3 instead of this machine's AVX2 Haswell kernels): a different floating-point path on the
-    same machine, as another CPU would take. The switch is shown to change a result first (the
-    constrained ZOH run of Table 3), so the pass is not vacuous. numpy's own dispatch switch
-    ``NPY_DISABLE_CPU_FEATURES`` (e.g. ``X86_V3`` or ``AVX2 FMA3``) was tried as well and leaves
-    every metric bit-identical on this machine (numpy's dispatched loops are not on the
-    simulation's path), so it would prove nothing."""
-    here, there = (_child(extra, "-c", _PROBE) for extra in ({}, {"OPENBLAS_CORETYPE": "Prescott"}))
+    """The regression (tests/test_regression.py's tables and the rotated cases) and the marine
+    grid's committed-run check (tests/test_marine_robust.py) rerun on another floating-point path
+    of this machine (`other_floating_point_path`), as another CPU would take. The switch is shown
+    to change a result first (the constrained ZOH run of Table 3, or a marine run's thrust
+    integral), so the pass is not vacuous: on a machine without AVX-512 OpenBLAS's switch moves
+    Table 3, on one with it numpy's moves the marine run."""
+    other = other_floating_point_path()
+    here, there = (_child(extra, "-c", _PROBE) for extra in ({}, other))
     assert here.returncode == 0 and there.returncode == 0, (here.stderr[-2000:], there.stderr[-2000:])
-    assert json.loads(here.stdout) != json.loads(there.stdout), "OPENBLAS_CORETYPE changed nothing: the test proves nothing"
-    res = _child({"OPENBLAS_CORETYPE": "Prescott"}, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-m", "",
-                 "tests/test_regression.py", "-k", "match_baseline")
+    assert json.loads(here.stdout) != json.loads(there.stdout), f"{other} changed nothing: the test proves nothing"
+    res = _child(other, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-o", "addopts=", "-m", "",
+                 "tests/test_regression.py", "tests/test_marine_robust.py", "-k", "match_baseline or committed_numbers")
     assert res.returncode == 0, res.stdout[-4000:]
+    assert " passed" in res.stdout and " failed" not in res.stdout, res.stdout[-2000:]
 
 
 @pytest.mark.slow   # default run near 90 s: runs in CI's -m slow pass
