@@ -205,7 +205,10 @@ window.addEventListener("load", function () {
 def test_plots_page_shows_every_figure_in_headless_chromium(tmp_path):
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
-        pytest.skip("chromium is not installed (Debian: apt-get install -y chromium)")
+        why = "chromium is not installed (Debian: apt-get install -y chromium)"
+        if os.environ.get("BLFMPC_REQUIRE_CHROMIUM"):   # .ci/run installs it: there a skip would hide the check
+            pytest.fail(why)
+        pytest.skip(why)
     _dvc("plots", "show", "-o", str(tmp_path / "page"))
     page = tmp_path / "page" / "index.html"
     html = page.read_text()
