@@ -347,9 +347,11 @@ def test_evaluate_point_dispatch_many_obstacles_with_and_without_numba(monkeypat
                                   float(rng.uniform(0.5, 2)), R=1.0, K=80.0, sigma=0.25) for _ in range(F.SMALL_N + 7)])
     params = paper_field()
     ref = np.array(F._point_scalar(3.0, 4.0, (10.0, 10.0), obs, params)[:8])
-    monkeypatch.setitem(F._COMPILED, "sums", None)   # as without numba
-    np.testing.assert_allclose(np.array(F.evaluate_point(3.0, 4.0, (10.0, 10.0), obs, params)[:8]), ref, rtol=1e-12)
-    monkeypatch.delitem(F._COMPILED, "sums")
+    with monkeypatch.context() as m:
+        m.setitem(F._COMPILED, "jit", None)   # as without numba
+        plain = F.evaluate_point(3.0, 4.0, (10.0, 10.0), obs, params)
+    assert isinstance(plain.d_e, np.ndarray) and plain.d_e.shape == (len(obs),)
+    np.testing.assert_allclose(np.array(plain[:8]), ref, rtol=1e-12)
     if F._compiled() is not None:
         got = F.evaluate_point(3.0, 4.0, (10.0, 10.0), obs, params)
         assert isinstance(got.d_e, np.ndarray) and got.d_e.shape == (len(obs),)

@@ -304,9 +304,10 @@ def test_regression_passes_under_another_floating_point_path():
     """The regression (tests/test_regression.py's tables and the rotated cases) and the marine
     grid's committed-run check (tests/test_marine_robust.py) rerun on another floating-point path
     of this machine (`other_floating_point_path`), as another CPU would take. The switch is shown
-    to change a result first (the constrained ZOH run of Table 3, or a marine run's thrust
-    integral), so the pass is not vacuous: on a machine without AVX-512 OpenBLAS's switch moves
-    Table 3, on one with it numpy's moves the marine run."""
+    to change a result first (OpenBLAS's kernels move the constrained ZOH run of Table 3), so the
+    pass is not vacuous. numpy's switch no longer moves a run (the simulation path takes its
+    exponentials and logarithms from the C library, blfmpc.libm; tests/test_libm.py), but it
+    stays in the mix so that any numpy loop that comes onto that path is covered."""
     other = other_floating_point_path()
     here, there = (_child(extra, "-c", _PROBE) for extra in ({}, other))
     assert here.returncode == 0 and there.returncode == 0, (here.stderr[-2000:], there.stderr[-2000:])

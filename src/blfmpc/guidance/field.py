@@ -11,12 +11,13 @@ Two readings of Eq. (11) (see REPLICATION.md):
 
 `evaluate_point` computes the shared pieces once per point and returns V, the guidance
 vector, its Jacobian, the obstacle measures and the clearance together as plain floats (what a
-controller step needs): in one loop over the obstacles (`_point_scalar`), for up to `SMALL_N`
-obstacles interpreted, from `COMPILED_FROM` of them compiled by numba with numpy's exp
-(`_compiled_numpy_exp`: the interpreted loop's bits, which gave the committed numbers; the
-interpreted loop without numba), beyond with the same loop
-compiled with libm's exp (`_compiled`), or with numpy (`_point_vectorised`) when numba
-is not installed; tests hold the paths to each other and to finite differences.
+controller step needs): in one loop over the obstacles (`_point_scalar`), for fewer than
+`COMPILED_FROM` obstacles interpreted, from there on compiled by numba (`_compiled`), or with
+numpy (`_point_vectorised`) beyond `SMALL_N` when numba is not installed. Every path takes its
+Gaussians' exponentials from the C library (`blfmpc.libm`: Python's math, numba's compiled
+math.exp), so the interpreted and compiled loops agree to the last bit, and a run gives the same
+bits on a CPU with AVX-512 (where numpy's own exp differs in the last bit) as on one without;
+tests hold the paths to each other and to finite differences.
 `evaluate` is the same as arrays;
 `potential` and `guidance` are the same formulas for callers that need one.
 
@@ -38,6 +39,7 @@ from blfmpc.errors import ConfigError, require_choice, require_finite, require_p
 from blfmpc.guidance.escape import check_escape
 from blfmpc.guidance.jit import compiled_once, rebound
 from blfmpc.geometry.obstacles import ObstacleSet, measure_aligned, measure_from_offsets, measure_shaped
+from blfmpc.libm import exp, exp1
 
 READINGS = ("exact", "printed")
 ATTRACTIVE = ("quadratic", "conic")
@@ -104,7 +106,7 @@ class FieldState(NamedTuple):
 def _gaussians(ex: np.ndarray, ey: np.ndarray, obs: ObstacleSet):
     """d_e,i (Eq. 3) and E_i = exp(-(d_e,i - R_o,i) / sigma_i), the Gaussian of Eq. (4)."""
     de = measure_from_offsets(ex, ey, obs)
-    return de, np.exp(-(de - obs.R) * obs.inv_sigma)
+    return de, exp(-(de - obs.R) * obs.inv_sigma)
 
 
 def _attraction(exT: float, eyT: float, r_o: float, attractive: str):
@@ -283,9 +285,9 @@ def _with_goal(exT: float, eyT: float, att, rep, V_att: float, V_rep: float, par
 
 
 SMALL_N = 8   # up to this many obstacles a point is evaluated with Python floats (_point_scalar)
-COMPILED_FROM = 4   # from this many obstacles up to SMALL_N that loop runs compiled (`_compiled_numpy_exp`): the
-                    # two compiled calls and one np.exp cost ~4 us whatever N, the interpreted loop ~2.7 us with
-                    # one obstacle and ~7.6 us with eight (measured); below, it stays interpreted (no numba import)
+COMPILED_FROM = 4   # from this many obstacles that loop runs compiled (`_compiled`): a compiled call costs a few us
+                    # whatever N, the interpreted loop ~2.7 us with one obstacle and ~7.6 us with eight
+                    # (measured); below, it stays interpreted (no numba import)
 
 
 class PointField(NamedTuple):
@@ -320,33 +322,12 @@ def _aligned_rows(obs: ObstacleSet, reading: str):
     return rows
 
 
-def _exponents(x, y, rows, des, out, shaped):
-    """The first pass of the compiled loops for few obstacles (`_compiled_numpy_exp`): d_e,i
-    written to ``des[i]`` and the Gaussians' exponents -(d_e,i - R_o,i) / sigma_i to ``out[i]``,
-    for ``rows`` of `_sums_shaped` (``shaped``) or `_sums_aligned`, by the same operations as
-    those loops, so numpy's exp of ``out`` is their E to the last bit."""
-    i = 0
-    for row in rows:
-        ex = row[0] - x
-        ey = row[1] - y
-        if shaped:
-            de = measure_shaped(ex, ey, row[2], row[3], row[4])
-            R, isg = row[5], row[7]
-        else:
-            de = measure_aligned(ex, ey, row[2], row[3])
-            R, isg = row[4], row[6]
-        des[i] = de
-        out[i] = -(de - R) * isg
-        i += 1
-
-
-def _sums_aligned(x, y, rows, des, Es=None):
+def _sums_aligned(x, y, rows, des):
     """The obstacle sums of Eqs. (3), (4), (11) for axis-aligned models at (x, y), one pass over
     ``rows`` (`_aligned_rows`; a tuple of float tuples, or the same as an (N, 11) array for
     the compiled form, `_compiled`), d_e,i written to ``des[i]``. Returns (sum K w_x e_x E,
     sum K w_y e_y E, sum K w_x E, sum K w_y E, the four e dE products of `_guidance`,
-    sum K E, min (d_e - R_o)). Plain loops and floats only, so numba can compile it unchanged.
-    ``Es`` given: d_e,i already in ``des`` and E_i in ``Es`` (`_exponents` and numpy's exp)."""
+    sum K E, min (d_e - R_o)). Plain loops and floats only, so numba can compile it unchanged."""
     s_gx = s_gy = s_kx = s_ky = s_xx = s_xy = s_yx = s_yy = 0.0
     sEK = 0.0
     clear = math.inf
@@ -354,13 +335,9 @@ def _sums_aligned(x, y, rows, des, Es=None):
     for cx, cy, a2, b2, R, K, isg, Kwx, Kwy, ca, cb in rows:
         ex = cx - x
         ey = cy - y
-        if Es is None:
-            de = measure_aligned(ex, ey, a2, b2)
-            E = float(np.exp(-(de - R) * isg))   # numpy's exp, as the vectorised path: libm's differs by an ulp at times
-            des[i] = de
-        else:
-            de = des[i]
-            E = Es[i]
+        de = measure_aligned(ex, ey, a2, b2)
+        E = exp1(-(de - R) * isg)   # the C library's exp, as every path (blfmpc.libm)
+        des[i] = de
         i += 1
         c = de - R
         if c < clear or c != c:   # a NaN propagates, as numpy's min does
@@ -383,13 +360,12 @@ def _sums_aligned(x, y, rows, des, Es=None):
     return s_gx, s_gy, s_kx, s_ky, s_xx, s_xy, s_yx, s_yy, sEK, clear
 
 
-def _sums_shaped(x, y, rows, des, Es=None):
+def _sums_shaped(x, y, rows, des):
     """The obstacle sums of Eqs. (3), (4), (11) for models with any shape matrix A (exact reading;
     `_guidance`'s rotated lines) at (x, y), one pass over ``rows`` (``ObstacleSet.rows``:
     (cx, cy, A11, A12, A22, R, K, 1/sigma) per obstacle, tuples or an (N, 8) array), d_e,i
     written to ``des[i]``. Returns (sum w u_x, sum w u_y, sum w A11, sum w A12, sum w A22, the
-    three w2 u u products, sum K E, min (d_e - R_o)). Numba-compilable as `_sums_aligned`;
-    ``Es`` as there."""
+    three w2 u u products, sum K E, min (d_e - R_o)). Numba-compilable as `_sums_aligned`."""
     s_gx = s_gy = s_w11 = s_w12 = s_w22 = s_xx = s_xy = s_yy = 0.0
     sEK = 0.0
     clear = math.inf
@@ -397,13 +373,9 @@ def _sums_shaped(x, y, rows, des, Es=None):
     for cx, cy, A11, A12, A22, R, K, isg in rows:
         ex = cx - x
         ey = cy - y
-        if Es is None:
-            de = measure_shaped(ex, ey, A11, A12, A22)
-            E = float(np.exp(-(de - R) * isg))
-            des[i] = de
-        else:
-            de = des[i]
-            E = Es[i]
+        de = measure_shaped(ex, ey, A11, A12, A22)
+        E = exp1(-(de - R) * isg)
+        des[i] = de
         i += 1
         c = de - R
         if c < clear or c != c:   # a NaN propagates, as numpy's min does
@@ -429,50 +401,19 @@ _COMPILED: dict = {}
 
 
 def _jitted():
-    """The numba-compiled (``nopython``, cached on disk) `_sums_aligned`, `_sums_shaped` and
-    `_exponents` (with the Eq. (3) helpers), or None when numba is not installed."""
+    """The numba-compiled (``nopython``, cached on disk) `_sums_aligned` and `_sums_shaped`
+    (with the Eq. (3) helpers and the C library's exp), or None when numba is not installed."""
     def build(jit):
-        helpers = {"measure_aligned": jit(measure_aligned), "measure_shaped": jit(measure_shaped)}
-        return (jit(rebound(_sums_aligned, **helpers)), jit(rebound(_sums_shaped, **helpers)),
-                jit(rebound(_exponents, **helpers)))
+        helpers = {"measure_aligned": jit(measure_aligned), "measure_shaped": jit(measure_shaped), "exp1": jit(exp1)}
+        return jit(rebound(_sums_aligned, **helpers)), jit(rebound(_sums_shaped, **helpers))
     return compiled_once(_COMPILED, "jit", build)
 
 
 def _compiled():
-    """(`_sums_aligned`, `_sums_shaped`) compiled by numba (each Gaussian by the compiled exp,
-    libm's), or None when numba is not installed; then many obstacles take the numpy path."""
-    if "sums" not in _COMPILED:
-        j = _jitted()
-        _COMPILED["sums"] = None if j is None else (j[0], j[1])
-    return _COMPILED["sums"]
-
-
-def _compiled_numpy_exp():
-    """(`_sums_aligned`, `_sums_shaped`) as machine code with numpy's exp, or None without
-    numba: the compiled `_exponents` (d_e and the exponents), one numpy exp over them, the
-    compiled sums on those. numpy's exp is the interpreted loop's (element for element the
-    same bits on an array as on one float), so these give the interpreted loop's results to the
-    last bit (tests/test_field_compiled.py), several times faster; `evaluate_point` uses them
-    for up to `SMALL_N` obstacles, where the interpreted loop gave the committed numbers."""
-    if "numpy_exp" not in _COMPILED:
-        j = _jitted()
-        if j is None:
-            _COMPILED["numpy_exp"] = None
-        else:
-            aligned, shaped, exponents = j
-            exp = np.exp
-
-            def sums_aligned(x, y, rows, des):
-                arg = np.empty(len(des))
-                exponents(x, y, rows, des, arg, False)
-                return aligned(x, y, rows, des, exp(arg, out=arg))
-
-            def sums_shaped(x, y, rows, des):
-                arg = np.empty(len(des))
-                exponents(x, y, rows, des, arg, True)
-                return shaped(x, y, rows, des, exp(arg, out=arg))
-            _COMPILED["numpy_exp"] = (sums_aligned, sums_shaped)
-    return _COMPILED["numpy_exp"]
+    """(`_sums_aligned`, `_sums_shaped`) compiled by numba, or None when numba is not installed.
+    Each Gaussian comes from the compiled math.exp, the C library's, as in the interpreted loop,
+    so both give the same bits (tests/test_field_compiled.py)."""
+    return _jitted()
 
 
 def _row_array(obs: ObstacleSet, reading: str) -> np.ndarray:
@@ -494,8 +435,7 @@ def _point_scalar(x: float, y: float, target, obs: ObstacleSet, params: FieldPar
     """Eqs. (3), (4), (11) at one point with one loop over the obstacles in plain floats
     (`_sums_aligned`, `_sums_shaped`): the same formulas and the same order of
     operations as `_gaussians`, `_guidance` and `_potential` (so with one
-    obstacle the results agree to the last bit but for the exponential, libm's against numpy's,
-    which differ by at most one ulp). Interpreted (``compiled=None``) it is several times faster
+    obstacle the results agree to the last bit). Interpreted (``compiled=None``) it is several times faster
     than numpy for few obstacles; ``compiled`` = `_compiled`'s pair runs the same loops as
     machine code for many. Tests hold the paths together (hypothesis) and against finite
     differences."""
@@ -577,16 +517,13 @@ def _point_vectorised(x: float, y: float, target, obs: ObstacleSet, params: Fiel
 
 def evaluate_point(x: float, y: float, target, obs: ObstacleSet, params: FieldParams) -> PointField:
     """V (Eq. 4), the guidance vector and Jacobian (Eq. 11), d_e (Eq. 3) and the clearance at
-    one point, as plain floats (what a controller step needs): for up to `SMALL_N` obstacles
-    the interpreted loop, from `COMPILED_FROM` obstacles compiled with numpy's exp
-    (`_compiled_numpy_exp`, the same bits; interpreted without numba), beyond the compiled loop
-    (numpy's vectorised path without numba)."""
+    one point, as plain floats (what a controller step needs): for fewer than `COMPILED_FROM`
+    obstacles the interpreted loop, from there on the same loop compiled (`_compiled`, the same
+    bits); without numba the interpreted loop up to `SMALL_N` obstacles, numpy's vectorised path
+    beyond."""
     n = len(obs.rows)
-    if n <= SMALL_N:   # the interpreted loop's bits, compiled when numba is there and it pays
-        return _point_scalar(float(x), float(y), target, obs, params,
-                             _compiled_numpy_exp() if n >= COMPILED_FROM else None)
-    compiled = _compiled()
-    if compiled is not None:
+    compiled = _compiled() if n >= COMPILED_FROM else None
+    if compiled is not None or n <= SMALL_N:
         return _point_scalar(float(x), float(y), target, obs, params, compiled)
     return _point_vectorised(float(x), float(y), target, obs, params)
 

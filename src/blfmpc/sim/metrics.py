@@ -11,6 +11,7 @@ from blfmpc.guidance.field import FieldParams, equilibrium_near
 from blfmpc.geometry.obstacles import ObstacleSet, boundary_distance, elliptic_measure
 from blfmpc.sim.simulate import SimResult
 from blfmpc.geometry.world import ConvexPolygon, rectangle_params
+from blfmpc.libm import log
 
 
 def s_index(t: np.ndarray, e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -28,8 +29,7 @@ def s_index(t: np.ndarray, e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray)
     e = np.where(np.abs(e) > np.pi, np.remainder(e + np.pi, 2.0 * np.pi) - np.pi, e)  # exact inside
     w = 0.5 * (e ** 2 + np.asarray(v) ** 2 + np.asarray(omega) ** 2)
     integral = np.concatenate([[0.0], np.cumsum(w[:-1] * np.diff(t))])
-    with np.errstate(divide="ignore"):
-        return np.log(integral)
+    return log(integral)   # the C library's log (blfmpc.libm): the same bits on any CPU; ln 0 = -inf
 
 
 def _time_outside(mask: np.ndarray, dt: float) -> float:
@@ -43,8 +43,7 @@ def s_instant(e_psiG: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarra
     ln(e_psiG^2/2 + v^2/2 + omega^2/2): the only form of S that can "fluctuate" as the paper
     says [11]'s does in Figure 14 (the running integral cannot decrease)."""
     w = 0.5 * (np.asarray(e_psiG) ** 2 + np.asarray(v) ** 2 + np.asarray(omega) ** 2)
-    with np.errstate(divide="ignore"):
-        return np.log(w)
+    return log(w)
 
 
 def settle_time(t: np.ndarray, x: np.ndarray, tol: float) -> float | None:
