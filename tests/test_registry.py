@@ -233,3 +233,20 @@ def test_a_broken_plugin_is_one_line_naming_its_entry_point(monkeypatch):
     with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:toy = 'pkg:Toy': loading it "
                                           r"registered no controller named 'toy'"):
         reg2.entry("toy")
+
+
+def test_every_entry_point_group_the_docs_name_is_one_the_registries_load():
+    """docs/extending.md is what a plugin author writes against: a group it names that the code
+    does not load registers nothing (the TOML tables, the prose and the error it quotes)."""
+    import re
+    from pathlib import Path
+
+    from blfmpc.registry import GROUPS
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "extending.md").read_text()
+    named = set(re.findall(r'entry-points\."([^"]+)"', text))                  # [project.entry-points."g"]
+    named |= set(re.findall(r"entry point ([\w.]+):", text))                    # error: entry point g:<name>
+    for m in re.finditer(r"entry-point groups?((?:\s*(?:,|and)?\s*`[^`]+`)+)", text):   # the groups `a`, `b` and `c`
+        named |= set(re.findall(r"`([^`]+)`", m.group(1)))
+    assert named >= set(GROUPS), f"docs/extending.md never names {sorted(set(GROUPS) - named)}"
+    assert named <= set(GROUPS), f"docs/extending.md names groups the code does not load: {sorted(named - set(GROUPS))}"
