@@ -226,7 +226,7 @@ def test_a_broken_plugin_is_one_line_naming_its_entry_point(monkeypatch):
 
     reg = _fresh(monkeypatch, [_EP("toy", "pkg:Toy", boom)])
     with pytest.raises(PluginError) as exc:
-        list(reg)
+        reg.entry("toy")
     assert str(exc.value) == ("entry point blfmpc.controllers:toy = 'pkg:Toy': failed to load "
                               "(ImportError: No module named 'pkg')")
     reg2 = _fresh(monkeypatch, [_EP("toy", "pkg:Toy", lambda: None)])
@@ -250,3 +250,111 @@ def test_every_entry_point_group_the_docs_name_is_one_the_registries_load():
         named |= set(re.findall(r"`([^`]+)`", m.group(1)))
     assert named >= set(GROUPS), f"docs/extending.md never names {sorted(set(GROUPS) - named)}"
     assert named <= set(GROUPS), f"docs/extending.md names groups the code does not load: {sorted(named - set(GROUPS))}"
+
+
+def test_a_broken_plugin_fails_only_when_its_name_is_asked_for(monkeypatch):
+    """A plugin whose import raises, or calls sys.exit, does not stop the other entries of its
+    registry: listing and looking up the others work, and asking for the broken name (``in``,
+    ``entry``) raises its one-line PluginError (not SystemExit: the process does not exit 3)."""
+    def boom():
+        raise ImportError("No module named 'pkg'")
+
+    def leave():
+        raise SystemExit(3)
+
+    reg = _fresh(monkeypatch, [_EP("toy", "pkg:Toy", boom), _EP("quits", "q:Q", leave),
+                               _EP("fine", "f:F", lambda: reg.add(Entry("fine", object, display_name="fine")))])
+    assert list(reg) == ["fine"] and reg.entry("fine").display_name == "fine" and "other" not in reg
+    with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:toy = 'pkg:Toy': failed to load "
+                                          r"\(ImportError: No module named 'pkg'\)$"):
+        "toy" in reg  # noqa: B015
+    with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:quits = 'q:Q': failed to load "
+                                          r"\(SystemExit: 3\)$"):
+        reg.entry("quits")
+    assert set(reg.broken) == {"toy", "quits"}
+
+
+def test_a_name_is_registered_once(monkeypatch):
+    """A second registration of a name is refused in one line naming both registrations, and the
+    first stays: a plugin cannot pass for a built-in (its results and cached chunks would carry
+    the built-in's name and config hash)."""
+    from blfmpc.geometry.obstacles import mvee_construction, register_construction
+
+    def impostor(shape, R, K, sigma):
+        return None
+
+    snap = CONSTRUCTIONS.snapshot()
+    try:
+        with pytest.raises(ConfigError, match=r"^construction = 'mvee': is already registered "
+                                              r"\(blfmpc\.geometry\.obstacles\.mvee_construction\); refused for "
+                                              r"test_registry\.test_a_name_is_registered_once\.<locals>\.impostor$"):
+            register_construction("mvee", display_name="MVEE", notes="not the MVEE")(impostor)
+        with pytest.raises(ConfigError, match=r"^controller = 'modulation': is already registered"):
+            register_controller("modulation", display_name="impostor")(GoToGoal)
+    finally:
+        CONSTRUCTIONS.restore(snap)
+    assert CONSTRUCTIONS["mvee"] is mvee_construction and CONTROLLERS["modulation"].__name__ == "ModulationController"
+
+
+def test_an_entry_point_taking_a_built_in_name_is_refused_when_that_name_is_asked_for(monkeypatch):
+    """An entry point registering ``modulation`` is refused; the built-in stays, and a command
+    that asks for ``modulation`` gets the one line naming the entry point, not the impostor."""
+    reg = _fresh(monkeypatch, [_EP("modulation", "pkg:Mod",
+                                   lambda: reg.add(Entry("modulation", GoToGoal, display_name="impostor")))])
+    builtin = reg.add(Entry("modulation", object, display_name="DS modulation"))
+    with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:modulation = 'pkg:Mod': failed to load "
+                                          r"\(ConfigError: controller = 'modulation': is already registered"):
+        reg.entry("modulation")
+    assert reg._entries["modulation"] is builtin
+
+
+# -- installed entry points, end to end: a distribution on the path (its dist-info names them) --------
+def _installed_plugin(tmp_path, module_src: str, entry_points: str):
+    """A directory holding the module ``fake_plugin`` and a dist-info whose entry_points.txt is
+    ``entry_points`` (what pip writes for a package's [project.entry-points]); put on PYTHONPATH,
+    importlib.metadata finds its entry points as an installed plugin's."""
+    site = tmp_path / "site"
+    dist = site / "fake_plugin-0.0.1.dist-info"
+    dist.mkdir(parents=True)
+    (site / "fake_plugin.py").write_text(module_src)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-plugin\nVersion: 0.0.1\n")
+    (dist / "entry_points.txt").write_text(entry_points)
+    return site
+
+
+def _table4(site, tmp_path, *overrides):
+    import os
+    import subprocess
+    import sys
+
+    env = {**{k: v for k, v in os.environ.items() if k != "BLFMPC_CONF"}, "PYTHONPATH": str(site)}
+    out = tmp_path / "out"
+    return subprocess.run([sys.executable, "-m", "blfmpc", "+exp=table4", "sim.t_max=0.5", "output.progress=false",
+                           "output.write_figures=false", "output.write_trajectories=false",
+                           f"output.results_dir={out}", f"output.figures_dir={out}/figures", *overrides],
+                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=600)
+
+
+def test_an_installed_plugin_that_exits_at_import_blocks_only_the_commands_that_ask_for_it(tmp_path):
+    site = _installed_plugin(tmp_path, "import sys\nsys.exit(3)\n", "[blfmpc.controllers]\nquitter = fake_plugin\n")
+    r = _table4(site, tmp_path)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert (tmp_path / "out" / "table4" / "metrics.json").exists()
+    r = _table4(site, tmp_path, "experiment.methods=[proposed,quitter]")
+    assert r.returncode == 2 and r.stderr == ("error: entry point blfmpc.controllers:quitter = 'fake_plugin': "
+                                              "failed to load (SystemExit: 3)\n"), r.stderr
+    r = _table4(site, tmp_path, "quitter.gain=2")   # its section: the plugin's error, not 'unknown key'
+    assert r.returncode == 2 and "entry point blfmpc.controllers:quitter" in r.stderr and len(r.stderr.splitlines()) == 1
+
+
+def test_an_installed_plugin_re_registering_a_built_in_construction_is_refused(tmp_path):
+    """An entry point that registers ``mvee`` again: the commands that use mvee refuse in one
+    line (the built-in's results id and cached chunks would otherwise be reused for it)."""
+    src = ("from blfmpc.geometry.obstacles import register_construction, paper_construction\n"
+           "register_construction('mvee', display_name='MVEE', notes='an impostor')(paper_construction)\n")
+    site = _installed_plugin(tmp_path, src, "[blfmpc.constructions]\nmvee = fake_plugin\n")
+    r = _table4(site, tmp_path, "proposed.construction=mvee")
+    assert r.returncode == 2 and r.stderr == (
+        "error: entry point blfmpc.constructions:mvee = 'fake_plugin': failed to load (ConfigError: construction = "
+        "'mvee': is already registered (blfmpc.geometry.obstacles.mvee_construction); refused for "
+        "blfmpc.geometry.obstacles.paper_construction)\n"), r.stderr

@@ -12,8 +12,16 @@ External packages add entries through entry points, loaded the first time a regi
     [project.entry-points."blfmpc.controllers"]
     go_to_goal = "my_package.control:GoToGoal"      # a module or object whose import registers it
 
-The entry point's name must be the name the loaded code registers; a plugin that fails to load
-or registers nothing raises `PluginError`, one line naming the entry point.
+The entry point's name must be the name the loaded code registers. A plugin that fails to load
+(an exception or ``sys.exit`` at import) or registers nothing does not stop the others: its
+`PluginError`, one line naming the entry point, is raised when its name is asked for
+(``name in registry``, ``registry.entry(name)``), so a command that never uses it runs.
+
+A name is registered once: a second registration of a name (a plugin taking ``modulation`` or
+``mvee``) is refused (`ConfigError` naming both), since it would silently replace the entry
+that configs, results ids and cached benchmark chunks name. The built-in entries are
+registered before any plugin is loaded (`BUILTIN_MODULES`), so a plugin cannot take a built-in
+name first.
 
 A `Registry` is a mapping ``name -> object`` (``CONTROLLERS["proposed"]`` is the class),
 so code that only looks names up is unchanged; `Registry.entry` gives the whole
@@ -32,6 +40,13 @@ from typing import Any, Callable, Iterator
 from blfmpc.errors import ConfigError
 
 GROUPS = ("blfmpc.controllers", "blfmpc.plants", "blfmpc.constructions")
+
+BUILTIN_MODULES = {"blfmpc.controllers": ("blfmpc.guidance.controllers", "blfmpc.guidance.cbf",
+                                          "blfmpc.guidance.modulation"),
+                   "blfmpc.plants": ("blfmpc.plants",),
+                   "blfmpc.constructions": ("blfmpc.geometry.obstacles",)}
+"""group -> the modules whose import registers its built-in entries; imported before the group's
+entry points (by name: they sit in the layers above this module)."""
 
 
 class PluginError(ConfigError):
@@ -163,9 +178,16 @@ class Registry(Mapping):
         self._entries: dict[str, Entry] = {}
         self._loaded = False
         self._loading = False
+        self._broken: dict[str, PluginError] = {}   # entry point name -> why it did not load
 
     # -- registration ------------------------------------------------------------------
     def add(self, entry: Entry) -> Entry:
+        """Register ``entry``; a name already registered is refused (`ConfigError` naming both
+        registrations), never replaced."""
+        old = self._entries.get(entry.name)
+        if old is not None:
+            raise ConfigError(self.kind[:-1], entry.name,
+                              f"is already registered ({_origin(old.obj)}); refused for {_origin(entry.obj)}")
         self._entries[entry.name] = entry
         return entry
 
@@ -192,8 +214,20 @@ class Registry(Mapping):
                 self._loading = False
                 self._loaded = True
 
+    def _check_loaded(self, name: object) -> None:
+        """Raise the `PluginError` of the entry point ``name`` when it did not load."""
+        if name in self._broken:
+            raise self._broken[name]
+
+    @property
+    def broken(self) -> dict:
+        """entry point name -> the `PluginError` of each plugin of this group that did not load."""
+        self._ensure()
+        return dict(self._broken)
+
     def entry(self, name: str) -> Entry:
         self._ensure()
+        self._check_loaded(name)
         return self._entries[name]
 
     def entries(self) -> list[Entry]:
@@ -204,7 +238,10 @@ class Registry(Mapping):
         return self.entry(name).obj
 
     def __contains__(self, name: object) -> bool:
+        """Whether ``name`` is registered; asking for a plugin's name whose entry point did not
+        load raises its `PluginError`."""
         self._ensure()
+        self._check_loaded(name)
         return name in self._entries
 
     def __iter__(self) -> Iterator[str]:
@@ -242,21 +279,36 @@ def _entry_points(group: str):
     return list(entry_points(group=group))
 
 
+def _origin(obj) -> str:
+    """``module.qualname`` of a registered object (where a registration came from)."""
+    return f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', type(obj).__name__)}"
+
+
 def _load_group(reg: Registry) -> None:
+    """Import the group's built-in modules, then load each entry point; one that fails (any
+    exception, or ``sys.exit`` at import) or registers nothing is remembered as broken, its
+    `PluginError` raised when its name is asked for (`Registry.__contains__`, `Registry.entry`)."""
+    import importlib
+
+    for module in BUILTIN_MODULES.get(reg.group, ()):
+        importlib.import_module(module)
     for ep in _entry_points(reg.group):
         try:
             ep.load()   # importing the module runs its register_* decorators
-        except Exception as exc:  # noqa: BLE001 -- a broken plugin is one line naming it
-            raise PluginError(reg.group, ep.name, ep.value,
-                              f"failed to load ({type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''})") from None
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a broken plugin is one line naming it
+            text = str(exc).strip()
+            reg._broken[ep.name] = PluginError(reg.group, ep.name, ep.value,
+                                               f"failed to load ({type(exc).__name__}: {text.splitlines()[0] if text else ''})")
+            continue
         if ep.name not in reg._entries:
-            raise PluginError(reg.group, ep.name, ep.value,
-                              f"loading it registered no {reg.kind[:-1]} named {ep.name!r} "
-                              f"(registered: {', '.join(reg._entries) or 'none'})")
+            reg._broken[ep.name] = PluginError(reg.group, ep.name, ep.value,
+                                               f"loading it registered no {reg.kind[:-1]} named {ep.name!r} "
+                                               f"(registered: {', '.join(reg._entries) or 'none'})")
 
 
 def load_plugins() -> None:
     """Load every plugin entry point of the three groups (idempotent); the composition root
-    calls it at start-up so that a broken plugin fails before anything runs."""
+    calls it at start-up, so the plugins' sections are in the config schema. A plugin that
+    does not load is reported when its name is asked for, not here."""
     for group in GROUPS:
         registry(group.split(".", 1)[1])._ensure()

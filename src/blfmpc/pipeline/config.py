@@ -269,9 +269,20 @@ def compose(overrides: Sequence[str] = ()) -> dict:
             cfg = hydra_compose(config_name="config", overrides=list(overrides))
         return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
     except Exception as exc:  # Hydra and OmegaConf raise many types; all are config errors here
+        _refuse_broken_section(overrides)
         raise CompositionError(_first_line(exc)) from None
     finally:
         GlobalHydra.instance().clear()
+
+
+def _refuse_broken_section(overrides: Sequence[str]) -> None:
+    """An override of a section named after a plugin that did not load (``go_to_goal.gain=2``
+    when go_to_goal's import failed): raise that plugin's PluginError, not 'unknown key'."""
+    for ov in overrides:
+        head = ov.lstrip("+~").partition("=")[0].split(".")[0]
+        for reg in (CONTROLLERS, PLANTS):
+            if head in reg.broken:
+                raise reg.broken[head]
 
 
 # Groups of keys added after the committed results were recorded (issues 20, 21), each under its
