@@ -358,3 +358,24 @@ def test_an_installed_plugin_re_registering_a_built_in_construction_is_refused(t
         "error: entry point blfmpc.constructions:mvee = 'fake_plugin': failed to load (ConfigError: construction = "
         "'mvee': is already registered (blfmpc.geometry.obstacles.mvee_construction); refused for "
         "blfmpc.geometry.obstacles.paper_construction)\n"), r.stderr
+
+
+@pytest.mark.parametrize("returned", [None, 1.5, ((1.0, 0.0), (0.0, 1.0))])
+def test_a_construction_that_returns_no_model_is_refused_naming_it(returned):
+    """A construction must return an Ellipse or EllipseModel: None, a float or a bare matrix is
+    one line naming the construction (the config key that chose it on a table), before any run."""
+    from blfmpc.geometry.obstacles import build_model, register_construction
+
+    snap = CONSTRUCTIONS.snapshot()
+    try:
+        register_construction("no_model", display_name="no model", notes="returns no model")(
+            lambda shape, R, K, sigma: returned)
+        with pytest.raises(ConfigError, match=r"^construction = 'no_model': returned .* for a Circle: a construction "
+                                              r"must return an obstacle model, an Ellipse or an EllipseModel"):
+            build_model(Circle((0.0, 0.0), 1.0), "no_model", {"K_o": 80.0, "sigma": 0.25, "R_o": 1.0})
+        with pytest.raises(ConfigError, match=r"^proposed\.construction = 'no_model': returned "):
+            build(compose([*TABLE4, "proposed.construction=no_model",
+                           "experiment.cases=[{name: c, start: [0, 0], target: [8, 8], "
+                           "obstacles: [{type: circle, center: [4, 4], radius: 1}]}]"]))
+    finally:
+        CONSTRUCTIONS.restore(snap)

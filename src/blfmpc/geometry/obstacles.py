@@ -15,7 +15,7 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_finite, require_point, require_positive
+from blfmpc.errors import ConfigError, require_finite, require_point, require_positive, short_repr
 from blfmpc.registry import Entry, registry
 
 
@@ -551,13 +551,22 @@ register_construction("min_circle_classic", display_name="enclosing circle (clas
 
 def build_model(shape, construction: str, defaults) -> "Ellipse | EllipseModel":
     """One shape's model by the named construction; the shape's own K, sigma, R override
-    ``defaults`` (a mapping with K_o, sigma, R_o)."""
+    ``defaults`` (a mapping with K_o, sigma, R_o). What the construction returns must be a
+    model (`Ellipse` or `EllipseModel`: a centre, a shape matrix, R, K and sigma, each checked
+    when it is made); anything else (None, a number, a bare matrix) is a ConfigError naming the
+    construction, not an AttributeError where the field first reads it."""
     if construction not in CONSTRUCTIONS:
         raise ConfigError("construction", construction, f"must be one of {', '.join(CONSTRUCTIONS)}")
     from blfmpc.geometry.world import resolve_gains
 
     g = resolve_gains(shape, defaults)
-    return CONSTRUCTIONS[construction](shape, g["R"], g["K"], g["sigma"])
+    model = CONSTRUCTIONS[construction](shape, g["R"], g["K"], g["sigma"])
+    if not isinstance(model, (Ellipse, EllipseModel)):
+        raise ConfigError("construction", construction,
+                          f"returned {short_repr(model, 40)} ({type(model).__name__}) for a {type(shape).__name__}: "
+                          "a construction must return an obstacle model, an Ellipse or an EllipseModel "
+                          "(centre, shape matrix A, R, K, sigma)")
+    return model
 
 
 def build_models(world, construction: str, defaults) -> ObstacleSet:

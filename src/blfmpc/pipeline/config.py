@@ -388,11 +388,12 @@ class RunSpec:
 
 
 def _scoped(path: str, fn: Callable, *args, **kwargs):
-    """Call ``fn`` and re-raise a ConfigError with its key prefixed by the config path."""
+    """Call ``fn`` and re-raise a ConfigError with its key prefixed by the config path (a key
+    that is the path's last part, ``construction`` under ``proposed.construction``, is the path)."""
     try:
         return fn(*args, **kwargs)
     except ConfigError as exc:
-        key = f"{path}.{exc.key}" if exc.key else path
+        key = f"{path}.{exc.key}" if exc.key and exc.key != path.rsplit(".", 1)[-1] else path
         raise ConfigError(key, exc.value, exc.rule) from None
     except TypeError as exc:  # a wrong argument type reaching a dataclass
         raise ConfigError(path, None, str(exc)) from None
