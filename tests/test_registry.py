@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -379,3 +380,114 @@ def test_a_construction_that_returns_no_model_is_refused_naming_it(returned):
                            "obstacles: [{type: circle, center: [4, 4], radius: 1}]}]"]))
     finally:
         CONSTRUCTIONS.restore(snap)
+
+
+# -- the diagnostics contract -----------------------------------------------------------------------
+class _Noted(GoToGoal):
+    """GoToGoal with a string diagnostic beside its number."""
+
+    diagnostic_names = ("bearing_error", "note")
+
+    def step(self, t, m):
+        cmd, (err,) = super().step(t, m)
+        return cmd, (err, "left" if err > 0 else "right")
+
+
+def test_a_string_diagnostic_not_declared_text_is_refused_at_the_first_step_in_one_line(tmp_path):
+    """Without text_diagnostics the run used to simulate to the end, then fail converting the
+    column to floats (a traceback, a stale lock). The first step is checked: one line naming the
+    controller, the diagnostic and the rule, before the run; declared text, it is a text column."""
+    from blfmpc.pipeline.tables import execute
+
+    snap = CONTROLLERS.snapshot()
+    try:
+        register_controller("noted", params=GoalParams, display_name="noted")(type("Noted", (_Noted,), {}))
+        cfg = compose([*TABLE4, "experiment.methods=[noted]", "sim.t_max=60.0", f"output.results_dir={tmp_path}"])
+        (spec,) = build(cfg)[0]
+        calls = []
+        ctl = spec.make_controller()
+        step = ctl.step
+        ctl.step = lambda t, m: calls.append(t) or step(t, m)
+        with pytest.raises(ConfigError, match=r"^controller noted: diagnostic note = '(left|right)': is text, not a "
+                                              r"number: name it in text_diagnostics \(register_controller\(\.\.\., "
+                                              r"text_diagnostics=\('note',\)\)\)$"):
+            spec.simulate(controller=ctl)
+        assert calls == [0.0]                                  # refused at the first step, not after the run
+        register_controller("noted_text", params=GoalParams, display_name="noted",
+                            text_diagnostics=("note",))(type("NotedText", (_Noted,), {}))
+        out = execute(compose([*TABLE4, "experiment.methods=[noted_text]", "sim.t_max=2.0"]))
+        assert "case1__noted_text" in out["metrics"]
+        res = build(compose([*TABLE4, "experiment.methods=[noted_text]", "sim.t_max=0.5"]))[0][0].simulate()
+        assert set(res.text) == {"note"} and set(res.text["note"]) <= {"left", "right"}
+    finally:
+        CONTROLLERS.restore(snap)
+
+
+@pytest.mark.parametrize("names, text, match", [
+    (("status",), (), r"^controller bad: diagnostic_names = 'status': is the solver's status word, recorded as the "
+                      r"text column solver_status: add it to text_diagnostics"),
+    (("x", "e"), (), r"^controller bad: diagnostic_names\[0\] = 'x': is a column every run has"),
+    (("solver_status",), ("solver_status",), r"^controller bad: diagnostic_names\[0\] = 'solver_status': is a column"),
+    (("e", "e"), (), r"^controller bad: diagnostic_names\[1\] = 'e': is named twice"),
+    (("e",), ("note",), r"^controller bad: text_diagnostics = 'note': is not one of diagnostic_names \(e\)$"),
+    (("my col",), (), r"^controller bad: diagnostic_names\[0\] = 'my col': must be an identifier"),
+])
+def test_a_controller_whose_diagnostics_break_the_contract_is_refused_at_registration(names, text, match):
+    snap = CONTROLLERS.snapshot()
+    try:
+        cls = type("Bad", (GoToGoal,), {"diagnostic_names": names, "text_diagnostics": text})
+        with pytest.raises(ConfigError, match=match):
+            register_controller("bad", display_name="bad")(cls)
+        assert "bad" not in CONTROLLERS
+    finally:
+        CONTROLLERS.restore(snap)
+
+
+def test_a_step_that_returns_the_wrong_number_of_diagnostics_is_refused_at_the_first_step():
+    from blfmpc.sim.simulate import simulate
+    from blfmpc.pipeline.config import paper_params
+    from blfmpc.plants import Unicycle
+    from blfmpc.geometry.world import World
+
+    ctl = type("Short", (GoToGoal,), {"diagnostic_names": ("bearing_error", "other")})((3.0, 4.0), GoalParams())
+    with pytest.raises(ConfigError, match=r"^controller Short: diagnostics = \(.*\): has 1 values for the 2 names "
+                                          r"of diagnostic_names \(bearing_error, other\)$"):
+        simulate(World((0.0, 0.0, 0.0), (3.0, 4.0), ()), Unicycle(), ctl, paper_params(["sim.t_max=1"])["sim"])
+
+
+def test_an_installed_controller_with_an_undeclared_text_diagnostic_is_one_line_and_leaves_nothing(tmp_path):
+    src = '''
+import math
+import re
+from blfmpc.guidance.controllers import register_controller
+
+
+@register_controller("noted", display_name="noted")
+class Noted:
+    """Steer at the target; records which side it turns to, as text."""
+
+    measurement_names = ("x", "y", "psi")
+    diagnostic_names = ("bearing_error", "note")
+
+    def __init__(self, target):
+        self.target = target
+
+    @classmethod
+    def from_config(cls, section, target, models, lib):
+        return cls(target)
+
+    def reset(self):
+        pass
+
+    def step(self, t, m):
+        err = math.remainder(math.atan2(self.target[1] - m[1], self.target[0] - m[0]) - m[2], 2 * math.pi)
+        return (0.5, 2.0 * err), (err, "left" if err > 0 else "right")
+'''
+    site = _installed_plugin(tmp_path, src, "[blfmpc.controllers]\nnoted = fake_plugin\n")
+    r = _table4(site, tmp_path, "experiment.methods=[noted]", "sim.t_max=60")
+    assert r.returncode == 2, r.stderr
+    assert re.fullmatch(r"error: controller noted: diagnostic note = '(left|right)': is text, not a number: name it "
+                        r"in text_diagnostics \(register_controller\(\.\.\., text_diagnostics=\('note',\)\)\)\n",
+                        r.stderr), r.stderr
+    left = {str(p.relative_to(tmp_path)) for p in (tmp_path / "out").rglob("*")}
+    assert left <= {"out/table4", "out/table4/.lock"}, left   # nothing written (the lock file stays, as after any run)

@@ -74,7 +74,8 @@ class Entry:
     display_name: how tables, legends and benchmark notes name it;
     notes: one sentence on what it is (the benchmark's construction notes);
     extra: kind-specific declarations (controllers: ``reads_eq11``, ``diagnostics``,
-    ``metrics``, ``models``; see ``blfmpc.guidance.controllers.register_controller``)."""
+    ``text_diagnostics``, ``metrics``, ``models``; see
+    ``blfmpc.guidance.controllers.register_controller``)."""
 
     name: str
     obj: Any

@@ -17,7 +17,12 @@ section, display name, whether it reads Eq. 11, its diagnostics and metrics) has
   `blfmpc.pipeline.config.library_params`);
 * ``measurement_names`` (the plant states it reads, in order) and ``diagnostic_names``;
 * ``reset()`` and ``step(t, measurement) -> ((v, omega), diagnostics)``, diagnostics a
-  NamedTuple whose fields become trajectory columns (string fields go to ``text`` columns);
+  tuple (a NamedTuple, say) with one value per name of ``diagnostic_names``, each a trajectory
+  column: a number, or a string for the names of ``text_diagnostics`` (``text`` columns; the
+  text diagnostic ``status`` is the solver's status word, the column ``solver_status``). The
+  names are checked at registration (`check_diagnostic_names`), the values at the first step
+  (`check_step_output`): a string where a number belongs is refused before the run, not when
+  its columns are stacked at the end;
 * optionally ``held(t, measurement, diagnostics)`` (the diagnostics to record on rows where
   the command is held, ``sim.control_dt`` > dt) and ``at_rest(measurement, tol) -> bool``
   (the stall rule: the field that steers it is at a stable equilibrium, |guidance| < tol).
@@ -46,10 +51,78 @@ CONTROLLERS = registry("controllers")
 gives the registration: parameters, section, display name, what it reads and records)."""
 
 
+RESERVED_COLUMNS = ("t", "d", "x", "y", "psi", "v_cmd", "omega_cmd", "solver_status")
+"""Trajectory columns a diagnostic may not be named: time, the distance to the target, the states
+every plant has, the command columns of a plant whose inputs are not (v, omega), and the column
+the text diagnostic ``status`` is recorded as (a diagnostic of such a name would be dropped or
+would overwrite the column)."""
+
+
+def check_diagnostic_names(name: str, diagnostics: Sequence[str], text: Sequence[str]) -> None:
+    """The diagnostics controller ``name`` declares: distinct identifiers, none of
+    `RESERVED_COLUMNS`; ``text`` (the string-valued ones) among them; ``status``, the solver's
+    status word recorded as ``solver_status``, only as text. ConfigError naming the first wrong one."""
+    key = f"controller {name}: diagnostic_names"
+    for i, d in enumerate(diagnostics):
+        if not isinstance(d, str) or not d.isidentifier():
+            raise ConfigError(f"{key}[{i}]", d, "must be an identifier (it names a trajectory column)")
+        if d in diagnostics[:i]:
+            raise ConfigError(f"{key}[{i}]", d, "is named twice (one column per name)")
+        if d in RESERVED_COLUMNS:
+            raise ConfigError(f"{key}[{i}]", d, f"is a column every run has ({', '.join(RESERVED_COLUMNS)}): rename it")
+    for d in text:
+        if d not in diagnostics:
+            raise ConfigError(f"controller {name}: text_diagnostics", d, f"is not one of diagnostic_names "
+                                                                         f"({', '.join(diagnostics) or 'none'})")
+    if "status" in diagnostics and "status" not in text:
+        raise ConfigError(f"{key}", "status", "is the solver's status word, recorded as the text column solver_status: "
+                                              "add it to text_diagnostics, or give a number another name")
+
+
+def _real(value) -> bool:
+    """A value a float column holds: a number, a bool or None (NaN)."""
+    return value is None or isinstance(value, (int, float, np.integer, np.floating, np.bool_))
+
+
+def check_step_output(controller, command, diagnostics, names: Sequence[str], text: Sequence[str],
+                      skip: Sequence[str] = ()) -> None:
+    """What ``controller.step`` returned at the first step, against its interface: ``command`` a
+    pair (v, omega) of numbers, ``diagnostics`` one value per name of ``names``, a string for
+    those of ``text`` and for the others a number (a bool; None, recorded as NaN); those of
+    ``skip`` are not recorded.
+    ConfigError naming the controller, the diagnostic and the rule."""
+    cname = getattr(controller, "registered_name", type(controller).__name__)
+    try:
+        pair = tuple(command)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2 or not all(c is not None and _real(c) for c in pair):
+        raise ConfigError(f"controller {cname}: command", command, "must be a pair (v, omega) of numbers")
+    try:
+        values = tuple(diagnostics)
+    except TypeError:
+        raise ConfigError(f"controller {cname}: diagnostics", diagnostics,
+                          f"must be a tuple of {len(names)} values, one per name of diagnostic_names") from None
+    if len(values) != len(names):
+        raise ConfigError(f"controller {cname}: diagnostics", diagnostics,
+                          f"has {len(values)} values for the {len(names)} names of diagnostic_names "
+                          f"({', '.join(names) or 'none'})")
+    for n, v in zip(names, values):
+        if n in skip:
+            continue
+        if n in text and not isinstance(v, str):
+            raise ConfigError(f"controller {cname}: diagnostic {n}", v, "is declared in text_diagnostics, so must be a string")
+        if n not in text and not _real(v):
+            rule = (f"is text, not a number: name it in text_diagnostics (register_controller(..., "
+                    f"text_diagnostics=({n!r},)))" if isinstance(v, str) else
+                    "must be a number, or a string named in text_diagnostics")
+            raise ConfigError(f"controller {cname}: diagnostic {n}", v, rule)
+
+
 def register_controller(name: str, *, params: type | None = None, section: str | None = None,
                         display_name: str | None = None, reads_eq11: bool = False,
-                        diagnostics: Sequence[str] | None = None, metrics: Sequence[str] = (),
-                        models: str = "proposed"):
+                        diagnostics: Sequence[str] | None = None, text_diagnostics: Sequence[str] | None = None,
+                        metrics: Sequence[str] = (), models: str = "proposed"):
     """Class decorator: make a controller available as an experiment method and benchmark
     controller ``name``.
 
@@ -60,7 +133,9 @@ def register_controller(name: str, *, params: type | None = None, section: str |
     figure legends; reads_eq11: it steers by the guidance vector of Eq. (11), so an experiment's
     ``readings`` axis multiplies its runs (a method that does not read Eq. 11 runs once);
     diagnostics: the trajectory columns it records (default: the class's
-    ``diagnostic_names``); metrics: the metric names it adds beyond those its diagnostics give;
+    ``diagnostic_names``); text_diagnostics: those of them whose values are strings (default: the
+    class's ``text_diagnostics``, else none), both checked by `check_diagnostic_names`;
+    metrics: the metric names it adds beyond those its diagnostics give;
     models: whose obstacle models it steers with on a paper table (``proposed``: the configured
     ``proposed.construction``, the paper ellipses; ``baseline``: the baseline's circles)."""
     if params is not None and section is None:
@@ -68,11 +143,14 @@ def register_controller(name: str, *, params: type | None = None, section: str |
 
     def deco(cls):
         diag = tuple(diagnostics if diagnostics is not None else getattr(cls, "diagnostic_names", ()))
+        text = tuple(text_diagnostics if text_diagnostics is not None else getattr(cls, "text_diagnostics", ()))
+        check_diagnostic_names(name, diag, text)
         CONTROLLERS.add(Entry(name, cls, params_cls=params, section=section, display_name=display_name or name,
                               notes=(cls.__doc__ or "").strip().split("\n")[0],
-                              extra={"reads_eq11": bool(reads_eq11), "diagnostics": diag,
+                              extra={"reads_eq11": bool(reads_eq11), "diagnostics": diag, "text_diagnostics": text,
                                      "metrics": tuple(metrics), "models": models}))
         cls.registered_name = name
+        cls.text_diagnostics = text   # what blfmpc.sim.simulate reads from the controller
         return cls
     return deco
 

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from blfmpc.errors import ConfigError, require_choice, require_finite, require_positive
+from blfmpc.guidance.controllers import check_step_output
 from blfmpc.plants import INTEGRATORS, IdentityLoop, Unicycle, stepper
 from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.geometry.world import Circle, World
@@ -171,6 +172,8 @@ def simulate(world: World, plant, controller, settings: SimSettings, inner_loop=
         meas = state if direct else state[midx]
         if k % hold == 0 or diag is None:
             cmd, diag = controller.step(t, meas)
+            if k == 0:   # the interface, checked once before the run rather than when its columns are stacked
+                check_step_output(controller, cmd, diag, dnames, text_names, skip=taken)
             for j, arr in txt:
                 arr[k] = diag[j]
         elif held is not None:
