@@ -450,7 +450,7 @@ def test_a_step_that_returns_the_wrong_number_of_diagnostics_is_refused_at_the_f
     from blfmpc.geometry.world import World
 
     ctl = type("Short", (GoToGoal,), {"diagnostic_names": ("bearing_error", "other")})((3.0, 4.0), GoalParams())
-    with pytest.raises(ConfigError, match=r"^controller Short: diagnostics = \(.*\): has 1 values for the 2 names "
+    with pytest.raises(ConfigError, match=r"^controller \w+: diagnostics = \(.*\): has 1 values for the 2 names "
                                           r"of diagnostic_names \(bearing_error, other\)$"):
         simulate(World((0.0, 0.0, 0.0), (3.0, 4.0), ()), Unicycle(), ctl, paper_params(["sim.t_max=1"])["sim"])
 
@@ -491,3 +491,53 @@ class Noted:
                         r.stderr), r.stderr
     left = {str(p.relative_to(tmp_path)) for p in (tmp_path / "out").rglob("*")}
     assert left <= {"out/table4", "out/table4/.lock"}, left   # nothing written (the lock file stays, as after any run)
+
+
+# -- settings a controller does not read ------------------------------------------------------------
+UNREAD = ["field.escape=vortex", "field.goal_factor=2", "field.attractive=conic", "field.reading=printed",
+          "field.r_o=2.0", "speed.turn_limit=0.2", "escape.vortex_gain=3.0",
+          "field.escape=roadmap escape.plan_margin=0.5 escape.plan_lookahead=2.0"]
+
+
+@pytest.mark.parametrize("method", ["modulation", "cbf_qp"])
+@pytest.mark.parametrize("setting", UNREAD)
+def test_a_peer_refuses_the_field_settings_it_does_not_read(method, setting):
+    """modulation and cbf_qp steer by their own laws: the paper field's settings (remedy, goal
+    factor, attractive form, roadmap), the turn-feasible cut and the remedies' gains would leave
+    their runs identical to the plain ones, so a table refuses them in one line naming the key."""
+    key = setting.split()[0].split("=")[0]
+    with pytest.raises(ConfigError, match=rf"^{re.escape(key)} = .*: is read only by baseline, proposed.*; "
+                                          rf"controller {method} ignores it \(leave it at "):
+        build(compose([*TABLE4, f"experiment.methods=[{method}]", *setting.split()]))
+    ids = [r.run_id for r in build(compose([*TABLE4, "experiment.methods=[proposed]", *setting.split()]))[0]]
+    assert ids == ["case1__proposed__" + ("printed" if "printed" in setting else "exact")]   # the field controllers read it
+
+
+def test_a_peer_takes_the_speed_law_and_its_own_section(go_to_goal):
+    for method, own in (("modulation", "modulation.rho=2.0"), ("cbf_qp", "cbf_qp.alpha=2.0")):
+        (spec,) = build(compose([*TABLE4, f"experiment.methods=[{method}]", "speed.v_max=0.4", own]))[0]
+        assert spec.make_controller().speed.v_max == 0.4
+    with pytest.raises(ConfigError, match=r"^speed\.v_max = 0\.4: is read only by baseline, cbf_qp, modulation, proposed; "
+                                          r"controller go_to_goal ignores it"):
+        build(compose([*TABLE4, "experiment.methods=[go_to_goal]", "speed.v_max=0.4"]))   # declares no reads
+
+
+def test_a_benchmark_arm_refuses_what_its_controller_does_not_read():
+    from blfmpc.pipeline.benchmark.plan import make_plan
+    from blfmpc.pipeline.benchmark.spec import compose_benchmark
+
+    arms = ("benchmark.arms=[{name: m, construction: mvee, controller: modulation, overrides: []},"
+            "{name: mv, construction: mvee, controller: modulation, overrides: ['field.escape=vortex']}]")
+    with pytest.raises(ConfigError, match=r"^benchmark\.arms\[1\]\(mv\): field\.escape = 'vortex': is read only by "
+                                          r"baseline, proposed; controller modulation ignores it"):
+        make_plan(compose_benchmark(["benchmark.n_scenarios=2", arms]))
+
+
+def test_what_a_controller_reads_is_declared_with_names_of_the_shared_sections():
+    snap = CONTROLLERS.snapshot()
+    try:
+        for reads, bad in (((("fields",)), "fields"), (("speed.vmax",), "speed.vmax"), ("speed", "speed")):
+            with pytest.raises(ConfigError, match=rf"^controller r: reads = {re.escape(repr(bad))}: must be"):
+                register_controller("r", display_name="r", reads=reads)(GoToGoal)
+    finally:
+        CONTROLLERS.restore(snap)

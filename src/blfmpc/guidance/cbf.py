@@ -57,7 +57,7 @@ from blfmpc.errors import (ConfigError, require_instance, require_keys, require_
                            require_positive)
 from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.guidance.jit import compiled_once
-from blfmpc.guidance.controllers import (SpeedParams, obstacle_models, refuse_turn_limit, register_controller, speed_law,
+from blfmpc.guidance.controllers import (SPEED_LAW, SpeedParams, obstacle_models, register_controller, speed_law,
                                          turn_law)
 
 INF = 1e30            # DAQP's infinite bound
@@ -352,7 +352,7 @@ class CBFFilter:
             "optimal", h, clear
 
 
-@register_controller("cbf_qp", params=CBFParams, section="cbf_qp", display_name="CBF-QP filter")
+@register_controller("cbf_qp", params=CBFParams, section="cbf_qp", display_name="CBF-QP filter", reads=SPEED_LAW)
 class CBFController:
     """The CBF-QP safety filter as a controller (interface of blfmpc.guidance.controllers):
     the go-to-goal nominal command (`nominal`) filtered by `CBFFilter` with one
@@ -382,7 +382,6 @@ class CBFController:
         params = section if isinstance(section, CBFParams) else (lib.get("cbf_qp") if not section else None)
         if not isinstance(params, CBFParams):
             params = CBFParams.from_section(section or {})
-        refuse_turn_limit(lib["speed"], "cbf_qp")
         return cls(target, models, lib["speed"], params)
 
     @property

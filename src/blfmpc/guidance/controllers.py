@@ -119,8 +119,36 @@ def check_step_output(controller, command, diagnostics, names: Sequence[str], te
             raise ConfigError(f"controller {cname}: diagnostic {n}", v, rule)
 
 
+SHARED_SECTIONS = ("field", "speed", "escape")
+"""The config sections any controller may read beside its own: the guidance field of Eq. (11),
+the speed law of Eq. (10) and the local-minimum remedy. A controller declares what it reads of
+them (``register_controller(..., reads=...)``) and a setting it does not read is refused when
+it differs from conf/config.yaml (`blfmpc.pipeline.config.refuse_unread`): ignored, it would give
+the plain run's result under another name. (mpc's bounds are not among them: every run's
+metrics read mpc.eps_max and mpc.omega_max; a controller's own section is its own.)"""
+
+SPEED_LAW = ("speed.K_u", "speed.v_max", "speed.n", "speed.L")
+"""The keys of Eq. (10)'s speed law without the turn-feasible cut (speed.turn_limit), which
+bounds the field's psidot_G of Eqs. (12)-(13) and so is read only by the field controllers."""
+
+
+def check_reads(name: str, reads: Sequence[str]) -> tuple[str, ...]:
+    """``reads`` as a tuple: each a section of `SHARED_SECTIONS` (all its keys) or
+    ``section.key`` with a key of that section's parameters; ConfigError naming the first that is not."""
+    if isinstance(reads, str):
+        raise ConfigError(f"controller {name}: reads", reads, 'must be a list of sections or "section.key" names')
+    keys = {"field": FieldParams, "speed": SpeedParams, "escape": EscapeParams}
+    for r in reads:
+        section, _, key = str(r).partition(".")
+        if section not in SHARED_SECTIONS or (key and key not in keys[section].__dataclass_fields__):
+            raise ConfigError(f"controller {name}: reads", r, f"must be one of {', '.join(SHARED_SECTIONS)} or "
+                                                              "section.key with a key of that section")
+    return tuple(reads)
+
+
 def register_controller(name: str, *, params: type | None = None, section: str | None = None,
                         display_name: str | None = None, reads_eq11: bool = False,
+                        reads: Sequence[str] = (),
                         diagnostics: Sequence[str] | None = None, text_diagnostics: Sequence[str] | None = None,
                         metrics: Sequence[str] = (), models: str = "proposed"):
     """Class decorator: make a controller available as an experiment method and benchmark
@@ -132,7 +160,9 @@ def register_controller(name: str, *, params: type | None = None, section: str |
     ``section`` argument and ``lib["controllers"][name]``; display_name: its name in tables and
     figure legends; reads_eq11: it steers by the guidance vector of Eq. (11), so an experiment's
     ``readings`` axis multiplies its runs (a method that does not read Eq. 11 runs once);
-    diagnostics: the trajectory columns it records (default: the class's
+    reads: what it reads of `SHARED_SECTIONS` (a section, all its keys, or ``section.key``;
+    default: nothing), checked by `check_reads`: a setting of those sections it does not read
+    is refused when it differs from conf/config.yaml; diagnostics: the trajectory columns it records (default: the class's
     ``diagnostic_names``); text_diagnostics: those of them whose values are strings (default: the
     class's ``text_diagnostics``, else none), both checked by `check_diagnostic_names`;
     metrics: the metric names it adds beyond those its diagnostics give;
@@ -147,7 +177,8 @@ def register_controller(name: str, *, params: type | None = None, section: str |
         check_diagnostic_names(name, diag, text)
         CONTROLLERS.add(Entry(name, cls, params_cls=params, section=section, display_name=display_name or name,
                               notes=(cls.__doc__ or "").strip().split("\n")[0],
-                              extra={"reads_eq11": bool(reads_eq11), "diagnostics": diag, "text_diagnostics": text,
+                              extra={"reads_eq11": bool(reads_eq11), "reads": check_reads(name, reads),
+                                     "diagnostics": diag, "text_diagnostics": text,
                                      "metrics": tuple(metrics), "models": models}))
         cls.registered_name = name
         cls.text_diagnostics = text   # what blfmpc.sim.simulate reads from the controller
@@ -209,15 +240,6 @@ def turn_feasible_speed(v: float, omega_G: float, limit: float) -> tuple[float, 
         return v, omega_G
     s = limit / a
     return v * s, omega_G * s
-
-
-def refuse_turn_limit(speed: "SpeedParams", controller: str) -> None:
-    """``speed.turn_limit`` bounds psidot_G of Eqs. (12)-(13), the field controllers' guidance
-    turn rate (`turn_feasible_speed`); a controller that steers by another law would ignore it,
-    so it refuses the key instead (ConfigError naming key, value and rule)."""
-    if speed.turn_limit is not None:
-        raise ConfigError("speed.turn_limit", speed.turn_limit,
-                          f"is used only by the field controllers (proposed, baseline); controller {controller} ignores it")
 
 
 def turn_law(e_psiG: float, omega_G: float, K_w: float) -> float:
@@ -403,7 +425,7 @@ class ProposedParams:
 
 
 @register_controller("proposed", params=ProposedParams, section="heading", display_name="proposed",
-                     reads_eq11=True, metrics=GUIDED_METRICS)
+                     reads_eq11=True, reads=SHARED_SECTIONS, metrics=GUIDED_METRICS)
 class ProposedController(_GuidedController):
     """Eq. (10): speed law with p_L, stop-and-turn branch for |e_psiG| >= switch, else
     omega = omega_G + dw from the heading MPC (Eq. 6).
@@ -500,7 +522,7 @@ class BaselineParams:
 
 
 @register_controller("baseline", params=BaselineParams, section="baseline", display_name="[11]",
-                     reads_eq11=True, metrics=GUIDED_METRICS, models="baseline")
+                     reads_eq11=True, reads=SHARED_SECTIONS, metrics=GUIDED_METRICS, models="baseline")
 class BaselineController(_GuidedController):
     """The circular-BLF controller of [11] as the paper describes it: the same guidance and
     speed law, equivalent circles for obstacles, heading by `BaselineParams`'s law."""

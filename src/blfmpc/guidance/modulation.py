@@ -65,9 +65,8 @@ import numpy as np
 
 from blfmpc.errors import ConfigError, require_bool, require_instance, require_keys, require_point, require_positive
 from blfmpc.geometry.obstacles import ObstacleSet
-from blfmpc.guidance.controllers import (SOLVE_NONE, Control, ProposedController, ProposedParams, SpeedParams,
-                                         refuse_turn_limit,
-                                         obstacle_models, register_controller, speed_law)
+from blfmpc.guidance.controllers import (SOLVE_NONE, SPEED_LAW, Control, ProposedController, ProposedParams,
+                                         SpeedParams, obstacle_models, register_controller, speed_law)
 from blfmpc.guidance.field import stable_jacobian
 from blfmpc.guidance.jit import compiled_once, rebound
 from blfmpc.guidance.mpc import HeadingMPC, MPCParams
@@ -491,7 +490,8 @@ def modulated_velocity(x: float, y: float, target: Sequence[float], obs: Obstacl
 # ----------------------------------------------------------------------------------------
 # The controller
 # ----------------------------------------------------------------------------------------
-@register_controller("modulation", params=ModulationParams, section="modulation", display_name="DS modulation")
+@register_controller("modulation", params=ModulationParams, section="modulation", display_name="DS modulation",
+                     reads=SPEED_LAW)
 class ModulationController(ProposedController):
     """The modulated direction followed by the proposed method's heading law and speed law:
     psi_G = the direction of g (`modulated_point`), d_G = |g|, omega_G = grad psi_G .
@@ -537,7 +537,6 @@ class ModulationController(ProposedController):
         params = section if isinstance(section, ModulationParams) else (lib.get("modulation") if not section else None)
         if not isinstance(params, ModulationParams):
             params = ModulationParams.from_section(section or {})
-        refuse_turn_limit(lib["speed"], "modulation")
         mp: MPCParams = lib["mpc"]
         return cls(target, models, lib["speed"], lib["proposed"], mp, params, HeadingMPC(mp))
 

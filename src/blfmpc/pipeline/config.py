@@ -16,6 +16,7 @@ construction it names (``proposed.construction``, ``baseline.construction``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import typing
@@ -27,7 +28,7 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 import numpy as np
 from omegaconf import MISSING
 
-from blfmpc.guidance.controllers import CONTROLLERS, BaselineParams, ProposedParams, SpeedParams
+from blfmpc.guidance.controllers import CONTROLLERS, SHARED_SECTIONS, BaselineParams, ProposedParams, SpeedParams
 from blfmpc.guidance.escape import EscapeParams, check_escape
 from blfmpc.errors import (ANGLE_LIMIT, CompositionError, ConfigError, require_angle, require_bool, require_point,
                      require_positive)
@@ -335,6 +336,36 @@ def recorded_view(cfg: Mapping, drop: Sequence[str] = ()) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=4)
+def _conf_defaults(conf: str) -> dict:
+    """section -> its keys' values in ``<conf>/config.yaml`` for the sections of `SHARED_SECTIONS`."""
+    from omegaconf import OmegaConf
+
+    raw = OmegaConf.to_container(OmegaConf.load(Path(conf) / "config.yaml"))
+    return {s: dict(raw.get(s) or {}) for s in SHARED_SECTIONS}
+
+
+def refuse_unread(controller: str, cfg: Mapping) -> None:
+    """Refuse a setting of `SHARED_SECTIONS` that ``controller`` does not read (its registry
+    entry's ``reads``) when it differs from conf/config.yaml's: such a run would be the plain
+    run under another name (``field.escape=vortex`` for modulation, ``speed.turn_limit`` for
+    cbf_qp). ConfigError naming the key, its value and the controllers that read it."""
+    reads = CONTROLLERS.entry(controller).extra.get("reads", ())
+    defaults = _conf_defaults(str(conf_dir()))
+    for section in SHARED_SECTIONS:
+        if section in reads:
+            continue
+        for key, value in _section(cfg, section).items():
+            default = defaults[section].get(key)
+            if f"{section}.{key}" in reads or _is_off(value, default):
+                continue
+            readers = sorted(e.name for e in CONTROLLERS.entries()
+                             if section in e.extra.get("reads", ()) or f"{section}.{key}" in e.extra.get("reads", ()))
+            raise ConfigError(f"{section}.{key}", value,
+                              f"is read only by {', '.join(readers) or 'no controller'}; controller {controller} "
+                              f"ignores it (leave it at {default!r} for {controller})")
+
+
 def paper_params(overrides: Sequence[str] = ()) -> dict:
     """The library parameter objects of conf/config.yaml (Table 1), with optional overrides:
     ``field``, ``speed``, ``proposed``, ``mpc``, ``sim``, ``baseline`` (dataclasses), the
@@ -591,6 +622,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
         if m not in METHODS and m not in CONTROLLERS:
             raise ConfigError(f"experiment.methods[{i}]", m,
                               f"must be one of {', '.join(sorted(set(METHODS) | set(CONTROLLERS)))}")
+        refuse_unread(METHODS[m][0] if m in METHODS else m, cfg)
     for i, r in enumerate(readings):
         if r not in READINGS:
             raise ConfigError(f"experiment.readings[{i}]", r, f"must be one of {', '.join(READINGS)}")

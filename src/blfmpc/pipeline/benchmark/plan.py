@@ -54,7 +54,7 @@ def make_plan(cfg: dict) -> Plan:
     """Validate everything (ConfigError / CompositionError on bad input) and fix the plan;
     writes nothing."""
     from blfmpc.pipeline.bench_run import arm_config, safety_predicate, shape_of
-    from blfmpc.pipeline.config import library_params
+    from blfmpc.pipeline.config import library_params, refuse_unread
     from blfmpc.errors import ConfigError
     from blfmpc.pipeline.io import dumps_json
     from blfmpc.pipeline.paths import work_tree
@@ -74,6 +74,7 @@ def make_plan(cfg: dict) -> Plan:
         acfg = arm_config(cfg, arm, "benchmark.arms")
         try:
             library_params(acfg)
+            refuse_unread(arm["controller"], acfg)
             if plant == "marine":   # the hull's section (robust, current, ...) is not in library_params
                 from blfmpc.plants.marine import marine_params
 
