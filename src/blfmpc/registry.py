@@ -298,8 +298,8 @@ def _load_group(reg: Registry) -> None:
             ep.load()   # importing the module runs its register_* decorators
         except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a broken plugin is one line naming it
             text = str(exc).strip()
-            reg._broken[ep.name] = PluginError(reg.group, ep.name, ep.value,
-                                               f"failed to load ({type(exc).__name__}: {text.splitlines()[0] if text else ''})")
+            first = text.splitlines()[0] if text else ""
+            reg._broken[ep.name] = PluginError(reg.group, ep.name, ep.value, f"failed to load ({type(exc).__name__}: {first})")
             continue
         if ep.name not in reg._entries:
             reg._broken[ep.name] = PluginError(reg.group, ep.name, ep.value,

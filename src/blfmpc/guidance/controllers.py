@@ -111,7 +111,8 @@ def check_step_output(controller, command, diagnostics, names: Sequence[str], te
         if n in skip:
             continue
         if n in text and not isinstance(v, str):
-            raise ConfigError(f"controller {cname}: diagnostic {n}", v, "is declared in text_diagnostics, so must be a string")
+            raise ConfigError(f"controller {cname}: diagnostic {n}", v,
+                              "is declared in text_diagnostics, so must be a string")
         if n not in text and not _real(v):
             rule = (f"is text, not a number: name it in text_diagnostics (register_controller(..., "
                     f"text_diagnostics=({n!r},)))" if isinstance(v, str) else
@@ -162,9 +163,10 @@ def register_controller(name: str, *, params: type | None = None, section: str |
     ``readings`` axis multiplies its runs (a method that does not read Eq. 11 runs once);
     reads: what it reads of `SHARED_SECTIONS` (a section, all its keys, or ``section.key``;
     default: nothing), checked by `check_reads`: a setting of those sections it does not read
-    is refused when it differs from conf/config.yaml; diagnostics: the trajectory columns it records (default: the class's
-    ``diagnostic_names``); text_diagnostics: those of them whose values are strings (default: the
-    class's ``text_diagnostics``, else none), both checked by `check_diagnostic_names`;
+    is refused when it differs from conf/config.yaml; diagnostics: the trajectory columns it
+    records (default: the class's ``diagnostic_names``); text_diagnostics: those of them whose
+    values are strings (default: the class's ``text_diagnostics``, else none), both checked by
+    `check_diagnostic_names`;
     metrics: the metric names it adds beyond those its diagnostics give;
     models: whose obstacle models it steers with on a paper table (``proposed``: the configured
     ``proposed.construction``, the paper ellipses; ``baseline``: the baseline's circles)."""
