@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -226,10 +227,317 @@ def test_a_broken_plugin_is_one_line_naming_its_entry_point(monkeypatch):
 
     reg = _fresh(monkeypatch, [_EP("toy", "pkg:Toy", boom)])
     with pytest.raises(PluginError) as exc:
-        list(reg)
+        reg.entry("toy")
     assert str(exc.value) == ("entry point blfmpc.controllers:toy = 'pkg:Toy': failed to load "
                               "(ImportError: No module named 'pkg')")
     reg2 = _fresh(monkeypatch, [_EP("toy", "pkg:Toy", lambda: None)])
     with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:toy = 'pkg:Toy': loading it "
                                           r"registered no controller named 'toy'"):
         reg2.entry("toy")
+
+
+def test_every_entry_point_group_the_docs_name_is_one_the_registries_load():
+    """docs/extending.md is what a plugin author writes against: a group it names that the code
+    does not load registers nothing (the TOML tables, the prose and the error it quotes)."""
+    import re
+    from pathlib import Path
+
+    from blfmpc.registry import GROUPS
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "extending.md").read_text()
+    named = set(re.findall(r'entry-points\."([^"]+)"', text))                  # [project.entry-points."g"]
+    named |= set(re.findall(r"entry point ([\w.]+):", text))                    # error: entry point g:<name>
+    for m in re.finditer(r"entry-point groups?((?:\s*(?:,|and)?\s*`[^`]+`)+)", text):   # the groups `a`, `b` and `c`
+        named |= set(re.findall(r"`([^`]+)`", m.group(1)))
+    assert named >= set(GROUPS), f"docs/extending.md never names {sorted(set(GROUPS) - named)}"
+    assert named <= set(GROUPS), f"docs/extending.md names groups the code does not load: {sorted(named - set(GROUPS))}"
+
+
+def test_a_broken_plugin_fails_only_when_its_name_is_asked_for(monkeypatch):
+    """A plugin whose import raises, or calls sys.exit, does not stop the other entries of its
+    registry: listing and looking up the others work, and asking for the broken name (``in``,
+    ``entry``) raises its one-line PluginError (not SystemExit: the process does not exit 3)."""
+    def boom():
+        raise ImportError("No module named 'pkg'")
+
+    def leave():
+        raise SystemExit(3)
+
+    reg = _fresh(monkeypatch, [_EP("toy", "pkg:Toy", boom), _EP("quits", "q:Q", leave),
+                               _EP("fine", "f:F", lambda: reg.add(Entry("fine", object, display_name="fine")))])
+    assert list(reg) == ["fine"] and reg.entry("fine").display_name == "fine" and "other" not in reg
+    with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:toy = 'pkg:Toy': failed to load "
+                                          r"\(ImportError: No module named 'pkg'\)$"):
+        "toy" in reg  # noqa: B015
+    with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:quits = 'q:Q': failed to load "
+                                          r"\(SystemExit: 3\)$"):
+        reg.entry("quits")
+    assert set(reg.broken) == {"toy", "quits"}
+
+
+def test_a_name_is_registered_once(monkeypatch):
+    """A second registration of a name is refused in one line naming both registrations, and the
+    first stays: a plugin cannot pass for a built-in (its results and cached chunks would carry
+    the built-in's name and config hash)."""
+    from blfmpc.geometry.obstacles import mvee_construction, register_construction
+
+    def impostor(shape, R, K, sigma):
+        return None
+
+    snap = CONSTRUCTIONS.snapshot()
+    try:
+        with pytest.raises(ConfigError, match=r"^construction = 'mvee': is already registered "
+                                              r"\(blfmpc\.geometry\.obstacles\.mvee_construction\); refused for "
+                                              r"test_registry\.test_a_name_is_registered_once\.<locals>\.impostor$"):
+            register_construction("mvee", display_name="MVEE", notes="not the MVEE")(impostor)
+        with pytest.raises(ConfigError, match=r"^controller = 'modulation': is already registered"):
+            register_controller("modulation", display_name="impostor")(GoToGoal)
+    finally:
+        CONSTRUCTIONS.restore(snap)
+    assert CONSTRUCTIONS["mvee"] is mvee_construction and CONTROLLERS["modulation"].__name__ == "ModulationController"
+
+
+def test_an_entry_point_taking_a_built_in_name_is_refused_when_that_name_is_asked_for(monkeypatch):
+    """An entry point registering ``modulation`` is refused; the built-in stays, and a command
+    that asks for ``modulation`` gets the one line naming the entry point, not the impostor."""
+    reg = _fresh(monkeypatch, [_EP("modulation", "pkg:Mod",
+                                   lambda: reg.add(Entry("modulation", GoToGoal, display_name="impostor")))])
+    builtin = reg.add(Entry("modulation", object, display_name="DS modulation"))
+    with pytest.raises(PluginError, match=r"^entry point blfmpc.controllers:modulation = 'pkg:Mod': failed to load "
+                                          r"\(ConfigError: controller = 'modulation': is already registered"):
+        reg.entry("modulation")
+    assert reg._entries["modulation"] is builtin
+
+
+# -- installed entry points, end to end: a distribution on the path (its dist-info names them) --------
+def _installed_plugin(tmp_path, module_src: str, entry_points: str):
+    """A directory holding the module ``fake_plugin`` and a dist-info whose entry_points.txt is
+    ``entry_points`` (what pip writes for a package's [project.entry-points]); put on PYTHONPATH,
+    importlib.metadata finds its entry points as an installed plugin's."""
+    site = tmp_path / "site"
+    dist = site / "fake_plugin-0.0.1.dist-info"
+    dist.mkdir(parents=True)
+    (site / "fake_plugin.py").write_text(module_src)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-plugin\nVersion: 0.0.1\n")
+    (dist / "entry_points.txt").write_text(entry_points)
+    return site
+
+
+def _table4(site, tmp_path, *overrides):
+    import os
+    import subprocess
+    import sys
+
+    env = {**{k: v for k, v in os.environ.items() if k != "BLFMPC_CONF"}, "PYTHONPATH": str(site)}
+    out = tmp_path / "out"
+    return subprocess.run([sys.executable, "-m", "blfmpc", "+exp=table4", "sim.t_max=0.5", "output.progress=false",
+                           "output.write_figures=false", "output.write_trajectories=false",
+                           f"output.results_dir={out}", f"output.figures_dir={out}/figures", *overrides],
+                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=600)
+
+
+def test_an_installed_plugin_that_exits_at_import_blocks_only_the_commands_that_ask_for_it(tmp_path):
+    site = _installed_plugin(tmp_path, "import sys\nsys.exit(3)\n", "[blfmpc.controllers]\nquitter = fake_plugin\n")
+    r = _table4(site, tmp_path)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert (tmp_path / "out" / "table4" / "metrics.json").exists()
+    r = _table4(site, tmp_path, "experiment.methods=[proposed,quitter]")
+    assert r.returncode == 2 and r.stderr == ("error: entry point blfmpc.controllers:quitter = 'fake_plugin': "
+                                              "failed to load (SystemExit: 3)\n"), r.stderr
+    r = _table4(site, tmp_path, "quitter.gain=2")   # its section: the plugin's error, not 'unknown key'
+    assert r.returncode == 2 and "entry point blfmpc.controllers:quitter" in r.stderr and len(r.stderr.splitlines()) == 1
+
+
+def test_an_installed_plugin_re_registering_a_built_in_construction_is_refused(tmp_path):
+    """An entry point that registers ``mvee`` again: the commands that use mvee refuse in one
+    line (the built-in's results id and cached chunks would otherwise be reused for it)."""
+    src = ("from blfmpc.geometry.obstacles import register_construction, paper_construction\n"
+           "register_construction('mvee', display_name='MVEE', notes='an impostor')(paper_construction)\n")
+    site = _installed_plugin(tmp_path, src, "[blfmpc.constructions]\nmvee = fake_plugin\n")
+    r = _table4(site, tmp_path, "proposed.construction=mvee")
+    assert r.returncode == 2 and r.stderr == (
+        "error: entry point blfmpc.constructions:mvee = 'fake_plugin': failed to load (ConfigError: construction = "
+        "'mvee': is already registered (blfmpc.geometry.obstacles.mvee_construction); refused for "
+        "blfmpc.geometry.obstacles.paper_construction)\n"), r.stderr
+
+
+@pytest.mark.parametrize("returned", [None, 1.5, ((1.0, 0.0), (0.0, 1.0))])
+def test_a_construction_that_returns_no_model_is_refused_naming_it(returned):
+    """A construction must return an Ellipse or EllipseModel: None, a float or a bare matrix is
+    one line naming the construction (the config key that chose it on a table), before any run."""
+    from blfmpc.geometry.obstacles import build_model, register_construction
+
+    snap = CONSTRUCTIONS.snapshot()
+    try:
+        register_construction("no_model", display_name="no model", notes="returns no model")(
+            lambda shape, R, K, sigma: returned)
+        with pytest.raises(ConfigError, match=r"^construction = 'no_model': returned .* for a Circle: a construction "
+                                              r"must return an obstacle model, an Ellipse or an EllipseModel"):
+            build_model(Circle((0.0, 0.0), 1.0), "no_model", {"K_o": 80.0, "sigma": 0.25, "R_o": 1.0})
+        with pytest.raises(ConfigError, match=r"^proposed\.construction = 'no_model': returned "):
+            build(compose([*TABLE4, "proposed.construction=no_model",
+                           "experiment.cases=[{name: c, start: [0, 0], target: [8, 8], "
+                           "obstacles: [{type: circle, center: [4, 4], radius: 1}]}]"]))
+    finally:
+        CONSTRUCTIONS.restore(snap)
+
+
+# -- the diagnostics contract -----------------------------------------------------------------------
+class _Noted(GoToGoal):
+    """GoToGoal with a string diagnostic beside its number."""
+
+    diagnostic_names = ("bearing_error", "note")
+
+    def step(self, t, m):
+        cmd, (err,) = super().step(t, m)
+        return cmd, (err, "left" if err > 0 else "right")
+
+
+def test_a_string_diagnostic_not_declared_text_is_refused_at_the_first_step_in_one_line(tmp_path):
+    """Without text_diagnostics the run used to simulate to the end, then fail converting the
+    column to floats (a traceback, a stale lock). The first step is checked: one line naming the
+    controller, the diagnostic and the rule, before the run; declared text, it is a text column."""
+    from blfmpc.pipeline.tables import execute
+
+    snap = CONTROLLERS.snapshot()
+    try:
+        register_controller("noted", params=GoalParams, display_name="noted")(type("Noted", (_Noted,), {}))
+        cfg = compose([*TABLE4, "experiment.methods=[noted]", "sim.t_max=60.0", f"output.results_dir={tmp_path}"])
+        (spec,) = build(cfg)[0]
+        calls = []
+        ctl = spec.make_controller()
+        step = ctl.step
+        ctl.step = lambda t, m: calls.append(t) or step(t, m)
+        with pytest.raises(ConfigError, match=r"^controller noted: diagnostic note = '(left|right)': is text, not a "
+                                              r"number: name it in text_diagnostics \(register_controller\(\.\.\., "
+                                              r"text_diagnostics=\('note',\)\)\)$"):
+            spec.simulate(controller=ctl)
+        assert calls == [0.0]                                  # refused at the first step, not after the run
+        register_controller("noted_text", params=GoalParams, display_name="noted",
+                            text_diagnostics=("note",))(type("NotedText", (_Noted,), {}))
+        out = execute(compose([*TABLE4, "experiment.methods=[noted_text]", "sim.t_max=2.0"]))
+        assert "case1__noted_text" in out["metrics"]
+        res = build(compose([*TABLE4, "experiment.methods=[noted_text]", "sim.t_max=0.5"]))[0][0].simulate()
+        assert set(res.text) == {"note"} and set(res.text["note"]) <= {"left", "right"}
+    finally:
+        CONTROLLERS.restore(snap)
+
+
+@pytest.mark.parametrize("names, text, match", [
+    (("status",), (), r"^controller bad: diagnostic_names = 'status': is the solver's status word, recorded as the "
+                      r"text column solver_status: add it to text_diagnostics"),
+    (("x", "e"), (), r"^controller bad: diagnostic_names\[0\] = 'x': is a column every run has"),
+    (("solver_status",), ("solver_status",), r"^controller bad: diagnostic_names\[0\] = 'solver_status': is a column"),
+    (("e", "e"), (), r"^controller bad: diagnostic_names\[1\] = 'e': is named twice"),
+    (("e",), ("note",), r"^controller bad: text_diagnostics = 'note': is not one of diagnostic_names \(e\)$"),
+    (("my col",), (), r"^controller bad: diagnostic_names\[0\] = 'my col': must be an identifier"),
+])
+def test_a_controller_whose_diagnostics_break_the_contract_is_refused_at_registration(names, text, match):
+    snap = CONTROLLERS.snapshot()
+    try:
+        cls = type("Bad", (GoToGoal,), {"diagnostic_names": names, "text_diagnostics": text})
+        with pytest.raises(ConfigError, match=match):
+            register_controller("bad", display_name="bad")(cls)
+        assert "bad" not in CONTROLLERS
+    finally:
+        CONTROLLERS.restore(snap)
+
+
+def test_a_step_that_returns_the_wrong_number_of_diagnostics_is_refused_at_the_first_step():
+    from blfmpc.sim.simulate import simulate
+    from blfmpc.pipeline.config import paper_params
+    from blfmpc.plants import Unicycle
+    from blfmpc.geometry.world import World
+
+    ctl = type("Short", (GoToGoal,), {"diagnostic_names": ("bearing_error", "other")})((3.0, 4.0), GoalParams())
+    with pytest.raises(ConfigError, match=r"^controller \w+: diagnostics = \(.*\): has 1 values for the 2 names "
+                                          r"of diagnostic_names \(bearing_error, other\)$"):
+        simulate(World((0.0, 0.0, 0.0), (3.0, 4.0), ()), Unicycle(), ctl, paper_params(["sim.t_max=1"])["sim"])
+
+
+def test_an_installed_controller_with_an_undeclared_text_diagnostic_is_one_line_and_leaves_nothing(tmp_path):
+    src = '''
+import math
+import re
+from blfmpc.guidance.controllers import register_controller
+
+
+@register_controller("noted", display_name="noted")
+class Noted:
+    """Steer at the target; records which side it turns to, as text."""
+
+    measurement_names = ("x", "y", "psi")
+    diagnostic_names = ("bearing_error", "note")
+
+    def __init__(self, target):
+        self.target = target
+
+    @classmethod
+    def from_config(cls, section, target, models, lib):
+        return cls(target)
+
+    def reset(self):
+        pass
+
+    def step(self, t, m):
+        err = math.remainder(math.atan2(self.target[1] - m[1], self.target[0] - m[0]) - m[2], 2 * math.pi)
+        return (0.5, 2.0 * err), (err, "left" if err > 0 else "right")
+'''
+    site = _installed_plugin(tmp_path, src, "[blfmpc.controllers]\nnoted = fake_plugin\n")
+    r = _table4(site, tmp_path, "experiment.methods=[noted]", "sim.t_max=60")
+    assert r.returncode == 2, r.stderr
+    assert re.fullmatch(r"error: controller noted: diagnostic note = '(left|right)': is text, not a number: name it "
+                        r"in text_diagnostics \(register_controller\(\.\.\., text_diagnostics=\('note',\)\)\)\n",
+                        r.stderr), r.stderr
+    left = {str(p.relative_to(tmp_path)) for p in (tmp_path / "out").rglob("*")}
+    assert left <= {"out/table4", "out/table4/.lock"}, left   # nothing written (the lock file stays, as after any run)
+
+
+# -- settings a controller does not read ------------------------------------------------------------
+UNREAD = ["field.escape=vortex", "field.goal_factor=2", "field.attractive=conic", "field.reading=printed",
+          "field.r_o=2.0", "speed.turn_limit=0.2", "escape.vortex_gain=3.0",
+          "field.escape=roadmap escape.plan_margin=0.5 escape.plan_lookahead=2.0"]
+
+
+@pytest.mark.parametrize("method", ["modulation", "cbf_qp"])
+@pytest.mark.parametrize("setting", UNREAD)
+def test_a_peer_refuses_the_field_settings_it_does_not_read(method, setting):
+    """modulation and cbf_qp steer by their own laws: the paper field's settings (remedy, goal
+    factor, attractive form, roadmap), the turn-feasible cut and the remedies' gains would leave
+    their runs identical to the plain ones, so a table refuses them in one line naming the key."""
+    key = setting.split()[0].split("=")[0]
+    with pytest.raises(ConfigError, match=rf"^{re.escape(key)} = .*: is read only by baseline, proposed.*; "
+                                          rf"controller {method} ignores it \(leave it at "):
+        build(compose([*TABLE4, f"experiment.methods=[{method}]", *setting.split()]))
+    ids = [r.run_id for r in build(compose([*TABLE4, "experiment.methods=[proposed]", *setting.split()]))[0]]
+    assert ids == ["case1__proposed__" + ("printed" if "printed" in setting else "exact")]   # the field controllers read it
+
+
+def test_a_peer_takes_the_speed_law_and_its_own_section(go_to_goal):
+    for method, own in (("modulation", "modulation.rho=2.0"), ("cbf_qp", "cbf_qp.alpha=2.0")):
+        (spec,) = build(compose([*TABLE4, f"experiment.methods=[{method}]", "speed.v_max=0.4", own]))[0]
+        assert spec.make_controller().speed.v_max == 0.4
+    with pytest.raises(ConfigError, match=r"^speed\.v_max = 0\.4: is read only by baseline, cbf_qp, modulation, proposed; "
+                                          r"controller go_to_goal ignores it"):
+        build(compose([*TABLE4, "experiment.methods=[go_to_goal]", "speed.v_max=0.4"]))   # declares no reads
+
+
+def test_a_benchmark_arm_refuses_what_its_controller_does_not_read():
+    from blfmpc.pipeline.benchmark.plan import make_plan
+    from blfmpc.pipeline.benchmark.spec import compose_benchmark
+
+    arms = ("benchmark.arms=[{name: m, construction: mvee, controller: modulation, overrides: []},"
+            "{name: mv, construction: mvee, controller: modulation, overrides: ['field.escape=vortex']}]")
+    with pytest.raises(ConfigError, match=r"^benchmark\.arms\[1\]\(mv\): field\.escape = 'vortex': is read only by "
+                                          r"baseline, proposed; controller modulation ignores it"):
+        make_plan(compose_benchmark(["benchmark.n_scenarios=2", arms]))
+
+
+def test_what_a_controller_reads_is_declared_with_names_of_the_shared_sections():
+    snap = CONTROLLERS.snapshot()
+    try:
+        for reads, bad in (((("fields",)), "fields"), (("speed.vmax",), "speed.vmax"), ("speed", "speed")):
+            with pytest.raises(ConfigError, match=rf"^controller r: reads = {re.escape(repr(bad))}: must be"):
+                register_controller("r", display_name="r", reads=reads)(GoToGoal)
+    finally:
+        CONTROLLERS.restore(snap)

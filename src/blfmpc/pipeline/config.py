@@ -16,6 +16,7 @@ construction it names (``proposed.construction``, ``baseline.construction``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import typing
@@ -27,7 +28,7 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 import numpy as np
 from omegaconf import MISSING
 
-from blfmpc.guidance.controllers import CONTROLLERS, BaselineParams, ProposedParams, SpeedParams
+from blfmpc.guidance.controllers import CONTROLLERS, SHARED_SECTIONS, BaselineParams, ProposedParams, SpeedParams
 from blfmpc.guidance.escape import EscapeParams, check_escape
 from blfmpc.errors import (ANGLE_LIMIT, CompositionError, ConfigError, require_angle, require_bool, require_point,
                      require_positive)
@@ -269,9 +270,20 @@ def compose(overrides: Sequence[str] = ()) -> dict:
             cfg = hydra_compose(config_name="config", overrides=list(overrides))
         return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
     except Exception as exc:  # Hydra and OmegaConf raise many types; all are config errors here
+        _refuse_broken_section(overrides)
         raise CompositionError(_first_line(exc)) from None
     finally:
         GlobalHydra.instance().clear()
+
+
+def _refuse_broken_section(overrides: Sequence[str]) -> None:
+    """An override of a section named after a plugin that did not load (``go_to_goal.gain=2``
+    when go_to_goal's import failed): raise that plugin's PluginError, not 'unknown key'."""
+    for ov in overrides:
+        head = ov.lstrip("+~").partition("=")[0].split(".")[0]
+        for reg in (CONTROLLERS, PLANTS):
+            if head in reg.broken:
+                raise reg.broken[head]
 
 
 # Groups of keys added after the committed results were recorded (issues 20, 21), each under its
@@ -322,6 +334,36 @@ def recorded_view(cfg: Mapping, drop: Sequence[str] = ()) -> dict:
         if isinstance(grp, Mapping) and all(grp.get(k) is False for k in switches):
             out = {**out, section: {k: v for k, v in sec.items() if k != sub}}
     return out
+
+
+@functools.lru_cache(maxsize=4)
+def _conf_defaults(conf: str) -> dict:
+    """section -> its keys' values in ``<conf>/config.yaml`` for the sections of `SHARED_SECTIONS`."""
+    from omegaconf import OmegaConf
+
+    raw = OmegaConf.to_container(OmegaConf.load(Path(conf) / "config.yaml"))
+    return {s: dict(raw.get(s) or {}) for s in SHARED_SECTIONS}
+
+
+def refuse_unread(controller: str, cfg: Mapping) -> None:
+    """Refuse a setting of `SHARED_SECTIONS` that ``controller`` does not read (its registry
+    entry's ``reads``) when it differs from conf/config.yaml's: such a run would be the plain
+    run under another name (``field.escape=vortex`` for modulation, ``speed.turn_limit`` for
+    cbf_qp). ConfigError naming the key, its value and the controllers that read it."""
+    reads = CONTROLLERS.entry(controller).extra.get("reads", ())
+    defaults = _conf_defaults(str(conf_dir()))
+    for section in SHARED_SECTIONS:
+        if section in reads:
+            continue
+        for key, value in _section(cfg, section).items():
+            default = defaults[section].get(key)
+            if f"{section}.{key}" in reads or _is_off(value, default):
+                continue
+            readers = sorted(e.name for e in CONTROLLERS.entries()
+                             if section in e.extra.get("reads", ()) or f"{section}.{key}" in e.extra.get("reads", ()))
+            raise ConfigError(f"{section}.{key}", value,
+                              f"is read only by {', '.join(readers) or 'no controller'}; controller {controller} "
+                              f"ignores it (leave it at {default!r} for {controller})")
 
 
 def paper_params(overrides: Sequence[str] = ()) -> dict:
@@ -377,11 +419,12 @@ class RunSpec:
 
 
 def _scoped(path: str, fn: Callable, *args, **kwargs):
-    """Call ``fn`` and re-raise a ConfigError with its key prefixed by the config path."""
+    """Call ``fn`` and re-raise a ConfigError with its key prefixed by the config path (a key
+    that is the path's last part, ``construction`` under ``proposed.construction``, is the path)."""
     try:
         return fn(*args, **kwargs)
     except ConfigError as exc:
-        key = f"{path}.{exc.key}" if exc.key else path
+        key = f"{path}.{exc.key}" if exc.key and exc.key != path.rsplit(".", 1)[-1] else path
         raise ConfigError(key, exc.value, exc.rule) from None
     except TypeError as exc:  # a wrong argument type reaching a dataclass
         raise ConfigError(path, None, str(exc)) from None
@@ -579,6 +622,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
         if m not in METHODS and m not in CONTROLLERS:
             raise ConfigError(f"experiment.methods[{i}]", m,
                               f"must be one of {', '.join(sorted(set(METHODS) | set(CONTROLLERS)))}")
+        refuse_unread(METHODS[m][0] if m in METHODS else m, cfg)
     for i, r in enumerate(readings):
         if r not in READINGS:
             raise ConfigError(f"experiment.readings[{i}]", r, f"must be one of {', '.join(READINGS)}")
