@@ -16,7 +16,7 @@ if __name__ == "__main__":  # the signal guard first, before any heavy import or
 
 from blfmpc.pipeline.entry import main  # noqa: E402,F401
 from blfmpc.pipeline.tables import (ROOT, USAGE, check, execute, figure_owners, output_dirs,  # noqa: E402,F401
-                                    perturbed_spec, probe_run, run, stability_draws, summary_table, work_tree)
+                                    perturbed_spec, probe_run, run, stability_draws, summary_table)
 
 if __name__ == "__main__":
     _guard.entry(main)

@@ -271,3 +271,130 @@ def test_guard_raises_outside_a_block(installed_guard):
         signal.pthread_kill(threading.get_ident(), signal.SIGINT)
         for _ in range(1000):
             time.sleep(0.001)
+
+
+# ----------------------------------------------------------------------------------------
+# Where outputs go (docs/reliability.md): relative output paths resolve against the working
+# directory, never against the checkout the code was imported from; refused folders; no-argument
+# runs, empty case lists and the plot data write nothing they should not.
+# ----------------------------------------------------------------------------------------
+SMALL = ["+exp=table4", "sim.t_max=0.5", "output.progress=false", "output.write_figures=false",
+         "output.write_trajectories=false"]
+
+
+def _checkout_results():
+    """Every file under results/ of the checkout the library is imported from, with its bytes."""
+    from blfmpc.pipeline.paths import REPO
+
+    return {str(p.relative_to(REPO)): p.read_bytes() for p in sorted((REPO / "results").glob("table[14]/**/*"))
+            if p.is_file()}
+
+
+def _entry(argv, capsys):
+    from blfmpc.pipeline.entry import main
+
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_outputs_go_under_the_working_directory_outside_any_checkout(tmp_path, monkeypatch, capsys):
+    """Run from a folder outside any checkout: the table is written there and the printed path
+    names it from there; the checkout the code comes from is untouched."""
+    before = _checkout_results()
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    code, out, err = _entry(SMALL, capsys)
+    assert code == 0, err
+    assert load_metrics(work / "results" / "table4" / "metrics.json")["experiment"] == "table4"
+    assert "wrote results/table4/metrics.json" in out, out
+    assert _checkout_results() == before
+
+
+def test_outputs_go_into_the_checkout_the_user_is_in(tmp_path, monkeypatch, capsys):
+    """Run from the root of another checkout (conf/, pyproject.toml, src/blfmpc): its results/
+    are written, not those of the checkout the editable install serves."""
+    from blfmpc.pipeline.paths import REPO, is_checkout
+
+    other = tmp_path / "clone"
+    shutil.copytree(REPO / "conf", other / "conf")
+    shutil.copy(REPO / "pyproject.toml", other / "pyproject.toml")
+    (other / "src" / "blfmpc").mkdir(parents=True)
+    assert is_checkout(other)
+    before = _checkout_results()
+    monkeypatch.chdir(other)
+    code, out, err = _entry(["+exp=table1", "output.progress=false"], capsys)
+    assert code == 0, err
+    assert json.loads((other / "results" / "table1" / "manifest.json").read_text())["exp"] == "table1"
+    assert _checkout_results() == before
+
+
+def test_printed_paths_are_relative_under_the_working_directory_else_absolute(tmp_path, monkeypatch):
+    from blfmpc.pipeline.paths import shown
+
+    (tmp_path / "here").mkdir()
+    monkeypatch.chdir(tmp_path / "here")
+    assert shown(tmp_path / "here" / "results" / "t") == "results/t" and shown("results/t") == "results/t"
+    assert shown(tmp_path / "there" / "t") == str(tmp_path / "there" / "t")
+    assert shown("../there/t") == str(tmp_path / "there" / "t")   # never a path relative to somewhere else
+
+
+def test_a_path_outside_the_working_directory_is_printed_absolute(tmp_path, monkeypatch, capsys):
+    work, target = tmp_path / "here", tmp_path / "there"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    code, out, err = _entry([*SMALL, f"output.results_dir={target}"], capsys)
+    assert code == 0, err
+    assert f"wrote {target / 'table4' / 'metrics.json'}" in out, out
+    assert not (work / "results").exists()
+
+
+@pytest.mark.slow
+def test_the_console_command_writes_under_the_working_directory(tmp_path):
+    """``python -m blfmpc`` (the console script's module) from a folder outside any checkout."""
+    before = _checkout_results()
+    env = {k: v for k, v in os.environ.items() if k != "BLFMPC_CONF"}
+    res = subprocess.run([sys.executable, "-m", "blfmpc", *SMALL], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=300, env=env)
+    assert res.returncode == 0, res.stderr
+    assert "wrote results/table4/metrics.json" in res.stdout
+    assert load_metrics(tmp_path / "results" / "table4" / "metrics.json")["experiment"] == "table4"
+    assert _checkout_results() == before
+
+
+def test_the_table1_stage_still_passes_its_experiment(tmp_path, monkeypatch, capsys):
+    import shlex
+
+    import yaml
+
+    cmd = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["table1"]["cmd"]
+    args = shlex.split(cmd)
+    args = args[args.index("experiments.run") + 1:]
+    assert "+exp=table1" in args
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _entry(args, capsys)
+    assert code == 0, err
+    assert json.loads((tmp_path / "results" / "table1" / "manifest.json").read_text())["exp"] == "table1"
+
+
+@pytest.mark.parametrize("results_dir, rule", [("/", "file system root"), ("src", "checkout's own folder")])
+def test_a_table_refuses_the_root_and_a_checkouts_sources(results_dir, rule, tmp_path, monkeypatch, capsys):
+    from blfmpc.pipeline.paths import REPO
+
+    monkeypatch.chdir(REPO if results_dir == "src" else tmp_path)
+    before = sorted(p.name for p in (REPO / "src").iterdir())
+    code, out, err = _entry([*SMALL, f"output.results_dir={results_dir}"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and rule in err, err
+    assert err.startswith(f"error: output.results_dir = {results_dir!r}"), err
+    assert not Path("/table4").exists() and sorted(p.name for p in (REPO / "src").iterdir()) == before
+
+
+def test_a_table_refuses_a_folder_it_did_not_write(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    mine = tmp_path / "results" / "table4"
+    mine.mkdir(parents=True)
+    (mine / "important.csv").write_text("keep me\n")
+    code, out, err = _entry(SMALL, capsys)
+    assert code == 2 and "holds files this run did not write (important.csv)" in err, err
+    assert sorted(p.name for p in mine.iterdir()) == ["important.csv"]

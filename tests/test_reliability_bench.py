@@ -391,10 +391,10 @@ def test_item6_a_failed_write_leaves_the_previous_outputs(tmp_path):
 
 
 @pytest.mark.parametrize("extra, key, rule", [
-    (["benchmark.out_dir=../outside"], "benchmark.out_dir", "inside the work tree"),
+    (["benchmark.out_dir=../outside"], "benchmark.out_dir", "inside the working directory"),
     (["benchmark.out_dir=results/table4"], "benchmark.out_dir", "table"),
     (["benchmark.out_dir=results"], "benchmark.out_dir", "table"),
-    (["benchmark.out_dir=."], "benchmark.out_dir", "work tree"),
+    (["benchmark.out_dir=."], "benchmark.out_dir", "working directory"),
     (["benchmark.arms=[{name:'../../../A',construction:mvee,controller:proposed},"
       "{name:b,construction:mvee,controller:baseline}]"], "benchmark.arms[0].name", "letters"),
     (["benchmark.arms=[{name:a,construction:mvee,controller:proposed}]", "benchmark.figures=true"],
@@ -655,3 +655,63 @@ def test_item14_a_diverged_run_reports_no_path_length():
                          settings=settings)
     assert run_metrics(result("diverged", [0.0, 1.0, 1e125]), settle_tol=0.05)["path_length"] is None
     assert run_metrics(result("timeout", [0.0, 1.0, 3.0]), settle_tol=0.05)["path_length"] == 3.0
+
+
+# ----------------------------------------------------------------------------------------
+# Where the benchmark writes (docs/reliability.md, "Where outputs go"): only into a folder of
+# its own, and a run keeps the chunks of every configuration but the one it replaces.
+# ----------------------------------------------------------------------------------------
+def _tree(d: Path) -> dict:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def test_the_benchmark_refuses_a_folder_that_is_not_a_benchmarks(tmp_path, capsys):
+    from experiments.benchmark import main
+
+    user = tmp_path / "user"
+    (user / "gallery").mkdir(parents=True)
+    (user / "gallery" / "photo.png").write_bytes(b"\x89PNG mine")
+    (user / "summary.md").write_text("my notes\n")
+    before = _tree(user)
+    code = main([*TINY, f"benchmark.out_dir={user}"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert err.startswith(f"error: benchmark.out_dir = {str(user)!r}: holds files this run did not write"), err
+    assert _tree(user) == before and not (user / ".lock").exists()
+
+
+@pytest.mark.parametrize("folder", ["src", "tests", "conf", ".git", "paper_figures", "src/blfmpc/out",
+                                    "paper_figures/bench", "results/table4", "results/marine/x"])
+def test_the_benchmark_refuses_a_checkouts_own_folders(folder, monkeypatch):
+    from blfmpc.pipeline.benchmark.spec import resolve_out_dir
+
+    monkeypatch.chdir(ROOT)
+    with pytest.raises(ConfigError) as exc:
+        resolve_out_dir(folder)
+    assert exc.value.key == "benchmark.out_dir" and exc.value.value == folder, str(exc.value)
+    assert (ROOT / folder).exists() == (folder in ("src", "tests", "conf", ".git", "paper_figures", "results/table4"))
+
+
+def test_a_relative_out_dir_resolves_against_the_working_directory(tmp_path, monkeypatch):
+    from blfmpc.pipeline.benchmark.plan import make_plan
+    from blfmpc.pipeline.benchmark.spec import compose_benchmark, resolve_out_dir
+
+    monkeypatch.chdir(tmp_path)
+    assert resolve_out_dir("results/bench") == tmp_path.resolve() / "results" / "bench"
+    plan = make_plan(compose_benchmark([*TINY, "benchmark.out_dir=results/bench"]))
+    assert plan.out_dir.resolve() == tmp_path.resolve() / "results" / "bench" and not (tmp_path / "results").exists()
+
+
+def test_a_benchmark_folder_and_an_interrupted_first_run_are_accepted(tmp_path):
+    from blfmpc.pipeline.benchmark.spec import resolve_out_dir
+    from blfmpc.pipeline.io import TableWriter
+
+    first = tmp_path / "first"
+    (first / "chunks").mkdir(parents=True)
+    (first / ".lock").write_text("")
+    assert resolve_out_dir(str(first)) == first.resolve()
+    done = tmp_path / "done"
+    with TableWriter(done, {"benchmark": "other", "results_id": "x"}) as w:
+        w.add_text(done / "summary.md", "x\n")
+        w.commit()
+    assert resolve_out_dir(str(done)) == done.resolve()

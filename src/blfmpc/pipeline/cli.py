@@ -340,17 +340,9 @@ def load_table_metrics(results_root, name: str) -> dict:
     from pathlib import Path
 
     from blfmpc.pipeline.io import OutputError, load_metrics
+    from blfmpc.pipeline.paths import shown
 
     path = Path(results_root) / name / "metrics.json"
     if not path.exists():
-        raise OutputError(f"{_show(path)} is missing: run `dvc repro` (or python -m experiments.run +exp={name})")
+        raise OutputError(f"{shown(path)} is missing: run `dvc repro` (or python -m experiments.run +exp={name})")
     return load_metrics(path)
-
-
-def _show(path) -> str:
-    from pathlib import Path
-
-    try:
-        return str(Path(path).absolute().relative_to(Path.cwd()))
-    except ValueError:
-        return str(path)

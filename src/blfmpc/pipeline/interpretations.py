@@ -14,7 +14,7 @@ from pathlib import Path
 
 from blfmpc.analysis.stability import DRAWS
 from blfmpc.pipeline.cli import EXIT_INTERRUPTED, parse_no_args, report
-from blfmpc.pipeline.paths import work_tree
+from blfmpc.pipeline.paths import output_root
 from blfmpc.pipeline.tables import execute
 
 KEEP = ("status", "reached", "final_distance", "time_to_goal", "path_length", "clearance_de", "clearance_m",
@@ -85,7 +85,7 @@ def main(argv=None) -> int:
     if (code := parse_no_args("experiments.interpretations", __doc__, argv)) is not None:
         return code
     quiet_warnings()
-    table = work_tree() / "results" / "interpretations"
+    table = output_root() / "results" / "interpretations"
     try:
         choices = load_choices()
         with table_lock(table):

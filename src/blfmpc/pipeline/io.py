@@ -12,6 +12,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from blfmpc.pipeline.paths import shown as _show   # printed paths: relative under the working directory, else absolute
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -260,13 +262,6 @@ def _figure_bytes(fig, formats, dpi):
         yield fmt, buf.getvalue()
 
 
-def _show(path: Path) -> str:
-    try:
-        return str(Path(path).absolute().relative_to(Path.cwd()))
-    except ValueError:
-        return str(path)
-
-
 def load_json(path: str | os.PathLike, kind: str = "JSON") -> Any:
     """Read a JSON file; a missing, unreadable, truncated or corrupt file raises OutputError with
     one line naming it."""
@@ -458,3 +453,78 @@ def write_set(path: str | Path, defaults: Mapping, scenarios: Iterable[Mapping])
     from blfmpc.geometry.scenarios import set_document
 
     atomic_write_json(path, set_document(defaults, scenarios))
+
+
+BOOKKEEPING = (LOCK, STAGING, PENDING)
+"""Files a writer leaves in its output folder besides its outputs (an interrupted first run
+leaves these alone)."""
+CHECKOUT_FOLDERS = ("src", "tests", "conf", "docs", "experiments", ".git", ".dvc")
+"""Folders of a checkout's root that hold its sources: no output folder lies in one."""
+
+
+def _manifest_owner(folder: Path) -> dict | None:
+    """What ``folder/manifest.json`` says wrote the folder: None when there is none, ``{}`` when it
+    names no writer, else ``{"experiment": ...}`` or ``{"benchmark": ...}``; an unreadable or
+    corrupt one is ``{"corrupt": True}`` (a writer's own, to be replaced: verify_outputs names it)."""
+    m = folder / MANIFEST
+    if not m.is_file():
+        return None
+    try:
+        doc = json.loads(m.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {"corrupt": True}
+    if not isinstance(doc, dict):
+        return {"corrupt": True}
+    return {k: doc[k] for k in ("experiment", "benchmark") if k in doc}
+
+
+def refuse_checkout_folder(key: str, value, folder: str | os.PathLike, protected=CHECKOUT_FOLDERS) -> Path:
+    """``folder`` resolved, unless it is the file system root, lies under a ``.git`` or is (or
+    lies in) a folder of ``protected`` at the root of a checkout: ConfigError naming ``key``."""
+    from blfmpc.errors import ConfigError
+    from blfmpc.pipeline.paths import is_checkout
+
+    real = Path(os.path.realpath(folder))
+    if real == Path(real.anchor):
+        raise ConfigError(key, value, "is the file system root; give a folder of its own")
+    for d in (real, *real.parents):
+        if d.name == ".git" or (d.name in protected and is_checkout(d.parent)):
+            raise ConfigError(key, value, f"lies in {d}, a checkout's own folder (sources, configs, history or "
+                                          f"committed figures); choose another folder")
+    return real
+
+
+def claim_output_folder(key: str, value, folder: str | os.PathLike, owner: dict, own_names=(),
+                        protected=CHECKOUT_FOLDERS) -> Path:
+    """``folder`` (absolute, normalised) when a writer whose manifest records ``owner`` (e.g.
+    ``{"experiment": "table4"}`` or ``{"benchmark": None}``: any benchmark) may write into it;
+    else ConfigError naming ``key`` and ``value``. Refused: the file system root; a folder in
+    ``protected`` (or under one) at the root of a checkout, or under any ``.git``; a folder
+    inside another writer's output folder (a manifest.json of a table or benchmark above it);
+    an existing folder that is not the writer's own -- its manifest.json records another
+    owner, or it has none and holds anything but `BOOKKEEPING` and ``own_names`` (the names the
+    writer itself writes: an interrupted first run's chunks, a table written before manifests
+    existed). Reads only; creates nothing."""
+    from blfmpc.errors import ConfigError
+
+    real = refuse_checkout_folder(key, value, folder, protected)
+    for d in real.parents:
+        above = _manifest_owner(d)
+        if above and "corrupt" not in above:
+            what = ", ".join(f"{k} {v!r}" for k, v in above.items())
+            raise ConfigError(key, value, f"lies inside the output folder of the {what} ({d / MANIFEST}); "
+                                          "choose a folder of its own")
+    if not real.is_dir():
+        return real
+    mine = _manifest_owner(real)
+    if mine is not None:
+        if "corrupt" in mine or mine and all(k in mine and (v is None or mine[k] == v) for k, v in owner.items()):
+            return real
+        what = ", ".join(f"{k} {v!r}" for k, v in mine.items()) or "an unknown writer"
+        raise ConfigError(key, value, f"is the output folder of the {what} ({real / MANIFEST}); choose another folder")
+    foreign = sorted(p.name for p in real.iterdir() if p.name not in (*BOOKKEEPING, *own_names))
+    if foreign:
+        raise ConfigError(key, value, f"holds files this run did not write ({', '.join(foreign[:3])}"
+                                      f"{', ...' if len(foreign) > 3 else ''}) and no {MANIFEST}; give an empty "
+                                      "or new folder")
+    return real

@@ -27,12 +27,11 @@ import yaml
 
 from blfmpc.pipeline.cli import EXIT_CONFIG, EXIT_INTERRUPTED
 from blfmpc.pipeline.config import conf_dir
-from blfmpc.pipeline.paths import work_tree
+from blfmpc.pipeline.paths import output_root, shown
 from blfmpc.pipeline.tables import execute
 
-ROOT = work_tree()   # where the outputs go: the checkout, else the current directory
 CONFIG = conf_dir() / "table5_search.yaml"
-OUT = ROOT / "results" / "table5_search" / "metrics.json"
+OUT = Path("results") / "table5_search" / "metrics.json"   # under the working directory (blfmpc.pipeline.paths)
 KEEP = ("status", "reached", "final_distance", "final_x", "final_y", "final_d_G", "duration", "path_length",
         "target_equilibrium_offset", "final_to_target_equilibrium", "clearance_de", "S_rest")
 
@@ -312,12 +311,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted: previous results/table5_search left intact", file=sys.stderr)
         return EXIT_INTERRUPTED
-    figs = ROOT / "paper_figures"
+    root = output_root()
+    figs = root / "paper_figures"
     for name, fig in (("table5_search_flow", figure_flow(doc, lines)),
                       ("table5_search_sweep", figure_sweep(doc))):
         save_figure(fig, figs / name)
         plt.close(fig)
-        log(f"figure paper_figures/{name}.png")
-    atomic_write_json(OUT, doc)
-    print(f"wrote {OUT.relative_to(ROOT)}")
+        log(f"figure {shown(figs / name)}.png")
+    atomic_write_json(root / OUT, doc)
+    print(f"wrote {shown(root / OUT)}")
     return 0

@@ -21,8 +21,10 @@ from pathlib import Path
 
 from blfmpc.pipeline.cli import EXIT_INTERRUPTED, main_with
 from blfmpc.pipeline.paths import REPO as ROOT
+from blfmpc.pipeline.paths import output_root, shown
 
 NAME = re.compile(r"[A-Za-z0-9_-]+")
+OWN_NAMES = ("metrics.json", "params.json", "runs", "summary")   # what a table writes in its folder
 RESERVED = ("sweeps", "interpretations")  # results/sweeps/ (multirun jobs), results/interpretations/
 USAGE = """usage: python -m experiments.run [-m] +exp=tableN [key=value ...]
 
@@ -35,22 +37,6 @@ Run one paper table (conf/exp/tableN.yaml over conf/config.yaml) and write resul
 their own runners (experiments/_dispatch.py); +exp=NAME --help shows theirs.
 Exit codes: 0 done, 1 I/O error or the table is locked by another run, 2 configuration
 error (one line: error: <key> = <value>: <rule>), 130 interrupted."""
-
-
-def work_tree() -> Path:
-    """Where relative output paths resolve: the repository when run from a checkout (the
-    editable install), else the current directory (a wheel install)."""
-    from blfmpc.pipeline.paths import work_tree as tree
-
-    return tree()
-
-
-def _rel(path: Path) -> str:
-    """``path`` relative to the repository when it is inside it, else as given."""
-    try:
-        return str(path.relative_to(ROOT))
-    except ValueError:
-        return str(path)
 
 
 def _params_view(cfg: dict) -> dict:
@@ -263,17 +249,27 @@ def _inside(base: Path, key: str, value) -> Path:
 
 
 def output_dirs(cfg: dict, sweep_index=None, overrides=()) -> tuple[Path, Path, Path]:
-    """(results root, this table's directory, figures directory) after the containment rules."""
+    """(results root, this table's directory, figures directory) after the containment rules:
+    relative paths resolve against the working directory (``blfmpc.pipeline.paths``) and stay
+    inside it; no folder is the file system root or a checkout's sources; the table's directory
+    is new, empty or this table's own (``blfmpc.pipeline.io.claim_output_folder``)."""
+    from blfmpc.pipeline.io import claim_output_folder, refuse_checkout_folder
+
     exp, opt = cfg["experiment"], cfg["output"]
-    base = work_tree()
+    base = output_root()
     results_root = _inside(base, "output.results_dir", opt["results_dir"])
     figures_dir = _inside(base, "output.figures_dir", opt["figures_dir"])
+    refuse_checkout_folder("output.results_dir", opt["results_dir"], results_root)
     table_dir = results_root / exp["name"]
     if sweep_index is not None:
         varied = [o for o in overrides if not o.lstrip("+~").startswith(("exp=", "output."))]
         slug = re.sub(r"[^A-Za-z0-9_.=-]+", "_", "_".join(varied))[:80]
         table_dir = results_root / "sweeps" / exp["name"] / f"{sweep_index:03d}_{slug or 'base'}"
         figures_dir = table_dir / "figures"
+    else:
+        refuse_checkout_folder("output.figures_dir", opt["figures_dir"], figures_dir)
+    claim_output_folder("output.results_dir", opt["results_dir"], table_dir, {"experiment": exp["name"]},
+                        own_names=OWN_NAMES)
     return results_root, table_dir, figures_dir
 
 
@@ -430,8 +426,8 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     print(summary_table(exp["name"], exp["title"], out["metrics"]))
     if out["notes"].get("overlaps"):
         print(f"  note: overlapping obstacle safety sets: {out['notes']['overlaps']}")
-    print(f"  wrote {_rel(results_dir)}/metrics.json" +
-          (f" and {len(exp['figures'])} figure(s) in {_rel(figures_dir)}/" if opt["write_figures"] and exp["figures"] else ""))
+    print(f"  wrote {shown(results_dir / 'metrics.json')}" +
+          (f" and {len(exp['figures'])} figure(s) in {shown(figures_dir)}/" if opt["write_figures"] and exp["figures"] else ""))
     return {"experiment": exp["name"], "runs": out["metrics"]}
 
 

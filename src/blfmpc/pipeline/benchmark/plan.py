@@ -57,7 +57,7 @@ def make_plan(cfg: dict) -> Plan:
     from blfmpc.pipeline.config import library_params
     from blfmpc.errors import ConfigError
     from blfmpc.pipeline.io import dumps_json
-    from blfmpc.pipeline.paths import work_tree
+    from blfmpc.pipeline.paths import output_root
     from blfmpc.geometry.scenarios import admissible, check_l_star, load_set
 
     spec = BenchSpec.from_config(cfg.get("benchmark"))
@@ -82,7 +82,7 @@ def make_plan(cfg: dict) -> Plan:
             raise ConfigError(f"benchmark.arms[{i}]({arm['name']}): {exc.key}", exc.value, exc.rule) from None
         arm_cfgs.append(acfg)
     out_dir = Path(spec.out_dir)
-    out_dir = out_dir if out_dir.is_absolute() else work_tree() / out_dir
+    out_dir = out_dir if out_dir.is_absolute() else output_root() / out_dir
     fallback = dict(cfg["obstacle"])
     constructions = spec.constructions
     if "paper" in constructions and spec.scenarios is None and spec.generator.get("p_rectangle") != 1:

@@ -35,50 +35,40 @@ def require_name(key: str, value) -> str:
 
 
 def resolve_out_dir(value, key: str = "benchmark.out_dir") -> Path:
-    """The benchmark's output folder, absolute: a relative ``value`` is taken under the work tree
-    (``blfmpc.pipeline.paths.work_tree``) and must stay inside it (no ``..`` out of it); any
-    folder must not be the work tree or one of its ancestors, lie under a plain file, be a
-    table's output folder (a ``manifest.json`` of an experiment in it or above it) or hold
-    tables' folders. ConfigError naming ``key`` otherwise; nothing is created."""
+    """The benchmark's output folder, absolute: a relative ``value`` is taken under the working
+    directory (``blfmpc.pipeline.paths.output_root``) and must stay inside it (no ``..`` out of
+    it); any folder must not be the working directory or one of its ancestors, lie under a plain
+    file, hold tables' folders, or fail ``blfmpc.pipeline.io.claim_output_folder`` (the file
+    system root, a checkout's sources or paper_figures, inside a table's or another benchmark's
+    folder, a folder that is not a benchmark's: no manifest and files other than the chunks of
+    an interrupted first run). ConfigError naming ``key`` otherwise; nothing is created."""
     import os
 
     from blfmpc.errors import ConfigError
-    from blfmpc.pipeline.paths import work_tree
+    from blfmpc.pipeline.io import CHECKOUT_FOLDERS, UNSTAGED, claim_output_folder
+    from blfmpc.pipeline.paths import output_root
 
     if not isinstance(value, str) or not value or "\0" in value:
         raise ConfigError(key, value, "must be a directory path")
-    wt = work_tree().resolve()
+    wt = output_root().resolve()
     raw = Path(value)
     out = Path(os.path.normpath(raw if raw.is_absolute() else wt / raw))
     real = out.resolve()
     if not raw.is_absolute() and wt not in real.parents:
-        raise ConfigError(key, value, f"a relative out_dir must stay inside the work tree {wt} (give an absolute "
-                                      "path to write elsewhere)")
+        raise ConfigError(key, value, f"a relative out_dir must stay inside the working directory {wt} (give an "
+                                      "absolute path to write elsewhere)")
     if real == wt or real in wt.parents or real == Path(real.anchor):
-        raise ConfigError(key, value, "must be a folder of its own, not the work tree, one of its parents or /")
+        raise ConfigError(key, value, "must be a folder of its own, not the working directory, one of its parents or /")
     for d in (real, *real.parents):
         if d.exists() and not d.is_dir():
             raise ConfigError(key, value, f"lies under {d}, which is a file, not a directory")
-    for d in (real, *real.parents):
-        if d == wt.parent:
-            break
-        m = d / "manifest.json"
-        if m.is_file():
-            try:
-                import json
-
-                doc = json.loads(m.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                doc = {}
-            if isinstance(doc, dict) and "experiment" in doc:
-                raise ConfigError(key, value, f"is (inside) the output folder of the table {doc['experiment']!r} "
-                                              f"({m} exists): the benchmark would overwrite it; choose another out_dir")
     if real.is_dir():
         for child in real.iterdir():
             m = child / "manifest.json"
             if child.is_dir() and m.is_file() and '"experiment"' in m.read_text(encoding="utf-8", errors="replace"):
                 raise ConfigError(key, value, f"holds the output folder of a table ({m}); choose a folder of its own")
-    return real
+    return claim_output_folder(key, value, real, {"benchmark": None}, own_names=UNSTAGED,
+                               protected=(*CHECKOUT_FOLDERS, "paper_figures"))
 
 
 def available_benchmarks() -> list[str]:
