@@ -363,6 +363,19 @@ def test_the_console_command_writes_under_the_working_directory(tmp_path):
     assert _checkout_results() == before
 
 
+@pytest.mark.parametrize("argv", [[], ["output.progress=false"]])
+def test_no_experiment_prints_the_usage_and_writes_nothing(argv, tmp_path, monkeypatch, capsys):
+    """``blfmpc`` / ``python -m blfmpc`` / ``python -m experiments.run`` without arguments print
+    the usage and exit 2; overrides without +exp=NAME are one line; nothing is written."""
+    before = _checkout_results()
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _entry(argv, capsys)
+    assert code == 2
+    assert err.startswith("usage: python -m experiments.run") if not argv else \
+        (len(err.splitlines()) == 1 and err.startswith("error: exp = None")), err
+    assert list(tmp_path.iterdir()) == [] and _checkout_results() == before
+
+
 def test_the_table1_stage_still_passes_its_experiment(tmp_path, monkeypatch, capsys):
     import shlex
 
@@ -376,6 +389,20 @@ def test_the_table1_stage_still_passes_its_experiment(tmp_path, monkeypatch, cap
     code, out, err = _entry(args, capsys)
     assert code == 0, err
     assert json.loads((tmp_path / "results" / "table1" / "manifest.json").read_text())["exp"] == "table1"
+
+
+def test_an_empty_case_list_is_refused_and_the_table_kept(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    table = tmp_path / "results" / "table4"
+    with TableWriter(table, {"experiment": "table4", "exp": "table4"}) as w:
+        w.add_text(table / "metrics.json", "{}\n")
+        w.add_text(table / "summary" / "row.json", "{}\n")
+        w.commit()
+    before = _snapshot(table)
+    code, out, err = _entry(["+exp=table4", "experiment.cases=[]", "output.progress=false"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert err.startswith("error: experiment.cases = []: must name at least one case"), err
+    assert _snapshot(table) == before
 
 
 @pytest.mark.parametrize("results_dir, rule", [("/", "file system root"), ("src", "checkout's own folder")])

@@ -35,8 +35,9 @@ Run one paper table (conf/exp/tableN.yaml over conf/config.yaml) and write resul
   -h, --help       this text
 +exp=marine, +exp=table5_search and +exp=benchmark [benchmark=ci|ci_remedy|full] run
 their own runners (experiments/_dispatch.py); +exp=NAME --help shows theirs.
+Without arguments this text is printed and nothing runs (exit 2).
 Exit codes: 0 done, 1 I/O error or the table is locked by another run, 2 configuration
-error (one line: error: <key> = <value>: <rule>), 130 interrupted."""
+error (one line: error: <key> = <value>: <rule>) or no arguments, 130 interrupted."""
 
 
 def _params_view(cfg: dict) -> dict:
@@ -297,6 +298,9 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
         name = case.get("name") if isinstance(case, dict) else None
         if not isinstance(name, str) or not NAME.fullmatch(name):
             raise ConfigError(f"experiment.cases[{i}].name", name, "must be a name of letters, digits, '_' or '-'")
+    if not exp.get("cases") and _own_cases(chosen):
+        raise ConfigError("experiment.cases", exp.get("cases"), f"must name at least one case: {chosen} is a scenario "
+                                                                f"table (only Table 1, the parameters, runs none)")
     if exp.get("cases"):
         if not exp.get("methods"):
             raise ConfigError("experiment.methods", exp.get("methods"), "must name at least one method")
@@ -319,6 +323,18 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
         raise _which_model(cfg, exc) from None
     check_size(cfg, runs)
     return runs, notes
+
+
+def _own_cases(name: str) -> bool:
+    """conf/exp/<name>.yaml lists scenario cases of its own (Table 1's file has none)."""
+    import yaml
+
+    from blfmpc.pipeline.config import conf_dir
+
+    path = conf_dir() / "exp" / f"{name}.yaml"
+    if not path.is_file():
+        return False
+    return bool(((yaml.safe_load(path.read_text()) or {}).get("experiment") or {}).get("cases"))
 
 
 def _which_model(cfg: dict, exc):
@@ -441,5 +457,17 @@ def _prepare(cfg: dict, overrides, index) -> None:
 
 
 def tables_main(argv) -> int:
-    """The paper tables' runner alone (no dispatch): compose, check, run, one line per failure."""
+    """The paper tables' runner alone (no dispatch): compose, check, run, one line per failure.
+    Without arguments it prints `USAGE` on stderr and exits 2, writing nothing; arguments
+    without ``+exp=NAME`` (beside ``--help`` and ``--cfg job``) are one line and exit 2."""
+    from blfmpc.pipeline.cli import EXIT_CONFIG
+
+    argv = list(argv)
+    if not argv:
+        print(USAGE, file=sys.stderr)
+        return EXIT_CONFIG
+    if exp_choice(argv) is None and not any(a in ("-h", "--help", "--cfg", "-c") for a in argv):
+        print("error: exp = None: no experiment chosen; add +exp=NAME (+exp=table1 writes Table 1's parameters; "
+              "--help lists the rest)", file=sys.stderr)
+        return EXIT_CONFIG
     return main_with(argv, _job, USAGE, prepare=_prepare)
