@@ -425,3 +425,26 @@ def test_a_table_refuses_a_folder_it_did_not_write(tmp_path, monkeypatch, capsys
     code, out, err = _entry(SMALL, capsys)
     assert code == 2 and "holds files this run did not write (important.csv)" in err, err
     assert sorted(p.name for p in mine.iterdir()) == ["important.csv"]
+
+
+def test_plot_data_refuses_a_path_and_deletes_only_what_it_wrote(tmp_path, capsys):
+    from blfmpc.pipeline import plot_data
+
+    runs = tmp_path / "results" / "t" / "runs"
+    runs.mkdir(parents=True)
+    (runs / "a.csv").write_text("t,x,y,omega,psi\n0,0,0,0,0\n0.1,1,1,0,0\n")
+    plots = tmp_path / "results" / "plots" / "t"
+    plots.mkdir(parents=True)
+    (plots / "important.csv").write_text("name,value\nx,1\n")
+    (plots / "gone.csv").write_text("t,x,y,omega\n0,0,0,0\n")   # a thinned run that no longer exists
+    written = plot_data.write(["t"], root=tmp_path)
+    assert written == [plots / "a.csv"]
+    assert sorted(p.name for p in plots.iterdir()) == ["a.csv", "important.csv"]
+    user = tmp_path / "mine"
+    (user / "runs").mkdir(parents=True)
+    (user / "runs" / "a.csv").write_text("t,x,y,omega\n0,0,0,0\n")
+    (user / "important.csv").write_text("keep me\n")
+    assert plot_data.main([str(user)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith(f"error: table = {str(user)!r}"), err
+    assert sorted(p.name for p in user.iterdir()) == ["important.csv", "runs"]

@@ -3,7 +3,7 @@
     python -m experiments.plot_data table2 table3 ...
 
 reads every ``results/<table>/runs/<run_id>.csv`` and writes ``results/plots/<table>/<run_id>.csv``
-with the columns t, x, y, omega, one row per ``STEP`` seconds of simulated time (the first row at
+(both under the working directory) with the columns t, x, y, omega, one row per ``STEP`` seconds of simulated time (the first row at
 or after each multiple of it) and the last row. DVC embeds every row and column of a plotted file
 in its HTML page, so the full trajectories (17 columns every 0.01 s, 39,000 rows) would make a
 page of tens of megabytes; these files are small enough to commit, so the data plots work in a
@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from blfmpc.pipeline.paths import work_tree
+from blfmpc.pipeline.paths import output_root, shown
 
-ROOT = work_tree()   # the checkout, else the current directory
 STEP = 0.05  # s
 COLUMNS = ("t", "x", "y", "omega")
+HEADER = ",".join(COLUMNS)   # the first line of every file this module writes
 
 
 def thin(frame):
@@ -34,19 +34,35 @@ def thin(frame):
     return frame.loc[keep, list(COLUMNS)]
 
 
-def write(tables: list[str], root: Path = ROOT) -> list[Path]:
-    """Write the thinned trajectories of ``tables``; delete files of runs that are gone."""
+def written_here(path: Path) -> bool:
+    """``path`` is a thinned trajectory (its first line is `HEADER`): a file this module wrote."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            return fh.readline().rstrip("\r\n") == HEADER
+    except OSError:
+        return False
+
+
+def write(tables: list[str], root: Path | None = None) -> list[Path]:
+    """Write the thinned trajectories of ``tables`` (names of folders under ``<root>/results``;
+    root: the working directory) to ``<root>/results/plots/<table>/``; delete the thinned files
+    there of runs that are gone, never a file this module did not write (`written_here`)."""
     import pandas as pd
 
     from blfmpc.errors import ConfigError
     from blfmpc.pipeline.io import atomic_write_text
+    from blfmpc.pipeline.tables import NAME
 
+    root = output_root() if root is None else Path(root)
     sources = {}
     for table in tables:  # check every table before writing anything
+        if not NAME.fullmatch(table) or table == "plots":
+            raise ConfigError("table", table, "must be a table's name (letters, digits, '_' or '-'; a folder of "
+                                              "results/ other than plots), not a path")
         src = root / "results" / table / "runs"
         sources[table] = sorted(src.glob("*.csv"))
         if not sources[table]:
-            raise ConfigError("table", table, f"has no trajectories in {src} (run `dvc repro` first)")
+            raise ConfigError("table", table, f"has no trajectories in {shown(src)} (run `dvc repro` first)")
     written = []
     for table, files in sources.items():
         dst = root / "results" / "plots" / table
@@ -55,7 +71,7 @@ def write(tables: list[str], root: Path = ROOT) -> list[Path]:
             atomic_write_text(out, thin(pd.read_csv(path)).to_csv(index=False, float_format="%.6g"))
             written.append(out)
         for stale in dst.glob("*.csv"):
-            if stale not in written:
+            if stale not in written and written_here(stale):
                 stale.unlink()
     return written
 
@@ -73,5 +89,5 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(f"wrote {len(written)} thinned trajectories under results/plots/")
+    print(f"wrote {len(written)} thinned trajectories under {shown(output_root() / 'results' / 'plots')}/")
     return 0
