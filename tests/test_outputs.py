@@ -448,3 +448,24 @@ def test_plot_data_refuses_a_path_and_deletes_only_what_it_wrote(tmp_path, capsy
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and err.startswith(f"error: table = {str(user)!r}"), err
     assert sorted(p.name for p in user.iterdir()) == ["important.csv", "runs"]
+
+
+def test_a_marine_sweep_writes_each_job_under_sweeps(tmp_path, monkeypatch, capsys):
+    """``-m +exp=marine sim.t_max=10,20``: each job locks and writes results/sweeps/marine/<job>/,
+    never results/marine/ (the grid's simulation is replaced by a stub that stops at once)."""
+    from blfmpc.pipeline import marine_grid
+
+    seen = []
+
+    def stub(cfg, log):
+        seen.append(cfg["sim"]["t_max"])
+        return {"results": [], "interrupted": "stub"}
+
+    monkeypatch.setattr(marine_grid, "execute", stub)
+    monkeypatch.chdir(tmp_path)
+    code = marine_grid.main(["-m", "sim.t_max=10,20", "output.progress=false"])
+    capsys.readouterr()
+    assert seen == [10, 20] and code == 130
+    jobs = sorted(p.name for p in (tmp_path / "results" / "sweeps" / "marine").iterdir())
+    assert jobs == ["000_sim.t_max=10", "001_sim.t_max=20"], jobs
+    assert not (tmp_path / "results" / "marine").exists()

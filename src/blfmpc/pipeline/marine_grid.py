@@ -38,7 +38,8 @@ from blfmpc.pipeline.cli import EXIT_INTERRUPTED, main_with
 USAGE = """usage: python -m experiments.marine [key=value ...]
 
 Run conf/exp/marine.yaml's grid (Tables 4-6 on the 3-DOF USV under current and dead zones) and
-write results/marine/ (metrics.json, summary/, fig_marine_traj, fig_marine_success).
+write results/marine/ (metrics.json, summary/, fig_marine_traj, fig_marine_success);
+-m sweeps (-m sim.t_max=10,20) write each job under results/sweeps/marine/<job>/ instead.
 Overrides as for experiments.run, e.g. experiment.grid.jobs=1 sim.t_max=60.
 Exit codes: 0 done, 1 I/O error or locked, 2 configuration error, 130 interrupted."""
 
@@ -493,9 +494,11 @@ def execute(cfg: dict, log) -> dict:
     return {"results": results, "interrupted": None}
 
 
-def run(cfg: dict) -> dict:
-    """Run the grid of the composed config ``cfg`` and write results/marine/ (the module text);
-    returns the metrics document, or ``{"interrupted": where}`` when a signal stopped it."""
+def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
+    """Run the grid of the composed config ``cfg`` and write results/marine/ (the module text),
+    or, as job ``sweep_index`` of a ``-m`` sweep, results/sweeps/marine/<job>/ as the tables do
+    (``blfmpc.pipeline.tables.output_dirs``); returns the metrics document, or
+    ``{"interrupted": where}`` when a signal stopped it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -512,7 +515,7 @@ def run(cfg: dict) -> dict:
     check_grid_config(cfg)   # before the lock: a wrong plant or a bad marine value overwrites nothing
     grid_arms(cfg)
     check_arms(cfg)          # every arm's config, one grid point each (issue 23 item 30)
-    _, table_dir, _ = output_dirs(cfg)
+    _, table_dir, _ = output_dirs(cfg, sweep_index, overrides)
     with table_lock(table_dir):
         out = execute(cfg, log)
         if out["interrupted"]:
@@ -564,8 +567,8 @@ def success_text(doc: dict) -> str:
     return "\n".join(lines)
 
 
-def _job(cfg: dict, overrides, index) -> int:  # noqa: ARG001
-    res = run(cfg)
+def _job(cfg: dict, overrides, index) -> int:
+    res = run(cfg, index, overrides)
     return EXIT_INTERRUPTED if "interrupted" in res else 0
 
 
