@@ -715,3 +715,55 @@ def test_a_benchmark_folder_and_an_interrupted_first_run_are_accepted(tmp_path):
         w.add_text(done / "summary.md", "x\n")
         w.commit()
     assert resolve_out_dir(str(done)) == done.resolve()
+
+
+def _plant_chunks(folder: Path, config_hash: str, n: int = 2) -> list[Path]:
+    files = []
+    for c in range(n):
+        for suffix in (".parquet", ".scenarios.json", ".sha256.json"):
+            files.append(folder / "chunks" / f"chunk-{c:05d}-{config_hash}{suffix}")
+        files.append(folder / "timings" / f"chunk-{c:05d}-{config_hash}.json")
+    for f in files:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text("x")
+    return files
+
+
+def test_pruning_removes_only_the_replaced_configurations_chunks(tmp_path):
+    """Config A interrupted, config B finished (its aggregates replace those of P): P's chunk
+    files go, A's stay for A to resume, the current config's are untouched."""
+    import dataclasses
+
+    from blfmpc.pipeline.benchmark.store import prune_stale
+
+    @dataclasses.dataclass
+    class Stub:
+        out_dir: Path
+        config_hash: str
+
+    a, p, cur = (_plant_chunks(tmp_path, h) for h in ("aaaaaaaaaaaa", "pppppppppppp", "cccccccccccc"))
+    removed, kept = prune_stale(Stub(tmp_path, "cccccccccccc"), "pppppppppppp")
+    assert removed == len(p) and kept == {"aaaaaaaaaaaa"}
+    assert all(f.exists() for f in a + cur) and not any(f.exists() for f in p)
+    assert prune_stale(Stub(tmp_path, "cccccccccccc"), None) == (0, {"aaaaaaaaaaaa"})   # no record: keep all
+
+
+@pytest.mark.slow
+def test_an_interrupted_configuration_resumes_after_another_ran(tmp_path, capsys):
+    """Chunks of an unfinished configuration survive a complete run of another on the same
+    out_dir; the chunks of the configuration a run replaces are removed."""
+    import json as _json
+
+    from experiments.benchmark import main
+
+    out = tmp_path / "out"
+    unfinished = _plant_chunks(out, "aaaaaaaaaaaa", 1)
+    assert main([*TINY, f"benchmark.out_dir={out}"]) == 0
+    first = _json.loads((out / "manifest.json").read_text())["config_hash"]
+    assert all(f.exists() for f in unfinished)
+    assert main([*TINY, "sim.t_max=1.5", f"benchmark.out_dir={out}"]) == 0
+    second = _json.loads((out / "manifest.json").read_text())["config_hash"]
+    capsys.readouterr()
+    assert second != first and all(f.exists() for f in unfinished)
+    assert not list((out / "chunks").glob(f"chunk-*-{first}.*")) and not list((out / "timings").glob(f"*-{first}.*"))
+    assert list((out / "chunks").glob(f"chunk-*-{second}.parquet"))

@@ -74,7 +74,8 @@ def main(argv=None) -> int:
         cfg = compose_benchmark(argv)
         plan = make_plan(cfg)   # every check before anything is created
         with bench_lock(plan.out_dir), staged_outputs(plan.out_dir, {"benchmark": plan.spec.name,
-                                                                     "results_id": plan.results_id}, STALE):
+                                                                     "results_id": plan.results_id,
+                                                                     "config_hash": plan.config_hash}, STALE):
             run(cfg)
         return 0
     except KeyboardInterrupt:  # blfmpc.pipeline.guard.Interrupted is one

@@ -1,6 +1,6 @@
 """One benchmark end to end (issue 9): plan, run the pending chunks on the chosen executor,
 aggregate, write ``aggregates.json``, ``summary.md``, the rows per arm, the set and the
-figures, prune chunk files of other configurations, print the summary."""
+figures, prune the chunk files of the configuration whose aggregates it replaces, print the summary."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from blfmpc.pipeline.benchmark.aggregate import aggregate, stability_of, summary
 from blfmpc.pipeline.benchmark.executors import run_local, run_slurm
 from blfmpc.pipeline.benchmark.gallery import gallery
 from blfmpc.pipeline.benchmark.plan import jobs_of, make_plan
-from blfmpc.pipeline.benchmark.store import chunk_done, prune_stale, ran_scenarios, read_results
+from blfmpc.pipeline.benchmark.store import chunk_done, prune_stale, ran_scenarios, read_results, replaced_config
 
 
 def perturbed_scenario(scenario: dict, k: int, draws: int) -> dict:
@@ -40,10 +40,11 @@ def draw_plan(plan, k: int):
     return dataclasses.replace(plan, out_dir=plan.out_dir / "chunks" / f"draw-{k}")
 
 
-def run_draws(plan, jobs, log, progress: bool) -> list:
+def run_draws(plan, jobs, log, progress: bool, replaced: str | None = None) -> list:
     """Rerun every chunk ``benchmark.stability_draws`` times from its scenarios (as the
     nominal chunks ran them) perturbed by `perturbed_scenario`, on the same executor,
-    resuming like the nominal chunks; returns [(aggregates, runs)] per draw."""
+    resuming like the nominal chunks; returns [(aggregates, runs)] per draw. The draws' chunk
+    files of the configuration ``replaced`` are removed as the nominal ones (`prune_stale`)."""
     import dataclasses
 
     spec = plan.spec
@@ -69,7 +70,7 @@ def run_draws(plan, jobs, log, progress: bool) -> list:
     for dp in plans:
         ddf = read_results(dp)
         out.append((aggregate(dp, ddf), ddf))
-        prune_stale(dp)
+        prune_stale(dp, replaced)
     return out
 
 
@@ -104,11 +105,13 @@ def run(cfg: dict, log=None) -> dict:
     writing anything)."""
     from blfmpc.pipeline.io import atomic_write_json, atomic_write_text, save_figure
     from blfmpc.pipeline.io import write_set
+    from blfmpc.pipeline.paths import shown
 
     progress = bool(cfg.get("output", {}).get("progress", True))
     log = log or ((lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else (lambda *_: None))
     plan = make_plan(cfg)
     spec = plan.spec
+    replaced = replaced_config(plan.out_dir)   # read before this run's manifest replaces it
     jobs = jobs_of(plan)
     pending = [j for j in jobs if not chunk_done(Path(j.path), plan.config_hash)]
     log(f"benchmark {spec.name}: {plan.n} scenarios x {len(spec.arms)} arms in {len(jobs)} chunks "
@@ -126,7 +129,7 @@ def run(cfg: dict, log=None) -> dict:
     draw_wall = None
     if spec.stability_draws:
         t1 = time.perf_counter()
-        doc["stability"] = stability_of(doc, df, run_draws(plan, jobs, log, progress))
+        doc["stability"] = stability_of(doc, df, run_draws(plan, jobs, log, progress, replaced))
         draw_wall = time.perf_counter() - t1
     atomic_write_json(plan.out_dir / "aggregates.json", doc)
     write_rows(plan.out_dir / "summary", df)
@@ -151,9 +154,12 @@ def run(cfg: dict, log=None) -> dict:
         save_figure(fig, plan.out_dir / "reached_by_budget", formats=("png",))
         plt.close(fig)
         gallery(plan, df, plan.out_dir, log)
-    pruned = prune_stale(plan)
+    pruned, kept = prune_stale(plan, replaced)
     if pruned:
-        log(f"removed {pruned} chunk files of other configurations from {plan.out_dir}")
+        log(f"removed {pruned} chunk files of the configuration {replaced} whose aggregates this run replaces")
+    if kept:
+        log(f"kept the chunk files of {len(kept)} other configuration(s) ({', '.join(sorted(kept))}) in "
+            f"{shown(plan.out_dir / 'chunks')}: a run of one resumes from them (delete chunk-*-<hash>.* to drop one)")
     steps = int(df["steps"].sum())
     timed = df["wall_s"].notna()
     run_wall = float(df.loc[timed, "wall_s"].sum())
@@ -163,5 +169,5 @@ def run(cfg: dict, log=None) -> dict:
           f"{steps} simulated steps, {rate:.0f} steps/s per worker (runs timed on this machine)")
     if draw_wall is not None:
         print(f"  stability probe: {spec.stability_draws} perturbed reruns of every run in {draw_wall:.1f} s wall")
-    print(f"  wrote {plan.out_dir}/aggregates.json, summary.md" + (", figures" if spec.figures else ""))
+    print(f"  wrote {shown(plan.out_dir / 'aggregates.json')}, summary.md" + (", figures" if spec.figures else ""))
     return {**doc, "ran": len(pending), "skipped": len(jobs) - len(pending)}

@@ -2,7 +2,8 @@
 ``<out_dir>/chunks/chunk-<index>-<config hash>.parquet``, with the config hash in its metadata
 (a rerun skips a chunk whose file carries the current hash: resume), the scenarios it ran next
 to it (``.scenarios.json``) and its per-run wall times apart (``<out_dir>/timings/``, the only
-non-deterministic values); reading them back and pruning files of other configurations."""
+non-deterministic values); reading them back and pruning the files of the configuration whose
+aggregates a run replaces (the files of other configurations stay, to resume)."""
 
 from __future__ import annotations
 
@@ -120,20 +121,41 @@ def read_chunk(path: Path):
     return f
 
 
-def prune_stale(plan: Plan) -> int:
-    """Remove chunk, sidecar and timing files of other config hashes from the plan's folders
-    (after a complete run: they can no longer be resumed into this plan's results, and the
-    chunk folder, a DVC output, then holds exactly this run's files). Returns the count."""
-    n = 0
-    keep = {plan.chunk_path(c).name for c in range(len(plan.chunks()))}
-    keep |= ({sidecar(Path(k)).name for k in keep} | {checksum_path(Path(k)).name for k in keep}
-             | {timing_path(plan.out_dir / "chunks" / k).name for k in keep})
+def chunk_hash(name: str) -> str | None:
+    """The config hash in a chunk file's name (``chunk-<index>-<hash>.<suffix>``), else None."""
+    parts = name.split(".", 1)[0].split("-")
+    return parts[2] if len(parts) == 3 and parts[0] == "chunk" else None
+
+
+def replaced_config(out_dir: Path) -> str | None:
+    """The config hash of the aggregates in ``out_dir`` that this run replaces (its manifest's
+    ``config_hash``), or None (no manifest, or one written before manifests recorded it)."""
+    from blfmpc.pipeline.io import read_manifest
+
+    doc = read_manifest(out_dir, missing_ok=True, corrupt_ok=True) or {}
+    value = doc.get("config_hash")
+    return value if isinstance(value, str) else None
+
+
+def prune_stale(plan: Plan, replaced: str | None) -> tuple[int, set]:
+    """Remove the chunk, sidecar, checksum and timing files of the configuration ``replaced``
+    (`replaced_config`: the one whose aggregates this run replaces, so no aggregate in the
+    folder comes from them any more) from the plan's folders; the files of any other
+    configuration are kept: a run of it that was interrupted resumes from them, whatever ran
+    in the folder since (a configuration's files carry its hash in their names). Returns
+    (files removed, hashes of the other configurations kept)."""
+    n, kept = 0, set()
     for folder in (plan.out_dir / "chunks", plan.out_dir / "timings"):
         for f in folder.glob("chunk-*") if folder.exists() else ():
-            if f.name not in keep:
+            h = chunk_hash(f.name)
+            if h == plan.config_hash:
+                continue
+            if replaced is not None and h == replaced:
                 f.unlink()
                 n += 1
-    return n
+            else:
+                kept.add(h)
+    return n, kept
 
 
 def scenario_of(plan: Plan, index: int) -> dict:
