@@ -13,6 +13,7 @@ exact record (image plots).
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -50,15 +51,15 @@ def write(tables: list[str], root: Path | None = None) -> list[Path]:
     import pandas as pd
 
     from blfmpc.errors import ConfigError
+    from blfmpc.pipeline.benchmark.spec import NAME_RULE
     from blfmpc.pipeline.io import atomic_write_text
-    from blfmpc.pipeline.tables import NAME
 
     root = output_root() if root is None else Path(root)
     sources = {}
     for table in tables:  # check every table before writing anything
-        if not NAME.fullmatch(table) or table == "plots":
-            raise ConfigError("table", table, "must be a table's name (letters, digits, '_' or '-'; a folder of "
-                                              "results/ other than plots), not a path")
+        if not re.fullmatch(NAME_RULE, table) or table == "plots":
+            raise ConfigError("table", table, "must be a table's name (a folder of results/ other than plots: "
+                                              "letters, digits, '_', '.', '-'), not a path")
         src = root / "results" / table / "runs"
         sources[table] = sorted(src.glob("*.csv"))
         if not sources[table]:
