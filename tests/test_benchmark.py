@@ -246,7 +246,8 @@ def test_generated_set_passes_the_loaders_rules(tmp_path):
     scen = [s for j in jobs_of(plan) for s in chunk_scenarios(j)]
     assert all(len(s["obstacles"]) >= 3 for s in scen)
     write_set(tmp_path / "gen.json", plan.defaults, scen)
-    again = make_plan(compose_benchmark([*TINY, f"benchmark.scenarios={tmp_path / 'gen.json'}", f"benchmark.out_dir={tmp_path}"]))
+    again = make_plan(compose_benchmark([*TINY, f"benchmark.scenarios={tmp_path / 'gen.json'}",
+                                         f"benchmark.out_dir={tmp_path / 'out'}"]))   # not the folder holding gen.json
     assert [s["id"] for s in again.loaded] == [s["id"] for s in scen]
 
 

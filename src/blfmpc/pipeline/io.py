@@ -495,7 +495,7 @@ def refuse_checkout_folder(key: str, value, folder: str | os.PathLike, protected
 
 
 def claim_output_folder(key: str, value, folder: str | os.PathLike, owner: dict, own_names=(),
-                        protected=CHECKOUT_FOLDERS) -> Path:
+                        protected=CHECKOUT_FOLDERS, recognise=None) -> Path:
     """``folder`` (absolute, normalised) when a writer whose manifest records ``owner`` (e.g.
     ``{"experiment": "table4"}`` or ``{"benchmark": None}``: any benchmark) may write into it;
     else ConfigError naming ``key`` and ``value``. Refused: the file system root; a folder in
@@ -504,7 +504,8 @@ def claim_output_folder(key: str, value, folder: str | os.PathLike, owner: dict,
     an existing folder that is not the writer's own -- its manifest.json records another
     owner, or it has none and holds anything but `BOOKKEEPING` and ``own_names`` (the names the
     writer itself writes: an interrupted first run's chunks, a table written before manifests
-    existed). Reads only; creates nothing."""
+    existed) and ``recognise(folder)`` (when given) does not say it is the writer's (outputs the
+    library API wrote without a manifest). Reads only; creates nothing."""
     from blfmpc.errors import ConfigError
 
     real = refuse_checkout_folder(key, value, folder, protected)
@@ -523,7 +524,7 @@ def claim_output_folder(key: str, value, folder: str | os.PathLike, owner: dict,
         what = ", ".join(f"{k} {v!r}" for k, v in mine.items()) or "an unknown writer"
         raise ConfigError(key, value, f"is the output folder of the {what} ({real / MANIFEST}); choose another folder")
     foreign = sorted(p.name for p in real.iterdir() if p.name not in (*BOOKKEEPING, *own_names))
-    if foreign:
+    if foreign and not (recognise is not None and recognise(real)):
         raise ConfigError(key, value, f"holds files this run did not write ({', '.join(foreign[:3])}"
                                       f"{', ...' if len(foreign) > 3 else ''}) and no {MANIFEST}; give an empty "
                                       "or new folder")

@@ -40,8 +40,8 @@ def resolve_out_dir(value, key: str = "benchmark.out_dir") -> Path:
     it); any folder must not be the working directory or one of its ancestors, lie under a plain
     file, hold tables' folders, or fail ``blfmpc.pipeline.io.claim_output_folder`` (the file
     system root, a checkout's sources or paper_figures, inside a table's or another benchmark's
-    folder, a folder that is not a benchmark's: no manifest and files other than the chunks of
-    an interrupted first run). ConfigError naming ``key`` otherwise; nothing is created."""
+    folder, a folder that is not a benchmark's: no manifest, no benchmark's aggregates.json and
+    files other than the chunks of an interrupted first run). ConfigError naming ``key`` otherwise; nothing is created."""
     import os
 
     from blfmpc.errors import ConfigError
@@ -68,7 +68,20 @@ def resolve_out_dir(value, key: str = "benchmark.out_dir") -> Path:
             if child.is_dir() and m.is_file() and '"experiment"' in m.read_text(encoding="utf-8", errors="replace"):
                 raise ConfigError(key, value, f"holds the output folder of a table ({m}); choose a folder of its own")
     return claim_output_folder(key, value, real, {"benchmark": None}, own_names=UNSTAGED,
-                               protected=(*CHECKOUT_FOLDERS, "paper_figures"))
+                               protected=(*CHECKOUT_FOLDERS, "paper_figures"), recognise=_has_aggregates)
+
+
+def _has_aggregates(folder: Path) -> bool:
+    """``folder/aggregates.json`` is a benchmark's (``benchmark`` and ``results_id`` keys): the
+    outputs of ``blfmpc.pipeline.benchmark.runner.run`` called without the command line's
+    manifest."""
+    import json
+
+    try:
+        doc = json.loads((folder / "aggregates.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and {"benchmark", "results_id"} <= set(doc)
 
 
 def available_benchmarks() -> list[str]:
