@@ -458,15 +458,16 @@ def _prepare(cfg: dict, overrides, index) -> None:
 
 def tables_main(argv) -> int:
     """The paper tables' runner alone (no dispatch): compose, check, run, one line per failure.
-    Without arguments it prints `USAGE` on stderr and exits 2, writing nothing; arguments
-    without ``+exp=NAME`` (beside ``--help`` and ``--cfg job``) are one line and exit 2."""
+    Without arguments it prints `USAGE` on stderr and exits 2, writing nothing; overrides
+    without ``+exp=NAME`` are one line and exit 2 (options, ``--help`` too, go to main_with)."""
     from blfmpc.pipeline.cli import EXIT_CONFIG
 
     argv = list(argv)
     if not argv:
         print(USAGE, file=sys.stderr)
         return EXIT_CONFIG
-    if exp_choice(argv) is None and not any(a in ("-h", "--help", "--cfg", "-c") for a in argv):
+    options = [a for a in argv if a.startswith("-") and a not in ("-m", "--multirun")]
+    if exp_choice(argv) is None and not options:   # --help, --cfg job and unknown options: main_with's
         print("error: exp = None: no experiment chosen; add +exp=NAME (+exp=table1 writes Table 1's parameters; "
               "--help lists the rest)", file=sys.stderr)
         return EXIT_CONFIG
