@@ -160,7 +160,7 @@ def test_same_seed_same_aggregates_whatever_workers_or_chunks(tmp_path):
     written = json.loads((tmp_path / "a" / "scenarios.json").read_text())
     assert [s["id"] for s in written["scenarios"]] == [f"s{i:05d}" for i in range(4)]
     # another seed is another set (another results id and chunk files)
-    plan = lambda *o: make_plan(compose_benchmark([*TINY, f"benchmark.out_dir={tmp_path}", *o]))  # noqa: E731
+    plan = lambda *o: make_plan(compose_benchmark([*TINY, f"benchmark.out_dir={tmp_path / 'c'}", *o]))  # noqa: E731
     assert plan("benchmark.seed=1").results_id != doc["results_id"] == plan("benchmark.chunk_size=2").results_id
     assert plan("benchmark.chunk_size=2").config_hash != plan("benchmark.chunk_size=1").config_hash
 
