@@ -21,8 +21,10 @@ from pathlib import Path
 
 from blfmpc.pipeline.cli import EXIT_INTERRUPTED, main_with
 from blfmpc.pipeline.paths import REPO as ROOT
+from blfmpc.pipeline.paths import output_root, shown
 
 NAME = re.compile(r"[A-Za-z0-9_-]+")
+OWN_NAMES = ("metrics.json", "params.json", "runs", "summary")   # what a table writes in its folder
 RESERVED = ("sweeps", "interpretations")  # results/sweeps/ (multirun jobs), results/interpretations/
 USAGE = """usage: python -m experiments.run [-m] +exp=tableN [key=value ...]
 
@@ -33,24 +35,9 @@ Run one paper table (conf/exp/tableN.yaml over conf/config.yaml) and write resul
   -h, --help       this text
 +exp=marine, +exp=table5_search and +exp=benchmark [benchmark=ci|ci_remedy|full] run
 their own runners (experiments/_dispatch.py); +exp=NAME --help shows theirs.
+Without arguments this text is printed and nothing runs (exit 2).
 Exit codes: 0 done, 1 I/O error or the table is locked by another run, 2 configuration
-error (one line: error: <key> = <value>: <rule>), 130 interrupted."""
-
-
-def work_tree() -> Path:
-    """Where relative output paths resolve: the repository when run from a checkout (the
-    editable install), else the current directory (a wheel install)."""
-    from blfmpc.pipeline.paths import work_tree as tree
-
-    return tree()
-
-
-def _rel(path: Path) -> str:
-    """``path`` relative to the repository when it is inside it, else as given."""
-    try:
-        return str(path.relative_to(ROOT))
-    except ValueError:
-        return str(path)
+error (one line: error: <key> = <value>: <rule>) or no arguments, 130 interrupted."""
 
 
 def _params_view(cfg: dict) -> dict:
@@ -263,17 +250,27 @@ def _inside(base: Path, key: str, value) -> Path:
 
 
 def output_dirs(cfg: dict, sweep_index=None, overrides=()) -> tuple[Path, Path, Path]:
-    """(results root, this table's directory, figures directory) after the containment rules."""
+    """(results root, this table's directory, figures directory) after the containment rules:
+    relative paths resolve against the working directory (``blfmpc.pipeline.paths``) and stay
+    inside it; no folder is the file system root or a checkout's sources; the table's directory
+    is new, empty or this table's own (``blfmpc.pipeline.io.claim_output_folder``)."""
+    from blfmpc.pipeline.io import claim_output_folder, refuse_checkout_folder
+
     exp, opt = cfg["experiment"], cfg["output"]
-    base = work_tree()
+    base = output_root()
     results_root = _inside(base, "output.results_dir", opt["results_dir"])
     figures_dir = _inside(base, "output.figures_dir", opt["figures_dir"])
+    refuse_checkout_folder("output.results_dir", opt["results_dir"], results_root)
     table_dir = results_root / exp["name"]
     if sweep_index is not None:
         varied = [o for o in overrides if not o.lstrip("+~").startswith(("exp=", "output."))]
         slug = re.sub(r"[^A-Za-z0-9_.=-]+", "_", "_".join(varied))[:80]
         table_dir = results_root / "sweeps" / exp["name"] / f"{sweep_index:03d}_{slug or 'base'}"
         figures_dir = table_dir / "figures"
+    else:
+        refuse_checkout_folder("output.figures_dir", opt["figures_dir"], figures_dir)
+    claim_output_folder("output.results_dir", opt["results_dir"], table_dir, {"experiment": exp["name"]},
+                        own_names=OWN_NAMES)
     return results_root, table_dir, figures_dir
 
 
@@ -301,6 +298,9 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
         name = case.get("name") if isinstance(case, dict) else None
         if not isinstance(name, str) or not NAME.fullmatch(name):
             raise ConfigError(f"experiment.cases[{i}].name", name, "must be a name of letters, digits, '_' or '-'")
+    if not exp.get("cases") and _own_cases(chosen):
+        raise ConfigError("experiment.cases", exp.get("cases"), f"must name at least one case: {chosen} is a scenario "
+                                                                f"table (only Table 1, the parameters, runs none)")
     if exp.get("cases"):
         if not exp.get("methods"):
             raise ConfigError("experiment.methods", exp.get("methods"), "must name at least one method")
@@ -323,6 +323,18 @@ def check(cfg: dict, sweep_index=None, overrides=()) -> tuple[list, dict]:
         raise _which_model(cfg, exc) from None
     check_size(cfg, runs)
     return runs, notes
+
+
+def _own_cases(name: str) -> bool:
+    """conf/exp/<name>.yaml lists scenario cases of its own (Table 1's file has none)."""
+    import yaml
+
+    from blfmpc.pipeline.config import conf_dir
+
+    path = conf_dir() / "exp" / f"{name}.yaml"
+    if not path.is_file():
+        return False
+    return bool(((yaml.safe_load(path.read_text()) or {}).get("experiment") or {}).get("cases"))
 
 
 def _which_model(cfg: dict, exc):
@@ -430,8 +442,8 @@ def run(cfg: dict, sweep_index: int | None = None, overrides=()) -> dict:
     print(summary_table(exp["name"], exp["title"], out["metrics"]))
     if out["notes"].get("overlaps"):
         print(f"  note: overlapping obstacle safety sets: {out['notes']['overlaps']}")
-    print(f"  wrote {_rel(results_dir)}/metrics.json" +
-          (f" and {len(exp['figures'])} figure(s) in {_rel(figures_dir)}/" if opt["write_figures"] and exp["figures"] else ""))
+    print(f"  wrote {shown(results_dir / 'metrics.json')}" +
+          (f" and {len(exp['figures'])} figure(s) in {shown(figures_dir)}/" if opt["write_figures"] and exp["figures"] else ""))
     return {"experiment": exp["name"], "runs": out["metrics"]}
 
 
@@ -445,5 +457,18 @@ def _prepare(cfg: dict, overrides, index) -> None:
 
 
 def tables_main(argv) -> int:
-    """The paper tables' runner alone (no dispatch): compose, check, run, one line per failure."""
+    """The paper tables' runner alone (no dispatch): compose, check, run, one line per failure.
+    Without arguments it prints `USAGE` on stderr and exits 2, writing nothing; overrides
+    without ``+exp=NAME`` are one line and exit 2 (options, ``--help`` too, go to main_with)."""
+    from blfmpc.pipeline.cli import EXIT_CONFIG
+
+    argv = list(argv)
+    if not argv:
+        print(USAGE, file=sys.stderr)
+        return EXIT_CONFIG
+    options = [a for a in argv if a.startswith("-") and a not in ("-m", "--multirun")]
+    if exp_choice(argv) is None and not options:   # --help, --cfg job and unknown options: main_with's
+        print("error: exp = None: no experiment chosen; add +exp=NAME (+exp=table1 writes Table 1's parameters; "
+              "--help lists the rest)", file=sys.stderr)
+        return EXIT_CONFIG
     return main_with(argv, _job, USAGE, prepare=_prepare)
