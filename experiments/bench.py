@@ -9,6 +9,7 @@
                                            # results/bench.json
     python -m experiments.bench --benchmark --peers-only
                                            # only its benchmark=ci_peers part (the other parts kept)
+    python -m experiments.bench --distance # only the distance entry, merged into results/bench.json
 
 Measures: microseconds per heading-MPC solve for each back-end on the states of a real
 Table 4 run (median, 95th percentile, ratio to the cvxpy reference, largest first-move
@@ -16,7 +17,8 @@ difference); closed-loop steps per second for Table 4 (proposed and baseline) an
 proposed method the machine-independent ratio of closed-loop time per step to the median QP
 solve time (each solve timed where the controller calls it, in runs alternating with the timed
 ones; absolute rates move with the machine's load, the ratio much less);
-per-step cost with N = 1, 10, 100, 1000 obstacles; wall time of regenerating all tables and
+per-step cost with N = 1, 10, 100, 1000 obstacles; the cost of the signed distance to the
+models' boundaries (`boundary_distance`, `distance_and_gradient`) per call and per point; wall time of regenerating all tables and
 figures. Timing lives here, never in a test.
 """
 
@@ -230,6 +232,51 @@ def bench_obstacles(repeats: int) -> dict:
     return out
 
 
+DISTANCE_CASES = {"1_point_3_models": (1, 3), "1_point_30_models": (1, 30), "10000_points_3_models": (10_000, 3)}
+
+
+def bench_distance(repeats: int) -> dict:
+    """Signed distance to the models' safety boundaries: `boundary_distance` (bisection) against
+    `distance_and_gradient` (Newton, with the gradient), us per call and ns per point-model
+    pair, for one point (what a controller asks at each step) and for many; ellipses of axis
+    ratio up to 3, points from their centres to 4 m outside."""
+    from blfmpc.geometry.obstacles import Ellipse, ObstacleSet, boundary_distance, distance_and_gradient
+
+    rng = np.random.default_rng(0)
+    out = {}
+    for key, (n_points, n_models) in DISTANCE_CASES.items():
+        obs = ObstacleSet.of([Ellipse((float(rng.uniform(0, 10)), float(rng.uniform(0, 10))), float(rng.uniform(0.5, 1.5)),
+                                      float(rng.uniform(0.5, 1.5)), R=1.0, K=1.0, sigma=1.0) for _ in range(n_models)])
+        x, y = rng.uniform(-4, 14, n_points), rng.uniform(-4, 14, n_points)
+        if n_points == 1:
+            x, y = float(x[0]), float(y[0])
+        calls = max(1, 2000 // n_points)
+        row = {"points": n_points, "models": n_models}
+        for name, fn in (("boundary_distance", boundary_distance), ("distance_and_gradient", distance_and_gradient)):
+            per = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    fn(x, y, obs)
+                per.append((time.perf_counter() - t0) / calls)
+            t = statistics.median(per)
+            row[name] = {"us_per_call": t * 1e6, "ns_per_pair": t * 1e9 / (n_points * n_models)}
+        row["speedup"] = row["boundary_distance"]["us_per_call"] / row["distance_and_gradient"]["us_per_call"]
+        out[key] = row
+    return out
+
+
+def render_distance(d: dict) -> list[str]:
+    """The lines of `bench_distance`' entry."""
+    L = ["distance to the safety boundaries        boundary_distance      distance_and_gradient   speed-up",
+         "                                         us/call  ns/pair       us/call  ns/pair"]
+    for key, r in d.items():
+        b, f = r["boundary_distance"], r["distance_and_gradient"]
+        L.append(f"  {r['points']:>6d} points x {r['models']:>3d} models       {b['us_per_call']:10.1f} {b['ns_per_pair']:8.0f}"
+                 f"    {f['us_per_call']:10.1f} {f['ns_per_pair']:8.0f}   {r['speedup']:6.1f}x")
+    return L
+
+
 def bench_tables(with_dvc: bool) -> dict:
     """Wall time of running every table with its figures (in this process, outputs to a temp
     dir) and, optionally, of ``dvc repro --force`` (tables, interpretations and report)."""
@@ -427,6 +474,8 @@ def render(doc: dict) -> str:
               f"(target <= {TARGETS['tables_wall_s']:.0f} s: {ok(tb['tables_in_process_s'] <= TARGETS['tables_wall_s'])})"]
     if "dvc_repro_force_s" in tb:
         L.append(f"dvc repro --force (tables + interpretations + report, one process per stage): {tb['dvc_repro_force_s']:.1f} s")
+    if "distance" in doc:
+        L += ["", *render_distance(doc["distance"])]
     if "marine" in doc:
         L += ["", "marine closed loop (issue 12; controller + inner loop + 3-DOF plant, 0.01 s steps)"]
         for k, r in doc["marine"].items():
@@ -528,6 +577,8 @@ def main(argv=None) -> int:
         ap.add_argument("--benchmark-scenarios", type=int, default=200, help="scenarios of the end-to-end run (CI: 200)")
         ap.add_argument("--benchmark-speedup-scenarios", type=int, default=200,
                         help="scenarios of the 1- vs 2-worker comparison (CI: 200)")
+        ap.add_argument("--distance", action="store_true",
+                        help="only the distance entry (boundary_distance, distance_and_gradient), merged into results/bench.json")
         ap.add_argument("--peers-only", action="store_true",
                         help="with --benchmark: only its benchmark=ci_peers part (issue 20), the other parts kept")
 
@@ -548,6 +599,14 @@ def main(argv=None) -> int:
         except (OutputError, OSError) as exc:
             return report(exc)
 
+    if args.distance:
+        path = ROOT / "results" / "bench.json"
+        doc = json.loads(path.read_text()) if path.exists() else {}
+        doc["distance"] = bench_distance(reps + 2)
+        atomic_write_json(path, doc)
+        print("\n".join(render_distance(doc["distance"])))
+        print("wrote the distance entry of results/bench.json")
+        return 0
     if args.benchmark:
         path = ROOT / "results" / "bench.json"
         doc = json.loads(path.read_text()) if path.exists() else {}
@@ -571,6 +630,7 @@ def main(argv=None) -> int:
     print("  mpc done", file=sys.stderr, flush=True)
     doc["closed_loop"] = bench_closed_loop(reps + 2)
     doc["obstacles"] = bench_obstacles(reps)
+    doc["distance"] = bench_distance(reps + 2)
     doc["marine"] = bench_marine(reps)
     print("  closed loop and obstacles done", file=sys.stderr, flush=True)
     doc["tables"] = bench_tables(args.dvc)

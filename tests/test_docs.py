@@ -75,15 +75,14 @@ def _extending() -> dict[str, str]:
 def _recipes():
     out = []
     for name, text in _extending().items():
-        m = re.search(r"```python\n(.*?)```\n\nprints `([^`]+)`", text, re.S)
-        if m:
-            out.append((name, m.group(1), m.group(2)))
+        for k, m in enumerate(re.finditer(r"```python\n(.*?)```\n\nprints `([^`]+)`", text, re.S)):
+            out.append((name if k == 0 else f"{name} ({k + 1})", m.group(1), m.group(2)))
     return out
 
 
 def test_extending_page_has_the_recipes():
     assert list(_extending()) == ["An obstacle shape", "A controller", "A plant", "A plugin package"]
-    assert [name for name, _, _ in _recipes()] == ["An obstacle shape", "A controller", "A plant"]
+    assert [name for name, _, _ in _recipes()] == ["An obstacle shape", "A controller", "A controller (2)", "A plant"]
 
 
 def test_the_plugin_package_recipe_is_the_package_the_slow_test_installs():
@@ -95,7 +94,7 @@ def test_the_plugin_package_recipe_is_the_package_the_slow_test_installs():
     assert re.search(r"```python\n(.*?)```", text, re.S).group(1) == (pkg / "blfmpc_toy_plugin.py").read_text()
 
 
-@pytest.mark.parametrize("index", range(3))
+@pytest.mark.parametrize("index", range(4))
 def test_extending_recipe_runs_and_prints_what_the_page_says(index):
     from blfmpc.guidance.controllers import CONTROLLERS
     from blfmpc.geometry.obstacles import CONSTRUCTIONS

@@ -7,21 +7,24 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from paper import OBSTACLE, paper_ellipse
 from scipy.optimize import minimize_scalar
 
 from blfmpc.errors import ConfigError
 from blfmpc.geometry.obstacles import (
+    EllipseModel,
     ObstacleSet,
     Rectangle,
     boundary_distance,
     check_outside,
     circle_for,
+    distance_and_gradient,
     elliptic_measure,
     equivalent_circle,
     equivalent_ellipse,
+    measure_gradient,
     overlapping_pairs,
     rectangle_distance,
     rectangle_of,
@@ -169,6 +172,93 @@ def test_boundary_distance_hand_values_and_shapes():
     assert d.shape == (2, 2)
     np.testing.assert_allclose(d[:, 0], [3.0, 2.0], rtol=1e-10)      # on the axes
     assert d[0, 1] == pytest.approx(math.hypot(2.0, 11.0) - 1.0, rel=1e-10)  # circle of radius 1
+
+
+# -- distance_and_gradient: the fast signed distance of many points and its gradient -----------
+def _model(row):
+    """A model as drawn: (cx, cy, a, b, theta, R) -> an axis-aligned Ellipse at theta = 0, else a
+    rotated EllipseModel."""
+    cx, cy, a, b, th, R = row
+    if th == 0.0:
+        return paper_ellipse((cx, cy), a, b, R=R)
+    return EllipseModel.from_axes((cx, cy), a, b, th, R=R, K=1.0, sigma=1.0)
+
+
+def _model_set(rows):
+    return ObstacleSet.of([_model(row) for row in rows])
+
+
+model_rows = st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(0.05, 5.0), st.floats(0.05, 5.0),
+                                st.one_of(st.just(0.0), st.floats(-3.2, 3.2)), st.floats(0.1, 3.0)),
+                      min_size=1, max_size=4)
+# points as multiples of a model's axes (centre, inside, near the boundary, far outside)
+point_rows = st.lists(st.tuples(st.floats(-12, 12), st.floats(-12, 12)), min_size=1, max_size=30)
+
+
+@settings(deadline=None, max_examples=150)
+@given(models=model_rows, pts=point_rows)
+def test_distance_and_gradient_is_boundary_distance_and_its_nearest_point(models, pts):
+    """Over generated models (axis ratios to 100, rotated or not) and points from the centre to
+    12 axes away: the distance is `boundary_distance`'s, and p - d * grad is a point of the
+    safety boundary d_e = R_o (Eq. 3) whose normal grad d_e is grad (so |grad| = 1, and d is the
+    distance to that point)."""
+    obs = _model_set(models)
+    scale = np.max(np.maximum(obs.a, obs.b) * np.sqrt(obs.R))
+    x = np.array([p[0] for p in pts]) * scale
+    y = np.array([p[1] for p in pts]) * scale
+    x[0], y[0] = obs.cx[0], obs.cy[0]                      # a centre: the distance's worst case
+    d, g = distance_and_gradient(x, y, obs)
+    assert d.shape == (len(pts), len(models)) and g.shape == (len(pts), len(models), 2)
+    ref = boundary_distance(x, y, obs)
+    size = np.maximum(obs.a, obs.b) * np.sqrt(obs.R) + np.hypot(x[:, None] - obs.cx, y[:, None] - obs.cy)
+    np.testing.assert_array_less(np.abs(d - ref), 1e-10 * size)
+    np.testing.assert_allclose(np.hypot(g[..., 0], g[..., 1]), 1.0, rtol=1e-12)
+    qx, qy = x[:, None] - d * g[..., 0], y[:, None] - d * g[..., 1]
+    for j in range(len(models)):
+        one = _model_set([models[j]])
+        de = elliptic_measure(qx[:, j], qy[:, j], one)[:, 0]
+        np.testing.assert_allclose(de, obs.R[j], rtol=1e-9)
+        n = measure_gradient(qx[:, j], qy[:, j], one)[:, 0]
+        n = n / np.hypot(n[:, 0], n[:, 1])[:, None]
+        np.testing.assert_allclose(g[:, j], n, atol=1e-7)
+    # scalars: one point gives (N,) and (N, 2)
+    d1, g1 = distance_and_gradient(float(x[-1]), float(y[-1]), obs)
+    assert d1.shape == (len(models),) and g1.shape == (len(models), 2)
+    np.testing.assert_allclose(d1, d[-1], rtol=0, atol=1e-12 * float(np.max(size)))
+
+
+@settings(deadline=None, max_examples=150)
+@given(model=model_rows.map(lambda rows: rows[0]), u=st.floats(-6, 6), w=st.floats(-6, 6))
+def test_distance_gradient_against_finite_differences(model, u, w):
+    """grad d by central differences of the distance, away from where d is not differentiable
+    (inside, the segment of the major axis between the centres of curvature) and from the
+    boundary (where the sign of a rounding-sized d flips)."""
+    cx, cy, a, b, th, R = model
+    obs = _model_set([model])
+    A, B = a * math.sqrt(R), b * math.sqrt(R)
+    inside = u * u + w * w < 1.0
+    minor = w if A >= B else u                                   # the offset across the major axis
+    assume(not inside or abs(minor) > 0.05)
+    px = cx + math.cos(th) * u * A - math.sin(th) * w * B
+    py = cy + math.sin(th) * u * A + math.cos(th) * w * B
+    d, g = distance_and_gradient(px, py, obs)
+    h = 1e-6 * min(A, B)
+    assume(abs(d[0]) > 10 * h)
+    dist = lambda x, y: float(distance_and_gradient(x, y, obs)[0][0])  # noqa: E731
+    fd = np.array([(dist(px + h, py) - dist(px - h, py)) / (2 * h), (dist(px, py + h) - dist(px, py - h)) / (2 * h)])
+    np.testing.assert_allclose(g[0], fd, atol=1e-5 * max(1.0, max(A, B) / min(A, B)))
+
+
+def test_distance_and_gradient_hand_values():
+    ell = paper_ellipse((1.0, -1.0), 2.0, 1.0, R=4.0)  # safety ellipse semi-axes 4, 2
+    obs = ObstacleSet.of([ell, paper_ellipse((10.0, 10.0), 1.0, 1.0)])
+    d, g = distance_and_gradient(np.array([8.0, 1.0, 1.0]), np.array([-1.0, 3.0, -1.0]), obs)
+    np.testing.assert_allclose(d[:, 0], [3.0, 2.0, -2.0], rtol=1e-12)   # on the axes; the centre
+    np.testing.assert_allclose(g[:2, 0], [[1.0, 0.0], [0.0, 1.0]], atol=1e-10)  # points on an axis are
+    # moved off it by 1e-12 of the axes (`_quadrant_problem`)
+    assert abs(g[2, 0, 1]) == pytest.approx(1.0)                      # centre: towards a minor vertex
+    assert d[0, 1] == pytest.approx(math.hypot(2.0, 11.0) - 1.0, rel=1e-12)   # circle of radius 1
+    np.testing.assert_allclose(g[0, 1], np.array([-2.0, -11.0]) / math.hypot(2.0, 11.0), rtol=1e-12)
 
 
 def test_rectangle_distance():

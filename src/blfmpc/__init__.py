@@ -38,6 +38,7 @@ _PUBLIC = {
     "ObstacleSet": "blfmpc.geometry.obstacles", "CONSTRUCTIONS": "blfmpc.geometry.obstacles",
     "build_model": "blfmpc.geometry.obstacles", "build_models": "blfmpc.geometry.obstacles",
     "register_construction": "blfmpc.geometry.obstacles",
+    "boundary_distance": "blfmpc.geometry.obstacles", "distance_and_gradient": "blfmpc.geometry.obstacles",
     "Scenario": "blfmpc.geometry.case",
     "load_set": "blfmpc.geometry.scenarios", "shortest_path": "blfmpc.geometry.scenarios",
     # guidance

@@ -311,16 +311,15 @@ def measure_hessian(x, y, obs: ObstacleSet) -> np.ndarray:
     return np.broadcast_to(H, shape + H.shape).copy()
 
 
-def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e1: np.ndarray,
-                               iterations: int = 80) -> np.ndarray:
-    """Euclidean distance from points (y0, y1) >= 0 to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1.
-
-    Robust bisection on the Lagrange multiplier (D. Eberly, "Distance from a point to an
-    ellipse"), vectorised; the ellipse is swapped so that e0 >= e1. The bisection runs on
-    t = s + 1 rather than on Eberly's s: for points inside near the major axis the root is
-    s ~ -1 + y1 / x1, and x1 = y1 / (s + 1) loses all relative precision when s + 1 is formed
-    by cancellation (errors of ~1e-5 relative at the centre); t keeps it.
-    """
+def _quadrant_problem(y0, y1, e0, e1):
+    """The closest-point problem of a point (y0, y1) >= 0 and the ellipse x0^2/e0^2 + x1^2/e1^2 = 1
+    in Eberly's form ("Distance from a point to an ellipse"), with the ellipse swapped so that
+    e0 >= e1: the closest point is x0 = r0 y0 / (t + rm), x1 = y1 / t where t > 0 is the root of
+    the secular function F(t) = (n0 / (t + rm))^2 + (z1 / t)^2 - 1 (`_quadrant_secular`),
+    convex and decreasing for t > 0. t = s + 1 for Eberly's multiplier s: for points inside
+    near the major axis the root is s ~ -1 + y1 / x1, and x1 = y1 / (s + 1) loses all relative
+    precision when s + 1 is formed by cancellation (errors of ~1e-5 relative at the centre); t
+    keeps it. Returns (swap, y0, y1, r0, rm, n0, z1, lo, hi) with the root in [lo, hi]."""
     swap = e0 < e1
     y0, y1 = np.where(swap, y1, y0), np.where(swap, y0, y1)
     e0, e1 = np.where(swap, e1, e0), np.where(swap, e0, e1)
@@ -333,23 +332,68 @@ def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e
     r0 = (e0 / e1) ** 2
     rm = (e0 - e1) * (e0 + e1) / (e1 * e1)  # r0 - 1 without cancellation
     n0 = r0 * z0
-    t0 = z1                                  # t = s + 1, s in [z1 - 1, s1]
-    t1 = np.where(g < 0.0, 1.0, np.hypot(n0, z1))
+    # F(z1) >= 0; F(1) <= 0 inside (g < 0), F(hypot(n0, z1)) <= 0 outside
+    hi = np.where(g < 0.0, 1.0, np.hypot(n0, z1))
+    return swap, y0, y1, r0, rm, n0, z1, z1, hi
+
+
+def _quadrant_secular(t, n0, z1, rm, derivative: bool = False):
+    """Eberly's secular function F(t) = (n0 / (t + rm))^2 + (z1 / t)^2 - 1 (`_quadrant_problem`);
+    with ``derivative``, (F(t), F'(t))."""
+    u = n0 / (t + rm)
+    w = z1 / t
+    f = u * u + w * w - 1.0
+    return (f, -2.0 * (u * u / (t + rm) + w * w / t)) if derivative else f
+
+
+def _quadrant_point(t, swap, y0, y1, r0, rm):
+    """The closest point (x0, x1) of `_quadrant_problem` at the root t, the unswapped point
+    (p0, p1) and the closest point in the caller's axes (q0, q1)."""
+    x0 = r0 * y0 / (t + rm)
+    x1 = y1 / t
+    return x0, x1, np.where(swap, y1, y0), np.where(swap, y0, y1), np.where(swap, x1, x0), np.where(swap, x0, x1)
+
+
+def _ellipse_distance_quadrant(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e1: np.ndarray,
+                               iterations: int = 80) -> np.ndarray:
+    """Euclidean distance from points (y0, y1) >= 0 to the ellipse x0^2/e0^2 + x1^2/e1^2 = 1:
+    `_quadrant_problem` with its root found by robust bisection (vectorised, a fixed number of
+    halvings of the bracket). `_ellipse_point_newton` finds the same root in a few Newton steps."""
+    swap, y0, y1, r0, rm, n0, z1, t0, t1 = _quadrant_problem(y0, y1, e0, e1)
     for _ in range(iterations):
         t = 0.5 * (t0 + t1)
-        gs = (n0 / (t + rm)) ** 2 + (z1 / t) ** 2 - 1.0
+        gs = _quadrant_secular(t, n0, z1, rm)
         t0 = np.where(gs > 0.0, t, t0)
         t1 = np.where(gs > 0.0, t1, t)
     t = 0.5 * (t0 + t1)
-    x0 = r0 * y0 / (t + rm)
-    x1 = y1 / t
+    x0, x1 = _quadrant_point(t, swap, y0, y1, r0, rm)[:2]
     return np.hypot(x0 - y0, x1 - y1)
 
 
-def boundary_distance(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:
-    """Signed Euclidean distance (m) from points to each obstacle's safety boundary d_e = R_o:
-    positive outside, negative inside. Shapes as in `elliptic_measure`. A rotated model
-    is handled in its principal frame (offsets turned by -theta)."""
+def _ellipse_point_newton(y0: np.ndarray, y1: np.ndarray, e0: np.ndarray, e1: np.ndarray,
+                          max_steps: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """The closest point (q0, q1) of the ellipse x0^2/e0^2 + x1^2/e1^2 = 1 to points
+    (y0, y1) >= 0: `_quadrant_problem` solved by Newton's method from the left end of the bracket
+    (or the tighter lower bound hypot(n0, z1) - rm, where F >= 0 too). F is convex and
+    decreasing, so the steps increase monotonically to the root without overshoot; each is
+    clipped to the bracket against rounding, and the loop ends when no step moves t by more
+    than 1e-15 relative (3 steps typically, 15 at most over points from the centre to 10 axes
+    away and axis ratios to 100)."""
+    swap, y0, y1, r0, rm, n0, z1, lo, hi = _quadrant_problem(y0, y1, e0, e1)
+    t = np.maximum(lo, np.minimum(np.hypot(n0, z1) - rm, hi))
+    for _ in range(max_steps):
+        f, fp = _quadrant_secular(t, n0, z1, rm, derivative=True)
+        step = np.maximum(np.minimum(t - f / fp, hi), t)
+        done = np.all(step - t <= 1e-15 * t)
+        t = step
+        if done:
+            break
+    return _quadrant_point(t, swap, y0, y1, r0, rm)[4:]
+
+
+def _principal_offsets(x, y, obs: ObstacleSet):
+    """Offsets p - c of points from each model's centre in its principal frame (turned by
+    -theta), and the semi-axes (m) of the safety boundary d_e = R_o along them; shapes (..., N)."""
     x = np.asarray(x, dtype=float)[..., None]
     y = np.asarray(y, dtype=float)[..., None]
     sr = np.sqrt(obs.R)
@@ -359,11 +403,55 @@ def boundary_distance(x: np.ndarray | float, y: np.ndarray | float, obs: Obstacl
     if not obs.axis_aligned:
         c, s = np.cos(obs.theta), np.sin(obs.theta)
         dx, dy = c * dx + s * dy, -s * dx + c * dy
+    return dx, dy, e0, e1
+
+
+def boundary_distance(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:
+    """Signed Euclidean distance (m) from points to each obstacle's safety boundary d_e = R_o:
+    positive outside, negative inside. Shapes as in `elliptic_measure`. A rotated model
+    is handled in its principal frame (offsets turned by -theta). Robust bisection (80 halvings):
+    about 1 ms a call for one point, 1 us a point-model pair for many (``experiments/bench.py``,
+    key ``distance``); `distance_and_gradient` gives the same distance (within 1e-10 of the size)
+    several times faster, and its gradient."""
+    dx, dy, e0, e1 = _principal_offsets(x, y, obs)
     u = np.abs(dx)
     v = np.abs(dy)
     dist = _ellipse_distance_quadrant(u, v, e0, e1)
     inside = (u / e0) ** 2 + (v / e1) ** 2 < 1.0
     return np.where(inside, -dist, dist)
+
+
+def distance_and_gradient(x: np.ndarray | float, y: np.ndarray | float,
+                          obs: ObstacleSet) -> tuple[np.ndarray, np.ndarray]:
+    """The signed Euclidean distance (m) from points to each model's safety boundary d_e = R_o
+    (positive outside, negative inside, 0 on it; the same quantity as `boundary_distance`) and
+    its gradient in the point (x, y): the boundary's outward unit normal at the closest point.
+
+    For many points at once: ``x``, ``y`` broadcast against the model axis as in
+    `elliptic_measure` (scalars give (N,) and (N, 2); arrays of shape (T,) give (T, N) and
+    (T, N, 2)). Vectorised numpy, Newton's method on Eberly's secular equation
+    (`_ellipse_point_newton`), 3 steps typically. Cost measured by ``experiments/bench.py
+    --distance`` (``results/bench.json``, key ``distance``) on 2 shared cores: 0.14-0.2 ms a call
+    for one point and 3 or 30 models (`boundary_distance`: 1 ms, 5-7 times more), 0.26 us a
+    point-model pair for 10 000 points and 3 models (`boundary_distance`: 1 us); a call's cost is
+    mostly numpy's per-operation overhead, so ask for all the points of a step in one call.
+    The distance is not differentiable where the closest point is not unique (inside, on the
+    segment of the major axis between the centres of curvature; the centre of a circle): there
+    the gradient is the normal at one of the closest points."""
+    dx, dy, e0, e1 = _principal_offsets(x, y, obs)
+    u, v = np.abs(dx), np.abs(dy)
+    q0, q1 = _ellipse_point_newton(u, v, e0, e1)
+    inside = (u / e0) ** 2 + (v / e1) ** 2 < 1.0
+    dist = np.hypot(q0 - u, q1 - v)
+    # outward normal grad of x0^2/e0^2 + x1^2/e1^2 at q, back to the point's quadrant and frame
+    n0 = np.copysign(q0 / (e0 * e0), dx)
+    n1 = np.copysign(q1 / (e1 * e1), dy)
+    norm = np.hypot(n0, n1)
+    n0, n1 = n0 / norm, n1 / norm
+    if not obs.axis_aligned:
+        c, s = np.cos(obs.theta), np.sin(obs.theta)
+        n0, n1 = c * n0 - s * n1, s * n0 + c * n1
+    return np.where(inside, -dist, dist), np.stack([n0, n1], axis=-1)
 
 
 def rectangle_distance(x: np.ndarray | float, y: np.ndarray | float, rect: Rectangle) -> np.ndarray:
