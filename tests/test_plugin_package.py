@@ -100,7 +100,7 @@ def test_the_plugin_is_a_third_method_on_table4_with_its_section_plant_and_const
     r = _run(py, ROOT, *second, "output.progress=false")
     assert r.returncode == 0, r.stderr
     doc = json.loads((out / "b" / "table4" / "metrics.json").read_text())
-    assert doc["runs"]["case1__proposed__exact"]["label"].endswith(", bounding_ellipse model (Eq. 11 exact)")
+    assert doc["runs"]["case1__proposed__exact"]["label"].endswith(", bounding-box ellipse model (Eq. 11 exact)")
     cols = (out / "b" / "table4" / "runs" / "case1__go_to_goal.csv").read_text().splitlines()[0].split(",")
     assert "u" in cols and "u_cmd" in cols            # the lagged plant's state and input were integrated
 

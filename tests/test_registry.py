@@ -185,6 +185,40 @@ def test_a_third_method_runs_on_table4_with_summary_rows_and_figure(go_to_goal):
     assert any(lab.startswith("proposed, MPC with constraints (Eq. 11 exact)") for lab in labels)
 
 
+@pytest.fixture
+def box_construction():
+    """A construction whose display name differs from its registry name (Section 3.1's ellipse
+    under another name)."""
+    from blfmpc.geometry.obstacles import paper_construction, register_construction
+
+    snap = CONSTRUCTIONS.snapshot()
+    register_construction("box_sqrt2", display_name="bounding-box ellipse",
+                          notes="Section 3.1's ellipse under another name")(paper_construction)
+    yield
+    CONSTRUCTIONS.restore(snap)
+
+
+def _table4_three_methods():
+    """A Table 4 run of the proposed method under ``box_sqrt2``, the baseline and go-to-goal: its
+    records and Figure 8's legend (handles, labels)."""
+    from blfmpc.analysis.plotting import FIGURES
+    from blfmpc.pipeline.tables import execute
+
+    cfg = compose([*TABLE4, "experiment.methods=[proposed,baseline,go_to_goal]", "proposed.construction=box_sqrt2",
+                   "sim.t_max=2.0"])
+    records = execute(cfg)["records"]
+    assert [r.method for r in records] == ["proposed", "baseline", "go_to_goal"]
+    return records, FIGURES["fig08"](records).axes[0].get_legend_handles_labels()
+
+
+def test_run_labels_and_legends_name_a_construction_by_its_display_name(go_to_goal, box_construction):
+    records, (_, labels) = _table4_three_methods()
+    assert records[0].label == "proposed, MPC with constraints, bounding-box ellipse model (Eq. 11 exact)"
+    assert records[2].label == "go-to-goal, bounding-box ellipse model"
+    assert any(lab.startswith(records[0].label) for lab in labels)
+    assert not any("box_sqrt2" in lab for lab in labels)
+
+
 def test_run_metrics_of_the_paper_methods_keep_their_keys():
     # the committed metrics.json holds these keys: metrics that work from the recorded
     # diagnostics give the paper's methods every key they had

@@ -720,7 +720,9 @@ def _make_run(case: str, method: str, reading: str | None, world: World, models:
     else:
         label = entry.display_name or name
     if construction and (not paper or construction not in ("paper", "min_circle")):
-        label += f", {construction} model"   # a paper ellipse under another construction says so too
+        # the construction's display name, as every legend prints it; a paper ellipse under
+        # another construction says so too
+        label += f", {CONSTRUCTIONS.display_name(construction)} model"
     run_id = f"{case}__{method}__{reading}{tag}" if reading is not None else f"{case}__{method}{tag}"
     margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"], "field": fparams}
     if fparams.escape != "none" or tag:  # issue 13
