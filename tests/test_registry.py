@@ -219,6 +219,16 @@ def test_run_labels_and_legends_name_a_construction_by_its_display_name(go_to_go
     assert not any("box_sqrt2" in lab for lab in labels)
 
 
+def test_table4_figure_draws_every_method_with_a_legend_entry(go_to_goal, box_construction):
+    """Figure 8 of a Table 4 run with the baseline and a third method: one path and one legend
+    entry per method (the run's label and how it ended), drawn from its own trajectory."""
+    records, (handles, labels) = _table4_three_methods()
+    for rec in records:
+        drawn = [h for h, lab in zip(handles, labels) if lab.startswith(rec.label + ": ")]
+        assert len(drawn) == 1, (rec.label, labels)
+        np.testing.assert_array_equal(drawn[0].get_xdata(), rec.result.data["x"])
+
+
 def test_run_metrics_of_the_paper_methods_keep_their_keys():
     # the committed metrics.json holds these keys: metrics that work from the recorded
     # diagnostics give the paper's methods every key they had

@@ -40,21 +40,22 @@ def _style(method: str, index: int = -1) -> dict:
     return METHOD_STYLE.get(method, {"color": EXTRA_COLORS[index % len(EXTRA_COLORS)], "ls": "-."})
 
 
-def _extras(records, **kw) -> list["Record"]:
-    """One run per method beyond the paper's (a registered controller run as a third method),
-    in run order, Eq. 11 exact or no reading preferred: every figure draws them next to the
-    paper's methods, labelled with their registered display name (the run's label)."""
+def _extras(records, skip=tuple(METHOD_STYLE), **kw) -> list["Record"]:
+    """One run per method not in ``skip`` (by default: beyond the paper's, a registered
+    controller run as a third method), in run order, Eq. 11 exact or no reading preferred:
+    every figure draws them next to the methods it draws itself, labelled with the run's label
+    (the registered display names of the method and of its models' construction)."""
     chosen: dict = {}
     for r in _pick(records, **kw):
-        if r.method in METHOD_STYLE:
+        if r.method in skip:
             continue
         if r.method not in chosen or (chosen[r.method].reading not in ("", "exact") and r.reading in ("", "exact")):
             chosen[r.method] = r
     return list(chosen.values())
 
 
-def _draw_extra_paths(ax, records, **kw) -> None:
-    for i, rec in enumerate(_extras(records, **kw)):
+def _draw_extra_paths(ax, records, skip=tuple(METHOD_STYLE), **kw) -> None:
+    for i, rec in enumerate(_extras(records, skip, **kw)):
         st = _style(rec.method, i)
         d = rec.result.data
         ax.plot(d["x"], d["y"], color=st["color"], ls=st["ls"], lw=1.6, label=_legend(rec))
@@ -226,7 +227,10 @@ def fig07(records):
                             "bound |omega| = {:g} rad/s", "Figure 7: angular velocity, MPC without / with constraints (Table 3)")
 
 
-def _trajectory(records, title, method="proposed", readings=("exact",), rect=False, ax=None):
+def _trajectory(records, title, method="proposed", readings=("exact",), rect=False, ax=None, every_method=False):
+    """``method``'s path under each of ``readings``, next to one run of each method beyond the
+    paper's; ``every_method``: of each other method of the table too (the paper's baseline)."""
+    skip = (method,) if every_method else tuple(METHOD_STYLE)
     fig = None
     if ax is None:
         fig, ax = plt.subplots(figsize=(6, 5.5))
@@ -243,19 +247,26 @@ def _trajectory(records, title, method="proposed", readings=("exact",), rect=Fal
         ax.plot(d["x"], d["y"], color=_style(method)["color"], ls=READING_STYLE[reading],
                 lw=1.6, label=_legend(rec))
         _mark_end(ax, rec)
-    if first and _extras(records):   # the table ran no paper method: draw the others' world
-        rec = _extras(records)[0]
-        _draw_obstacles(ax, rec.result, rect=rect)
-        _endpoints(ax, rec.result.world)
-    _draw_extra_paths(ax, records)
+    others = _extras(records, skip)
+    if first and others:   # the table did not run ``method``: draw the others' world
+        _draw_obstacles(ax, others[0].result, rect=rect)
+        _endpoints(ax, others[0].result.world)
+    base = next((r for r in others if r.method == "baseline"), None)
+    if base is not None:   # the baseline steers around circles of its own
+        _draw_obstacles(ax, base.result, color="tab:pink", label="equivalent circle ([11])")
+    _draw_extra_paths(ax, records, skip)
     _trajectory_axes(ax, title)
-    ax.legend(loc="upper left", fontsize=7)
+    if others:   # several methods' long labels: under the axes, off the paths
+        _legend_below(ax)
+    else:
+        ax.legend(loc="upper left", fontsize=7)
     return fig
 
 
 def fig08(records):
-    """Figure 8: trajectory around a single elliptical obstacle, Table 4."""
-    return _trajectory(records, "Figure 8: single obstacle (Table 4)")
+    """Figure 8: trajectory around a single elliptical obstacle, Table 4: the proposed method's
+    path and one of each other method the table ran (the baseline, a registered controller)."""
+    return _trajectory(records, "Figure 8: single obstacle (Table 4)", every_method=True)
 
 
 def fig09(records):
