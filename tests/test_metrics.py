@@ -23,7 +23,7 @@ from paper import (
 )
 
 from blfmpc.guidance import controllers as C
-from blfmpc.sim.metrics import run_metrics, s_index, settle_time, total_variation
+from blfmpc.sim.metrics import FIELD_METRICS, run_metrics, s_index, settle_time, total_variation
 from blfmpc.geometry.obstacles import Rectangle, equivalent_ellipse
 from blfmpc.geometry.case import Scenario
 from blfmpc.sim.simulate import COLUMNS, SimResult, simulate
@@ -106,7 +106,7 @@ def _synthetic_result(n=5, dt=0.5):
 
 def test_run_metrics_on_synthetic_result():
     res = _synthetic_result()
-    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=0.4, omega_max=0.5)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=0.4, omega_max=0.5, field=paper_field())
     assert m["path_length"] == pytest.approx(1.0 + 0.5 + 1.0 + 1.0)
     assert m["duration"] == 2.0 and m["steps"] == 5
     assert m["status"] == "timeout" and m["reached"] is False and m["time_to_goal"] is None
@@ -135,10 +135,20 @@ def test_time_outside_ignores_the_last_row():
 
 
 def test_run_metrics_theorem1_flag():
-    m = run_metrics(_synthetic_result(), settle_tol=SETTLE_TOL)
+    m = run_metrics(_synthetic_result(), settle_tol=SETTLE_TOL, field=paper_field())
     assert m["min_K_o"] == OBSTACLE["K_o"]   # the synthetic result's one obstacle has the config's K_o
     assert OBSTACLE["K_o"] > 12.0
     assert m["theorem1_condition"] is True  # V0 = 12 < K_o
+
+
+def test_the_field_metrics_need_the_field_and_nothing_else_does():
+    """The same recorded run (V, e_psiG, the models) with and without the paper's field: the
+    field adds exactly `FIELD_METRICS` and leaves every other metric as it was."""
+    res = _synthetic_result()
+    with_field = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=0.4, omega_max=0.5, field=paper_field())
+    without = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=0.4, omega_max=0.5)
+    assert set(with_field) - set(without) == set(FIELD_METRICS)
+    assert without == {k: v for k, v in with_field.items() if k not in FIELD_METRICS}
 
 
 MP = paper_mpc()   # the constraint bounds eps_max, omega_max of Section 4.1.2 (conf/config.yaml)
@@ -197,6 +207,6 @@ def test_run_metrics_single_row_run():
     ctl = C.ProposedController(sc.target, (), paper_field(), paper_speed(), paper_proposed(), paper_mpc())
     res = sim(sc, ctl, paper_sim())
     assert res.status == "reached" and len(res) == 1
-    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=MP.eps_max, omega_max=MP.omega_max)
+    m = run_metrics(res, settle_tol=SETTLE_TOL, eps_max=MP.eps_max, omega_max=MP.omega_max, field=paper_field())
     _assert_json_ready(m)
     assert m["path_length"] == 0.0 and m["S_final"] is None and m["max_dV"] == 0.0

@@ -229,6 +229,28 @@ def test_table4_figure_draws_every_method_with_a_legend_entry(go_to_goal, box_co
         np.testing.assert_array_equal(drawn[0].get_xdata(), rec.result.data["x"])
 
 
+def test_the_paper_field_metrics_are_written_only_for_a_method_that_steers_by_the_field(go_to_goal):
+    """Table 4 with the proposed method, DS modulation, the CBF-QP filter and a plugin, and two
+    escape arms: the metrics of the paper's field (V, Theorem 1, K_o, the rest point next to P_T
+    and the arrival at it) are there for the proposed method only (it declares reads_eq11)."""
+    from blfmpc.pipeline.tables import execute
+    from blfmpc.sim.metrics import FIELD_METRICS
+
+    cfg = compose([*TABLE4, "experiment.methods=[proposed,modulation,cbf_qp,go_to_goal]", "sim.t_max=2.0",
+                   "experiment.escapes=[none,vortex]"])
+    metrics = execute(cfg)["metrics"]
+    field_keys = {*FIELD_METRICS, "time_to_rest", "final_to_rest"}
+    for rid, m in metrics.items():
+        method = m["method"]
+        assert CONTROLLERS.entry(method).reads_eq11 == (method == "proposed")
+        if method == "proposed":
+            assert field_keys <= set(m), rid
+        else:
+            assert not field_keys & set(m), (rid, sorted(field_keys & set(m)))
+            assert "clearance_de" in m and "clearance_m" in m     # the models' clearances stay
+    assert {m["method"] for m in metrics.values()} == {"proposed", "modulation", "cbf_qp", "go_to_goal"}
+
+
 def test_run_metrics_of_the_paper_methods_keep_their_keys():
     # the committed metrics.json holds these keys: metrics that work from the recorded
     # diagnostics give the paper's methods every key they had

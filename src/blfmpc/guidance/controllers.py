@@ -58,7 +58,9 @@ def register_controller(name: str, *, params: type | None = None, section: str |
     they live under (default: ``name``); the validated parameters reach ``from_config`` as its
     ``section`` argument and ``lib["controllers"][name]``; display_name: its name in tables and
     figure legends; reads_eq11: it steers by the guidance vector of Eq. (11), so an experiment's
-    ``readings`` axis multiplies its runs (a method that does not read Eq. 11 runs once);
+    ``readings`` axis multiplies its runs (a method that does not read Eq. 11 runs once) and
+    its runs get the metrics of the paper's field (``blfmpc.sim.metrics.FIELD_METRICS``: V,
+    Theorem 1's condition, K_o, the rest point next to P_T);
     diagnostics: the trajectory columns it records (default: the class's
     ``diagnostic_names``); metrics: the metric names it adds beyond those its diagnostics give;
     models: whose obstacle models it steers with on a paper table (``proposed``: the configured

@@ -724,7 +724,9 @@ def _make_run(case: str, method: str, reading: str | None, world: World, models:
         # another construction says so too
         label += f", {CONSTRUCTIONS.display_name(construction)} model"
     run_id = f"{case}__{method}__{reading}{tag}" if reading is not None else f"{case}__{method}{tag}"
-    margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"], "field": fparams}
+    # the paper field's metrics (blfmpc.sim.metrics.FIELD_METRICS) only for a controller that steers by it
+    margs = {"eps_max": mp.eps_max, "omega_max": mp.omega_max, "settle_tol": lib["settle_tol"],
+             "field": fparams if entry.reads_eq11 else None}
     if fparams.escape != "none" or tag:  # issue 13
         label += f", escape {tag.lstrip('_') or fparams.escape}"
     if reading is not None:

@@ -150,6 +150,8 @@ def evaluate_variant(cfg: dict, flow: dict, keep_lines: bool = False, probe: int
         m = res["metrics"][spec.run_id]
         obs = spec.models
         fp = spec.metric_args["field"]
+        if fp is None:   # a method without the paper's field has no flow line of it
+            continue
         target = spec.world.target
         fl = flow_line(spec.world.start[:2], target, obs, fp, goal_tol=flow["goal_tol"], g_tol=flow["g_tol"],
                        s_max=flow["s_max"], max_step=flow["max_step"])

@@ -107,7 +107,8 @@ def _measure(cfg: dict, spec, should_stop=None):
 
             fp = controller.field
             m.update(vortex_energy(res.data, controller.escape.events, fp.r_o, fp.attractive))
-    if cfg["experiment"].get("escapes") is not None:  # issue 13: arrival, alike for every arm
+    if cfg["experiment"].get("escapes") is not None and spec.metric_args["field"] is not None:
+        # arrival at the paper field's rest point, alike for every arm of a method that steers by it
         from blfmpc.sim.metrics import arrival_metrics
         m.update(arrival_metrics(res.data["t"], res.data["x"], res.data["y"], spec.world.target, spec.models,
                                  spec.metric_args["field"], cfg["escape"]["rest_radius"]))

@@ -107,6 +107,15 @@ def _plant_metrics(res: SimResult) -> dict:
     return out
 
 
+FIELD_METRICS = ("max_dV", "V0", "min_K_o", "theorem1_condition", "theorem1_condition_half",
+                 "target_equilibrium_offset", "target_equilibrium_stable", "final_to_target_equilibrium")
+"""The metrics of the paper's field (V of Eq. 4, Theorem 1's condition on K_o, the rest point
+of Eq. 11 next to P_T): `run_metrics` writes them only when given the run's ``field``, which
+the tables give a controller that steers by Eq. (11) (its registration's ``reads_eq11``); for
+any other (DS modulation, the CBF-QP filter, a plugin's) they would describe a field it does
+not follow."""
+
+
 def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = None,
                 omega_max: float | None = None, field: FieldParams | None = None,
                 models: ObstacleSet | None = None) -> dict:
@@ -115,16 +124,18 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     clearance_de: min over time and obstacles of d_e,i - R_o,i (dimensionless, > 0 is safe);
     clearance_m: min Euclidean distance (m) to the safety boundaries d_e = R_o (signed);
     clearance_rect_m: min distance (m) to the physical rectangles, when the scenario has any;
-    max_dV: largest step-to-step increase of V (Theorem 1 needs <= 0 up to integration error);
     time_outside_eps / time_outside_omega: seconds with |e_psiG| > eps_max / |omega| > omega_max
     (any branch); *_mpc: the same restricted to rows in the MPC branch; settle_time_e: first
     time after which |e_psiG| <= settle_tol (rad) to the end; tv_*: total variation;
     S_rest: S when the vehicle came to rest (see _s_at_rest); S_inst_median: median over the
-    run of `s_instant`; theorem1_condition: V(0) < min K_o
-    (as the proof writes it), theorem1_condition_half: V(0) < min K_o / 2 (the value of V's
-    barrier term at a collision with the 1/2 of Eq. 4); with ``field`` (the run's FieldParams):
-    target_equilibrium_offset, the distance (m) from P_T to the field's equilibrium found by
-    Newton from P_T, and final_to_target_equilibrium, from the final position to it.
+    run of `s_instant`.
+    With ``field`` (the FieldParams of the paper's field the run steered by; None for a
+    controller without it), the `FIELD_METRICS`: max_dV, largest step-to-step increase of V
+    (Theorem 1 needs <= 0 up to integration error), V0 = V(0), min_K_o, theorem1_condition:
+    V(0) < min K_o (as the proof writes it), theorem1_condition_half: V(0) < min K_o / 2 (the
+    value of V's barrier term at a collision with the 1/2 of Eq. 4), target_equilibrium_offset,
+    the distance (m) from P_T to the field's equilibrium found by Newton from P_T,
+    target_equilibrium_stable, and final_to_target_equilibrium, from the final position to it.
     clearance_world_m: min Euclidean distance (m) to the world's physical obstacles (the same
     shapes for every method; 0 = touching), when the world has any.
     clearance_de, clearance_m and the Theorem 1 keys are measured against the obstacle models
@@ -196,7 +207,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
     in_mpc = (d["branch"] == BRANCH_MPC) if has("branch") else None
     if in_mpc is not None:
         out["time_in_mpc_branch"] = _time_outside(in_mpc, dt)
-    if has("V"):
+    if has("V") and field is not None:
         out["max_dV"] = float(np.max(np.diff(d["V"]))) if n > 1 else 0.0
         out["V0"] = float(d["V"][0])
     if len(obs):
@@ -204,6 +215,7 @@ def run_metrics(res: SimResult, *, settle_tol: float, eps_max: float | None = No
         de = d["clearance"] if has("clearance") else elliptic_measure(x, y, obs) - np.asarray(obs.R)[None, :]
         out["clearance_de"] = float(np.min(de))
         out["clearance_m"] = float(np.min(boundary_distance(x, y, obs)))
+    if len(obs) and field is not None:
         out["min_K_o"] = float(np.min(obs.K))
         if has("V"):
             out["theorem1_condition"] = bool(d["V"][0] < np.min(obs.K))
