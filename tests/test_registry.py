@@ -186,6 +186,72 @@ def test_a_third_method_runs_on_table4_with_summary_rows_and_figure(go_to_goal):
     assert any(lab.startswith("proposed, MPC with constraints (Eq. 11 exact)") for lab in labels)
 
 
+@pytest.fixture
+def box_construction():
+    """A construction whose display name differs from its registry name (Section 3.1's ellipse
+    under another name)."""
+    from blfmpc.geometry.obstacles import paper_construction, register_construction
+
+    snap = CONSTRUCTIONS.snapshot()
+    register_construction("box_sqrt2", display_name="bounding-box ellipse",
+                          notes="Section 3.1's ellipse under another name")(paper_construction)
+    yield
+    CONSTRUCTIONS.restore(snap)
+
+
+def _table4_three_methods():
+    """A Table 4 run of the proposed method under ``box_sqrt2``, the baseline and go-to-goal: its
+    records and Figure 8's legend (handles, labels)."""
+    from blfmpc.analysis.plotting import FIGURES
+    from blfmpc.pipeline.tables import execute
+
+    cfg = compose([*TABLE4, "experiment.methods=[proposed,baseline,go_to_goal]", "proposed.construction=box_sqrt2",
+                   "sim.t_max=2.0"])
+    records = execute(cfg)["records"]
+    assert [r.method for r in records] == ["proposed", "baseline", "go_to_goal"]
+    return records, FIGURES["fig08"](records).axes[0].get_legend_handles_labels()
+
+
+def test_run_labels_and_legends_name_a_construction_by_its_display_name(go_to_goal, box_construction):
+    records, (_, labels) = _table4_three_methods()
+    assert records[0].label == "proposed, MPC with constraints, bounding-box ellipse model (Eq. 11 exact)"
+    assert records[2].label == "go-to-goal, bounding-box ellipse model"
+    assert any(lab.startswith(records[0].label) for lab in labels)
+    assert not any("box_sqrt2" in lab for lab in labels)
+
+
+def test_table4_figure_draws_every_method_with_a_legend_entry(go_to_goal, box_construction):
+    """Figure 8 of a Table 4 run with the baseline and a third method: one path and one legend
+    entry per method (the run's label and how it ended), drawn from its own trajectory."""
+    records, (handles, labels) = _table4_three_methods()
+    for rec in records:
+        drawn = [h for h, lab in zip(handles, labels) if lab.startswith(rec.label + ": ")]
+        assert len(drawn) == 1, (rec.label, labels)
+        np.testing.assert_array_equal(drawn[0].get_xdata(), rec.result.data["x"])
+
+
+def test_the_paper_field_metrics_are_written_only_for_a_method_that_steers_by_the_field(go_to_goal):
+    """Table 4 with the proposed method, DS modulation, the CBF-QP filter and a plugin, and two
+    escape arms: the metrics of the paper's field (V, Theorem 1, K_o, the rest point next to P_T
+    and the arrival at it) are there for the proposed method only (it declares reads_eq11)."""
+    from blfmpc.pipeline.tables import execute
+    from blfmpc.sim.metrics import FIELD_METRICS
+
+    cfg = compose([*TABLE4, "experiment.methods=[proposed,modulation,cbf_qp,go_to_goal]", "sim.t_max=2.0",
+                   "experiment.escapes=[none,vortex]"])
+    metrics = execute(cfg)["metrics"]
+    field_keys = {*FIELD_METRICS, "time_to_rest", "final_to_rest"}
+    for rid, m in metrics.items():
+        method = m["method"]
+        assert CONTROLLERS.entry(method).reads_eq11 == (method == "proposed")
+        if method == "proposed":
+            assert field_keys <= set(m), rid
+        else:
+            assert not field_keys & set(m), (rid, sorted(field_keys & set(m)))
+            assert "clearance_de" in m and "clearance_m" in m     # the models' clearances stay
+    assert {m["method"] for m in metrics.values()} == {"proposed", "modulation", "cbf_qp", "go_to_goal"}
+
+
 def test_run_metrics_of_the_paper_methods_keep_their_keys():
     # the committed metrics.json holds these keys: metrics that work from the recorded
     # diagnostics give the paper's methods every key they had
