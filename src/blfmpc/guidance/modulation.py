@@ -275,9 +275,9 @@ def _field_loop(x, y, fx, fy, k, rows, rho, tail_effect):
     if n == 1:
         ux, uy, j11, j12, j21, j22, G, _, _, clear = _one(x, y, fx, fy, k, rows[0], rho, tail_effect)
         m = _hypot(ux, uy)
-        if m == 0.0:
-            return 0.0, 0.0, phi_f, 0.0, 0.0, 0.0, j11, j12, j21, j22, G, clear
         m2 = m * m
+        if m2 == 0.0:   # no direction (m = 0, or its square underflows)
+            return 0.0, 0.0, phi_f, 0.0, 0.0, 0.0, j11, j12, j21, j22, G, clear
         psi = math.atan2(uy, ux)
         return ux, uy, psi, m, (ux * j21 - uy * j11) / m2, (ux * j22 - uy * j12) / m2, j11, j12, j21, j22, G, clear
     parts = [_one(x, y, fx, fy, k, row, rho, tail_effect) for row in rows]
@@ -324,11 +324,11 @@ def _field_loop(x, y, fx, fy, k, rows, rho, tail_effect):
         if c < clear:
             clear = c
         mi = _hypot(ux, uy)
-        if mi == 0.0:
+        mi2 = mi * mi
+        if mi2 == 0.0:   # no direction (mi = 0, or so small that its square underflows: a ZeroDivisionError)
             th, gax, gay, gmix, gmiy = 0.0, 0.0, 0.0, 0.0, 0.0
         else:
             th = _remainder(math.atan2(uy, ux) - phi_f, TWO_PI)
-            mi2 = mi * mi
             gax, gay = (ux * j21 - uy * j11) / mi2, (ux * j22 - uy * j12) / mi2
             gmix, gmiy = (ux * j11 + uy * j21) / mi, (ux * j12 + uy * j22) / mi
         m += wi * mi
