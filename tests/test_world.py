@@ -125,7 +125,7 @@ def test_mvee_equals_the_papers_sqrt2_ellipse_on_rectangles(deg):
     c, P = mvee(rect.array)   # the conic program (the construction itself uses the closed form on rectangles)
     m = CONSTRUCTIONS["mvee"](rect, R, K, SIG)
     p = CONSTRUCTIONS["paper"](rect, R, K, SIG)
-    np.testing.assert_allclose(P / R, np.asarray(p.A), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(P * R, np.asarray(p.A), rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(c, p.center, atol=1e-6)
     np.testing.assert_allclose(np.asarray(m.A), np.asarray(p.A), rtol=1e-12, atol=1e-12)
     # and the paper's construction is Section 3.1's: semi-axes sqrt(2) w, sqrt(2) h at d_e = R
@@ -153,6 +153,38 @@ def test_mvee_of_a_convex_polygon_contains_it_and_beats_the_circle(poly):
     A, B = m.semi_axes
     _, r = min_circle(poly)
     assert math.pi * A * B <= math.pi * r * r * (1 + 1e-6)    # no larger than the enclosing circle
+
+
+safety_levels = st.floats(1e-3, 1e3, allow_nan=False)
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(poly=convex_polygons(), R_o=safety_levels)
+def test_mvee_model_measures_R_o_on_the_enclosing_ellipse_for_any_R_o(poly, R_o):
+    """The model's safety boundary d_e = R_o is the MVEE itself, whatever R_o: d_e = R_o at
+    points of the ellipse {(p - c)' P (p - c) = 1} that `mvee` returns, and the polygon's
+    vertices lie in d_e <= R_o with the farthest on it (the MVEE touches the hull)."""
+    from blfmpc.geometry.obstacles import mvee
+
+    m = CONSTRUCTIONS["mvee"](poly, R_o, K, SIG)
+    obs = ObstacleSet.of([m])
+    c, P = mvee(poly.array)
+    w, V = np.linalg.eigh(P)
+    th = np.linspace(0.0, 2.0 * math.pi, 16, endpoint=False)
+    ring = c + (V @ (np.stack([np.cos(th), np.sin(th)]) / np.sqrt(w)[:, None])).T
+    np.testing.assert_allclose(elliptic_measure(ring[:, 0], ring[:, 1], obs)[:, 0], R_o, rtol=1e-9)
+    de = elliptic_measure(poly.array[:, 0], poly.array[:, 1], obs)[:, 0]
+    assert np.all(de <= R_o * (1 + 1e-6)) and de.max() == pytest.approx(R_o, rel=1e-5)
+
+
+@pytest.mark.parametrize("R_o", [0.25, 1.0, 4.0])
+def test_mvee_model_of_a_triangle_keeps_its_vertices_in_the_safety_set(R_o):
+    """A triangle and R_o != 1: the vertices at d_e <= R_o (a model scaled by 1 / R_o instead
+    of R_o puts them at R_o^2 times their right measure, outside the safety set for R_o < 1)."""
+    tri = ConvexPolygon(((4.0, -0.8), (6.0, -0.6), (5.0, 1.0)))
+    m = CONSTRUCTIONS["mvee"](tri, R_o, K, SIG)
+    de = elliptic_measure(tri.array[:, 0], tri.array[:, 1], ObstacleSet.of([m]))[:, 0]
+    assert de.max() == pytest.approx(R_o, rel=1e-6)
 
 
 def _brute_min_circle(v):

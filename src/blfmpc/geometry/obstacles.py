@@ -481,7 +481,8 @@ def mvee(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def mvee_construction(shape, R: float, K: float, sigma: float):
     """The minimum-volume ellipse enclosing a convex polygon (`mvee` of its vertices),
-    scaled so that d_e = R is that ellipse: A = P / R. On a rectangle it is Section 3.1's
+    scaled so that d_e = R is that ellipse: with the MVEE {p : (p - c)' P (p - c) <= 1},
+    d_e = (p - c)' A (p - c) equals R on it when A = R P. On a rectangle it is Section 3.1's
     ellipse (the least-area ellipse through the corners, by symmetry: the MVEE of a centrally
     symmetric body is centred and aligned with its symmetry axes), returned in that closed form
     (`paper_construction`; no conic program; test_world checks it against `mvee`).
@@ -493,7 +494,7 @@ def mvee_construction(shape, R: float, K: float, sigma: float):
     if rectangle_params(shape) is not None:
         return paper_construction(shape, R, K, sigma)
     c, P = mvee(shape.array)
-    return EllipseModel(tuple(c), tuple(map(tuple, P / R)), R=R, K=K, sigma=sigma)
+    return EllipseModel(tuple(c), tuple(map(tuple, P * R)), R=R, K=K, sigma=sigma)
 
 
 def min_circle(shape) -> tuple[tuple[float, float], float]:
