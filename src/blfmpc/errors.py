@@ -118,6 +118,27 @@ def require_coordinate(key: str, value: Any, limit: float = COORD_LIMIT) -> floa
     return x
 
 
+def require_length(key: str, value: Any, limit: float = COORD_LIMIT, zero: bool = False) -> float:
+    """Return ``float(value)`` or raise `ConfigError` unless it is a finite length in metres,
+    > 0 (>= 0 when ``zero``) and at most ``limit`` (`COORD_LIMIT`: a margin, radius or scale
+    longer than the coordinate box reaches beyond every point a world can hold, and geometry of
+    it, e.g. shapely's buffer of 1e300 m, fails or overflows)."""
+    x = require_nonnegative(key, value) if zero else require_positive(key, value)
+    if x > limit:
+        raise ConfigError(key, value, f"must be at most {limit:.6g} m (the coordinate bound: a longer length "
+                                      "reaches beyond every point of a world)")
+    return x
+
+
+def require_between(key: str, value: Any, low: float, high: float, why: str) -> float:
+    """Return ``float(value)`` or raise `ConfigError` unless it is finite and in [low, high];
+    ``why`` says what the bound protects (it ends the one-line message)."""
+    x = require_finite(key, value)
+    if not low <= x <= high:
+        raise ConfigError(key, value, f"must be from {low:.6g} to {high:.6g} ({why})")
+    return x
+
+
 def require_point(key: str, value: Any) -> tuple[float, float]:
     """Return a finite 2-tuple (each coordinate within +/- `COORD_LIMIT` m) or raise
     `ConfigError`."""

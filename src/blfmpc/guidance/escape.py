@@ -63,7 +63,7 @@ from typing import Optional
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_choice, require_nonnegative, require_positive
+from blfmpc.errors import ConfigError, require_choice, require_length, require_nonnegative, require_positive
 
 ESCAPES = ("none", "vortex", "random_walk", "roadmap")
 ROADMAP_SIDES = 32  # a safety ellipse becomes a circumscribed 32-gon (tangents at equally spaced eccentric angles) for the route planner
@@ -134,9 +134,9 @@ class EscapeParams:
         if self.progress_window is not None:
             object.__setattr__(self, "progress_window", require_positive("progress_window", self.progress_window))
         if self.plan_margin is not None:
-            object.__setattr__(self, "plan_margin", require_nonnegative("plan_margin", self.plan_margin))
+            object.__setattr__(self, "plan_margin", require_length("plan_margin", self.plan_margin, zero=True))
         if self.plan_lookahead is not None:
-            object.__setattr__(self, "plan_lookahead", require_positive("plan_lookahead", self.plan_lookahead))
+            object.__setattr__(self, "plan_lookahead", require_length("plan_lookahead", self.plan_lookahead))
 
     def check_remedy(self, kind: str) -> None:
         """The settings that only one remedy reads, against the remedy ``kind`` (``field.escape``):

@@ -34,13 +34,23 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_choice, require_finite, require_positive
+from blfmpc.errors import ConfigError, require_between, require_choice, require_finite, require_positive
 from blfmpc.guidance.escape import check_escape
 from blfmpc.guidance.jit import compiled_once, rebound
 from blfmpc.geometry.obstacles import ObstacleSet, measure_aligned, measure_from_offsets, measure_shaped
 
 READINGS = ("exact", "printed")
 ATTRACTIVE = ("quadratic", "conic")
+
+
+# Bounds of the goal factor f(d_T) (`_goal_weight`): its pieces are powers d_T^n and c^n, and
+# the bounded form's derivatives divide by (d_T^n + c^n)^3. With d_T up to the diagonal of the
+# coordinate box (2.8e6 m, blfmpc.errors.COORD_LIMIT) and n <= 12, d_T^n <= 1e78 and its cube
+# stays below 1e308; with c in [1e-3, 1e3] m, c^(3n) stays within 1e+-108. Beyond, Python's
+# float power raises OverflowError (goal_factor = 400 at Table 5's start, d_T^400 ~ 1e451)
+# or the cube is 0 and the derivative divides by it (goal_scale = 1e-300). Ge & Cui use n = 2.
+GOAL_FACTOR_MAX = 12.0
+GOAL_SCALE_RANGE = (1e-3, 1e3)
 
 
 @dataclass(frozen=True)
@@ -72,13 +82,19 @@ class FieldParams:
         require_choice("attractive", self.attractive, ATTRACTIVE)
         check_escape(self.escape)  # issue 13
         n = require_finite("goal_factor", self.goal_factor)   # issue 20
+        if n > GOAL_FACTOR_MAX:
+            raise ConfigError("goal_factor", self.goal_factor,
+                              f"must be at most {GOAL_FACTOR_MAX:g} (d_T^n of a larger n overflows double "
+                              "precision within the coordinate bound)")
         if n != 0.0 and n < 2.0:
             raise ConfigError("goal_factor", self.goal_factor,
                               "must be 0 (off: the paper's field) or >= 2 (below 2 the Hessian of d_T^n, "
                               "which the Jacobian of Eqs. 12-13 needs, is unbounded at P_T)")
         object.__setattr__(self, "goal_factor", n)
         if self.goal_scale is not None:
-            object.__setattr__(self, "goal_scale", require_positive("goal_scale", self.goal_scale))
+            object.__setattr__(self, "goal_scale", require_between(
+                "goal_scale", self.goal_scale, *GOAL_SCALE_RANGE,
+                "m; c^n of a scale outside it under- or overflows double precision in the factor's derivatives"))
             if n == 0.0:
                 raise ConfigError("goal_scale", self.goal_scale,
                                   "is used only with goal_factor >= 2 (goal_factor = 0 is off): set it to null")

@@ -476,6 +476,9 @@ def execute(cfg: dict, log) -> dict:
     guard.checkpoint("checked")
     results = []
     t0 = time.perf_counter()
+    from blfmpc.pipeline.extras import pool_size
+
+    jobs = pool_size(jobs, len(todo))
     if jobs == 1:
         gen = (run_task(c) for *_, c in todo)
     else:

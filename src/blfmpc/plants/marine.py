@@ -149,6 +149,12 @@ class Hull:
         return np.array([[m11, 0.0, 0.0], [0.0, m22, m23], [0.0, m23, m33]])
 
 
+MAX_STRIPS = 1000
+"""Most cross-flow strips (``marine.crossflow.strips``): gnc.py uses 20; the section sums are
+Python lists of strips + 1 entries (10^9 ran out of memory), and 1000 strips are 2 mm wide on
+the 2 m hull, far finer than the drag integral resolves."""
+
+
 @dataclass(frozen=True)
 class CrossFlow:
     """Strip-theory cross-flow drag (Fossen 2021, Ch. 6; ``crossFlowDrag`` in the Python
@@ -169,6 +175,9 @@ class CrossFlow:
         require_nonnegative(f"{k}.cd_2d", self.cd_2d)
         if isinstance(self.strips, bool) or not isinstance(self.strips, int) or self.strips < 1:
             raise ConfigError(f"{k}.strips", self.strips, "must be an integer >= 1")
+        if self.strips > MAX_STRIPS:
+            raise ConfigError(f"{k}.strips", self.strips, f"must be at most {MAX_STRIPS} (the sections are held in "
+                                                           "lists of strips + 1; 1000 strips are 2 mm on the 2 m hull)")
 
 
 @dataclass(frozen=True)

@@ -88,7 +88,7 @@ def run_chunk(job: ChunkJob) -> str:
 
 
 def run_local(jobs: Sequence[ChunkJob], workers: int, progress: bool) -> None:
-    """joblib process pool (loky) of at most one worker per chunk, results as they finish, a
+    """joblib process pool (loky) of at most one worker per chunk and per core (`pool_size`), results as they finish, a
     tqdm bar with an ETA; each worker watches this process and ends with it."""
     import dataclasses
     import os
@@ -96,7 +96,9 @@ def run_local(jobs: Sequence[ChunkJob], workers: int, progress: bool) -> None:
     from joblib import Parallel, delayed
     from tqdm import tqdm
 
-    workers = max(1, min(int(workers), len(jobs)))
+    from blfmpc.pipeline.extras import pool_size
+
+    workers = pool_size(workers, len(jobs))
     if workers > 1:
         jobs = [dataclasses.replace(j, parent_pid=os.getpid()) for j in jobs]
     bar = tqdm(total=len(jobs), unit="chunk", desc="benchmark", disable=not progress, file=sys.stderr)

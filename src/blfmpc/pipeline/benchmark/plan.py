@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from blfmpc.pipeline.benchmark.spec import BenchSpec
+from blfmpc.pipeline.benchmark.spec import BenchSpec, check_bootstrap
 
 BENCH_VERSION = 2   # bump when the per-run metrics change meaning (changes the config hash)
 # 2: the per-run wall times left the chunk files for <out_dir>/timings/ (chunk files are results only)
@@ -112,6 +112,7 @@ def make_plan(cfg: dict) -> Plan:
                                       why.replace("under predicate 0", f"as modelled by {c}"))
         if not sset.scenarios:
             raise ConfigError("benchmark.scenarios", str(path), "the set has no scenarios")
+        check_bootstrap(spec.bootstrap_resamples, len(sset.scenarios))
         set_key = {"file_sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "defaults": sset.defaults}
         plan = Plan(spec, cfg, out_dir, "", len(sset.scenarios), sset.defaults, None, sset.scenarios, f"file {path}")
     else:

@@ -17,9 +17,32 @@ aggregation holds every row in memory (10^8 took 2.7 GB before failing)."""
 MAX_DRAWS = 64
 """Most perturbed reruns of every run (``benchmark.stability_draws``), as ``output.stability_draws``
 for the tables: the draws' chunks are all planned and aggregated in memory (10^9 took 1.4 GB)."""
+MAX_BOOTSTRAP = 100_000
+"""Most bootstrap resamples of a paired comparison (``benchmark.bootstrap_resamples``): scipy's
+vectorised bootstrap holds resamples x pairs medians in one array (10^9 ran out of memory)."""
+BOOTSTRAP_CELLS = 200_000_000
+"""Most resamples x scenarios (1.6 GB of float64 in that array): benchmark=full's 10,000
+scenarios x 2000 resamples are 2e7."""
+MAX_GALLERY_FRAMES = 400
+"""Most frames of a gallery GIF (``benchmark.gallery.frames``): every frame is held as an RGBA
+image until the GIF is written (10^9 ran out of memory)."""
+GALLERY_DPI = (10, 200)
+"""The gallery GIF's dpi range (``benchmark.gallery.dpi``): its 3.2 in canvas is 640 px at 200
+dpi (1.6 MB a frame, 650 MB for MAX_GALLERY_FRAMES); 100000 dpi exceeded Agg's 65536 px."""
 NAME_RULE = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}"
 """Arm names and scenario ids name files (``gallery/<arm>__<id>.png``): 1 to 100 letters,
 digits, ``_``, ``.``, ``-``, not starting with ``.`` or ``-`` (no ``/``, no ``..``, no NUL)."""
+
+
+def check_bootstrap(resamples: int, n_scenarios: int) -> None:
+    """ConfigError naming ``benchmark.bootstrap_resamples`` when resamples x scenarios exceeds
+    `BOOTSTRAP_CELLS` (called with the generated count, and with a file's once it is read)."""
+    from blfmpc.errors import ConfigError
+
+    if resamples * n_scenarios > BOOTSTRAP_CELLS:
+        raise ConfigError("benchmark.bootstrap_resamples", resamples,
+                          f"times {n_scenarios:,} scenarios must be at most {BOOTSTRAP_CELLS:.3g} (the bootstrap holds "
+                          "resamples x pairs medians in one array)")
 
 
 def require_name(key: str, value) -> str:
@@ -207,12 +230,14 @@ class BenchSpec:
             raise ConfigError(K, b, "must be a mapping (compose with benchmark=ci)")
         require_keys(K, b, cls.__dataclass_fields__)
 
-        def integer(key, lo, v=None, path=None):
+        def integer(key, lo, v=None, path=None, hi=None, why=""):
             v = b[key] if v is None else v
             if isinstance(v, bool) or not isinstance(v, int):
                 raise ConfigError(path or f"{K}.{key}", v, "must be an integer")
             if v < lo:
                 raise ConfigError(path or f"{K}.{key}", v, f"must be >= {lo}")
+            if hi is not None and v > hi:
+                raise ConfigError(path or f"{K}.{key}", v, f"must be an integer from {lo} to {hi} ({why})")
             return v
 
         def boolean(key):
@@ -260,8 +285,10 @@ class BenchSpec:
         if not isinstance(gal, Mapping) or set(gal) != {"per_arm", "frames", "dpi"}:
             raise ConfigError(f"{K}.gallery", gal, "must have exactly the keys per_arm, frames, dpi")
         integer("", 0, gal["per_arm"], f"{K}.gallery.per_arm")
-        integer("", 2, gal["frames"], f"{K}.gallery.frames")
-        integer("", 10, gal["dpi"], f"{K}.gallery.dpi")
+        integer("", 2, gal["frames"], f"{K}.gallery.frames", MAX_GALLERY_FRAMES,
+                "every frame is held in memory until the GIF is written")
+        integer("", GALLERY_DPI[0], gal["dpi"], f"{K}.gallery.dpi", GALLERY_DPI[1],
+                "the 3.2 in frame is 640 px at the top; each pixel is held for every frame")
         resolve_out_dir(b["out_dir"], f"{K}.out_dir")
         if not isinstance(b["name"], str) or not b["name"]:
             raise ConfigError(f"{K}.name", b["name"], "must be a non-empty string")
@@ -270,7 +297,11 @@ class BenchSpec:
         adm = b["admissible_for"]
         if not isinstance(adm, (list, tuple)) or any(not isinstance(c, str) or c not in CONSTRUCTIONS for c in adm):
             raise ConfigError(f"{K}.admissible_for", adm, f"must be a list of constructions (available: {', '.join(CONSTRUCTIONS)})")
-        boot, chunk, workers = integer("bootstrap_resamples", 100), integer("chunk_size", 1), integer("workers", 1)
+        boot = integer("bootstrap_resamples", 100, hi=MAX_BOOTSTRAP, why="the bootstrap holds resamples x pairs "
+                                                                         "medians in one array")
+        if scen is None:
+            check_bootstrap(boot, n)
+        chunk, workers = integer("chunk_size", 1), integer("workers", 1)
         draws = integer("stability_draws", 0)
         if draws > MAX_DRAWS:   # as output.stability_draws (blfmpc.pipeline.tables.stability_draws)
             raise ConfigError(f"{K}.stability_draws", draws, f"must be an integer from 0 to {MAX_DRAWS}")
@@ -301,7 +332,9 @@ class BenchSpec:
         require("pyarrow", K, b["name"], "for its chunk files (Parquet)")
         require("tqdm", K, b["name"], "for its progress bar")
         if b["executor"] == "slurm":
-            require("submitit", f"{K}.executor", "slurm")
+            from blfmpc.pipeline.extras import require_slurm
+
+            require_slurm(f"{K}.executor", "slurm", sl["cluster"])
         if workers > 1:
             require("joblib", f"{K}.workers", workers, "for its process pool")
         return cls(b["name"], seed, n, scen, dict(b["generator"]), arms, dict(cmp_), boot, chunk, b["executor"], workers,
