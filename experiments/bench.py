@@ -44,6 +44,7 @@ import numpy as np
 from blfmpc.pipeline.config import compose
 from experiments.run import ROOT, execute, run
 
+MAX_BENCH_SCENARIOS = 10_000   # scenarios of a timed benchmark run: conf/benchmark/full.yaml's n_scenarios
 PEER_ARMS = ("ellipse_modulation", "circle_modulation", "ellipse_cbf", "circle_cbf", "ellipse_mpc_goal")  # issue 20
 PEER_TARGETS = {"ci_peers_wall_s": 120.0, "steps_per_s_per_worker_peer_arm": 20_000.0}   # issue 20's speed targets
 TARGETS = {"mpc_median_us": 50.0, "mpc_speedup": 30.0, "steps_per_s": 40_000.0, "n1000_ratio": 5.0,
@@ -538,10 +539,15 @@ def main(argv=None) -> int:
     from blfmpc.pipeline.io import OutputError, atomic_write_json
     from experiments._cli import report
 
-    if args.peers_only and not args.benchmark:   # an option that would be ignored is refused
-        from blfmpc.errors import ConfigError
+    from blfmpc.errors import ConfigError
 
+    if args.peers_only and not args.benchmark:   # an option that would be ignored is refused
         return report(ConfigError("--peers-only", True, "only with --benchmark (it selects that entry's ci_peers part)"))
+    for opt in ("benchmark_scenarios", "benchmark_speedup_scenarios"):
+        n = getattr(args, opt)
+        if not 1 <= n <= MAX_BENCH_SCENARIOS:
+            return report(ConfigError(f"--{opt.replace('_', '-')}", n, f"must be an integer from 1 to "
+                                      f"{MAX_BENCH_SCENARIOS} (benchmark=full's size; a timing run, not a study)"))
     if args.readme:   # a page without its markers fails now, not after minutes of measuring
         try:
             _block_span(PERFORMANCE_PAGE)

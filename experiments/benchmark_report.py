@@ -16,7 +16,12 @@ from pathlib import Path
 
 from blfmpc.analysis.benchmark_claims import peers_section, section
 
+from blfmpc.errors import ConfigError, require_regular_file
+from experiments._cli import path_argument, report
+
 USAGE = "usage: python -m experiments.benchmark_report [path/to/aggregates.json]"
+AGGREGATE_KEYS = ("n_scenarios", "set", "scenarios_with_path", "constructions", "arms", "rates", "comparisons")
+MAX_BYTES = 64 * 2 ** 20   # the committed aggregates are < 1 MiB; /dev/zero read as text grew to 7 GB
 
 
 def main(argv=None) -> int:
@@ -27,19 +32,30 @@ def main(argv=None) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(f"{USAGE}\n\n{__doc__.strip()}")
         return 0
-    extra = [a for a in argv if a.startswith("-")] or argv[1:]
-    if extra:
-        print(f"error: {extra[0]!r}: {'unknown option' if extra[0].startswith('-') else 'unexpected argument'} ({USAGE})",
-              file=sys.stderr)
-        return 2
-    path = Path(argv[0] if argv else Path(__file__).resolve().parent.parent / "results" / "benchmark" / "aggregates.json")
+    given, code = path_argument(argv, USAGE)
+    if code is not None:
+        return code
+    path = Path(given or Path(__file__).resolve().parent.parent / "results" / "benchmark" / "aggregates.json")
     try:
-        doc = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+        doc = json.loads(require_regular_file("aggregates", path, max_bytes=MAX_BYTES).read_text())
+    except ConfigError as exc:
+        return report(exc)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:   # JSONDecodeError is a ValueError
         print(f"error: aggregates = {str(path)!r}: cannot be read as JSON ({exc})", file=sys.stderr)
         return 2
-    print(section(doc), end="")
-    peers = peers_section(doc)
+    missing = [k for k in AGGREGATE_KEYS if k not in doc] if isinstance(doc, dict) else list(AGGREGATE_KEYS)
+    if missing:
+        print(f"error: aggregates = {str(path)!r}: not a benchmark's aggregates.json (lacks {', '.join(missing)}; "
+              "python -m experiments.benchmark writes it)", file=sys.stderr)
+        return 2
+    try:
+        text = section(doc)
+        peers = peers_section(doc)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        print(f"error: aggregates = {str(path)!r}: malformed entry ({type(exc).__name__}: {exc}); rerun "
+              "python -m experiments.benchmark", file=sys.stderr)
+        return 2
+    print(text, end="")
     if peers:
         print("\n" + peers, end="")
     return 0

@@ -272,7 +272,12 @@ def check(rev: str = "HEAD") -> list[tuple[str, bool, str]]:
         elif path.endswith("metrics.json") or path.endswith("aggregates.json"):
             new = json.loads((ROOT / path).read_text())
             base = json.loads(_git("show", f"{rev}:{path}").stdout)   # text: only the JSON files (figures are binary)
-            diffs = compare_aggregates(new, base) if path.endswith("aggregates.json") else compare_docs(new, base)
+            try:
+                diffs = compare_aggregates(new, base) if path.endswith("aggregates.json") else compare_docs(new, base)
+            except (KeyError, TypeError, IndexError, AttributeError) as exc:   # ValueError: main's one line, exit 2
+                raise ValueError(f"{path}: not a document of the committed kind, so it cannot be compared "
+                                 f"({type(exc).__name__}: {exc}); restore it (git checkout -- {path}) or rerun "
+                                 "its stage") from None
             res = (not diffs, "within the stored spreads" if not diffs else f"{len(diffs)} beyond: {diffs[0]}")
         elif path in ("REPLICATION.md", "README.md"):
             res = (False, "the report must not change when numbers move within their spreads")
@@ -309,7 +314,10 @@ def main(argv=None) -> int:
         try:
             n = int(argv[1]) if len(argv) > 1 else 5
         except ValueError:
-            print(f"error: --sensitive {argv[1]!r}: must be a number of runs", file=sys.stderr)
+            n = 0
+        if n < 1 or len(argv) > 2:
+            print(f"error: --sensitive = {' '.join(argv[1:])!r}: must be one number of runs >= 1 "
+                  "(usage: python -m experiments.check_outputs --sensitive [N])", file=sys.stderr)
             return 2
         for run, key, v, spread in most_sensitive(n):
             print(f"{run}: {key} = {v:.6g}, spread {spread:.3g}")

@@ -19,7 +19,6 @@ script, not a test.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
@@ -28,6 +27,8 @@ import numpy as np
 from experiments.run import ROOT
 
 ARMS = ("none", "vortex", "random_walk")
+OUT = ROOT / "results" / "table5_escape" / "timing.json"
+MAX_REPEATS = 1000   # each pass runs every arm's controller over the whole run (~1 s)
 
 
 def _spec(escape: str):
@@ -47,14 +48,25 @@ def _forced_active(ctl) -> None:
 def main(argv=None) -> int:
     from blfmpc.guidance.field import evaluate, stable_jacobian
     from blfmpc.pipeline.io import atomic_write_json
-    from blfmpc.sim.simulate import simulate
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=7)
-    args = ap.parse_args(argv)
-    specs = {a: _spec(a) for a in ARMS}
-    ref = simulate(specs["none"].scenario, specs["none"].make_controller(), specs["none"].settings)
-    d = ref.data
+    from experiments._cli import EXIT_CONFIG, parse_no_args, report
+
+    def options(ap):
+        ap.add_argument("--repeats", type=int, default=7, help=f"interleaved passes, 1 to {MAX_REPEATS} (7)")
+        ap.add_argument("--out", default=str(OUT), help="the JSON file written (results/table5_escape/timing.json)")
+
+    code = parse_no_args("experiments.escape_timing", __doc__, argv, extra=options)
+    if code is not None:
+        return code
+    args = parse_no_args.namespace
+    if not 1 <= args.repeats <= MAX_REPEATS:
+        print(f"error: --repeats = {args.repeats}: must be an integer from 1 to {MAX_REPEATS}", file=sys.stderr)
+        return EXIT_CONFIG
+    try:
+        specs = {a: _spec(a) for a in ARMS}
+    except Exception as exc:  # noqa: BLE001 -- ConfigError / CompositionError: one line; anything else re-raised
+        return report(exc)
+    d = specs["none"].simulate().data
     states = [(float(t), np.array([x, y, p])) for t, x, y, p in zip(d["t"], d["x"], d["y"], d["psi"])]
     call = {a: np.inf for a in ARMS}
     active = {a: np.inf for a in ARMS[1:]}
@@ -84,7 +96,8 @@ def main(argv=None) -> int:
     doc = {"call_us": call, "active_us": active, "active_ratio": ratio, "states": len(states),
            "note": f"{len(states)} states of the paper's run, min of {args.repeats} interleaved passes; "
                    "shared 2-core machine, noisy"}
-    atomic_write_json(ROOT / "results" / "table5_escape" / "timing.json", doc)
+    atomic_write_json(args.out, doc)
+    print(f"wrote {args.out}")
     return 0
 
 

@@ -91,8 +91,8 @@ def test_item1_repeated_and_collinear_vertices_in_any_order_match_shapely(pts, d
     probes = data.draw(st.lists(st.tuples(st.floats(-25, 25), st.floats(-25, 25)), min_size=1, max_size=8), label="probes")
     for x, y in probes:
         d = float(hull.distance(Point(x, y)))
-        if d < 1e-9 and not hull.contains(Point(x, y)):
-            continue   # on the boundary
+        if float(hull.exterior.distance(Point(x, y))) < 1e-9:
+            continue   # on the boundary, or within rounding of it on either side ((5e-324, -2) on y = -x - 2)
         assert w.collides(x, y) == bool(hull.intersects(Point(x, y))), (x, y)
         assert math.isclose(float(w.distance(x, y)[0]), d, rel_tol=1e-9, abs_tol=1e-12)
 
@@ -214,7 +214,7 @@ def test_item10_sizes_are_bounded_before_allocating(tmp_path):
     with pytest.raises(ConfigError, match=r"obstacles = '<800 vertices>'|obstacles = '<\d+ vertices>': at most 5000"):
         load_set(_set_file(tmp_path, _scenario(obstacles=circles[:200])), OBSTACLE)
     if Path("/dev/zero").exists():
-        with pytest.raises(ConfigError, match="benchmark.scenarios = '/dev/zero': is larger than 256 MiB"):
+        with pytest.raises(ConfigError, match="benchmark.scenarios = '/dev/zero': is not a regular file"):
             load_set("/dev/zero", OBSTACLE)
     cfg = compose_benchmark(["benchmark.n_scenarios=100000000"])
     with pytest.raises(ConfigError, match=r"^benchmark.n_scenarios = 100000000: must be <= 1000000"):

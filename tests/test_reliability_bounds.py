@@ -39,12 +39,36 @@ def _one_line(code, err):
      "escape.plan_lookahead = 1e+300", "at most 1e+06 m"),
     (["+exp=table4", "plant=marine", "marine.crossflow.strips=1000000000"], "marine.crossflow.strips = 1000000000",
      "at most 1000"),
+    (["+exp=table4", "plant=marine", "marine.safety_radius=1e300"], "marine.safety_radius = 1e+300", "at most 1e+06 m"),
+    (["+exp=table4", "plant=marine", "marine.current.speed=1e300"], "marine.current.speed = 1e+300", "top speed"),
+    (["+exp=table4", "plant=marine", "marine.current.speed=3.5"], "marine.current.speed = 3.5", "top speed"),
+    (["+exp=table4", "plant=marine", "marine.current.direction=1e300"], "marine.current.direction = 1e+300", "+/-1e+06"),
+    (["+exp=table4", "experiment.methods=[modulation]", "modulation.k=1e308"], "modulation.k = 1e+308", "at most 1e+06"),
+    (["+exp=table4", "experiment.methods=[modulation]", "modulation.rho=1e-300"], "modulation.rho = 1e-300",
+     "0.01 to 100"),
+    (["+exp=table4", "experiment.cases.0.obstacles.0.R_o=1e300"], "obstacles[0].R_o = 1e+300", "safety semi-axis"),
+    (["+exp=table4", "experiment.cases.0.obstacles.0.R_o=1e-300"], "obstacles[0].R_o = 1e-300", "safety semi-axis"),
+    (["+exp=table4", "experiment.cases.0.obstacles.0.a=1e300"], "obstacles[0].a = 1e+300", "safety semi-axis"),
+    (["+exp=table4", "experiment.cases.0.obstacles.0.a=1e-300"], "obstacles[0].a = 1e-300", "safety semi-axis"),
+    (["+exp=table4", "experiment.cases.0.obstacles=[{type:polygon,vertices:[[3,3],[5,3],[4,5]]}]"],
+     "error: proposed.construction = 'paper'", "needs a rectangle"),
+    (["+exp=table4", "experiment.methods=[proposed,proposed]"], "experiment.methods[1] = 'proposed'", "repeats"),
+    (["+exp=table5_escape", "experiment.escapes=[vortex,vortex]"], "experiment.escapes[1] = 'vortex'", "repeats"),
 ])
 def test_table_values_beyond_their_bound_are_one_line(argv, key, rule, capsys, tmp_path):
     code = run_mod.main([*argv, f"output.results_dir={tmp_path}", f"output.figures_dir={tmp_path}/f"])
     line = _one_line(code, capsys.readouterr().err)
     assert key in line and rule in line, line
     assert not any(tmp_path.iterdir()), "a refused config wrote something"
+
+
+def test_error_values_print_as_typed_not_as_numpy_reprs():
+    import numpy as np
+
+    from blfmpc.errors import ConfigError
+
+    msg = str(ConfigError("vertices", ((np.float64(3.0), np.float64(2.5)),), "x"))
+    assert msg == "vertices = ((3.0, 2.5),): x", msg
 
 
 def test_goal_factor_at_its_bound_still_builds():
@@ -136,3 +160,187 @@ def test_marine_grid_pool_is_capped_at_the_runs_and_the_cores(monkeypatch, tmp_p
                    "output.progress=false"])
     out = execute(cfg, lambda m: None)
     assert _FakePool.seen["n_jobs"] == 2 and out["interrupted"] is None
+
+
+# ---- user files: regular files only, one line for anything else ------------------------------------
+def _fifo(tmp_path) -> Path:
+    path = tmp_path / "fifo"
+    os.mkfifo(path)
+    return path
+
+
+def _returns_within(fn, seconds=20.0):
+    """fn() in a daemon thread: (True, its result, its exception or None) when it returned in
+    time, else (False, None, None): a FIFO blocks open() until a writer comes, which a test must
+    not wait for."""
+    import threading
+
+    box = {}
+
+    def target():
+        try:
+            box["result"] = fn()
+        except BaseException as exc:  # noqa: BLE001
+            box["exc"] = exc
+    th = threading.Thread(target=target, daemon=True)
+    th.start()
+    th.join(seconds)
+    return (not th.is_alive()), box.get("result"), box.get("exc")
+
+
+def test_a_fifo_as_the_scenario_set_is_refused_without_blocking(tmp_path):
+    from blfmpc.errors import ConfigError
+    from blfmpc.geometry.scenarios import load_set
+
+    path = _fifo(tmp_path)
+    done, _, exc = _returns_within(lambda: load_set(path, {"K_o": 1.0, "sigma": 1.0, "R_o": 1.0}))
+    assert done, "load_set blocked in open() on a FIFO"
+    assert isinstance(exc, ConfigError) and exc.key == "benchmark.scenarios" and "regular file" in exc.rule, exc
+
+
+def test_a_repeated_key_in_a_scenario_file_is_refused(tmp_path):
+    from blfmpc.errors import ConfigError
+    from blfmpc.geometry.scenarios import load_set
+
+    path = tmp_path / "set.json"
+    path.write_text('{"scenarios": [{"id": "a", "start": [0, 0, 0], "start": [1, 1, 0], "target": [5, 5], '
+                    '"obstacles": []}]}')
+    with pytest.raises(ConfigError) as exc:
+        load_set(path, {"K_o": 1.0, "sigma": 1.0, "R_o": 1.0})
+    assert exc.value.key == "benchmark.scenarios" and "'start' twice" in exc.value.rule, str(exc.value)
+
+
+def _entry(module: str, *args, timeout=120):
+    res = subprocess.run([sys.executable, "-m", module, *map(str, args)], cwd=ROOT, capture_output=True, text=True,
+                         timeout=timeout)
+    return res.returncode, res.stderr
+
+
+def _aggregates_like(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("make, rule", [
+    (lambda t: _aggregates_like(t, "empty.json", "{}"), "not a benchmark's aggregates.json"),
+    (lambda t: _aggregates_like(t, "list.json", "[]"), "not a benchmark's aggregates.json"),
+    (lambda t: ROOT / "results" / "table4" / "metrics.json", "not a benchmark's aggregates.json"),
+    (lambda t: Path("/dev/zero"), "not a regular file"),
+    (_fifo, "not a regular file"),
+    (lambda t: t, "is a directory"),
+])
+def test_benchmark_report_refuses_what_is_not_an_aggregates_file(make, rule, tmp_path, capsys):
+    from experiments.benchmark_report import main
+
+    path = make(tmp_path)
+    done, code, exc = _returns_within(lambda: main([str(path)]))
+    assert done and exc is None, f"benchmark_report blocked, kept reading or raised: {exc!r}"
+    line = _one_line(code, capsys.readouterr().err)
+    assert f"aggregates = {str(path)!r}" in line and rule in line, line
+
+
+# ---- entry points: command line -> the one line (exit 2) ---------------------------------------------
+ENTRY_CASES = [
+    ("blfmpc.pipeline.table5_search", ["/nonexistent/search.yaml"], "search = '/nonexistent/search.yaml': does not exist"),
+    ("blfmpc.pipeline.table5_search", ["--bogus"], "'--bogus': unknown option"),
+    ("blfmpc.pipeline.table5_search", ["/tmp"], "search = '/tmp': is a directory"),
+    ("blfmpc.pipeline.table5_search", ["a.yaml", "b.yaml"], "'b.yaml': unexpected argument"),
+    ("blfmpc.pipeline.bench_marine", ["--current", "nan", "0"], "--current = [nan, 0.0]: gives marine.current.speed = nan"),
+    ("blfmpc.pipeline.bench_marine", ["--current", "1e300", "0"], "top speed"),
+    ("blfmpc.pipeline.bench_marine", ["--current", "0.1", "1e300"], "marine.current.direction = 1e+300"),
+    ("blfmpc.pipeline.bench_marine", ["--deadzone", "5"], "--deadzone = 5.0"),
+    ("blfmpc.pipeline.bench_marine", ["--deadzone", "-1"], "--deadzone = -1.0"),
+    ("blfmpc.pipeline.bench_marine", ["--bogus"], "unrecognized arguments: --bogus"),
+    ("experiments.escape_timing", ["--repeats", "0"], "--repeats = 0"),
+    ("experiments.escape_timing", ["--bogus"], "unrecognized"),
+    ("experiments.report_escape", ["garbage", "--x"], "garbage"),
+    ("experiments.check_outputs", ["--sensitive", "-3"], "--sensitive = '-3': must be one number of runs >= 1"),
+    ("experiments.check_outputs", ["--sensitive", "0"], "--sensitive = '0'"),
+    ("experiments.check_outputs", ["--sensitive", "x"], "--sensitive = 'x'"),
+    ("experiments.check_outputs", ["--sensitive", "2", "extra"], "--sensitive = '2 extra'"),
+]
+
+
+@pytest.mark.parametrize("module, args, key", ENTRY_CASES)
+def test_entry_point_bad_arguments_are_one_line(module, args, key, capsys):
+    import importlib
+
+    line = _one_line(importlib.import_module(module).main(args), capsys.readouterr().err)
+    assert key in line, line
+
+
+@pytest.mark.parametrize("text, rule", [
+    ("alternatives: [", "cannot be read as YAML"),
+    ("[]", "not a search spec"),
+    ("alternatives: []\n", "not a search spec"),
+])
+def test_table5_search_malformed_spec_is_one_line(text, rule, tmp_path, capsys):
+    from blfmpc.pipeline.table5_search import main
+
+    path = tmp_path / "search.yaml"
+    path.write_text(text)
+    line = _one_line(main([str(path)]), capsys.readouterr().err)
+    assert f"search = {str(path)!r}" in line and rule in line, line
+
+
+@pytest.mark.parametrize("args, key", [
+    (["--benchmark", "--benchmark-scenarios", "0"], "--benchmark-scenarios = 0"),
+    (["--benchmark", "--benchmark-scenarios", "-5"], "--benchmark-scenarios = -5"),
+    (["--benchmark", "--benchmark-scenarios", "10000000"], "--benchmark-scenarios = 10000000"),
+    (["--benchmark", "--benchmark-speedup-scenarios", "0"], "--benchmark-speedup-scenarios = 0"),
+])
+def test_bench_scenario_counts_are_bounded(args, key, capsys, monkeypatch):
+    import experiments.bench as bench
+
+    monkeypatch.setattr(bench, "bench_benchmark", lambda *a: pytest.fail("the benchmark ran"))
+    line = _one_line(bench.main(args), capsys.readouterr().err)
+    assert key in line and "from 1 to 10000" in line, line
+
+
+@pytest.mark.slow   # three arms' controllers over Table 5's run (~10 s)
+def test_escape_timing_runs_and_writes_its_file(tmp_path):
+    out = tmp_path / "timing.json"
+    code, err = _entry("experiments.escape_timing", "--repeats", "1", "--out", out, timeout=600)
+    assert code == 0, err
+    doc = json.loads(out.read_text())
+    assert set(doc["call_us"]) == {"none", "vortex", "random_walk"} and doc["states"] > 1000
+
+
+@pytest.mark.parametrize("text, rule", [
+    ("thresholds: {a: 1\n", "cannot be read as YAML"),
+    ("[]", "exactly the keys thresholds, claims"),
+    ("thresholds: {a: x}\nclaims: []\n", "must map names to numbers"),
+    ("thresholds: {a: 1}\nclaims: [{id: x}]\n", "lacks label"),
+])
+def test_report_with_a_malformed_claims_file_is_one_line(text, rule, tmp_path, capsys, monkeypatch):
+    from blfmpc.pipeline import report as rp
+
+    path = tmp_path / "claims.yaml"
+    path.write_text(text)
+    monkeypatch.setattr(rp, "CLAIMS", path)
+    monkeypatch.setattr(rp, "atomic_write_text", lambda *a: pytest.fail("the report wrote a file"), raising=False)
+    import blfmpc.pipeline.io as io
+
+    monkeypatch.setattr(io, "atomic_write_text", lambda *a: pytest.fail("the report wrote a file"))
+    line = _one_line(rp.main([]), capsys.readouterr().err)
+    assert rule in line, line
+
+
+def test_check_outputs_with_an_emptied_aggregates_file_is_one_line(tmp_path, capsys, monkeypatch):
+    """A working tree whose results/benchmark/aggregates.json is {} against its committed
+    version (a throw-away git repository, not this checkout)."""
+    import experiments.check_outputs as co
+
+    agg = tmp_path / "results" / "benchmark" / "aggregates.json"
+    agg.parent.mkdir(parents=True)
+    agg.write_text((ROOT / "results" / "benchmark" / "aggregates.json").read_text())
+    git = lambda *a: subprocess.run(["git", "-c", "user.email=t@t", "-c", "user.name=t", *a], cwd=tmp_path,  # noqa: E731
+                                    check=True, capture_output=True)
+    git("init", "-q")
+    git("add", "-A")
+    git("commit", "-qm", "x")
+    agg.write_text("{}")
+    monkeypatch.setattr(co, "ROOT", tmp_path)
+    line = _one_line(co.main([]), capsys.readouterr().err)
+    assert "results/benchmark/aggregates.json" in line and "cannot be compared" in line, line

@@ -104,7 +104,7 @@ def test_bad_documents(tmp_path):
     p.write_text("{not json")
     with pytest.raises(ConfigError, match=r"^benchmark.scenarios = .*bad.json': is not JSON"):
         load_set(p, OBSTACLE)
-    with pytest.raises(ConfigError, match=r"^benchmark.scenarios = .*: cannot be read"):
+    with pytest.raises(ConfigError, match=r"^benchmark.scenarios = .*: does not exist"):
         load_set(tmp_path / "missing.json", OBSTACLE)
     with pytest.raises(ConfigError, match=r"^defaults.sigma = 0: must be > 0"):
         parse_set({"defaults": {"sigma": 0}, "scenarios": []}, OBSTACLE)

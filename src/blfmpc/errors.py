@@ -23,9 +23,19 @@ class ConfigError(ValueError):
         return (type(self), (self.key, self.value, self.rule))
 
 
+def _plain(value: Any) -> Any:
+    """``value`` with numpy scalars as Python numbers, inside tuples and lists too (numpy 2's
+    repr ``np.float64(3.0)`` is not what the user typed)."""
+    if isinstance(value, (tuple, list)):
+        return type(value)(_plain(v) for v in value)
+    if hasattr(value, "dtype") and hasattr(value, "item") and getattr(value, "shape", None) == ():
+        return value.item()
+    return value
+
+
 def short_repr(value: Any, limit: int = 80) -> str:
     """``repr(value)`` on one line, cut to ``limit`` characters (long values are not echoed in full)."""
-    text = repr(value).replace("\n", "\\n")
+    text = repr(_plain(value)).replace("\n", "\\n")
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
@@ -174,3 +184,31 @@ def require_keys(key: str, section, names, listing: str = "allowed") -> None:
     for name in names:
         if name not in section:
             raise ConfigError(f"{key}.{name}", None, "missing")
+
+
+def require_regular_file(key: str, path: Any, max_bytes: int | None = None):
+    """Return ``pathlib.Path(path)`` or raise `ConfigError` unless it names an existing regular
+    file (of at most ``max_bytes`` bytes when given). Checked with ``os.stat`` before any
+    ``open``: a FIFO blocks ``open`` until a writer comes, a device such as /dev/zero never ends
+    (reading it grew to 7 GB), a directory is an IsADirectoryError."""
+    import os
+    import stat
+    from pathlib import Path
+
+    if not isinstance(path, (str, os.PathLike)) or isinstance(os.fspath(path), bytes) or not str(path):
+        raise ConfigError(key, path, "must be the path of a file (a string)")
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise ConfigError(key, str(path), "does not exist") from None
+    except OSError as exc:
+        raise ConfigError(key, str(path), f"cannot be read ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ConfigError(key, str(path), "is a directory, not a file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ConfigError(key, str(path), "is not a regular file (a FIFO, socket or device is not read: it may "
+                                          "block or never end)")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise ConfigError(key, str(path), f"is larger than {max_bytes / 2 ** 20:g} MiB")
+    return p

@@ -580,6 +580,26 @@ def _kind_name(kind) -> str:
     return kind or "paper ellipse"
 
 
+SAFETY_AXIS_RANGE = (1e-6, 1e6)
+"""Semi-axes a sqrt(R_o), b sqrt(R_o) (m) of a paper ellipse's safety boundary: from the
+smallest polygon size (blfmpc.geometry.world) to the coordinate bound (blfmpc.errors.COORD_LIMIT);
+the rectangle the ellipse stands for has half-sides of these over sqrt 2."""
+
+
+def _check_safety_axes(key: str, o: Mapping, ell: "Ellipse", r_key: str) -> None:
+    """ConfigError unless the safety semi-axes of the paper ellipse ``ell`` lie in
+    `SAFETY_AXIS_RANGE`, naming R_o when it is the extreme factor (outside [1e-12, 1e12]), else
+    the axis (R_o = 1e300 had been reported as a rectangle vertex of -1.4e150)."""
+    lo, hi = SAFETY_AXIS_RANGE
+    for name, semi in zip(("a", "b"), ell.semi_axes):
+        if not lo <= semi <= hi:
+            extreme_R = not 1e-12 <= ell.R <= 1e12
+            k = (f"{key}.R_o" if r_key == "R_o" else r_key) if extreme_R else f"{key}.{name}"
+            raise ConfigError(k, ell.R if extreme_R else o[name],
+                              f"gives the safety semi-axis {name} sqrt(R_o) = {semi:.3g} m, which must be from "
+                              f"{lo:g} to {hi:g} m (the smallest polygon to the coordinate bound)")
+
+
 def parse_obstacle(key: str, o, defaults=None, kinds=("polygon", "circle"), default_key: str = "defaults"):
     """One obstacle mapping -> ``(shape, paper_ellipse)``: the physical shape
     (`blfmpc.geometry.world.ConvexPolygon` / `blfmpc.geometry.world.Circle`,
@@ -636,5 +656,6 @@ def parse_obstacle(key: str, o, defaults=None, kinds=("polygon", "circle"), defa
         ang = 0.0 if ang is None else require_angle(f"{key}.angle_deg", ang, limit=math.degrees(ANGLE_LIMIT), unit="deg")
         return scoped(rectangle, o["center"], o["half_width"], o["half_height"], math.radians(ang), **gains), None
     ell = scoped(Ellipse, o["center"], o["a"], o["b"], R=gains["R"], K=gains["K"], sigma=gains["sigma"])
+    _check_safety_axes(key, o, ell, "R_o" if o.get("R_o") is not None else f"{default_key}.R_o")
     r = rectangle_of(ell)
     return scoped(rectangle, r.center, r.half_width, r.half_height, 0.0, **gains), ell

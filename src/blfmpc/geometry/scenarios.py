@@ -256,15 +256,16 @@ def parse_set(doc: Any, fallback_defaults: Mapping, goal_tol: float | None = Non
 
 def load_set(path: str | Path, fallback_defaults: Mapping, goal_tol: float | None = None) -> ScenarioSet:
     """Read and validate a JSON scenario file; ConfigError (key ``benchmark.scenarios``) when it
-    cannot be read, is larger than `MAX_FILE_BYTES`, is not UTF-8 text, is not JSON or is
+    is not a regular file (a FIFO would block, a device never end), cannot be read, is larger
+    than `MAX_FILE_BYTES`, is not UTF-8 text, is not JSON, repeats a key in one object or is
     nested too deeply."""
+    from blfmpc.errors import require_regular_file
+
     key = "benchmark.scenarios"
     if not isinstance(path, (str, os.PathLike)) or isinstance(os.fspath(path), bytes) or not str(path):
         raise ConfigError(key, path, "must be the path of a JSON scenario file (a string)")
-    p = Path(path)
+    p = require_regular_file(key, path)
     try:
-        if p.is_dir():
-            raise ConfigError(key, str(path), "is a directory, not a JSON file")
         with open(p, "rb") as fh:
             data = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
@@ -278,8 +279,19 @@ def load_set(path: str | Path, fallback_defaults: Mapping, goal_tol: float | Non
                                           "save it as UTF-8)") from None
     if text.startswith("\ufeff"):
         raise ConfigError(key, str(path), "starts with a byte-order mark; save it as UTF-8 without one")
+    def unique_keys(pairs):   # json.loads keeps the last of a repeated key silently
+        obj = {}
+        for name, value in pairs:
+            if name in obj:
+                raise ConfigError(key, str(path), f"has the key {name!r} twice in one object (JSON keeps only the "
+                                                  "last: remove one)")
+            obj[name] = value
+        return obj
+
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, object_pairs_hook=unique_keys)
+    except ConfigError:
+        raise
     except json.JSONDecodeError as exc:
         raise ConfigError(key, str(path), f"is not JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
     except RecursionError:

@@ -93,7 +93,7 @@ class FieldParams:
         object.__setattr__(self, "goal_factor", n)
         if self.goal_scale is not None:
             object.__setattr__(self, "goal_scale", require_between(
-                "goal_scale", self.goal_scale, *GOAL_SCALE_RANGE,
+                "goal_scale", require_positive("goal_scale", self.goal_scale), *GOAL_SCALE_RANGE,
                 "m; c^n of a scale outside it under- or overflows double precision in the factor's derivatives"))
             if n == 0.0:
                 raise ConfigError("goal_scale", self.goal_scale,

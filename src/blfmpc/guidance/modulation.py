@@ -63,7 +63,8 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_bool, require_instance, require_keys, require_point, require_positive
+from blfmpc.errors import (ConfigError, require_between, require_bool, require_instance, require_keys, require_point,
+                           require_positive)
 from blfmpc.geometry.obstacles import ObstacleSet
 from blfmpc.guidance.controllers import (SOLVE_NONE, Control, ProposedController, ProposedParams, SpeedParams,
                                          refuse_turn_limit,
@@ -73,6 +74,14 @@ from blfmpc.guidance.jit import compiled_once, rebound
 from blfmpc.guidance.mpc import HeadingMPC, MPCParams
 
 TWO_PI = 2.0 * math.pi
+
+
+# Bounds of the modulation's own settings: f = -k (p - P_T) is squared (|f| for the speed law),
+# so with |p - P_T| up to the coordinate box's diagonal (2.8e6 m) k <= 1e6 1/s keeps |f|^2 below
+# 1e25 (k = 1e308 gave RuntimeWarnings and exit 0); Gamma^(-1/rho) with Gamma up to ~1e25 stays a
+# normal float for rho in [0.01, 100] (the papers use 1; the peer benchmark 2 and 4).
+K_MAX = 1e6
+RHO_RANGE = (0.01, 100.0)
 
 
 @dataclass(frozen=True)
@@ -94,7 +103,11 @@ class ModulationParams:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", require_positive("k", self.k))
-        object.__setattr__(self, "rho", require_positive("rho", self.rho))
+        if self.k > K_MAX:
+            raise ConfigError("k", self.k, f"must be at most {K_MAX:g} 1/s (|f|^2 = k^2 |p - P_T|^2 overflows double "
+                                           "precision within the coordinate bound beyond)")
+        object.__setattr__(self, "rho", require_between("rho", require_positive("rho", self.rho), *RHO_RANGE,
+                                                        "Gamma^(-1/rho) under- or overflows beyond"))
         require_bool("tail_effect", self.tail_effect)
 
     @classmethod

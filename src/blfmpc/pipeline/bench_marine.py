@@ -15,7 +15,6 @@ experiments/bench_marine.py is its command-line wrapper (`main`).
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 
@@ -71,7 +70,18 @@ def plant_only(marine_section: dict, integrator: str, steps: int = 20000, dt: fl
 def main(argv=None) -> int:
     """``python -m experiments.bench_marine [--quick] [--current V_C BETA_C] [--deadzone W]
     [--observer] [--integrators ...]``: print the rates (the module text); returns 0."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from blfmpc.pipeline.cli import parse_no_args, report
+
+    code = parse_no_args("experiments.bench_marine", __doc__, argv, extra=_options)
+    if code is not None:
+        return code
+    try:
+        return _run(parse_no_args.namespace)
+    except Exception as exc:  # noqa: BLE001 -- ConfigError and the like: one line; anything else re-raised
+        return report(exc)
+
+
+def _options(ap) -> None:
     ap.add_argument("--quick", action="store_true", help="Table 4 only")
     ap.add_argument("--current", nargs=2, type=float, metavar=("V_C", "BETA_C"), default=None,
                     help="constant current speed (m/s) and direction (rad)")
@@ -80,9 +90,16 @@ def main(argv=None) -> int:
     ap.add_argument("--observer", action="store_true",
                     help="issue 21: marine.robust.observer = true (current observer, guidance on the course)")
     ap.add_argument("--integrators", nargs="+", choices=sorted(STEPPERS), default=sorted(STEPPERS))
-    args = ap.parse_args(argv)
+
+
+def _run(args) -> int:
+    from blfmpc.errors import ConfigError
+    from blfmpc.plants.marine import marine_params
+
     base = compose()
     marine = base["marine"]
+    if not 0.0 <= args.deadzone < 1.0:   # also NaN
+        raise ConfigError("--deadzone", args.deadzone, "must be a fraction from 0 to below 1 of each side's command range")
     if args.current is not None:
         marine["current"].update(speed=args.current[0], direction=args.current[1])
     if args.observer:
@@ -90,6 +107,14 @@ def main(argv=None) -> int:
     if args.deadzone:
         pr = marine["propeller"]
         marine["deadzone"].update(b_left=args.deadzone * pr["n_min"], b_right=args.deadzone * pr["n_max"])
+    try:   # the options' values against the plant's own rules, before any run, named by the option
+        marine_params(marine)
+    except ConfigError as exc:
+        if not exc.key.startswith(("marine.current.", "marine.deadzone.")):
+            raise
+        opt = "--current" if exc.key.startswith("marine.current.") else "--deadzone"
+        raise ConfigError(opt, args.current if opt == "--current" else args.deadzone,
+                          f"gives {exc.key} = {exc.value!r}, which {exc.rule}") from None
     print(f"current {marine['current']['speed']} m/s towards {marine['current']['direction']} rad, "
           f"dead zone [{marine['deadzone']['b_left']:.2f}, {marine['deadzone']['b_right']:.2f}] rad/s")
     for integ in args.integrators:

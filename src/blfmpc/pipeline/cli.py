@@ -334,6 +334,18 @@ class _ArgError(Exception):
     pass
 
 
+def path_argument(argv: Sequence[str], usage: str) -> tuple[str | None, int | None]:
+    """The one optional path argument of an entry point (``usage`` names it): ``(path or None,
+    None)``, or ``(None, EXIT_CONFIG)`` after printing one line for an option or a second
+    argument."""
+    bad = [a for a in argv if a.startswith("-")] or list(argv[1:])
+    if bad:
+        print(f"error: {bad[0]!r}: {'unknown option' if bad[0].startswith('-') else 'unexpected argument'} "
+              f"({usage})", file=sys.stderr)
+        return None, EXIT_CONFIG
+    return (argv[0] if argv else None), None
+
+
 def load_table_metrics(results_root, name: str) -> dict:
     """``<results_root>/<name>/metrics.json`` read by ``blfmpc.pipeline.io.load_metrics`` (manifest
     verified, corrupt or truncated JSON as one line); OutputError names the file and the fix."""

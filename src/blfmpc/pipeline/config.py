@@ -377,11 +377,13 @@ class RunSpec:
 
 
 def _scoped(path: str, fn: Callable, *args, **kwargs):
-    """Call ``fn`` and re-raise a ConfigError with its key prefixed by the config path."""
+    """Call ``fn`` and re-raise a ConfigError with its key prefixed by the config path (not
+    repeated when the path already ends with it: ``proposed.construction``, not
+    ``proposed.construction.construction``)."""
     try:
         return fn(*args, **kwargs)
     except ConfigError as exc:
-        key = f"{path}.{exc.key}" if exc.key else path
+        key = f"{path}.{exc.key}" if exc.key and exc.key != path.rsplit(".", 1)[-1] else path
         raise ConfigError(key, exc.value, exc.rule) from None
     except TypeError as exc:  # a wrong argument type reaching a dataclass
         raise ConfigError(path, None, str(exc)) from None
@@ -575,6 +577,8 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     methods = list(exp.get("methods") or [])
     readings = exp.get("readings")
     readings = [lib["field"].reading] if readings is None else list(readings)
+    for key in ("methods", "readings", "escapes", "escape_seeds"):
+        _unique(f"experiment.{key}", exp.get(key))
     for i, m in enumerate(methods):
         if m not in METHODS and m not in CONTROLLERS:
             raise ConfigError(f"experiment.methods[{i}]", m,
@@ -663,6 +667,18 @@ def _check_start_field(path: str, case: Mapping, defaults: Mapping, start, targe
                 key, val, what = gain_key(p, o, "K"), model.K, "K_o is too large for this sigma"
             raise ConfigError(key, val, f"{what}: the barrier term K_o/sigma exp(-(d_e - R_o)/sigma) of Eq. (4) "
                                         "and its derivatives are not finite at the start")
+
+
+def _unique(key: str, items) -> None:
+    """ConfigError naming the second of two equal entries of the list ``key`` (None: nothing to
+    check): a method, reading, remedy or seed named twice would simulate its runs twice and then
+    write one file twice."""
+    seen: dict = {}
+    for j, item in enumerate(items or []):
+        mark = repr(item)
+        if mark in seen:
+            raise ConfigError(f"{key}[{j}]", item, f"repeats {key}[{seen[mark]}] (its runs would be written twice)")
+        seen[mark] = j
 
 
 def _escape_arms(exp: Mapping, lib: dict) -> list:

@@ -198,10 +198,10 @@ def check_grid_config(cfg: dict) -> None:
 
 
 def hull_top_speed(cfg: dict) -> float:
-    """The hull's top speed (m/s), U_max = 24.4 g / -X_u: Fossen's otter.py sets the surge damping
-    X_u = -24.4 g / U_max (Fossen 2021, Handbook of Marine Craft Hydrodynamics and Motion Control;
-    the PythonVehicleSimulator's Otter), so U_max follows from ``marine.hull.X_u``."""
-    return 24.4 * 9.81 / -float(cfg["marine"]["hull"]["X_u"])
+    """The hull's top speed (m/s) of ``marine.hull.X_u`` (`blfmpc.plants.marine.top_speed`)."""
+    from blfmpc.plants.marine import top_speed
+
+    return top_speed(float(cfg["marine"]["hull"]["X_u"]))
 
 
 def check_arms(cfg: dict) -> None:

@@ -44,9 +44,47 @@ def _load(name: str) -> dict:
     return load_table_metrics(ROOT / "results", name)
 
 
-def load_claims(path: Path = CLAIMS) -> dict:
-    with open(path) as fh:
-        return yaml.safe_load(fh)
+CLAIM_KEYS = ("id", "label", "figure", "claim", "rule", "verdict", "paper", "short")   # every claim has these
+
+
+def load_claims(path: Path | None = None) -> dict:
+    """conf/claims.yaml (or ``path``), checked for the shape the report reads: ``thresholds``
+    (name -> number) and ``claims`` (a list of mappings with `CLAIM_KEYS`, ``verdict`` a rule of
+    `blfmpc.analysis.claims.VERDICTS`); anything else is a ConfigError naming the file and the
+    entry, not a traceback later in the report."""
+    from blfmpc.analysis.claims import VERDICTS
+    from blfmpc.errors import ConfigError, require_regular_file
+
+    path = CLAIMS if path is None else path
+    key = str(_rel(path))
+    p = require_regular_file("claims", path, max_bytes=2 ** 20)
+    try:
+        doc = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError("claims", key, f"cannot be read as YAML ({' '.join(str(exc).split())[:160]})") from None
+    if not isinstance(doc, dict) or set(doc) != {"thresholds", "claims"}:
+        raise ConfigError("claims", key, "must be a mapping with exactly the keys thresholds, claims")
+    th = doc["thresholds"]
+    if not isinstance(th, dict) or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in th.values()):
+        raise ConfigError(f"{key}: thresholds", th, "must map names to numbers")
+    if not isinstance(doc["claims"], list) or not doc["claims"]:
+        raise ConfigError(f"{key}: claims", doc["claims"], "must be a non-empty list of claims")
+    for i, c in enumerate(doc["claims"]):
+        if not isinstance(c, dict):
+            raise ConfigError(f"{key}: claims[{i}]", c, "must be a mapping")
+        missing = [k for k in CLAIM_KEYS if k not in c]
+        if missing:
+            raise ConfigError(f"{key}: claims[{i}]", c.get("id"), f"lacks {', '.join(missing)}")
+        if c["verdict"] not in VERDICTS:
+            raise ConfigError(f"{key}: claims[{i}].verdict", c["verdict"], f"must be one of {', '.join(sorted(VERDICTS))}")
+    return doc
+
+
+def _rel(path: Path) -> Path:
+    try:
+        return Path(path).resolve().relative_to(ROOT)
+    except ValueError:
+        return Path(path)
 
 
 # ---------------------------------------------------------------------------------------
@@ -379,6 +417,7 @@ def main(argv=None) -> int:
 
     if (code := parse_no_args("experiments.report", __doc__, argv)) is not None:
         return code
+    from blfmpc.errors import ConfigError
     from blfmpc.pipeline.io import OutputError
 
     try:
@@ -386,6 +425,9 @@ def main(argv=None) -> int:
         I = _load("interpretations")
         S = _load("table5_search")
         C = load_claims()
+    except (OutputError, ConfigError) as exc:
+        return report(exc)
+    try:
         text = render(R, I, S, C)
         readme = readme_with_summary(README.read_text(), readme_summary(R, I, S, C))
         docs = readme_with_summary(DOCS_INDEX.read_text(), docs_summary(R, I, S, C), "docs/index.md")
@@ -411,10 +453,10 @@ def main(argv=None) -> int:
 def escape_main(argv=None) -> int:
     """``python -m experiments.report_escape``: print the section "Escaping local minima" alone
     (``blfmpc.analysis.escape_report.escape_section``) from results/table5_escape/."""
-    from blfmpc.pipeline.helptext import answer_help
+    from blfmpc.pipeline.cli import parse_no_args
 
-    if answer_help(argv, escape_main.__doc__, "usage: python -m experiments.report_escape"):
-        return 0
+    if (code := parse_no_args("experiments.report_escape", escape_main.__doc__, argv)) is not None:
+        return code
     from blfmpc.analysis.escape_report import escape_section
 
     path = ROOT / "results" / "table5_escape" / "metrics.json"

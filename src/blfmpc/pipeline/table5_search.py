@@ -86,10 +86,23 @@ def transform(alt: dict, obstacles, defaults):
 
 def load_search(path: Path = CONFIG) -> dict:
     """conf/table5_search.yaml, checked: raises ConfigError naming the key of a bad value."""
+    from blfmpc.errors import ConfigError, require_regular_file
+
+    p = require_regular_file("search", path, max_bytes=2 ** 20)
+    try:
+        spec = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError("search", str(path), f"cannot be read as YAML ({' '.join(str(exc).split())[:160]})") from None
+    try:
+        return _checked_search(spec)
+    except (KeyError, TypeError, AttributeError, IndexError) as exc:
+        raise ConfigError("search", str(path), f"is not a search spec like conf/table5_search.yaml "
+                                               f"({type(exc).__name__}: {exc})") from None
+
+
+def _checked_search(spec) -> dict:
     from blfmpc.errors import ConfigError
 
-    with open(path) as fh:
-        spec = yaml.safe_load(fh)
     for i, alt in enumerate(spec["alternatives"]):
         if alt.get("transform") not in TRANSFORMS:
             raise ConfigError(f"alternatives[{i}].transform", alt.get("transform"), f"must be one of {', '.join(TRANSFORMS)}")
@@ -303,8 +316,14 @@ def main(argv=None) -> int:
     import matplotlib.pyplot as plt
 
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
+    from blfmpc.pipeline.cli import path_argument
+
+    given, code = path_argument(list(sys.argv[1:] if argv is None else argv),
+                                "usage: python -m experiments.table5_search [path/to/search.yaml]")
+    if code is not None:
+        return code
     try:
-        spec = load_search(Path(argv[0]) if argv else CONFIG)
+        spec = load_search(Path(given) if given else CONFIG)
         doc, lines = run_search(spec, log=log, keep_lines=True)
     except (CompositionError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -82,7 +82,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from blfmpc.errors import ConfigError, require_choice, require_finite, require_nonnegative, require_keys, require_positive
+from blfmpc.errors import (ConfigError, require_angle, require_choice, require_finite, require_keys, require_length, require_nonnegative,
+                           require_positive)
 
 SECTION = "marine"
 ALLOCATIONS = ("surge_priority", "yaw_priority", "independent")
@@ -247,7 +248,7 @@ class Current:
     def __post_init__(self) -> None:
         k = f"{SECTION}.current"
         require_nonnegative(f"{k}.speed", self.speed)
-        require_finite(f"{k}.direction", self.direction)
+        require_angle(f"{k}.direction", self.direction)
         amp = require_nonnegative(f"{k}.speed_amplitude", self.speed_amplitude)
         if amp > self.speed:
             raise ConfigError(f"{k}.speed_amplitude", self.speed_amplitude,
@@ -286,7 +287,7 @@ class Wind:
     def __post_init__(self) -> None:
         k = f"{SECTION}.wind"
         require_nonnegative(f"{k}.speed", self.speed)
-        require_finite(f"{k}.direction", self.direction)
+        require_angle(f"{k}.direction", self.direction)
         for name in ("rho_air", "area_frontal", "area_lateral", "length_oa", "c_x", "c_y"):
             require_nonnegative(f"{k}.{name}", getattr(self, name))
         require_finite(f"{k}.c_n", self.c_n)
@@ -350,6 +351,14 @@ class RobustParams:
                               "observer's through-water command)")
 
 
+def top_speed(X_u: float) -> float:
+    """The hull's top speed (m/s), U_max = 24.4 g / -X_u: Fossen's otter.py sets the surge damping
+    X_u = -24.4 g / U_max (Fossen 2021, Handbook of Marine Craft Hydrodynamics and Motion Control;
+    the PythonVehicleSimulator's Otter), so U_max follows from ``marine.hull.X_u`` (infinite for
+    X_u = 0, no linear damping)."""
+    return math.inf if X_u == 0.0 else 24.4 * 9.81 / -float(X_u)
+
+
 @dataclass(frozen=True)
 class MarineParams:
     """The ``marine`` section (conf/config.yaml): the groups hull, crossflow, propeller,
@@ -376,9 +385,15 @@ class MarineParams:
             raise ConfigError(f"{SECTION}.deadzone.b_right", dz.b_right,
                               f"must be < {SECTION}.propeller.n_max = {pr.n_max!r} (dead zone wider than the command range)")
         if self.footprint_radius is not None:
-            require_positive(f"{SECTION}.footprint_radius", self.footprint_radius)
+            require_length(f"{SECTION}.footprint_radius", self.footprint_radius)
         if self.safety_radius is not None:
-            require_nonnegative(f"{SECTION}.safety_radius", self.safety_radius)
+            require_length(f"{SECTION}.safety_radius", self.safety_radius, zero=True)
+        u_max = top_speed(self.hull.X_u)
+        cur = self.current
+        if cur.speed + cur.speed_amplitude >= u_max:
+            raise ConfigError(f"{SECTION}.current.speed", cur.speed,
+                              f"plus speed_amplitude must be below the hull's top speed 24.4 g / -hull.X_u = "
+                              f"{u_max:.4g} m/s (otter.py): a faster current carries the hull off")
 
     @property
     def radius(self) -> float:
