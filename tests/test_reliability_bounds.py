@@ -84,6 +84,8 @@ def test_goal_factor_at_its_bound_still_builds():
     (["benchmark.bootstrap_resamples=1000000000"], "benchmark.bootstrap_resamples = 1000000000", "100 to 100000"),
     (["benchmark.bootstrap_resamples=90000", "benchmark.n_scenarios=10000"], "benchmark.bootstrap_resamples = 90000",
      "at most 2e+08"),
+    (["benchmark.time_budget={floor:0.001,factor:2,v_ref:null}"], "benchmark.time_budget.floor = 0.001",
+     "must be >= sim.dt"),
 ])
 def test_benchmark_sizes_beyond_their_bound_are_one_line(extra, key, rule, capsys, tmp_path):
     from experiments.benchmark import main

@@ -165,7 +165,8 @@ def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
     (``blfmpc.sim.simulate``); refuse, before anything is created, a run whose rows exceed
     ``output.max_rows`` (the tables' rule, ``blfmpc.pipeline.tables.check_size``, applied to one
     run: the benchmark holds one run at a time per worker), t_max being sim.t_max or, with
-    ``benchmark.time_budget``, its largest per-scenario value (L* up to `_l_star_bound`)."""
+    ``benchmark.time_budget``, its largest per-scenario value (L* up to `_l_star_bound`); and a
+    budget whose floor is below sim.dt (its smallest t_max), named by the budget's key."""
     from blfmpc.errors import ConfigError
 
     limit = plan.cfg["output"].get("max_rows")
@@ -189,6 +190,9 @@ def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
             continue
         if tb["floor"] / dt + 1.0 > limit:
             refuse("benchmark.time_budget.floor", tb["floor"], tb["floor"], "")
+        if tb["floor"] < dt:   # t_max = max(floor, ...) >= floor; below dt the run's settings refuse it in a worker
+            raise ConfigError("benchmark.time_budget.floor", tb["floor"],
+                              f"must be >= sim.dt = {dt:g} s{where} (the budget is each run's t_max, at least floor)")
         v = tb["v_ref"] or float(acfg["speed"]["v_max"])
         t = tb["factor"] * bound / v
         if not t / dt + 1.0 <= limit:   # also inf / NaN from 1e300 / 1e-300
