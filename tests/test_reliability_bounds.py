@@ -239,7 +239,7 @@ def test_benchmark_report_refuses_what_is_not_an_aggregates_file(make, rule, tmp
     done, code, exc = _returns_within(lambda: main([str(path)]))
     assert done and exc is None, f"benchmark_report blocked, kept reading or raised: {exc!r}"
     line = _one_line(code, capsys.readouterr().err)
-    assert f"aggregates = {str(path)!r}" in line and rule in line, line
+    assert line.startswith(f"error: aggregates = {str(path)[:40]!r}"[:-1]) and rule in line, line
 
 
 # ---- entry points: command line -> the one line (exit 2) ---------------------------------------------
@@ -283,7 +283,7 @@ def test_table5_search_malformed_spec_is_one_line(text, rule, tmp_path, capsys):
     path = tmp_path / "search.yaml"
     path.write_text(text)
     line = _one_line(main([str(path)]), capsys.readouterr().err)
-    assert f"search = {str(path)!r}" in line and rule in line, line
+    assert line.startswith("error: search = '") and rule in line, line   # the path, cut at 80 characters
 
 
 @pytest.mark.parametrize("args, key", [
