@@ -53,6 +53,8 @@ def _one_line(code, err):
     (["+exp=table4", "experiment.cases.0.obstacles=[{type:polygon,vertices:[[3,3],[5,3],[4,5]]}]"],
      "error: proposed.construction = 'paper'", "needs a rectangle"),
     (["+exp=table4", "experiment.methods=[proposed,proposed]"], "experiment.methods[1] = 'proposed'", "repeats"),
+    (["+exp=table4", "plant=marine", "marine.footprint_radius=50"], "marine.footprint_radius = 50.0",
+     "footprint at the start"),
     (["+exp=table5_escape", "experiment.escapes=[vortex,vortex]"], "experiment.escapes[1] = 'vortex'", "repeats"),
 ])
 def test_table_values_beyond_their_bound_are_one_line(argv, key, rule, capsys, tmp_path):
@@ -86,6 +88,8 @@ def test_goal_factor_at_its_bound_still_builds():
      "at most 2e+08"),
     (["benchmark.time_budget={floor:0.001,factor:2,v_ref:null}"], "benchmark.time_budget.floor = 0.001",
      "must be >= sim.dt"),
+    (["benchmark=hull", "plant=marine", "marine.footprint_radius=50"], "marine.footprint_radius = 50.0",
+     "benchmark.generator.safety_margin = 1.4 m"),
 ])
 def test_benchmark_sizes_beyond_their_bound_are_one_line(extra, key, rule, capsys, tmp_path):
     from experiments.benchmark import main
@@ -93,6 +97,22 @@ def test_benchmark_sizes_beyond_their_bound_are_one_line(extra, key, rule, capsy
     out = tmp_path / "out"
     line = _one_line(main([*BENCH, f"benchmark.out_dir={out}", *extra]), capsys.readouterr().err)
     assert key in line and rule in line, line
+    assert not out.exists()
+
+
+def test_a_scenario_files_start_under_the_footprint_is_refused_as_in_the_tables(tmp_path, capsys):
+    """The tables' rule for a file set: a footprint touching an obstacle at a scenario's start."""
+    from experiments.benchmark import main
+
+    path = tmp_path / "set.json"
+    path.write_text(json.dumps({"scenarios": [{"id": "s1", "start": [0.0, 0.0, 0.0], "target": [9.0, 0.0],
+                                               "obstacles": [{"type": "circle", "center": [0.0, 3.0], "radius": 1.0}]}]}))
+    out = tmp_path / "out"
+    line = _one_line(main(["output.progress=false", "benchmark.workers=1", "sim.t_max=2", "benchmark.figures=false",
+                           "benchmark=hull", "plant=marine", "benchmark.n_scenarios=1", f"benchmark.scenarios={path}",
+                           "marine.footprint_radius=2.5", "marine.safety_radius=0.1", f"benchmark.out_dir={out}"]),
+                     capsys.readouterr().err)
+    assert "marine.footprint_radius = 2.5" in line and "scenarios[0](id=s1)" in line, line
     assert not out.exists()
 
 

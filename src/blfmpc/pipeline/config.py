@@ -504,6 +504,36 @@ def safety_inflation(make_plant) -> float:
     return float(getattr(plant, "safety_radius", 0.0) or 0.0)
 
 
+def footprint_of(make_plant) -> float:
+    """The plant's collision radius (m), ``footprint_radius`` (0 for a point vehicle)."""
+    plant, _ = make_plant()
+    return float(getattr(plant, "footprint_radius", 0.0) or 0.0)
+
+
+def check_footprint(lib: dict, footprint: float, world: World, where: str) -> None:
+    """ConfigError naming ``<plant>.footprint_radius`` when the vehicle's footprint at the
+    start or the target of ``world`` touches a physical obstacle: the run would be a collision
+    at t = 0 (or on arrival). The one rule of the tables (each case) and of the benchmark (each
+    scenario of a file; a generated set by its safety margin, `check_footprint_margin`)."""
+    if footprint <= 0.0:
+        return
+    for name, pt in (("start", world.start[:2]), ("target", world.target)):
+        if world.collides(pt[0], pt[1], footprint):
+            raise ConfigError(f"{lib['plant']}.footprint_radius", footprint,
+                              f"the vehicle's footprint at the {name} {tuple(map(float, pt))} of {where} touches an "
+                              "obstacle (a collision at t = 0): use a smaller footprint or another scenario")
+
+
+def check_footprint_margin(lib: dict, footprint: float, safety_margin: float, key: str) -> None:
+    """The generated benchmark sets' form of `check_footprint`: their starts and targets are
+    only ``safety_margin`` (m) from the physical shapes, so a larger footprint can touch one at
+    t = 0."""
+    if footprint > safety_margin:
+        raise ConfigError(f"{lib['plant']}.footprint_radius", footprint,
+                          f"must be at most {key} = {safety_margin:g} m (a generated start or target is only that "
+                          "far from the physical shapes: the vehicle could touch one at t = 0)")
+
+
 def inflated(shape, ell, r: float):
     """(shape, paper ellipse) enlarged by a disc of radius ``r`` (m) for building the models of
     a vehicle with that radius (issue 12). The configuration-space obstacle of a disc vehicle is
@@ -593,6 +623,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
     notes: dict = {"overlaps": {}}
     runs: list[RunSpec] = []
     inflate = safety_inflation(plant_factory(lib)) if lib["plant"] != "unicycle" else 0.0
+    footprint = footprint_of(plant_factory(lib)) if lib["plant"] != "unicycle" else 0.0
     cases = list(exp.get("cases") or [])
     names = [c.get("name") for c in cases]
     if len(set(names)) != len(names):
@@ -610,6 +641,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
             raise ConfigError("sim.goal_tol", lib["sim"].goal_tol,
                               f"must be < the start-target distance {dist:.6g} m of {path} ({cname}); "
                               "the run would end at t = 0")
+        check_footprint(lib, footprint, world, f"{path} ({cname})")
         if inflate > 0.0:   # the models are built around the hull's configuration-space obstacles
             items = [inflated(sh, ell, inflate) for sh, ell in items]
         models_of: dict = {}

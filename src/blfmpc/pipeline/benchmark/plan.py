@@ -125,6 +125,7 @@ def make_plan(cfg: dict) -> Plan:
         set_key = {"generator": asdict(gen), "defaults": fallback}
         plan = Plan(spec, cfg, out_dir, "", gen.n_scenarios, fallback, gen, (), f"generated, seed {gen.seed}")
     check_rows(plan, arm_cfgs)
+    check_footprints(plan, arm_cfgs)
     key = {"version": BENCH_VERSION, "library": _library_view(cfg), "set": set_key, "arms": spec.arms,
            "constructions": constructions}
     if spec.time_budget is not None:   # only when set, so the hashes of the benchmarks without one stay
@@ -199,6 +200,25 @@ def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
             key = ("benchmark.time_budget.v_ref" if tb["v_ref"] is not None and tb["v_ref"] < float(acfg["speed"]["v_max"])
                    else "benchmark.time_budget.factor")
             refuse(key, tb[key.rsplit(".", 1)[1]], t, f"factor x L* / v_ref with L* up to {bound:g} m (the set's box): ")
+
+
+def check_footprints(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
+    """The tables' footprint rule (`blfmpc.pipeline.config.check_footprint`) for every arm's
+    plant: each scenario of a file, or a generated set's safety margin (how far its starts and
+    targets are from the physical shapes)."""
+    from blfmpc.pipeline.bench_run import world_of
+    from blfmpc.pipeline.config import check_footprint, check_footprint_margin, footprint_of, library_params, plant_factory
+
+    for acfg in arm_cfgs:
+        lib = library_params(acfg)
+        if lib["plant"] == "unicycle":
+            continue
+        footprint = footprint_of(plant_factory(lib))
+        if plan.gen is not None:
+            check_footprint_margin(lib, footprint, plan.gen.safety_margin, "benchmark.generator.safety_margin")
+            continue
+        for i, s in enumerate(plan.loaded):
+            check_footprint(lib, footprint, world_of(s, plan.defaults), f"scenarios[{i}](id={s['id']})")
 
 
 def rejection_predicates(defaults, constructions: Sequence[str], safety_margin: float, model_margin: float = 0.0):
