@@ -569,7 +569,8 @@ def mvee(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def mvee_construction(shape, R: float, K: float, sigma: float):
     """The minimum-volume ellipse enclosing a convex polygon (`mvee` of its vertices),
-    scaled so that d_e = R is that ellipse: A = P / R. On a rectangle it is Section 3.1's
+    scaled so that d_e = R is that ellipse: with the MVEE {p : (p - c)' P (p - c) <= 1},
+    d_e = (p - c)' A (p - c) equals R on it when A = R P. On a rectangle it is Section 3.1's
     ellipse (the least-area ellipse through the corners, by symmetry: the MVEE of a centrally
     symmetric body is centred and aligned with its symmetry axes), returned in that closed form
     (`paper_construction`; no conic program; test_world checks it against `mvee`).
@@ -581,7 +582,7 @@ def mvee_construction(shape, R: float, K: float, sigma: float):
     if rectangle_params(shape) is not None:
         return paper_construction(shape, R, K, sigma)
     c, P = mvee(shape.array)
-    return EllipseModel(tuple(c), tuple(map(tuple, P / R)), R=R, K=K, sigma=sigma)
+    return EllipseModel(tuple(c), tuple(map(tuple, P * R)), R=R, K=K, sigma=sigma)
 
 
 def min_circle(shape) -> tuple[tuple[float, float], float]:
@@ -676,6 +677,26 @@ def _kind_name(kind) -> str:
     return kind or "paper ellipse"
 
 
+SAFETY_AXIS_RANGE = (1e-6, 1e6)
+"""Semi-axes a sqrt(R_o), b sqrt(R_o) (m) of a paper ellipse's safety boundary: from the
+smallest polygon size (blfmpc.geometry.world) to the coordinate bound (blfmpc.errors.COORD_LIMIT);
+the rectangle the ellipse stands for has half-sides of these over sqrt 2."""
+
+
+def _check_safety_axes(key: str, o: Mapping, ell: "Ellipse", r_key: str) -> None:
+    """ConfigError unless the safety semi-axes of the paper ellipse ``ell`` lie in
+    `SAFETY_AXIS_RANGE`, naming R_o when it is the extreme factor (outside [1e-12, 1e12]), else
+    the axis (R_o = 1e300 had been reported as a rectangle vertex of -1.4e150)."""
+    lo, hi = SAFETY_AXIS_RANGE
+    for name, semi in zip(("a", "b"), ell.semi_axes):
+        if not lo <= semi <= hi:
+            extreme_R = not 1e-12 <= ell.R <= 1e12
+            k = (f"{key}.R_o" if r_key == "R_o" else r_key) if extreme_R else f"{key}.{name}"
+            raise ConfigError(k, ell.R if extreme_R else o[name],
+                              f"gives the safety semi-axis {name} sqrt(R_o) = {semi:.3g} m, which must be from "
+                              f"{lo:g} to {hi:g} m (the smallest polygon to the coordinate bound)")
+
+
 def parse_obstacle(key: str, o, defaults=None, kinds=("polygon", "circle"), default_key: str = "defaults"):
     """One obstacle mapping -> ``(shape, paper_ellipse)``: the physical shape
     (`blfmpc.geometry.world.ConvexPolygon` / `blfmpc.geometry.world.Circle`,
@@ -732,5 +753,6 @@ def parse_obstacle(key: str, o, defaults=None, kinds=("polygon", "circle"), defa
         ang = 0.0 if ang is None else require_angle(f"{key}.angle_deg", ang, limit=math.degrees(ANGLE_LIMIT), unit="deg")
         return scoped(rectangle, o["center"], o["half_width"], o["half_height"], math.radians(ang), **gains), None
     ell = scoped(Ellipse, o["center"], o["a"], o["b"], R=gains["R"], K=gains["K"], sigma=gains["sigma"])
+    _check_safety_axes(key, o, ell, "R_o" if o.get("R_o") is not None else f"{default_key}.R_o")
     r = rectangle_of(ell)
     return scoped(rectangle, r.center, r.half_width, r.half_height, 0.0, **gains), ell

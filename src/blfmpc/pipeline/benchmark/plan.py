@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from blfmpc.pipeline.benchmark.spec import BenchSpec
+from blfmpc.pipeline.benchmark.spec import BenchSpec, check_bootstrap
 
 BENCH_VERSION = 2   # bump when the per-run metrics change meaning (changes the config hash)
 # 2: the per-run wall times left the chunk files for <out_dir>/timings/ (chunk files are results only)
@@ -113,6 +113,7 @@ def make_plan(cfg: dict) -> Plan:
                                       why.replace("under predicate 0", f"as modelled by {c}"))
         if not sset.scenarios:
             raise ConfigError("benchmark.scenarios", str(path), "the set has no scenarios")
+        check_bootstrap(spec.bootstrap_resamples, len(sset.scenarios))
         set_key = {"file_sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "defaults": sset.defaults}
         plan = Plan(spec, cfg, out_dir, "", len(sset.scenarios), sset.defaults, None, sset.scenarios, f"file {path}")
     else:
@@ -125,6 +126,7 @@ def make_plan(cfg: dict) -> Plan:
         set_key = {"generator": asdict(gen), "defaults": fallback}
         plan = Plan(spec, cfg, out_dir, "", gen.n_scenarios, fallback, gen, (), f"generated, seed {gen.seed}")
     check_rows(plan, arm_cfgs)
+    check_footprints(plan, arm_cfgs)
     key = {"version": BENCH_VERSION, "library": _library_view(cfg), "set": set_key, "arms": spec.arms,
            "constructions": constructions}
     if spec.time_budget is not None:   # only when set, so the hashes of the benchmarks without one stay
@@ -165,7 +167,8 @@ def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
     (``blfmpc.sim.simulate``); refuse, before anything is created, a run whose rows exceed
     ``output.max_rows`` (the tables' rule, ``blfmpc.pipeline.tables.check_size``, applied to one
     run: the benchmark holds one run at a time per worker), t_max being sim.t_max or, with
-    ``benchmark.time_budget``, its largest per-scenario value (L* up to `_l_star_bound`)."""
+    ``benchmark.time_budget``, its largest per-scenario value (L* up to `_l_star_bound`); and a
+    budget whose floor is below sim.dt (its smallest t_max), named by the budget's key."""
     from blfmpc.errors import ConfigError
 
     limit = plan.cfg["output"].get("max_rows")
@@ -189,12 +192,34 @@ def check_rows(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
             continue
         if tb["floor"] / dt + 1.0 > limit:
             refuse("benchmark.time_budget.floor", tb["floor"], tb["floor"], "")
+        if tb["floor"] < dt:   # t_max = max(floor, ...) >= floor; below dt the run's settings refuse it in a worker
+            raise ConfigError("benchmark.time_budget.floor", tb["floor"],
+                              f"must be >= sim.dt = {dt:g} s{where} (the budget is each run's t_max, at least floor)")
         v = tb["v_ref"] or float(acfg["speed"]["v_max"])
         t = tb["factor"] * bound / v
         if not t / dt + 1.0 <= limit:   # also inf / NaN from 1e300 / 1e-300
             key = ("benchmark.time_budget.v_ref" if tb["v_ref"] is not None and tb["v_ref"] < float(acfg["speed"]["v_max"])
                    else "benchmark.time_budget.factor")
             refuse(key, tb[key.rsplit(".", 1)[1]], t, f"factor x L* / v_ref with L* up to {bound:g} m (the set's box): ")
+
+
+def check_footprints(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
+    """The tables' footprint rule (`blfmpc.pipeline.config.check_footprint`) for every arm's
+    plant: each scenario of a file, or a generated set's safety margin (how far its starts and
+    targets are from the physical shapes)."""
+    from blfmpc.pipeline.bench_run import world_of
+    from blfmpc.pipeline.config import check_footprint, check_footprint_margin, footprint_of, library_params, plant_factory
+
+    for acfg in arm_cfgs:
+        lib = library_params(acfg)
+        if lib["plant"] == "unicycle":
+            continue
+        footprint = footprint_of(plant_factory(lib))
+        if plan.gen is not None:
+            check_footprint_margin(lib, footprint, plan.gen.safety_margin, "benchmark.generator.safety_margin")
+            continue
+        for i, s in enumerate(plan.loaded):
+            check_footprint(lib, footprint, world_of(s, plan.defaults), f"scenarios[{i}](id={s['id']})")
 
 
 def rejection_predicates(defaults, constructions: Sequence[str], safety_margin: float, model_margin: float = 0.0):
