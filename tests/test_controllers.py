@@ -174,9 +174,10 @@ def test_zoh_dw_holds_the_move_and_feeds_omega_G_forward():
 
 
 @settings(deadline=None, max_examples=80)
-@given(x=st.floats(-1.0, 7.0), y=st.floats(-1.0, 7.0), psi=st.floats(-math.pi, math.pi))
-def test_constrained_omega_bounded_in_mpc_branch(x, y, psi):
+@given(x=st.floats(-1.0, 7.0), y=st.floats(-1.0, 7.0), e=st.floats(-0.78, 0.78))
+def test_constrained_omega_bounded_in_mpc_branch(x, y, e):
     assume(elliptic_measure(x, y, ObstacleSet.of(T4_OBS))[0] > 1.0)
+    psi = field_view(x, y, 0.0)[0] + e   # a heading error inside the MPC branch's |e| <= pi/4 (few rejections)
     ctl = proposed()
     out = ctl.control(0.0, np.array([x, y, psi]))
     assume(out.branch == C.BRANCH_MPC)

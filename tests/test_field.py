@@ -167,12 +167,15 @@ def test_heading_rate_is_time_derivative_of_psi_G(reading, ells, p, target, r_o,
     d_G = math.hypot(g[0], g[1])
     assume(d_G > 1e-2 * (1.0 + sg))  # psi_G is ill-conditioned where the guidance vanishes
     rate = heading_rate(g, J, v, psi)
-    dt = 1e-7
     c, s = math.cos(psi), math.sin(psi)
-    gp, _ = guidance(x + dt * v * c, y + dt * v * s, target, obs, params)
-    gm, _ = guidance(x - dt * v * c, y - dt * v * s, target, obs, params)
-    dpsi = math.remainder(guidance_heading(gp)[1] - guidance_heading(gm)[1], 2 * math.pi)
-    rate_fd = dpsi / (2 * dt)
+
+    def central(dt):
+        gp, _ = guidance(x + dt * v * c, y + dt * v * s, target, obs, params)
+        gm, _ = guidance(x - dt * v * c, y - dt * v * s, target, obs, params)
+        return math.remainder(guidance_heading(gp)[1] - guidance_heading(gm)[1], 2 * math.pi) / (2 * dt)
+    # Richardson's extrapolation of two central differences cancels their dt^2 term, which near a
+    # model's centre (psi_G turning at 5e4 rad/s, a large third derivative) exceeded 1e-5 relative
+    rate_fd = (4.0 * central(5e-8) - central(1e-7)) / 3.0
     # |rate| <= v |J| / d_G, which sets the absolute scale of the error
     np.testing.assert_allclose(rate, rate_fd, rtol=1e-5, atol=1e-6 * (1.0 + v * sJ / d_G))
 
