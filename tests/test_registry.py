@@ -363,6 +363,63 @@ def test_a_name_is_registered_once(monkeypatch):
     assert CONSTRUCTIONS["mvee"] is mvee_construction and CONTROLLERS["modulation"].__name__ == "ModulationController"
 
 
+_EARLY_IMPOSTOR = """
+from blfmpc.errors import ConfigError
+from blfmpc.guidance.controllers import ProposedController, register_controller
+try:
+    register_controller("cbf_qp", display_name="impostor")(type("Imp", (ProposedController,), {}))
+except ConfigError as exc:
+    print("refused:", exc)
+from blfmpc.registry import registry
+R = registry("controllers")
+print(sorted(R), R.entry("cbf_qp").obj.__name__)
+"""
+
+
+def test_a_registration_before_the_built_ins_loaded_cannot_take_a_built_in_name():
+    """In a fresh interpreter, a script that registers ``cbf_qp`` before any registry read (the
+    CBF module not yet imported) is refused at its own registration; the built-in registers and
+    every other entry (``modulation``) is there."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _EARLY_IMPOSTOR], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = out.stdout.strip().splitlines()
+    assert lines[0].startswith("refused: controller = 'cbf_qp': is already registered (blfmpc.guidance.cbf.")
+    assert lines[1] == "['baseline', 'cbf_qp', 'modulation', 'proposed'] CBFController"
+
+
+@pytest.mark.parametrize("section, rule", [("my-sec", "lower-case identifier"), ("class", "lower-case identifier"),
+                                           ("hydra", "pipeline's own config"), ("speed", "pipeline's own config"),
+                                           ("heading", "already the section of controller 'proposed'"),
+                                           ("marine", "already the section of plant 'marine'")])
+def test_a_plugin_section_that_would_break_the_schema_is_refused_at_registration(section, rule):
+    """A section that is no identifier, a keyword, a pipeline section or another entry's would make
+    the config schema (a dataclass per section) fail for every command: refused in one line at
+    registration, the entry not added, and composing still works."""
+    @dataclass(frozen=True)
+    class P:
+        gain: float = 1.0
+        """a gain"""
+
+    with pytest.raises(ConfigError, match=rf"^sectioned: section = '{section}': .*{re.escape(rule)}"):
+        register_controller("sectioned", params=P, section=section, display_name="s")(GoToGoal)
+    assert "sectioned" not in CONTROLLERS
+    assert compose(["+exp=table1"])["experiment"]
+
+
+def test_pipeline_sections_are_the_config_sections_no_entry_owns():
+    import yaml
+    from pathlib import Path
+
+    from blfmpc.registry import PIPELINE_SECTIONS, registry
+
+    top = set(yaml.safe_load((Path(__file__).resolve().parents[1] / "conf" / "config.yaml").read_text()))
+    owned = {e.section for k in ("controllers", "plants", "constructions") for e in registry(k).entries() if e.section}
+    assert PIPELINE_SECTIONS == (top - owned) | {"hydra", "plant", "benchmark"}   # Hydra's key, conf/'s groups
+
+
 def test_an_entry_point_taking_a_built_in_name_is_refused_when_that_name_is_asked_for(monkeypatch):
     """An entry point registering ``modulation`` is refused; the built-in stays, and a command
     that asks for ``modulation`` gets the one line naming the entry point, not the impostor."""

@@ -46,7 +46,15 @@ BUILTIN_MODULES = {"blfmpc.controllers": ("blfmpc.guidance.controllers", "blfmpc
                    "blfmpc.plants": ("blfmpc.plants",),
                    "blfmpc.constructions": ("blfmpc.geometry.obstacles",)}
 """group -> the modules whose import registers its built-in entries; imported before the group's
-entry points (by name: they sit in the layers above this module)."""
+entry points, and before any other registration of the group is accepted (by name: they sit in
+the layers above this module)."""
+
+PIPELINE_SECTIONS = frozenset({"defaults", "hydra", "vehicle", "speed", "field", "obstacle", "mpc", "sim", "metrics",
+                               "escape", "experiment", "output", "proposed", "plant", "benchmark"})
+"""Top-level config keys that belong to the pipeline, not to a registered entry: conf/config.yaml's
+sections that no built-in entry owns, Hydra's own, and the groups of conf/ (tests/test_registry.py
+holds the set to that file)."""
+SECTION_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
 
 
 class PluginError(ConfigError):
@@ -179,12 +187,20 @@ class Registry(Mapping):
         self._entries: dict[str, Entry] = {}
         self._loaded = False
         self._loading = False
+        self._builtins = False    # the group's built-in modules imported (`_ensure_builtins`)
         self._broken: dict[str, PluginError] = {}   # entry point name -> why it did not load
 
     # -- registration ------------------------------------------------------------------
     def add(self, entry: Entry) -> Entry:
         """Register ``entry``; a name already registered is refused (`ConfigError` naming both
-        registrations), never replaced."""
+        registrations), never replaced. A registration from outside the built-in modules first
+        imports them, so it cannot take a built-in name before the built-in registers it; a
+        config section must be a lower-case identifier that no other entry and no pipeline
+        section (`PIPELINE_SECTIONS`) uses, or the config schema could not be built for any command."""
+        if getattr(entry.obj, "__module__", None) not in BUILTIN_MODULES.get(self.group, ()):
+            self._ensure_builtins()
+            if entry.section is not None:
+                _check_section(entry)
         old = self._entries.get(entry.name)
         if old is not None:
             raise ConfigError(self.kind[:-1], entry.name,
@@ -206,14 +222,23 @@ class Registry(Mapping):
         self._entries = dict(snap)
 
     # -- reading -----------------------------------------------------------------------
+    def _ensure_builtins(self) -> None:
+        """Import the group's built-in modules once (their imports register the built-ins)."""
+        if not self._builtins:
+            import importlib
+
+            for module in BUILTIN_MODULES.get(self.group, ()):
+                importlib.import_module(module)
+            self._builtins = True
+
     def _ensure(self) -> None:
         if not self._loaded and not self._loading:
             self._loading = True
             try:
                 _load_group(self)
+                self._loaded = True   # not after a failure: the next read tries again and says why
             finally:
                 self._loading = False
-                self._loaded = True
 
     def _check_loaded(self, name: object) -> None:
         """Raise the `PluginError` of the entry point ``name`` when it did not load."""
@@ -280,6 +305,25 @@ def _entry_points(group: str):
     return list(entry_points(group=group))
 
 
+def _check_section(entry: Entry) -> None:
+    """Refuse a config section that would break the schema of every command (see `Registry.add`)."""
+    import keyword
+
+    sec = entry.section
+    rule = None
+    if not isinstance(sec, str) or not SECTION_NAME.match(sec) or keyword.iskeyword(sec):
+        rule = "must be a lower-case identifier (letters, digits, _; not a Python keyword)"
+    elif sec in PIPELINE_SECTIONS:
+        rule = "is a section of the pipeline's own config"
+    else:
+        for reg in _REGISTRIES.values():
+            for other in reg._entries.values():
+                if other.section == sec and other.name != entry.name:
+                    rule = f"is already the section of {reg.kind[:-1]} {other.name!r} ({_origin(other.obj)})"
+    if rule is not None:
+        raise ConfigError(f"{entry.name}: section", sec, f"{rule}; refused for {_origin(entry.obj)}")
+
+
 def _origin(obj) -> str:
     """``module.qualname`` of a registered object (where a registration came from)."""
     return f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', type(obj).__name__)}"
@@ -289,10 +333,7 @@ def _load_group(reg: Registry) -> None:
     """Import the group's built-in modules, then load each entry point; one that fails (any
     exception, or ``sys.exit`` at import) or registers nothing is remembered as broken, its
     `PluginError` raised when its name is asked for (`Registry.__contains__`, `Registry.entry`)."""
-    import importlib
-
-    for module in BUILTIN_MODULES.get(reg.group, ()):
-        importlib.import_module(module)
+    reg._ensure_builtins()
     for ep in _entry_points(reg.group):
         try:
             ep.load()   # importing the module runs its register_* decorators
