@@ -592,6 +592,12 @@ def main(argv=None) -> int:
 
     from blfmpc.errors import ConfigError
 
+    from blfmpc.pipeline.paths import require_inside_work_tree
+
+    try:
+        require_inside_work_tree("experiments.bench")   # it writes results/bench.json and docs/performance.md
+    except ConfigError as exc:
+        return report(exc)
     if args.peers_only and not args.benchmark:   # an option that would be ignored is refused
         return report(ConfigError("--peers-only", True, "only with --benchmark (it selects that entry's ci_peers part)"))
     for opt in ("benchmark_scenarios", "benchmark_speedup_scenarios"):

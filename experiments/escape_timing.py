@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
+from blfmpc.pipeline.paths import require_inside_work_tree
 from experiments.run import ROOT
 
 ARMS = ("none", "vortex", "random_walk")
@@ -63,6 +65,8 @@ def main(argv=None) -> int:
         print(f"error: --repeats = {args.repeats}: must be an integer from 1 to {MAX_REPEATS}", file=sys.stderr)
         return EXIT_CONFIG
     try:
+        if Path(args.out).resolve() == OUT.resolve():   # the committed timing file of the checkout
+            require_inside_work_tree("experiments.escape_timing (without --out)")
         specs = {a: _spec(a) for a in ARMS}
     except Exception as exc:  # noqa: BLE001 -- ConfigError / CompositionError: one line; anything else re-raised
         return report(exc)

@@ -469,3 +469,22 @@ def test_a_marine_sweep_writes_each_job_under_sweeps(tmp_path, monkeypatch, caps
     jobs = sorted(p.name for p in (tmp_path / "results" / "sweeps" / "marine").iterdir())
     assert jobs == ["000_sim.t_max=10", "001_sim.t_max=20"], jobs
     assert not (tmp_path / "results" / "marine").exists()
+
+
+@pytest.mark.parametrize("tool", [["experiments.report"], ["experiments.bench", "--quick"], ["experiments.escape_timing"]])
+def test_a_tool_that_rewrites_the_checkouts_documents_refuses_another_working_directory(tmp_path, tool):
+    """experiments.report (README.md, REPLICATION.md, docs/index.md), experiments.bench
+    (results/bench.json, docs/performance.md) and escape_timing without --out
+    (results/table5_escape/timing.json) maintain the checkout the code comes from: run from
+    another directory (here: outside any checkout, the tools importable from this one), each is
+    refused in one line, exit 2, before it reads or writes anything of the checkout."""
+    watched = [ROOT / "README.md", ROOT / "REPLICATION.md", ROOT / "docs" / "index.md", ROOT / "docs" / "performance.md",
+               ROOT / "results" / "bench.json", ROOT / "results" / "table5_escape" / "timing.json"]
+    before = {p: p.stat().st_mtime_ns for p in watched if p.exists()}
+    res = subprocess.run([sys.executable, "-m", *tool], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "PYTHONPATH": f"{ROOT / 'src'}{os.pathsep}{ROOT}"})
+    assert res.returncode == 2, (res.stdout[-500:], res.stderr[-1000:])
+    assert res.stderr.strip().startswith(f"error: working directory = '{tmp_path.resolve()}': {tool[0]}")
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert {p: p.stat().st_mtime_ns for p in before} == before
+    assert list(tmp_path.iterdir()) == []

@@ -10,6 +10,10 @@ outputs go").
 - Inputs of the checkout itself (conf/, the report's README.md and REPLICATION.md): `work_tree`,
   the checkout the code comes from when there is one (``src/blfmpc`` next to ``conf/`` and
   ``pyproject.toml``: an editable install or ``PYTHONPATH=src``), else the current directory.
+- The maintainer tools that rewrite the checkout's own documents (``experiments.report``,
+  ``experiments.bench``, ``experiments.escape_timing`` without ``--out``) run only from inside
+  that checkout (`require_inside_work_tree`): run from elsewhere they would rewrite the
+  installed checkout's README.md, REPLICATION.md or results/ while the user is in another one.
 - Printed paths (`shown`): relative to the working directory when the file is under it, else
   absolute, so a printed path always names the file from where the user is.
 """
@@ -33,6 +37,18 @@ def is_checkout(folder: Path) -> bool:
     """``folder`` is the root of a blfmpc checkout (conf/config.yaml, pyproject.toml, src/blfmpc)."""
     return ((folder / "conf" / "config.yaml").exists() and (folder / "pyproject.toml").exists()
             and (folder / "src" / "blfmpc").is_dir())
+
+
+def require_inside_work_tree(tool: str) -> None:
+    """Refuse (`ConfigError`, one line) to run ``tool``, which rewrites files of the checkout the
+    code comes from, when the working directory is not inside that checkout."""
+    from blfmpc.errors import ConfigError
+
+    root = work_tree()
+    cwd = Path.cwd().resolve()
+    if is_checkout(REPO) and cwd != root.resolve() and root.resolve() not in cwd.parents:
+        raise ConfigError("working directory", str(cwd), f"{tool} rewrites the files of the checkout it is installed "
+                          f"from, {root}: run it inside that checkout")
 
 
 def output_root() -> Path:

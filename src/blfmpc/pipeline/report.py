@@ -419,8 +419,10 @@ def main(argv=None) -> int:
         return code
     from blfmpc.errors import ConfigError
     from blfmpc.pipeline.io import OutputError
+    from blfmpc.pipeline.paths import require_inside_work_tree
 
     try:
+        require_inside_work_tree("experiments.report")
         R = {t: _load(t) for t in TABLES}
         I = _load("interpretations")
         S = _load("table5_search")
