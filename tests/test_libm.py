@@ -33,7 +33,11 @@ from blfmpc import libm
 
 ROOT = Path(__file__).resolve().parent.parent
 SIM_PATH = ("geometry", "guidance", "plants", "sim")
-CPU_DEPENDENT = {"exp", "log", "arctan2", "tanh", "power", "expm1", "log1p", "exp2", "log2", "log10"}
+# numpy's float64 ufuncs whose loops differ between CPU kinds (measured against math with numpy's
+# dispatch on and off on an AVX-512 host: exp, log, arctan2, tan, arctan, arcsin, arccos, sinh,
+# cosh, cbrt, power; tanh on AVX2), and their relatives dispatched alike
+CPU_DEPENDENT = {"exp", "log", "arctan2", "tanh", "power", "float_power", "expm1", "log1p", "exp2", "log2", "log10",
+                 "tan", "arctan", "arcsin", "arccos", "sinh", "cosh", "cbrt", "arcsinh", "arccosh", "arctanh"}
 
 
 def _math_exp(v):
@@ -71,9 +75,15 @@ def test_exp_overflows_to_inf_at_the_same_argument_as_numpy():
 
 
 def _numpy_calls(tree: ast.AST) -> list[tuple[int, str]]:
-    return [(n.lineno, n.func.attr) for n in ast.walk(tree)
-            if isinstance(n, ast.Call) and isinstance(n.func, ast.Attribute) and n.func.attr in CPU_DEPENDENT
-            and isinstance(n.func.value, ast.Name) and n.func.value.id in ("np", "numpy")]
+    """Each use of one of numpy's CPU-dependent ufuncs: ``np.exp`` (called or passed on) and
+    ``from numpy import exp``. Array operators (``a ** b`` on arrays is ``np.power``) are not
+    seen; the simulation path raises Python floats to powers (C's pow)."""
+    found = [(n.lineno, n.attr) for n in ast.walk(tree)
+             if isinstance(n, ast.Attribute) and n.attr in CPU_DEPENDENT
+             and isinstance(n.value, ast.Name) and n.value.id in ("np", "numpy")]
+    found += [(n.lineno, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module == "numpy"
+              for a in n.names if a.name in CPU_DEPENDENT]
+    return sorted(found)
 
 
 def test_the_simulation_path_calls_no_cpu_dependent_numpy_ufunc():
@@ -81,7 +91,8 @@ def test_the_simulation_path_calls_no_cpu_dependent_numpy_ufunc():
              for p in sorted((ROOT / "src" / "blfmpc" / sub).rglob("*.py"))
              for line, name in _numpy_calls(ast.parse(p.read_text()))]
     assert not found, "use blfmpc.libm (or math) on the simulation path:\n" + "\n".join(found)
-    assert _numpy_calls(ast.parse("import numpy as np\ny = np.exp(x) + np.sin(x)")) == [(2, "exp")]   # the walk finds one
+    assert _numpy_calls(ast.parse("import numpy as np\ny = np.exp(x) + np.sin(x)\nf = np.arcsin\n"
+                                  "from numpy import cbrt, cos")) == [(2, "exp"), (3, "arcsin"), (4, "cbrt")]
 
 
 _RUNS = """

@@ -3,8 +3,9 @@
 numpy picks some float64 loops for the CPU at run time. On a CPU with AVX-512, ``np.exp``,
 ``np.log`` and ``np.arctan2`` run numpy's own AVX-512 implementations, which differ from the C
 library's result in the last bit for a few per cent of arguments (measured here: exp 4.6 %,
-log 0.07 %, arctan2 5 % of uniform draws); ``np.tanh`` runs a SIMD loop on AVX2 that differs
-from the C library's on a CPU without AVX2. Elsewhere these ufuncs call the C library, as
+log 0.07 %, arctan2 5 % of uniform draws), and so do tan, arctan, arcsin, arccos, sinh, cosh,
+cbrt and array powers (0.1 to 46 %); ``np.tanh`` runs a SIMD loop on AVX2 that differs from the
+C library's on a CPU without AVX2. Without those targets these ufuncs call the C library, and
 ``np.sin`` and ``np.cos`` do on every x86-64 target. A chaotic closed loop turns one such bit
 into a different trajectory, so the simulation path computes its exponentials and logarithms
 here: Python's ``math`` module, and numba's compiled ``math.exp`` / ``math.log``, call the C
