@@ -15,8 +15,14 @@ arithmetic touched) says so on its line with a comment ``# exact: <why>``.
 How a value counts as committed: it comes from an expression that names the checkout (``ROOT``
 or ``__file__``) together with a ``"results"`` path part (or the generated ``REPLICATION.md`` /
 ``README.md``), from a call of a test-module function
-whose body reads such a path, or from a value derived from one of these (assignments, loops,
-subscripts). A path under a test's own temporary directory is not committed.
+whose body reads such a path (or a module-level name bound to one), or from a value derived
+from one of these (assignments, loops, subscripts). A path under a test's own temporary
+directory is not committed. Besides ``==`` / ``!=`` it checks numpy.testing's exact asserts.
+
+What it cannot see, so a reviewer still looks for it: a value the test computes from a committed
+input counts as committed (``new = run(ref["config"])``), the binding of a name is not followed
+in statement order, and a path the test builds without naming the checkout
+(``Path("results/t/metrics.json")``, a path from a fixture's argument) is not recognised.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from pathlib import Path
 TESTS = Path(__file__).resolve().parent
 MARKER = "# exact:"
 COMMITTED_PARTS = {"results", "REPLICATION.md", "README.md"}   # the generated outputs of the checkout
+EXACT_ASSERTS = {"assert_array_equal", "assert_equal"}   # numpy.testing's exact comparisons
 TOLERANT_CALLS = {"approx", "isclose", "allclose", "within_spread", "compare_docs", "compare", "compare_aggregates"}
 
 
@@ -42,6 +49,11 @@ def _reads_committed_path(node: ast.AST) -> bool:
     anchored = bool(names & {"ROOT", "__file__"}) or any(isinstance(n, ast.Attribute) and n.attr == "ROOT"
                                                           for n in ast.walk(node))
     return anchored and any(c in COMMITTED_PARTS or c.startswith("results/") for c in consts)
+
+
+def _callee(node: ast.Call) -> str:
+    f = node.func
+    return f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else ""
 
 
 def _called(node: ast.AST) -> set[str]:
@@ -67,9 +79,15 @@ def _walk_scope(node: ast.AST):
 class _Finder:
     def __init__(self, tree: ast.Module, lines: list[str]):
         self.lines = lines
-        self.readers = {f.name for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef))
-                        and any(_reads_committed_path(n) for n in ast.walk(f) if isinstance(n, ast.expr))}
+        self.readers: set[str] = set()
         self.found: list[tuple[int, str]] = []
+        module_taint = self._scan(tree.body, set())
+        self.found = []   # the module's own comparisons are checked again below, with the readers known
+        # a function reads committed results when an expression of it names the checkout's results
+        # or a module-level name bound to them (RESULTS = ROOT / "results"); fixtures likewise
+        self.readers = {f.name for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef))
+                        and any(_reads_committed_path(n) or (_names(n) & module_taint)
+                                for n in ast.walk(f) if isinstance(n, ast.expr))}
         module_taint = self._scan(tree.body, set())
         for f in ast.walk(tree):
             if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef)):
@@ -99,12 +117,16 @@ class _Finder:
             for node in _walk_scope(stmt):
                 if isinstance(node, ast.Compare):
                     self._check(node, taint)
+                elif isinstance(node, ast.Call) and _callee(node) in EXACT_ASSERTS:
+                    self._check_sides(node, [*node.args[:2]], taint)
         return taint
 
     def _check(self, node: ast.Compare, taint: set[str]) -> None:
         if not any(isinstance(op, (ast.Eq, ast.NotEq)) for op in node.ops):
             return
-        sides = [node.left, *node.comparators]
+        self._check_sides(node, [node.left, *node.comparators], taint)
+
+    def _check_sides(self, node: ast.AST, sides: list[ast.AST], taint: set[str]) -> None:
         if any(_called(s) & TOLERANT_CALLS for s in sides):
             return
         committed = [self.committed(s, taint) for s in sides]
@@ -143,6 +165,18 @@ def test_the_finder_flags_a_recomputed_number_and_accepts_a_tolerance_or_a_marke
             assert round(hypot(x, y), 12) == committed["r"]["offset"]
     ''')
     assert [line for line, _ in exact_comparisons(bad)] == [9, 13]
+    more = textwrap.dedent('''
+        RESULTS = ROOT / "results"
+
+        def committed(name):
+            return json.loads((RESULTS / name / "metrics.json").read_text())
+
+        def test_d():
+            new = run()
+            np.testing.assert_array_equal(new["x"], committed("t")["runs"]["r"]["x"])
+            assert new["y"] == committed("t")["runs"]["r"]["y"]
+    ''')
+    assert [line for line, _ in exact_comparisons(more)] == [9, 10]
     good = textwrap.dedent('''
         def test_c(tmp_path):
             doc = json.loads((ROOT / "results" / "t" / "metrics.json").read_text())
