@@ -427,6 +427,28 @@ def test_a_table_refuses_a_folder_it_did_not_write(tmp_path, monkeypatch, capsys
     assert sorted(p.name for p in mine.iterdir()) == ["important.csv"]
 
 
+@pytest.mark.parametrize("override, rule", [
+    ("output.figures_dir=results/table2", "lies in the output folder of the experiment 'table2'"),
+    ("output.figures_dir=afile", "is a file, not a folder"),
+    ("output.results_dir=afile", "is a file, not a folder"),
+    ("output.figures_dir=afile/sub", "is a file, not a folder")])
+def test_a_figures_folder_of_another_writer_or_a_file_as_a_folder_is_refused_before_the_run(
+        tmp_path, monkeypatch, capsys, override, rule):
+    """The figures folder, which several tables share and none claims, may not lie in another
+    table's output folder; an output path that is (or lies under) an existing file is refused
+    before anything runs, not after the run at the first write (exit 1, a half-committed table)."""
+    monkeypatch.chdir(tmp_path)
+    other = tmp_path / "results" / "table2"
+    other.mkdir(parents=True)
+    (other / "manifest.json").write_text(json.dumps({"experiment": "table2", "files": {}}))
+    (tmp_path / "afile").write_text("a file\n")
+    before = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
+    code, out, err = _entry([*SMALL, override], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and rule in err, err
+    assert err.startswith(f"error: {override.split('=')[0]} = "), err
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) == before
+
+
 def test_plot_data_refuses_a_path_and_deletes_only_what_it_wrote(tmp_path, capsys):
     from blfmpc.pipeline import plot_data
 

@@ -491,6 +491,24 @@ def refuse_checkout_folder(key: str, value, folder: str | os.PathLike, protected
         if d.name == ".git" or (d.name in protected and is_checkout(d.parent)):
             raise ConfigError(key, value, f"lies in {d}, a checkout's own folder (sources, configs, history or "
                                           f"committed figures); choose another folder")
+        if d.exists() and not d.is_dir():   # found now, not when the first file is written after the run
+            raise ConfigError(key, value, f"{d} is a file, not a folder; choose a folder")
+    return real
+
+
+def refuse_writer_folder(key: str, value, folder: str | os.PathLike) -> Path:
+    """`refuse_checkout_folder`, and refused too when ``folder`` is, or lies in, the output
+    folder of a table or a benchmark (a manifest.json there or above): for a folder that several
+    writers share and none claims, such as the tables' figures folder."""
+    from blfmpc.errors import ConfigError
+
+    real = refuse_checkout_folder(key, value, folder)
+    for d in (real, *real.parents):
+        owner = _manifest_owner(d)
+        if owner and "corrupt" not in owner:
+            what = ", ".join(f"{k} {v!r}" for k, v in owner.items())
+            raise ConfigError(key, value, f"lies in the output folder of the {what} ({d / MANIFEST}); choose a "
+                                          "folder of its own")
     return real
 
 

@@ -255,7 +255,7 @@ def output_dirs(cfg: dict, sweep_index=None, overrides=()) -> tuple[Path, Path, 
     relative paths resolve against the working directory (``blfmpc.pipeline.paths``) and stay
     inside it; no folder is the file system root or a checkout's sources; the table's directory
     is new, empty or this table's own (``blfmpc.pipeline.io.claim_output_folder``)."""
-    from blfmpc.pipeline.io import claim_output_folder, refuse_checkout_folder
+    from blfmpc.pipeline.io import claim_output_folder, refuse_checkout_folder, refuse_writer_folder
 
     exp, opt = cfg["experiment"], cfg["output"]
     base = output_root()
@@ -269,7 +269,7 @@ def output_dirs(cfg: dict, sweep_index=None, overrides=()) -> tuple[Path, Path, 
         table_dir = results_root / "sweeps" / exp["name"] / f"{sweep_index:03d}_{slug or 'base'}"
         figures_dir = table_dir / "figures"
     else:
-        refuse_checkout_folder("output.figures_dir", opt["figures_dir"], figures_dir)
+        refuse_writer_folder("output.figures_dir", opt["figures_dir"], figures_dir)
     claim_output_folder("output.results_dir", opt["results_dir"], table_dir, {"experiment": exp["name"]},
                         own_names=OWN_NAMES)
     return results_root, table_dir, figures_dir
