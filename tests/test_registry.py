@@ -664,3 +664,36 @@ def test_what_a_controller_reads_is_declared_with_names_of_the_shared_sections()
                 register_controller("r", display_name="r", reads=reads)(GoToGoal)
     finally:
         CONTROLLERS.restore(snap)
+
+
+_PLAN_ID = """
+import sys
+from dataclasses import dataclass
+if sys.argv[1] != "none":
+    from blfmpc.guidance.controllers import ProposedController, register_controller
+
+    @dataclass(frozen=True)
+    class KhatibParams:
+        gain: float = 1.0
+        \"\"\"a gain\"\"\"
+
+    register_controller("khatib", params=KhatibParams, section="khatib", display_name="Khatib")(
+        type("Khatib", (ProposedController,), {}))
+from blfmpc.pipeline.benchmark.plan import make_plan
+from blfmpc.pipeline.benchmark.spec import compose_benchmark
+extra = ["khatib.gain=3"] if sys.argv[1] == "set" else []
+print(make_plan(compose_benchmark(["benchmark=ci", *extra])).results_id)
+"""
+
+
+def test_a_plugin_section_no_arm_uses_leaves_a_benchmarks_results_id():
+    """A registered plugin with a config section of its own, and a setting of that section, leave
+    the results id of a benchmark whose arms do not use it (its cached chunks stay valid): three
+    fresh processes, without the plugin, with it, with it and khatib.gain=3."""
+    import subprocess
+    import sys
+
+    ids = [subprocess.run([sys.executable, "-c", _PLAN_ID, how], capture_output=True, text=True, timeout=300)
+           for how in ("none", "plugin", "set")]
+    assert all(r.returncode == 0 for r in ids), [r.stderr[-1500:] for r in ids]
+    assert len({r.stdout.strip() for r in ids}) == 1, [r.stdout for r in ids]

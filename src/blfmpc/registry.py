@@ -305,6 +305,18 @@ def _entry_points(group: str):
     return list(entry_points(group=group))
 
 
+def plugin_sections() -> dict[str, str]:
+    """config section -> entry name, for the entries with a section that did not come from the
+    built-in modules (plugins, a script's registrations)."""
+    out = {}
+    for group in GROUPS:
+        reg = registry(group.split(".", 1)[1])
+        for e in reg.entries():
+            if e.section and getattr(e.obj, "__module__", None) not in BUILTIN_MODULES.get(group, ()):
+                out[e.section] = e.name
+    return out
+
+
 def _check_section(entry: Entry) -> None:
     """Refuse a config section that would break the schema of every command (see `Registry.add`)."""
     import keyword

@@ -43,11 +43,18 @@ class Plan:
         return self.out_dir / "chunks" / f"chunk-{c:05d}-{self.config_hash}.parquet"
 
 
-def _library_view(cfg: Mapping) -> dict:
-    """The config sections the runs depend on (what the config hash covers)."""
+def _library_view(cfg: Mapping, arms=()) -> dict:
+    """The config sections the runs depend on (what the config hash covers): the recorded view,
+    without the sections of installed plugins' entries that no arm names (a controller, its
+    construction, the plant), so installing a plugin leaves the other benchmarks' ids and cached
+    chunks as they were."""
     from blfmpc.pipeline.config import recorded_view
+    from blfmpc.registry import plugin_sections
 
-    return recorded_view(cfg, ("experiment", "output", "benchmark"))
+    used = {a.get("controller") for a in arms} | {a.get("construction") for a in arms}
+    used.add((cfg.get("plant") or {}).get("name"))
+    unused = {sec for sec, name in plugin_sections().items() if name not in used}
+    return recorded_view(cfg, ("experiment", "output", "benchmark", *sorted(unused)))
 
 
 def make_plan(cfg: dict) -> Plan:
@@ -127,7 +134,7 @@ def make_plan(cfg: dict) -> Plan:
         plan = Plan(spec, cfg, out_dir, "", gen.n_scenarios, fallback, gen, (), f"generated, seed {gen.seed}")
     check_rows(plan, arm_cfgs)
     check_footprints(plan, arm_cfgs)
-    key = {"version": BENCH_VERSION, "library": _library_view(cfg), "set": set_key, "arms": spec.arms,
+    key = {"version": BENCH_VERSION, "library": _library_view(cfg, spec.arms), "set": set_key, "arms": spec.arms,
            "constructions": constructions}
     if spec.time_budget is not None:   # only when set, so the hashes of the benchmarks without one stay
         key["time_budget"] = spec.time_budget
