@@ -197,7 +197,7 @@ class Registry(Mapping):
         imports them, so it cannot take a built-in name before the built-in registers it; a
         config section must be a lower-case identifier that no other entry and no pipeline
         section (`PIPELINE_SECTIONS`) uses, or the config schema could not be built for any command."""
-        if getattr(entry.obj, "__module__", None) not in BUILTIN_MODULES.get(self.group, ()):
+        if not _is_builtin(entry.obj, self.group):
             self._ensure_builtins()
             if entry.section is not None:
                 _check_section(entry)
@@ -312,9 +312,15 @@ def plugin_sections() -> dict[str, str]:
     for group in GROUPS:
         reg = registry(group.split(".", 1)[1])
         for e in reg.entries():
-            if e.section and getattr(e.obj, "__module__", None) not in BUILTIN_MODULES.get(group, ()):
+            if e.section and not _is_builtin(e.obj, group):
                 out[e.section] = e.name
     return out
+
+
+def _is_builtin(obj, group: str) -> bool:
+    """``obj`` was defined in one of the group's built-in modules (or a module inside one)."""
+    mod = getattr(obj, "__module__", None) or ""
+    return any(mod == m or mod.startswith(m + ".") for m in BUILTIN_MODULES.get(group, ()))
 
 
 def _check_section(entry: Entry) -> None:
