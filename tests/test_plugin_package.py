@@ -145,7 +145,7 @@ def test_the_conformance_walk_covers_the_plugins_entries(plugin_venv):
     # in one process (-o addopts= drops the ini's -n auto: the venv may lack pytest-xdist, and its workers
     # would print "[gw0] PASSED" lines, not the "<id> PASSED" ones read below)
     r = _run(py, work, "pytest", "-v", "-p", "no:cacheprovider", "-p", "no:xdist", "-o", "addopts=",
-             str(ROOT / "tests" / "test_registry.py"), "-k", "every_")
+             str(ROOT / "tests" / "test_registry.py"), "-k", "test_every_")   # the walks, not tests that register names
     assert r.returncode == 0, r.stdout[-3000:]
     for test_id in ("controller_conforms_and_takes_one_table4_step[go_to_goal]",
                     "plant_conforms_and_takes_one_integration_step[lagged_unicycle]",
