@@ -227,7 +227,7 @@ def test_new_keys_are_out_of_the_recorded_view_while_off():
 def test_turn_limit_is_refused_by_a_controller_that_ignores_it(method):
     """speed.turn_limit bounds Eqs. (12)-(13)'s psidot_G, which only the field controllers
     steer by; the peers would ignore it silently, so building them with it is a one-line error."""
-    with pytest.raises(ConfigError, match=rf"speed\.turn_limit = 0\.2: .*controller {method} ignores it"):
+    with pytest.raises(ConfigError, match=rf"speed\.turn_limit = 0\.2: .*controller {method} ignores it \(leave it at null for {method}\)$"):
         build(compose(["+exp=table4", f"experiment.methods=[{method}]", "speed.turn_limit=0.2"]))
     runs, _ = build(compose(["+exp=table4", "experiment.methods=[proposed]", "speed.turn_limit=0.2"]))
     assert runs[0].make_controller().speed.turn_limit == 0.2

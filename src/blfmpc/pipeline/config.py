@@ -363,7 +363,7 @@ def refuse_unread(controller: str, cfg: Mapping) -> None:
                              if section in e.extra.get("reads", ()) or f"{section}.{key}" in e.extra.get("reads", ()))
             raise ConfigError(f"{section}.{key}", value,
                               f"is read only by {', '.join(readers) or 'no controller'}; controller {controller} "
-                              f"ignores it (leave it at {default!r} for {controller})")
+                              f"ignores it (leave it at {'null' if default is None else repr(default)} for {controller})")
 
 
 def paper_params(overrides: Sequence[str] = ()) -> dict:
