@@ -496,17 +496,18 @@ def refuse_checkout_folder(key: str, value, folder: str | os.PathLike, protected
     return real
 
 
-def refuse_writer_folder(key: str, value, folder: str | os.PathLike) -> Path:
+def refuse_writer_folder(key: str, value, folder: str | os.PathLike, owner: dict) -> Path:
     """`refuse_checkout_folder`, and refused too when ``folder`` is, or lies in, the output
-    folder of a table or a benchmark (a manifest.json there or above): for a folder that several
-    writers share and none claims, such as the tables' figures folder."""
+    folder of another writer than ``owner`` (a manifest.json there or above recording another
+    table or a benchmark): for a folder that several writers share and none claims, such as the
+    tables' figures folder (a table may keep its figures in its own folder: ``+exp=rotated``)."""
     from blfmpc.errors import ConfigError
 
     real = refuse_checkout_folder(key, value, folder)
     for d in (real, *real.parents):
-        owner = _manifest_owner(d)
-        if owner and "corrupt" not in owner:
-            what = ", ".join(f"{k} {v!r}" for k, v in owner.items())
+        found = _manifest_owner(d)
+        if found and "corrupt" not in found and not all(k in found and found[k] == v for k, v in owner.items()):
+            what = ", ".join(f"{k} {v!r}" for k, v in found.items())
             raise ConfigError(key, value, f"lies in the output folder of the {what} ({d / MANIFEST}); choose a "
                                           "folder of its own")
     return real

@@ -269,7 +269,7 @@ def output_dirs(cfg: dict, sweep_index=None, overrides=()) -> tuple[Path, Path, 
         table_dir = results_root / "sweeps" / exp["name"] / f"{sweep_index:03d}_{slug or 'base'}"
         figures_dir = table_dir / "figures"
     else:
-        refuse_writer_folder("output.figures_dir", opt["figures_dir"], figures_dir)
+        refuse_writer_folder("output.figures_dir", opt["figures_dir"], figures_dir, {"experiment": exp["name"]})
     claim_output_folder("output.results_dir", opt["results_dir"], table_dir, {"experiment": exp["name"]},
                         own_names=OWN_NAMES)
     return results_root, table_dir, figures_dir
