@@ -424,7 +424,8 @@ def boundary_distance(x: np.ndarray | float, y: np.ndarray | float, obs: Obstacl
 def distance_and_gradient(x: np.ndarray | float, y: np.ndarray | float,
                           obs: ObstacleSet) -> tuple[np.ndarray, np.ndarray]:
     """The signed Euclidean distance (m) from points to each model's safety boundary d_e = R_o
-    (positive outside, negative inside, 0 on it; the same quantity as `boundary_distance`) and
+    (positive outside, negative inside, a few 1e-12 m on it: the root finder starts a hair off
+    the axes; the same quantity as `boundary_distance`) and
     its gradient in the point (x, y): the boundary's outward unit normal at the closest point.
 
     For many points at once: ``x``, ``y`` broadcast against the model axis as in
