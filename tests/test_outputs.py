@@ -510,3 +510,26 @@ def test_a_tool_that_rewrites_the_checkouts_documents_refuses_another_working_di
     assert len(res.stderr.strip().splitlines()) == 1
     assert {p: p.stat().st_mtime_ns for p in before} == before
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_checkout_inside_another_checkouts_dvc_folder_decides_for_itself(tmp_path):
+    """`dvc exp run --temp` runs the stages in a copy of the checkout under .dvc/tmp/exps/: the
+    nearest checkout decides what is protected, so that copy's results/ are writable while the
+    outer checkout's .dvc/ itself stays refused."""
+    from blfmpc.errors import ConfigError
+    from blfmpc.pipeline.io import refuse_checkout_folder
+
+    def checkout(d):
+        (d / "conf").mkdir(parents=True)
+        (d / "conf" / "config.yaml").write_text("{}\n")
+        (d / "pyproject.toml").write_text("")
+        (d / "src" / "blfmpc").mkdir(parents=True)
+        return d
+
+    outer = checkout(tmp_path / "clone")
+    inner = checkout(outer / ".dvc" / "tmp" / "exps" / "run" / "tmpabc")
+    assert refuse_checkout_folder("output.results_dir", "results", inner / "results" / "table2") == inner / "results" / "table2"
+    with pytest.raises(ConfigError, match=r"a checkout's own folder"):
+        refuse_checkout_folder("output.results_dir", "x", outer / ".dvc" / "x")
+    with pytest.raises(ConfigError, match=r"a checkout's own folder"):
+        refuse_checkout_folder("output.results_dir", "x", inner / "src" / "x")

@@ -493,6 +493,8 @@ def refuse_checkout_folder(key: str, value, folder: str | os.PathLike, protected
                                           f"committed figures); choose another folder")
         if d.exists() and not d.is_dir():   # found now, not when the first file is written after the run
             raise ConfigError(key, value, f"{d} is a file, not a folder; choose a folder")
+        if is_checkout(d):   # the nearest checkout decides: `dvc exp run --temp` runs one inside .dvc/tmp/exps/
+            break
     return real
 
 
