@@ -129,6 +129,8 @@ claims:
     cases:
       - name: default
         runs: {proposed: table6/case1/proposed/exact, baseline: table6/case1/baseline/exact}
+      - name: "[11] saturated at 0.5 rad/s"
+        runs: {proposed: table6/case1/proposed/exact, baseline: "baseline_saturation=omega_max:table6/case1/baseline/exact"}
     rule: "the claimed benefit is the smaller fluctuation: reproduced if the proposed error has the smaller total variation and settles later, partly if only the smaller variation holds, not reproduced if it does not"
 
   - id: fig12
@@ -141,6 +143,8 @@ claims:
     cases:
       - name: default
         runs: {proposed: table6/case1/proposed/exact, baseline: table6/case1/baseline/exact}
+      - name: "[11] saturated at 0.5 rad/s"
+        runs: {proposed: table6/case1/proposed/exact, baseline: "baseline_saturation=omega_max:table6/case1/baseline/exact"}
     rule: "convergence time is the first time from which |omega| <= 0.05 rad/s (metrics.settle_tol) to the end of the run; reproduced if the peak and the total variation of omega are lower for the proposed method and it converges earlier; partly if only the peak and the total variation are lower (or the convergence time was not recorded); not reproduced otherwise"
 
   - id: fig13

@@ -105,6 +105,7 @@ baseline:              # reference [11] as the paper describes it (not reproduce
   kp: 5.0              # pid only
   ki: 0.0              # pid only
   kd: 0.0              # pid only
+  omega_limit: null    # rad/s: null applies the law's omega as it comes (Eq. 10 as printed); a value saturates |omega| to it, [11] read as the saturation controller the paper's introduction calls it (Table 1's omega_max: 0.5)
   circle_source: rectangle  # smallest circle around the rectangle the ellipse stands for (Figure 2) | ellipse
   circle_form: scaled  # scaled: a = b = r (Remark 2) | classic: d_o^2 - R_o with R_o = r^2 ([11])
   construction: min_circle  # the baseline's obstacle model: smallest enclosing circle (Figure 2) | mvee | paper

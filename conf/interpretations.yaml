@@ -62,6 +62,14 @@ choices:
     variants:
       tanh: [baseline.law=tanh]
       pid_p5: [baseline.law=pid, baseline.kp=5.0, baseline.ki=0.0, baseline.kd=0.0]
+  - key: baseline_saturation
+    question: "Does [11] saturate its angular velocity? The paper's introduction says [10, 11] handle the saturation of linear and angular velocities and Section 4.2.2 calls [11] a saturation controller; Eq. (10)'s outer branch, given as [11]'s law, has no bound"
+    tables: [table6, table7]
+    default: none
+    why: "The tables run Eq. (10)'s outer branch as printed, the only law the paper writes down for [11]; the saturated reading clips that law's omega to Table 1's omega_max = 0.5 rad/s, the vehicle's bound that the proposed MPC also meets."
+    variants:
+      none: [baseline.omega_limit=null]
+      omega_max: [baseline.omega_limit=0.5]
   - key: table7_step
     question: "What the 1 s step of Table 7 applies to"
     tables: [table7]

@@ -366,3 +366,32 @@ def test_params_reject(make, kwargs, key):
     """Each dataclass rejects a bad value with a message that starts with its key."""
     with pytest.raises(ConfigError, match=rf"^{key} = "):
         make(**kwargs)
+
+
+def test_baseline_saturation_reading_on_table6_by_hand():
+    """[11] read as a saturation controller (baseline.omega_limit = Table 1's 0.5 rad/s) on Table 6:
+    the first command is the tanh law's omega_G - K_w tanh(e) computed here from the field
+    functions, clipped to +0.5 (unclipped it is +3.28: Table 6 starts at e = -pi/4), Euler turns the heading by dt x that, and
+    no later command leaves the bound; without the limit the same first step is unclipped."""
+    from blfmpc.pipeline.config import build, compose
+
+    def run(*extra):
+        spec = build(compose(["+exp=table6", "experiment.methods=[baseline]", "sim.t_max=10.0", *extra]))[0][0]
+        return spec, spec.simulate().data
+
+    spec, d = run("baseline.omega_limit=0.5")
+    x0, y0, psi0 = spec.world.start
+    fp = spec.metric_args["field"]
+    g, J = guidance(x0, y0, spec.world.target, spec.models, fp)
+    _, psi_G = guidance_heading(g)
+    e = math.remainder(psi0 - psi_G, 2 * math.pi)
+    v = C.speed_law(e, math.hypot(*g), paper_speed())
+    omega_free = heading_rate(g, J, v, psi0) - 5.0 * math.tanh(e)   # K_w = 5 (Table 1)
+    assert omega_free > 3.0                                           # far beyond the vehicle's bound
+    assert d["omega"][0] == pytest.approx(0.5, abs=1e-15)
+    assert d["psi"][1] == pytest.approx(psi0 + 0.01 * 0.5, abs=1e-15)
+    assert np.max(np.abs(d["omega"])) <= 0.5
+    _, free = run()
+    assert free["omega"][0] == pytest.approx(omega_free, rel=1e-12)
+    with pytest.raises(ConfigError, match=r"omega_limit"):
+        build(compose(["+exp=table6", "experiment.methods=[baseline]", "baseline.omega_limit=-1"]))

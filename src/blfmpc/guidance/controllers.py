@@ -509,13 +509,19 @@ class BaselineParams:
     """Heading law of the baseline [11] (not reproduced in the paper; our reading):
     ``law="tanh"``: omega = omega_G - K_w tanh(e_psiG) at every angle (the outer branch of
     Eq. 10, which the paper says is [11]'s controller); ``law="pid"``:
-    omega = omega_G - (kp e + ki int e dt + kd de/dt). No input or state constraints."""
+    omega = omega_G - (kp e + ki int e dt + kd de/dt). No state constraints.
+
+    ``omega_limit``: None (the default) applies the law's omega as it comes, the reading of
+    Eq. (10) the tables use; a value saturates it to |omega| <= omega_limit rad/s, the reading
+    under which [11] is a saturation controller, as the paper's introduction and Section 4.2.2
+    call it (Table 1's omega_max = 0.5 rad/s is the vehicle's bound)."""
 
     law: str
     K_w: float
     kp: float
     ki: float
     kd: float
+    omega_limit: Optional[float] = None
 
     def __post_init__(self) -> None:
         require_choice("law", self.law, ("tanh", "pid"))
@@ -523,6 +529,8 @@ class BaselineParams:
         object.__setattr__(self, "kp", require_positive("kp", self.kp))
         for key in ("ki", "kd"):
             object.__setattr__(self, key, require_nonnegative(key, getattr(self, key)))
+        if self.omega_limit is not None:
+            object.__setattr__(self, "omega_limit", require_positive("omega_limit", self.omega_limit))
 
 
 @register_controller("baseline", params=BaselineParams, section="baseline", display_name="[11]",
@@ -564,6 +572,8 @@ class BaselineController(_GuidedController):
                 deriv = _wrap(e - self._prev[1]) / h
             self._prev = (t, e)
             omega = omega_G - (P.kp * e + P.ki * self._integral + P.kd * deriv)
+        if P.omega_limit is not None:   # [11] read as a saturation controller
+            omega = min(max(omega, -P.omega_limit), P.omega_limit)
         return Control(v, omega, psi_G, e, omega_G, d_G, BRANCH_BASELINE, SOLVE_NONE, 0.0, "", V, clear)
 
 

@@ -295,7 +295,8 @@ UNRECORDED_WHEN_OFF = ((("field",), {"goal_factor": 0.0, "goal_scale": None}),
                        (("speed",), {"turn_limit": None}),     # issue 21: the turn-feasible speed
                        (("escape",), {"progress_window": None}),   # issue 21: the escape trigger's progress test
                        (("marine", "robust"), {"reverse_hold": False}),   # issue 21: a later part of marine.robust
-                       (("escape",), {"plan_margin": None, "plan_lookahead": None}))   # issue 21: the roadmap remedy
+                       (("escape",), {"plan_margin": None, "plan_lookahead": None}),   # issue 21: the roadmap remedy
+                       (("baseline",), {"omega_limit": None}))   # [11] read as a saturation controller
 # Subsections left out as a whole while their switches are off (their other values, e.g. the
 # observer's gains, are then unread): marine.robust of issue 21.
 UNRECORDED_SUBSECTIONS_WHEN_OFF = (("marine", "robust", ("observer", "deadzone_inverse")),)
