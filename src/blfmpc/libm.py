@@ -34,14 +34,19 @@ def exp1(v: float) -> float:
     return math.inf if v > EXP_MAX else math.exp(v)
 
 
-def exp(x):
-    """e**x by the C library's exp (`exp1`): a float for a scalar, an array of ``x``'s shape otherwise."""
-    if isinstance(x, (float, int)) and not isinstance(x, bool):
-        return exp1(float(x))
+def _elementwise(f1, x):
+    """``f1`` (a function of one float) of ``x``: a float for a scalar, an array of ``x``'s shape otherwise."""
+    if isinstance(x, float):
+        return f1(x)
     a = np.asarray(x, dtype=float)
     if a.ndim == 0:
-        return exp1(float(a))
-    return np.fromiter(map(exp1, a.ravel().tolist()), float, a.size).reshape(a.shape)
+        return f1(float(a))
+    return np.fromiter(map(f1, a.ravel().tolist()), float, a.size).reshape(a.shape)
+
+
+def exp(x):
+    """e**x by the C library's exp (`exp1`): a float for a scalar, an array of ``x``'s shape otherwise."""
+    return _elementwise(exp1, x)
 
 
 def _log1(v: float) -> float:
@@ -53,9 +58,4 @@ def _log1(v: float) -> float:
 def log(x):
     """The natural logarithm by the C library's log, with numpy's values where ``math`` raises
     (-inf at 0, nan below 0): a float for a scalar, an array of ``x``'s shape otherwise."""
-    if isinstance(x, (float, int)) and not isinstance(x, bool):
-        return _log1(float(x))
-    a = np.asarray(x, dtype=float)
-    if a.ndim == 0:
-        return _log1(float(a))
-    return np.fromiter(map(_log1, a.ravel().tolist()), float, a.size).reshape(a.shape)
+    return _elementwise(_log1, x)

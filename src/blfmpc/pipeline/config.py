@@ -286,19 +286,19 @@ def _refuse_broken_section(overrides: Sequence[str]) -> None:
                 raise reg.broken[head]
 
 
-# Groups of keys added after the committed results were recorded (issues 20, 21), each under its
-# section's path: while every key of a group holds its off value the group is left out of a
-# config's recorded view (a table's params.json, the benchmark's results id), so that adding it
-# changed no recorded output; when any of them is set, the whole group appears.
-UNRECORDED_WHEN_OFF = ((("field",), {"goal_factor": 0.0, "goal_scale": None}),
-                       (("escape",), {"trap_radius": None}),   # issue 21: the escape trigger's trap test
-                       (("speed",), {"turn_limit": None}),     # issue 21: the turn-feasible speed
-                       (("escape",), {"progress_window": None}),   # issue 21: the escape trigger's progress test
-                       (("marine", "robust"), {"reverse_hold": False}),   # issue 21: a later part of marine.robust
-                       (("escape",), {"plan_margin": None, "plan_lookahead": None}),   # issue 21: the roadmap remedy
+# Groups of keys added after the committed results were recorded, each under its section's
+# path: while every key of a group holds its off value the group is left out of a config's
+# recorded view (a table's params.json, the benchmark's results id), so that adding it changed
+# no recorded output; when any of them is set, the whole group appears.
+UNRECORDED_WHEN_OFF = ((("field",), {"goal_factor": 0.0, "goal_scale": None}),   # the goal factor
+                       (("escape",), {"trap_radius": None}),   # the escape trigger's trap test
+                       (("speed",), {"turn_limit": None}),     # the turn-feasible speed
+                       (("escape",), {"progress_window": None}),   # the escape trigger's progress test
+                       (("marine", "robust"), {"reverse_hold": False}),   # a later part of marine.robust
+                       (("escape",), {"plan_margin": None, "plan_lookahead": None}),   # the roadmap remedy
                        (("baseline",), {"omega_limit": None}))   # [11] read as a saturation controller
 # Subsections left out as a whole while their switches are off (their other values, e.g. the
-# observer's gains, are then unread): marine.robust of issue 21.
+# observer's gains, are then unread): the robust variant's observer and dead-zone inverse.
 UNRECORDED_SUBSECTIONS_WHEN_OFF = (("marine", "robust", ("observer", "deadzone_inverse")),)
 
 
@@ -539,17 +539,12 @@ def plant_factory(lib: dict):
     return make
 
 
-def safety_inflation(make_plant) -> float:
-    """The radius (m) by which the obstacles' shapes are enlarged before the models are built:
-    the plant's ``safety_radius`` (issue 12: the hull), 0 for a point vehicle (the paper)."""
+def plant_radii(make_plant) -> tuple[float, float]:
+    """(safety radius, footprint radius) of the plant, in m, both 0 for a point vehicle (the
+    paper): ``safety_radius``, by which the obstacles' shapes are enlarged before the models are
+    built (the hull), and ``footprint_radius``, the collision radius."""
     plant, _ = make_plant()
-    return float(getattr(plant, "safety_radius", 0.0) or 0.0)
-
-
-def footprint_of(make_plant) -> float:
-    """The plant's collision radius (m), ``footprint_radius`` (0 for a point vehicle)."""
-    plant, _ = make_plant()
-    return float(getattr(plant, "footprint_radius", 0.0) or 0.0)
+    return (float(getattr(plant, "safety_radius", 0.0) or 0.0), float(getattr(plant, "footprint_radius", 0.0) or 0.0))
 
 
 def check_footprint(lib: dict, footprint: float, world: World, where: str) -> None:
@@ -665,8 +660,7 @@ def build(cfg: Mapping) -> tuple[list[RunSpec], dict]:
                                                               "experiment.readings=[exact]")
     notes: dict = {"overlaps": {}}
     runs: list[RunSpec] = []
-    inflate = safety_inflation(plant_factory(lib)) if lib["plant"] != "unicycle" else 0.0
-    footprint = footprint_of(plant_factory(lib)) if lib["plant"] != "unicycle" else 0.0
+    inflate, footprint = plant_radii(plant_factory(lib)) if lib["plant"] != "unicycle" else (0.0, 0.0)
     cases = list(exp.get("cases") or [])
     names = [c.get("name") for c in cases]
     if len(set(names)) != len(names):

@@ -478,6 +478,16 @@ def _manifest_owner(folder: Path) -> dict | None:
     return {k: doc[k] for k in ("experiment", "benchmark") if k in doc}
 
 
+def _writer(found: dict) -> str:
+    """A manifest's writer (`_manifest_owner`) as the refusals name it: ``experiment 'table4'``."""
+    return ", ".join(f"{k} {v!r}" for k, v in found.items()) or "an unknown writer"
+
+
+def _owned_by(found: dict, owner: dict) -> bool:
+    """The manifest's writer ``found`` is ``owner`` (a None value in ``owner``: any of that kind)."""
+    return all(k in found and (v is None or found[k] == v) for k, v in owner.items())
+
+
 def refuse_checkout_folder(key: str, value, folder: str | os.PathLike, protected=CHECKOUT_FOLDERS) -> Path:
     """``folder`` resolved, unless it is the file system root, lies under a ``.git`` or is (or
     lies in) a folder of ``protected`` at the root of a checkout: ConfigError naming ``key``."""
@@ -508,10 +518,9 @@ def refuse_writer_folder(key: str, value, folder: str | os.PathLike, owner: dict
     real = refuse_checkout_folder(key, value, folder)
     for d in (real, *real.parents):
         found = _manifest_owner(d)
-        if found and "corrupt" not in found and not all(k in found and found[k] == v for k, v in owner.items()):
-            what = ", ".join(f"{k} {v!r}" for k, v in found.items())
-            raise ConfigError(key, value, f"lies in the output folder of the {what} ({d / MANIFEST}); choose a "
-                                          "folder of its own")
+        if found and "corrupt" not in found and not _owned_by(found, owner):
+            raise ConfigError(key, value, f"lies in the output folder of the {_writer(found)} ({d / MANIFEST}); "
+                                          "choose a folder of its own")
     return real
 
 
@@ -533,17 +542,16 @@ def claim_output_folder(key: str, value, folder: str | os.PathLike, owner: dict,
     for d in real.parents:
         above = _manifest_owner(d)
         if above and "corrupt" not in above:
-            what = ", ".join(f"{k} {v!r}" for k, v in above.items())
-            raise ConfigError(key, value, f"lies inside the output folder of the {what} ({d / MANIFEST}); "
+            raise ConfigError(key, value, f"lies inside the output folder of the {_writer(above)} ({d / MANIFEST}); "
                                           "choose a folder of its own")
     if not real.is_dir():
         return real
     mine = _manifest_owner(real)
     if mine is not None:
-        if "corrupt" in mine or mine and all(k in mine and (v is None or mine[k] == v) for k, v in owner.items()):
+        if "corrupt" in mine or mine and _owned_by(mine, owner):
             return real
-        what = ", ".join(f"{k} {v!r}" for k, v in mine.items()) or "an unknown writer"
-        raise ConfigError(key, value, f"is the output folder of the {what} ({real / MANIFEST}); choose another folder")
+        raise ConfigError(key, value, f"is the output folder of the {_writer(mine)} ({real / MANIFEST}); "
+                                      "choose another folder")
     foreign = sorted(p.name for p in real.iterdir() if p.name not in (*BOOKKEEPING, *own_names))
     if foreign and not (recognise is not None and recognise(real)):
         raise ConfigError(key, value, f"holds files this run did not write ({', '.join(foreign[:3])}"

@@ -44,11 +44,12 @@ def require_inside_work_tree(tool: str) -> None:
     code comes from, when the working directory is not inside that checkout."""
     from blfmpc.errors import ConfigError
 
-    root = work_tree()
+    if not is_checkout(REPO):   # a wheel: the tool works on the working directory (`work_tree`)
+        return
     cwd = Path.cwd().resolve()
-    if is_checkout(REPO) and cwd != root.resolve() and root.resolve() not in cwd.parents:
+    if cwd != REPO and REPO not in cwd.parents:
         raise ConfigError("working directory", str(cwd), f"{tool} rewrites the files of the checkout it is installed "
-                          f"from, {root}: run it inside that checkout")
+                          f"from, {REPO}: run it inside that checkout")
 
 
 def output_root() -> Path:

@@ -215,13 +215,13 @@ def check_footprints(plan: Plan, arm_cfgs: Sequence[Mapping]) -> None:
     plant: each scenario of a file, or a generated set's safety margin (how far its starts and
     targets are from the physical shapes)."""
     from blfmpc.pipeline.bench_run import world_of
-    from blfmpc.pipeline.config import check_footprint, check_footprint_margin, footprint_of, library_params, plant_factory
+    from blfmpc.pipeline.config import check_footprint, check_footprint_margin, library_params, plant_factory, plant_radii
 
     for acfg in arm_cfgs:
         lib = library_params(acfg)
         if lib["plant"] == "unicycle":
             continue
-        footprint = footprint_of(plant_factory(lib))
+        footprint = plant_radii(plant_factory(lib))[1]
         if plan.gen is not None:
             check_footprint_margin(lib, footprint, plan.gen.safety_margin, "benchmark.generator.safety_margin")
             continue
