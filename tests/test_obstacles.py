@@ -332,3 +332,20 @@ def test_rectangle_rejects(kwargs, key):
     base.update(kwargs)
     with pytest.raises(ConfigError, match=rf"^{key} = "):
         Rectangle(**base)
+
+
+@pytest.mark.parametrize("theta", [0.0, 5e-324])
+def test_a_model_with_its_longer_axis_along_y_and_a_diagonal_shape_matrix_is_measured_in_its_frame(theta):
+    """EllipseModel.from_axes with a = 2 < b = 3 at theta ~ 0 is stored with a = 3, b = 2,
+    theta = pi/2 and a diagonal shape matrix (axis_aligned): the semi-axes lie along y and x, so
+    the boundary is 2 m from the centre along x and 3 m along y; `boundary_distance` and
+    `distance_and_gradient` turn into that frame (they had taken a along x: 1 m at (4, 0))."""
+    m = EllipseModel.from_axes((0.0, 0.0), 2.0, 3.0, theta, R=1.0, K=1.0, sigma=1.0)
+    obs = ObstacleSet.of([m])
+    assert obs.axis_aligned and obs.a[0] == 3.0
+    pts_x, pts_y = np.array([4.0, 0.0, 0.0, -5.0]), np.array([0.0, 4.0, 0.0, 0.0])
+    want = np.array([2.0, 1.0, -2.0, 3.0])   # by hand: x semi-axis 2, y semi-axis 3; the centre is 2 m inside
+    np.testing.assert_allclose(boundary_distance(pts_x, pts_y, obs)[:, 0], want, atol=1e-9)
+    d, g = distance_and_gradient(pts_x, pts_y, obs)
+    np.testing.assert_allclose(d[:, 0], want, atol=1e-9)
+    np.testing.assert_allclose(g[[0, 1, 3], 0], [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]], atol=1e-9)

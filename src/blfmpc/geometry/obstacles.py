@@ -400,10 +400,17 @@ def _principal_offsets(x, y, obs: ObstacleSet):
     e0 = np.broadcast_to(obs.a * sr, np.broadcast_shapes(x.shape, obs.a.shape))
     e1 = np.broadcast_to(obs.b * sr, e0.shape)
     dx, dy = x - obs.cx, y - obs.cy
-    if not obs.axis_aligned:
+    if _turned(obs):
         c, s = np.cos(obs.theta), np.sin(obs.theta)
         dx, dy = c * dx + s * dy, -s * dx + c * dy
     return dx, dy, e0, e1
+
+
+def _turned(obs: ObstacleSet) -> bool:
+    """Some model's principal frame is turned (theta != 0). Not ``not obs.axis_aligned``, which
+    says the shape matrices are diagonal: a model given with its longer axis along y (a < b,
+    theta ~ 0) is stored with theta = pi/2 and a diagonal matrix, and its a, b lie along y, x."""
+    return bool(np.any(obs.theta != 0.0))
 
 
 def boundary_distance(x: np.ndarray | float, y: np.ndarray | float, obs: ObstacleSet) -> np.ndarray:
@@ -449,7 +456,7 @@ def distance_and_gradient(x: np.ndarray | float, y: np.ndarray | float,
     n1 = np.copysign(q1 / (e1 * e1), dy)
     norm = np.hypot(n0, n1)
     n0, n1 = n0 / norm, n1 / norm
-    if not obs.axis_aligned:
+    if _turned(obs):
         c, s = np.cos(obs.theta), np.sin(obs.theta)
         n0, n1 = c * n0 - s * n1, s * n0 + c * n1
     return np.where(inside, -dist, dist), np.stack([n0, n1], axis=-1)
